@@ -1,0 +1,33 @@
+"""Typed errors.  Every message says what to do about it."""
+
+
+class ClrasterError(Exception):
+    """Base class of every error clraster raises on purpose."""
+
+
+class DeviceError(ClrasterError):
+    """No usable OpenCL platform/device, or a device spec that matches none."""
+
+
+class KernelBuildError(ClrasterError):
+    """An OpenCL program failed to build; the message carries the compiler log."""
+
+
+class LayoutMismatchError(ClrasterError):
+    """A struct shared with the kernels has a different layout on the device."""
+
+
+class CapacityError(ClrasterError):
+    """A frame needs more than a hard limit allows (viewport size, bin entries)."""
+
+
+class SceneError(ClrasterError):
+    """A scene file cannot be read: bad syntax, wrong version, bad reference."""
+
+
+class RenderOptionError(ClrasterError, ValueError):
+    """A render option has a value that is not allowed."""
+
+
+class ImageFormatError(ClrasterError):
+    """A PPM/PGM file cannot be parsed."""

@@ -1,0 +1,50 @@
+"""Bin stage (kernels/bin.cl): ordered per-tile triangle lists, sized by a count pass."""
+import numpy as np
+
+import pyopencl as cl
+
+from . import layout
+from .buffers import BufferPool, round_up
+
+LOCAL = 8
+TRIS_PER_BATCH_MIN = 64
+
+
+def batch_layout(n_setup):
+    """(n_batches, batch_size) for n_setup triangles."""
+    n_batches = max(1, min(layout.BIN_BATCH_MAX, -(-n_setup // TRIS_PER_BATCH_MIN)))
+    batch_size = max(1, -(-n_setup // n_batches))
+    return n_batches, batch_size
+
+
+class BinStage:
+    FILE = "bin.cl"
+    OPTIONS = ()
+
+    def __init__(self, context, programs, scan):
+        self.programs = programs
+        self.scan = scan
+        self.pool = BufferPool(context)
+
+    def run(self, queue, variant, tris, n_setup, tiles_x, tiles_y):
+        """Returns (offsets buffer [n_tiles*n_batches + 1], bin buffer, n_batches, n_entries)."""
+        n_tiles = tiles_x * tiles_y
+        n_batches, batch_size = batch_layout(n_setup)
+        n_slots = n_tiles * n_batches
+        # bin_count -> scan: (tile, batch) counters, then offsets; n_slots + 1 uint
+        offsets = self.pool.get("offsets", (n_slots + 1) * 4)
+        cursors = self.pool.get("cursors", n_slots * 4)
+        cl.enqueue_fill_buffer(queue, offsets, np.uint32(0), 0, (n_slots + 1) * 4)
+        if n_setup == 0:
+            return offsets, self.pool.get("bin_tris", 4), n_batches, 0
+        prog = self.programs.get(self.FILE, variant, self.OPTIONS)
+        g = (round_up(n_batches, LOCAL),)
+        common = (tris, np.uint32(n_setup), np.uint32(batch_size), np.uint32(n_batches),
+                  np.int32(tiles_x))
+        prog.bin_count(queue, g, (LOCAL,), *common, offsets)
+        n_entries = self.scan.run(queue, variant, offsets, n_slots, "bin entries")
+        # bin_fill -> n_entries uint: setup-triangle indices, tile-major, submission order
+        bin_tris = self.pool.get("bin_tris", n_entries * 4)
+        cl.enqueue_fill_buffer(queue, cursors, np.uint32(0), 0, n_slots * 4)
+        prog.bin_fill(queue, g, (LOCAL,), *common, offsets, cursors, bin_tris)
+        return offsets, bin_tris, n_batches, n_entries

@@ -1,0 +1,122 @@
+"""Per-frame parameters: the camera, near/far, matrices, lights in camera space (float64)."""
+import copy
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import math3d
+from ..errors import RenderOptionError
+from ..scene.model import DirectionalLight, OrthographicCamera, PerspectiveCamera, PointLight
+from . import layout
+
+DEFAULT_HEIGHT_ANGLE = 0.785398
+
+
+def default_camera(scene):
+    """A camera on +Z looking at the bounds' centre, framing the bounding sphere."""
+    b = scene.bounds()
+    if b is None:
+        return PerspectiveCamera(position=(0.0, 0.0, 1.0))
+    center = (b[0] + b[1]) / 2
+    radius = max(np.linalg.norm(b[1] - b[0]) / 2, 1e-9)
+    dist = radius / np.sin(DEFAULT_HEIGHT_ANGLE / 2) * 1.05
+    return PerspectiveCamera(position=tuple(center + (0.0, 0.0, dist)),
+                             height_angle=DEFAULT_HEIGHT_ANGLE, focal_distance=dist)
+
+
+@dataclass
+class FrameParams:
+    uniforms: np.ndarray          # (1,) FRAME_UNIFORMS
+    lights: np.ndarray            # (n,) LIGHT, directional first
+    n_dir: int
+    n_point: int
+    projection: str
+    near: float
+    far: float
+    camera: object
+
+
+def _view_depth_range(view_from_world, scene):
+    b = scene.bounds()
+    if b is None:
+        return None
+    corners = np.array([[x, y, z] for x in (b[0][0], b[1][0]) for y in (b[0][1], b[1][1])
+                        for z in (b[0][2], b[1][2])])
+    dist = -math3d.transform_points(view_from_world, corners)[:, 2]
+    return dist.min(), dist.max()
+
+
+def frame_params(scene, width, height, camera=None, projection=None, near=None, far=None,
+                 ambient=0.2, headlight=True):
+    if width < 1 or height < 1 or width > layout.MAX_VIEWPORT_PX or height > layout.MAX_VIEWPORT_PX:
+        raise RenderOptionError(f"image size {width}x{height}: each side must be 1.."
+                                f"{layout.MAX_VIEWPORT_PX} pixels")
+    cam = camera if camera is not None else (scene.cameras[0] if scene.cameras
+                                             else default_camera(scene))
+    if projection is None:
+        projection = "parallel" if isinstance(cam, OrthographicCamera) else "perspective"
+    if projection not in ("perspective", "parallel"):
+        raise RenderOptionError(f"projection {projection!r}: use 'perspective' or 'parallel'")
+    world_from_cam = cam.world_from_camera()
+    view_from_world = np.linalg.inv(world_from_cam)
+    rng = _view_depth_range(view_from_world, scene)
+    aspect = width / height
+
+    # near and far: from the scene's bounds unless given
+    if projection == "perspective":
+        auto_far = rng[1] * 1.01 if rng is not None and rng[1] > 0 else 100.0
+        f = float(far) if far is not None else auto_far
+        auto_near = max(rng[0] * 0.99, f * 1e-5) if rng is not None else f * 1e-4
+        n = float(near) if near is not None else auto_near
+        if not 0 < n < f:
+            raise RenderOptionError(f"near {n} / far {f}: need 0 < near < far for perspective")
+    else:
+        span = (rng[1] - rng[0]) if rng is not None else 1.0
+        margin = 0.01 * span + 1e-6
+        n = float(near) if near is not None else (rng[0] - margin if rng is not None else -1.0)
+        f = float(far) if far is not None else (rng[1] + margin if rng is not None else 100.0)
+        if not n < f:
+            raise RenderOptionError(f"near {n} / far {f}: need near < far")
+
+    # projection override: keep the apparent size at the focal distance
+    if projection == "perspective":
+        if isinstance(cam, PerspectiveCamera):
+            angle = cam.height_angle
+        else:
+            angle = 2 * np.arctan(cam.height / 2 / max(cam.focal_distance, 1e-9))
+        proj = math3d.perspective(angle, aspect, n)
+        far_key = n / f
+    else:
+        if isinstance(cam, OrthographicCamera):
+            view_h = cam.height
+        else:
+            view_h = 2 * max(cam.focal_distance, 1e-9) * np.tan(cam.height_angle / 2)
+        proj = math3d.parallel(view_h, aspect, n, f)
+        far_key = 0.0
+
+    view_from_local = view_from_world @ math3d.translate(scene.origin)
+    clip_from_local = proj @ view_from_local
+    u = np.zeros(1, layout.FRAME_UNIFORMS)
+    u["clip_from_local"] = clip_from_local.astype(np.float32)
+    u["view_from_local"] = view_from_local.astype(np.float32)
+    u["viewport"] = (width, height, layout.GUARD_BAND_PX / (width / 2.0),
+                     layout.GUARD_BAND_PX / (height / 2.0))
+    u["depth"] = (n, f, far_key, ambient)
+
+    lights = [li for li in scene.lights if li.on]
+    if not lights and headlight:
+        lights = [DirectionalLight(direction=tuple(world_from_cam[:3, :3] @ (0.0, 0.0, -1.0)))]
+    dirs = [li for li in lights if isinstance(li, DirectionalLight)]
+    points = [li for li in lights if isinstance(li, PointLight)]
+    table = np.zeros(max(len(dirs) + len(points), 1), layout.LIGHT)
+    rot = view_from_world[:3, :3]
+    for i, li in enumerate(dirs):
+        d = rot @ np.asarray(li.direction, float)
+        norm = np.linalg.norm(d)
+        table[i]["vector"][:3] = -d / norm if norm > 0 else 0.0
+        table[i]["color"][:3] = np.asarray(li.color, float) * li.intensity
+    for i, li in enumerate(points, start=len(dirs)):
+        table[i]["vector"][:3] = math3d.transform_points(view_from_world, [li.location])[0]
+        table[i]["vector"][3] = 1.0
+        table[i]["color"][:3] = np.asarray(li.color, float) * li.intensity
+    return FrameParams(u, table, len(dirs), len(points), projection, n, f, copy.copy(cam))

@@ -1,0 +1,149 @@
+"""Sizes, the fixed-point format and the structs shared by the host and the kernels.
+
+This module is the single source of truth: :func:`c_header` turns it into the C text that is
+prepended to every kernel program, so no size or struct layout is written twice.
+
+Fixed-point screen coordinates (the range argument)
+---------------------------------------------------
+Vertices snap to a grid of ``1 / SUBPIXEL_SCALE`` pixel (8 bits, as Direct3D and llvmpipe).
+Setup clips every triangle to the guard band: a snapped vertex lies at most ``GUARD_BAND_PX``
+pixels from the viewport centre, and the viewport is at most ``MAX_VIEWPORT_PX`` wide, so
+
+    |x_px| < GUARD_BAND_PX + MAX_VIEWPORT_PX / 2 <= 2**14        (a little more after clipping
+    |x_subpx| < 2**23                                             rounding: we allow 2x slack)
+
+Edge functions E = A*x + B*y + C are evaluated in 64-bit integers with
+|A|, |B| < 2**24 (differences of two coordinates), |A*x|, |B*y|, |C| < 2**47, hence
+|E| < 2**49, far inside int64.  Twice the triangle area (the same determinant) is < 2**49 and so
+exact in a double.  Float32 represents |x_px| < 2**14 with a step of 2**-10 px, finer than the
+grid, so snapping a clipped vertex loses nothing.
+"""
+import numpy as np
+
+SUBPIXEL_BITS = 8
+SUBPIXEL_SCALE = 1 << SUBPIXEL_BITS
+SUBPIXEL_HALF = SUBPIXEL_SCALE // 2          # pixel centre offset, in subpixels
+
+TILE_LOG2 = 4
+TILE_PX = 1 << TILE_LOG2                    # tiles are TILE_PX x TILE_PX; a raster row is one
+                                            # OpenCL vector of TILE_PX lanes (8 or 16)
+MAX_VIEWPORT_LOG2 = 13
+MAX_VIEWPORT_PX = 1 << MAX_VIEWPORT_LOG2
+GUARD_BAND_LOG2 = 13
+GUARD_BAND_PX = 1 << GUARD_BAND_LOG2
+
+NUM_CLIP_PLANES = 5                          # near + four guard-band planes
+MAX_CLIP_VERTS = 3 + NUM_CLIP_PLANES         # each plane adds at most one vertex
+MAX_SUBTRIS = MAX_CLIP_VERTS - 2             # fan of the clipped polygon
+
+BIN_BATCH_MAX = 256                          # ordered binning: triangles split in <= this many
+                                             # contiguous batches, one counter row per batch
+SCAN_CHUNK = 1024                            # elements summed by one work-item in a scan pass
+
+TRI_FLAG_CULL_BACK = 1                       # TriIn.flags: solid shape with known ordering
+SETUP_FLAG_BACKFACING = 1                    # TriSetup.ids[1]: seen from its back (two-sided)
+
+if TILE_PX not in (8, 16):
+    raise ValueError("TILE_PX must be 8 or 16: a raster row is one OpenCL vector")
+
+_f4 = (np.float32, 4)
+_i4 = (np.int32, 4)
+
+#: One input triangle (scene → setup).  Count: n_triangles.
+TRI_IN = np.dtype([("v", np.int32, 3), ("material", np.int32)])
+
+#: Per-vertex result of the transform stage (transform → setup, shade).  Count: n_vertices.
+VERTEX_OUT = np.dtype([
+    ("clip_pos", _f4),       # homogeneous clip space
+    ("view_pos", _f4),       # camera space (eye at the origin, looking down -Z)
+    ("view_normal", _f4),    # unit normal in camera space (zero when the input was zero)
+    ("color_front", _f4),    # Gouraud: lit colour, clamped to [0,1]
+    ("color_back", _f4),     # Gouraud, two-sided: colour lit with the flipped normal
+])
+
+#: One rasterizable triangle (setup → bin, raster, shade).  Count: setup's counted total.
+TRI_SETUP = np.dtype([
+    ("edge_a", np.int32, 3), ("src_tri", np.int32),   # dE/dx per edge (subpx); source triangle
+    ("edge_b", np.int32, 3), ("flags", np.int32),     # dE/dy per edge; SETUP_FLAG_*
+    ("edge_c", np.int64, 4),                          # E at subpx (0,0), fill-rule bias in
+    ("bbox_px", _i4),                                 # x0, y0, x1, y1: pixel centres, inclusive
+    ("plane_dx", _f4),                                # d/dx_px of (l0/w, l1/w, l2/w, depth key)
+    ("plane_dy", _f4),
+    ("plane_c", _f4),                                 # value at ref_px
+    ("ref_px", _f4),                                  # x, y (pixels) where plane_c holds
+    ("flat_color", _f4),                              # flat shading: colour lit at the centroid
+])
+
+#: Per-frame parameters (host → every stage), a __constant buffer.
+FRAME_UNIFORMS = np.dtype([
+    ("clip_from_local", np.float32, (4, 4)),   # rows of the 4x4 matrix, local (scene origin) → clip
+    ("view_from_local", np.float32, (4, 4)),   # rows, local → camera space
+    ("viewport", _f4),             # width_px, height_px, guard_x_ndc, guard_y_ndc
+    ("depth", _f4),                # near, far, far depth key, ambient intensity I_a
+])
+
+#: A light in camera space.
+LIGHT = np.dtype([
+    ("color", _f4),                # intensity * colour
+    ("vector", _f4),               # directional: unit vector towards the light; point: position
+])
+
+#: A material; emissive.w carries the specular exponent m = 128 * shininess.
+MATERIAL = np.dtype([
+    ("ambient", _f4), ("diffuse", _f4), ("specular", _f4), ("emissive", _f4),
+])
+
+STRUCTS = {"TriIn": TRI_IN, "VertexOut": VERTEX_OUT, "TriSetup": TRI_SETUP,
+           "FrameUniforms": FRAME_UNIFORMS, "Light": LIGHT, "Material": MATERIAL}
+
+_C_SCALARS = {np.dtype(np.float32): "float", np.dtype(np.int32): "int",
+              np.dtype(np.int64): "long", np.dtype(np.uint32): "uint"}
+
+
+def _c_field(name, sub):
+    base, shape = sub.base, sub.shape
+    cname = _C_SCALARS[base]
+    if shape == ():
+        return f"{cname} {name};"
+    if len(shape) == 1 and shape[0] == 4:
+        return f"{cname}4 {name};"
+    if len(shape) == 1 and shape[0] == 3:
+        return f"{cname} {name}[3];"
+    if len(shape) == 2 and shape[1] == 4:
+        return f"{cname}4 {name}[{shape[0]}];"
+    raise TypeError(f"no C spelling for field {name} of shape {shape}")
+
+
+def c_struct(name, dtype):
+    """C declaration of a numpy struct dtype (fields in order; layouts checked on the device)."""
+    fields = "\n".join("    " + _c_field(f, dtype.fields[f][0]) for f in dtype.names)
+    return f"typedef struct {{\n{fields}\n}} {name};\n"
+
+
+def constants():
+    """The #defines every kernel sees."""
+    return {
+        "SUBPIXEL_BITS": SUBPIXEL_BITS, "SUBPIXEL_SCALE": SUBPIXEL_SCALE,
+        "SUBPIXEL_HALF": SUBPIXEL_HALF, "TILE_LOG2": TILE_LOG2, "TILE_PX": TILE_PX,
+        "MAX_CLIP_VERTS": MAX_CLIP_VERTS, "SCAN_CHUNK": SCAN_CHUNK,
+        "TRI_FLAG_CULL_BACK": TRI_FLAG_CULL_BACK,
+        "SETUP_FLAG_BACKFACING": SETUP_FLAG_BACKFACING,
+    }
+
+
+def c_header():
+    """Generated C text: constants and struct layouts, prepended to every program."""
+    lines = ["/* generated by clraster.pipeline.layout: do not edit */",
+             "#pragma OPENCL FP_CONTRACT OFF"]
+    lines += [f"#define {k} {v}" for k, v in constants().items()]
+    lines += [f"typedef float{TILE_PX} row_float;", f"typedef int{TILE_PX} row_int;",
+              f"typedef long{TILE_PX} row_long;",
+              f"#define vload_row vload{TILE_PX}", f"#define vstore_row vstore{TILE_PX}",
+              f"#define convert_row_int convert_int{TILE_PX}",
+              f"#define convert_row_float convert_float{TILE_PX}",
+              f"#define convert_row_long convert_long{TILE_PX}"]
+    # lane index 0..TILE_PX-1 as a vector literal
+    lanes = ", ".join(str(i) for i in range(TILE_PX))
+    lines.append(f"#define ROW_LANES ((row_int)({lanes}))")
+    lines += [c_struct(n, d) for n, d in STRUCTS.items()]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,25 @@
+"""Shade stage (kernels/shade.cl): colour, view depth and triangle id, once per pixel."""
+from .buffers import BufferPool, round_up
+
+LOCAL = 64
+
+
+class ShadeStage:
+    FILE = "shade.cl"
+    OPTIONS = ("SHADING", "PROJECTION", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS", "ATTENUATION")
+
+    def __init__(self, context, programs):
+        self.programs = programs
+        self.pool = BufferPool(context)
+
+    def run(self, queue, variant, dscene, tris, verts, uniforms, lights, depth_key, vis_tri,
+            width, height):
+        """Returns (colour RGBA8, view depth float32, triangle id int32) buffers, W*H each."""
+        n_px = width * height
+        color = self.pool.get("color", n_px * 4)
+        depth = self.pool.get("depth", n_px * 4)
+        tri_id = self.pool.get("tri_id", n_px * 4)
+        prog = self.programs.get(self.FILE, variant, self.OPTIONS)
+        prog.shade(queue, (round_up(n_px, LOCAL),), (LOCAL,), tris, dscene.tri_in, verts,
+                   dscene.materials, uniforms, lights, depth_key, vis_tri, color, depth, tri_id)
+        return color, depth, tri_id

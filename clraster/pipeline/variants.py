@@ -1,0 +1,45 @@
+"""The one table of compile-time kernel options.
+
+A render picks a :class:`Variant` (what the scene and the options use); each stage compiles only
+with the options it reads (``Stage.OPTIONS``), so a change of shading mode rebuilds neither the
+binning nor the raster kernel.  Builds are cached per context (and across processes by PoCL).
+"""
+from dataclasses import dataclass
+
+SHADING = {"flat": 0, "gouraud": 1, "phong": 2}
+PROJECTION = {"perspective": 0, "parallel": 1}
+CULL = {"none": 0, "auto": 1, "back": 2}
+
+
+@dataclass(frozen=True)
+class Variant:
+    shading: str = "phong"
+    projection: str = "perspective"
+    cull: str = "auto"
+    num_dir_lights: int = 1
+    num_point_lights: int = 0
+    attenuation: bool = False
+    two_sided: bool = True
+    setup_fp64: bool = True
+
+
+#: option name -> (value as a C integer, from a Variant)
+OPTIONS = {
+    "SHADING": lambda v: SHADING[v.shading],
+    "PROJECTION": lambda v: PROJECTION[v.projection],
+    "CULL": lambda v: CULL[v.cull],
+    "NUM_DIR_LIGHTS": lambda v: int(v.num_dir_lights),
+    "NUM_POINT_LIGHTS": lambda v: int(v.num_point_lights),
+    "ATTENUATION": lambda v: int(bool(v.attenuation)),
+    "TWO_SIDED": lambda v: int(bool(v.two_sided)),
+    "SETUP_FP64": lambda v: int(bool(v.setup_fp64)),
+}
+
+#: what common.h needs defined when a stage does not use an option
+NEUTRAL = {"SHADING": 0, "PROJECTION": 0, "CULL": 0, "NUM_DIR_LIGHTS": 0,
+           "NUM_POINT_LIGHTS": 0, "ATTENUATION": 0, "TWO_SIDED": 0, "SETUP_FP64": 0}
+
+
+def defines(variant, used):
+    """{name: int} for every option; those not in ``used`` get a neutral value."""
+    return {name: (OPTIONS[name](variant) if name in used else NEUTRAL[name]) for name in OPTIONS}

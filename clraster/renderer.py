@@ -1,0 +1,120 @@
+"""The public renderer: device selection, cached programs and scene buffers, one render call."""
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from .device import select_device
+from .errors import DeviceError, RenderOptionError
+from .pipeline import layout
+from .pipeline.bin import BinStage
+from .pipeline.buffers import upload
+from .pipeline.device_scene import DeviceScene
+from .pipeline.frame_setup import frame_params
+from .pipeline.program import ProgramCache
+from .pipeline.raster import RasterStage
+from .pipeline.scan import ScanStage
+from .pipeline.setup import SetupStage
+from .pipeline.shade import ShadeStage
+from .pipeline.transform import TransformStage
+from .pipeline.variants import CULL, SHADING, Variant
+
+
+@dataclass
+class Frame:
+    """A rendered image.
+
+    color (H, W, 3) uint8, row 0 at the top; depth (H, W) float32 distance along the view
+    axis, inf where nothing was drawn; triangle_id (H, W) int32 index into the scene's
+    triangles, -1 where nothing was drawn; stats: counts from the pipeline stages."""
+    color: np.ndarray
+    depth: np.ndarray
+    triangle_id: np.ndarray
+    stats: dict
+
+
+class Renderer:
+    """Renders :class:`clraster.Scene` objects on one OpenCL device.
+
+    device: None (PoCL's CPU device when present, else the first device), "P:D" indices as in
+    PYOPENCL_CTX, or a substring of the device name.  Programs are built once per variant;
+    each scene's buffers are uploaded once and reused while the scene object lives."""
+
+    def __init__(self, device=None):
+        import pyopencl as cl
+        dev = select_device(device)
+        try:
+            self.context = cl.Context([dev])
+        except cl.Error as exc:
+            raise DeviceError(f"cannot open OpenCL device {dev.name!r}: {exc}") from None
+        self.device = dev
+        self.queue = cl.CommandQueue(self.context)
+        self.programs = ProgramCache(self.context)
+        self.programs.check_layout(self.queue)
+        self.fp64 = "cl_khr_fp64" in dev.extensions
+        scan = ScanStage(self.context, self.programs)
+        self.transform = TransformStage(self.context, self.programs)
+        self.setup = SetupStage(self.context, self.programs, scan)
+        self.bin = BinStage(self.context, self.programs, scan)
+        self.raster = RasterStage(self.context, self.programs)
+        self.shade = ShadeStage(self.context, self.programs)
+        self._scenes = weakref.WeakKeyDictionary()
+
+    def device_scene(self, scene):
+        ds = self._scenes.get(scene)
+        if ds is None:
+            ds = DeviceScene(self.context, scene)
+            self._scenes[scene] = ds
+        return ds
+
+    def variant(self, scene, shading, projection, cull, params, attenuation):
+        if shading not in SHADING:
+            raise RenderOptionError(f"shading {shading!r}: use flat, gouraud or phong")
+        if cull not in CULL:
+            raise RenderOptionError(f"cull {cull!r}: use auto, back or none")
+        two_sided = cull == "none" or (cull == "auto" and self.device_scene(scene).any_two_sided)
+        return Variant(shading=shading, projection=params.projection, cull=cull,
+                       num_dir_lights=params.n_dir, num_point_lights=params.n_point,
+                       attenuation=bool(attenuation), two_sided=two_sided,
+                       setup_fp64=self.fp64)
+
+    def render(self, scene, width=640, height=480, shading="phong", near=None, far=None,
+               ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
+               headlight=True):
+        """Render ``scene`` to a :class:`Frame` of ``width`` x ``height`` pixels.
+
+        shading: flat | gouraud | phong; projection: None (the camera's), perspective or
+        parallel; cull: auto (back faces of solid shapes with known ordering), back (every
+        back face) or none; near/far: clip distances (default: from the scene's bounds);
+        ambient: I_a of eq. 18; attenuation: point lights fall off as 1/d^2 (course text);
+        headlight: add a light along the view when the scene has none."""
+        import pyopencl as cl
+        width, height = int(width), int(height)
+        params = frame_params(scene, width, height, camera, projection, near, far, ambient,
+                              headlight)
+        ds = self.device_scene(scene)
+        variant = self.variant(scene, shading, projection, cull, params, attenuation)
+        q = self.queue
+        uniforms = upload(self.context, params.uniforms)
+        lights = upload(self.context, params.lights)
+        tiles_x = -(-width // layout.TILE_PX)
+        tiles_y = -(-height // layout.TILE_PX)
+
+        verts = self.transform.run(q, variant, ds, uniforms, lights)
+        tris, n_setup = self.setup.run(q, variant, ds, verts, uniforms, lights)
+        bins = self.bin.run(q, variant, tris, n_setup, tiles_x, tiles_y)
+        depth_key, vis_tri = self.raster.run(q, variant, tris, bins, tiles_x, tiles_y,
+                                             width, height, uniforms)
+        color_b, depth_b, id_b = self.shade.run(q, variant, ds, tris, verts, uniforms, lights,
+                                                depth_key, vis_tri, width, height)
+        rgba = np.empty((height, width, 4), np.uint8)
+        depth = np.empty((height, width), np.float32)
+        tri_id = np.empty((height, width), np.int32)
+        cl.enqueue_copy(q, rgba, color_b)
+        cl.enqueue_copy(q, depth, depth_b)
+        cl.enqueue_copy(q, tri_id, id_b)
+        q.finish()
+        stats = {"n_triangles": ds.n_triangles, "n_setup": n_setup, "n_bin_entries": bins[3],
+                 "n_batches": bins[2], "near": params.near, "far": params.far,
+                 "variant": variant}
+        return Frame(np.ascontiguousarray(rgba[:, :, :3]), depth, tri_id, stats)

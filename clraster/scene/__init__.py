@@ -1,0 +1,6 @@
+"""The scene model (numpy arrays, no OpenCL) and the loaders that build it."""
+from .model import (DirectionalLight, Material, OrthographicCamera, PerspectiveCamera,
+                    PointLight, Scene)
+
+__all__ = ["Scene", "Material", "DirectionalLight", "PointLight", "PerspectiveCamera",
+           "OrthographicCamera"]

@@ -1,0 +1,176 @@
+"""The flattened scene: world-space triangles with materials, lights and cameras.
+
+Built by a loader (VRML) or by hand; knows nothing of OpenCL.  Every triangle is wound
+counter-clockwise seen from its front (loaders flip CLOCKWISE shapes)."""
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import math3d
+from ..errors import SceneError
+
+
+@dataclass
+class Material:
+    ambient: tuple = (0.2, 0.2, 0.2)
+    diffuse: tuple = (0.8, 0.8, 0.8)
+    specular: tuple = (0.0, 0.0, 0.0)
+    emissive: tuple = (0.0, 0.0, 0.0)
+    shininess: float = 0.2          # specular exponent m = 128 * shininess (clamped to [0,1])
+    transparency: float = 0.0
+
+    @property
+    def exponent(self):
+        return 128.0 * min(max(float(self.shininess), 0.0), 1.0)
+
+
+@dataclass
+class DirectionalLight:
+    direction: tuple = (0.0, 0.0, -1.0)    # world space, the way the light travels
+    color: tuple = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+    on: bool = True
+
+
+@dataclass
+class PointLight:
+    location: tuple = (0.0, 0.0, 1.0)      # world space
+    color: tuple = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+    on: bool = True
+
+
+@dataclass
+class _Camera:
+    position: tuple = (0.0, 0.0, 1.0)
+    orientation: tuple = (0.0, 0.0, 1.0, 0.0)   # axis x y z, angle (radians)
+    focal_distance: float = 5.0
+
+    def world_from_camera(self):
+        """4x4: camera space (looking down -Z, +Y up) -> world."""
+        ax = self.orientation
+        return math3d.translate(self.position) @ math3d.rotate_axis_angle(ax[:3], ax[3])
+
+    def look_at(self, target, up=(0.0, 1.0, 0.0)):
+        """Point the camera at ``target`` (world space) keeping ``up`` up; returns self."""
+        pos = np.asarray(self.position, float)
+        fwd = np.asarray(target, float) - pos
+        if np.linalg.norm(fwd) == 0:
+            raise SceneError("look_at: target equals the camera position")
+        fwd /= np.linalg.norm(fwd)
+        right = np.cross(fwd, up)
+        if np.linalg.norm(right) < 1e-12:
+            right = np.cross(fwd, (1.0, 0.0, 0.0) if abs(fwd[0]) < 0.9 else (0.0, 0.0, 1.0))
+        right /= np.linalg.norm(right)
+        true_up = np.cross(right, fwd)
+        rot = np.column_stack([right, true_up, -fwd])
+        self.orientation = _axis_angle_from_matrix(rot)
+        self.focal_distance = float(np.linalg.norm(np.asarray(target, float) - pos))
+        return self
+
+
+@dataclass
+class PerspectiveCamera(_Camera):
+    height_angle: float = 0.785398          # full vertical angle, radians
+
+
+@dataclass
+class OrthographicCamera(_Camera):
+    height: float = 2.0                     # full view height, world units
+
+
+def _axis_angle_from_matrix(r):
+    angle = np.arccos(np.clip((np.trace(r) - 1) / 2, -1.0, 1.0))
+    if angle < 1e-12:
+        return (0.0, 0.0, 1.0, 0.0)
+    if np.pi - angle < 1e-6:
+        # axis from the largest diagonal of (R + I) / 2
+        m = (r + np.eye(3)) / 2
+        k = int(np.argmax(np.diag(m)))
+        axis = m[:, k] / np.sqrt(m[k, k])
+    else:
+        axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+        axis /= 2 * np.sin(angle)
+    return (float(axis[0]), float(axis[1]), float(axis[2]), float(angle))
+
+
+@dataclass(eq=False)
+class Scene:
+    """Triangles in world space.
+
+    positions (V, 3) float64, normals (V, 3) float (need not be unit), vertex_material (V,)
+    int32, triangles (T, 3) int32 vertex indices (CCW = front), triangle_material (T,) int32,
+    triangle_cull (T,) bool (solid shape with known ordering: back faces may be culled),
+    materials, lights, cameras (the first is used), warnings from the loader."""
+    positions: np.ndarray
+    normals: np.ndarray
+    triangles: np.ndarray
+    triangle_material: np.ndarray = None
+    vertex_material: np.ndarray = None
+    triangle_cull: np.ndarray = None
+    materials: list = field(default_factory=lambda: [Material()])
+    lights: list = field(default_factory=list)
+    cameras: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)
+    name: str = ""
+
+    def __post_init__(self):
+        self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
+        self.normals = np.ascontiguousarray(self.normals, dtype=np.float64).reshape(-1, 3)
+        self.triangles = np.ascontiguousarray(self.triangles, dtype=np.int32).reshape(-1, 3)
+        n_v, n_t = len(self.positions), len(self.triangles)
+        if len(self.normals) != n_v:
+            raise SceneError(f"{len(self.normals)} normals for {n_v} vertices")
+        if n_t and (self.triangles.min() < 0 or self.triangles.max() >= n_v):
+            raise SceneError(f"triangle vertex index out of range 0..{n_v - 1}")
+        if self.triangle_material is None:
+            self.triangle_material = np.zeros(n_t, np.int32)
+        if self.vertex_material is None:
+            self.vertex_material = np.zeros(n_v, np.int32)
+            if n_t:
+                self.vertex_material[self.triangles] = np.asarray(self.triangle_material)[:, None]
+        if self.triangle_cull is None:
+            self.triangle_cull = np.zeros(n_t, bool)
+        self.triangle_material = np.ascontiguousarray(self.triangle_material, np.int32)
+        self.vertex_material = np.ascontiguousarray(self.vertex_material, np.int32)
+        self.triangle_cull = np.ascontiguousarray(self.triangle_cull, bool)
+        if not self.materials:
+            self.materials = [Material()]
+        for name, arr, n in (("triangle_material", self.triangle_material, n_t),
+                             ("vertex_material", self.vertex_material, n_v)):
+            if len(arr) != n or (n and (arr.min() < 0 or arr.max() >= len(self.materials))):
+                raise SceneError(f"{name}: wrong length or index past the {len(self.materials)}"
+                                 " materials")
+
+    @property
+    def n_triangles(self):
+        return len(self.triangles)
+
+    @property
+    def n_vertices(self):
+        return len(self.positions)
+
+    def bounds(self):
+        """(min xyz, max xyz) of the vertices used by triangles, float64; None if empty."""
+        if self.n_triangles == 0:
+            return None
+        used = self.positions[np.unique(self.triangles)]
+        return used.min(axis=0), used.max(axis=0)
+
+    @property
+    def origin(self):
+        """Centre of the bounds: device positions are stored relative to it (float32)."""
+        b = self.bounds()
+        return np.zeros(3) if b is None else (b[0] + b[1]) / 2.0
+
+    def translated(self, offset):
+        """A copy moved by ``offset`` (world units), lights and cameras too."""
+        import copy
+        off = np.asarray(offset, dtype=np.float64)
+        out = copy.deepcopy(self)
+        out.positions = self.positions + off
+        for obj in out.lights + out.cameras:
+            attr = "location" if isinstance(obj, PointLight) else "position"
+            if hasattr(obj, attr):
+                setattr(obj, attr, tuple(np.asarray(getattr(obj, attr), float) + off))
+        return out

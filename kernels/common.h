@@ -1,0 +1,88 @@
+/* Shared helpers for every stage.  The generated header (constants, structs, row types) comes
+   first, then the variant's -D options:
+     SHADING          SHADING_FLAT | SHADING_GOURAUD | SHADING_PHONG
+     PROJECTION       PROJECTION_PERSPECTIVE | PROJECTION_PARALLEL
+     NUM_DIR_LIGHTS, NUM_POINT_LIGHTS   lights in the __constant Light array, directional first
+     ATTENUATION      1: point lights fall off as 1/d^2 (the course text's model)
+     TWO_SIDED        1: back faces survive culling and are lit with the flipped normal      */
+#ifndef CLRASTER_COMMON_H
+#define CLRASTER_COMMON_H
+
+#define SHADING_FLAT 0
+#define SHADING_GOURAUD 1
+#define SHADING_PHONG 2
+#define PROJECTION_PERSPECTIVE 0
+#define PROJECTION_PARALLEL 1
+#define CULL_NONE 0
+#define CULL_AUTO 1
+#define CULL_BACK 2
+
+/* rows[0..3] . p, written out so that no compiler fuses it differently from the numpy twin */
+inline float4 mat_rows_mul(__constant const float4* rows, float4 p)
+{
+    return (float4)(rows[0].x * p.x + rows[0].y * p.y + rows[0].z * p.z + rows[0].w * p.w,
+                    rows[1].x * p.x + rows[1].y * p.y + rows[1].z * p.z + rows[1].w * p.w,
+                    rows[2].x * p.x + rows[2].y * p.y + rows[2].z * p.z + rows[2].w * p.w,
+                    rows[3].x * p.x + rows[3].y * p.y + rows[3].z * p.z + rows[3].w * p.w);
+}
+
+/* unit vector, or zero for a zero vector (never NaN) */
+inline float3 safe_normalize(float3 v)
+{
+    float len2 = dot(v, v);
+    return len2 > 0.0f ? v * (1.0f / sqrt(len2)) : (float3)(0.0f);
+}
+
+/* x^m for x in [0,1] without pow(): exp2(m log2 x); x^0 = 1 for x > 0; 0 for x <= 0 */
+inline float specular_power(float x, float m)
+{
+    if (x <= 0.0f) return 0.0f;
+    return m > 0.0f ? exp2(m * log2(x)) : 1.0f;
+}
+
+/* The contribution of one light (course text eq. 15-17): diffuse max(0,n.l) kd I, specular
+   max(0,n.s)^m ks I with s = normalize(e + l) (= (e - i)/|e - i|, i = -l), none where n.l <= 0. */
+inline float3 light_term(float3 n, float3 l, float3 e, float3 intensity, Material mat)
+{
+    float ndl = dot(n, l);
+    if (ndl <= 0.0f) return (float3)(0.0f);
+    float3 s = safe_normalize(e + l);
+    float spec = specular_power(dot(n, s), mat.emissive.w);
+    return intensity * (ndl * mat.diffuse.xyz + spec * mat.specular.xyz);
+}
+
+/* Lit colour of a point in camera space, clamped to [0,1] (course text 8.2.4).
+   Run by transform (Gouraud, per vertex), setup (flat, per triangle) and shade (Phong, per
+   pixel).  Light loops have compile-time trip counts and unroll. */
+inline float3 shade_point(float3 view_pos, float3 n, Material mat, __constant const Light* lights,
+                          float ambient)
+{
+#if PROJECTION == PROJECTION_PERSPECTIVE
+    float3 e = safe_normalize(-view_pos);
+#else
+    float3 e = (float3)(0.0f, 0.0f, 1.0f);
+#endif
+    float3 c = mat.emissive.xyz + ambient * mat.ambient.xyz;
+#if NUM_DIR_LIGHTS > 0
+    for (int i = 0; i < NUM_DIR_LIGHTS; ++i)
+        c += light_term(n, lights[i].vector.xyz, e, lights[i].color.xyz, mat);
+#endif
+#if NUM_POINT_LIGHTS > 0
+    for (int i = NUM_DIR_LIGHTS; i < NUM_DIR_LIGHTS + NUM_POINT_LIGHTS; ++i) {
+        float3 to_light = lights[i].vector.xyz - view_pos;
+        float dist2 = dot(to_light, to_light);
+        if (dist2 > 0.0f) {   /* a light on the surface itself gives no direction: no light */
+            float3 l = to_light * (1.0f / sqrt(dist2));
+#if ATTENUATION
+            float3 intensity = lights[i].color.xyz * (1.0f / dist2);
+#else
+            float3 intensity = lights[i].color.xyz;
+#endif
+            c += light_term(n, l, e, intensity, mat);
+        }
+    }
+#endif
+    return clamp(c, 0.0f, 1.0f);
+}
+
+#endif

@@ -1,0 +1,72 @@
+/* Tile rasterization stage: visibility only (depth key and setup-triangle index per pixel);
+   shading runs once per visible pixel afterwards (shade.cl), so overdraw costs depth tests.
+
+   One work-group per tile, one work-item per row of the tile:
+
+        tile (tx, ty) = group id;  lanes 0 .. TILE_PX-1 = one row_float / row_long vector
+            +----------------+
+     row 0  |................|  <- work-item 0: the row's depth and triangle live in two
+     row 1  |................|     vector registers for the whole bin walk, and are written
+       ...  |................|     back once at the end
+            +----------------+
+
+   No local memory, no barriers.  The bin is walked in submission order; a pixel is taken when
+   it is covered (all three edge functions >= 0: the fill rule is already in C) and its depth
+   key is strictly greater (reversed depth: near/w or the parallel map, larger is nearer), so
+   of equal depths the first submitted triangle wins.  Keys below the far key are clipped. */
+#include "common.h"
+
+__kernel void raster(__global const TriSetup* tris,
+                     __global const uint* bin_offsets,   /* n_tiles * n_batches + 1 */
+                     const uint n_batches,
+                     __global const uint* bin_tris,
+                     const int tiles_x,
+                     __constant const FrameUniforms* u,
+                     __global float* depth_key,          /* W*H, 0 where empty */
+                     __global int* vis_tri)              /* W*H, -1 where empty */
+{
+    int tile = get_group_id(0), row = get_local_id(0);
+    int width = (int)u->viewport.x, height = (int)u->viewport.y;
+    int tx = tile % tiles_x, ty = tile / tiles_x;
+    int y = (ty << TILE_LOG2) + row, x0 = tx << TILE_LOG2;
+    if (y >= height) return;
+    float far_key = u->depth.z;
+    uint begin = bin_offsets[tile * n_batches], end = bin_offsets[(tile + 1) * n_batches];
+
+    row_int lane_x = x0 + ROW_LANES;
+    row_int valid = lane_x < width;
+    row_float center_x = convert_row_float(lane_x) + 0.5f;
+    float center_y = (float)y + 0.5f;
+    row_long lane_subpx = convert_row_long(ROW_LANES) * SUBPIXEL_SCALE;
+    long x_subpx = (long)x0 * SUBPIXEL_SCALE + SUBPIXEL_HALF;
+    long y_subpx = (long)y * SUBPIXEL_SCALE + SUBPIXEL_HALF;
+
+    row_float depth = (row_float)(0.0f);
+    row_int tri = (row_int)(-1);
+    for (uint k = begin; k < end; ++k) {
+        uint idx = bin_tris[k];
+        __global const TriSetup* t = &tris[idx];
+        if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
+        long a0 = t->edge_a[0], a1 = t->edge_a[1], a2 = t->edge_a[2];
+        row_long e0 = (a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c.x) + a0 * lane_subpx;
+        row_long e1 = (a1 * x_subpx + (long)t->edge_b[1] * y_subpx + t->edge_c.y) + a1 * lane_subpx;
+        row_long e2 = (a2 * x_subpx + (long)t->edge_b[2] * y_subpx + t->edge_c.z) + a2 * lane_subpx;
+        row_int covered = convert_row_int((e0 | e1 | e2) >= 0) & valid;
+        if (!any(covered)) continue;
+        row_float d = t->plane_c.w + t->plane_dx.w * (center_x - t->ref_px.x)
+                    + t->plane_dy.w * (center_y - t->ref_px.y);
+        row_int pass = covered & (d > depth) & (d >= far_key);
+        depth = select(depth, d, pass);
+        tri = select(tri, (row_int)((int)idx), pass);
+    }
+    int base = y * width + x0;
+    if (x0 + TILE_PX <= width) {
+        vstore_row(depth, 0, depth_key + base);
+        vstore_row(tri, 0, vis_tri + base);
+    } else {
+        float dl[TILE_PX]; int tl[TILE_PX];
+        vstore_row(depth, 0, dl);
+        vstore_row(tri, 0, tl);
+        for (int i = 0; i < width - x0; ++i) { depth_key[base + i] = dl[i]; vis_tri[base + i] = tl[i]; }
+    }
+}

@@ -1,0 +1,259 @@
+/* Triangle setup stage: cull, clip, snap, canonicalise.  One work-item per input triangle.
+
+     setup_count   how many rasterizable triangles each input triangle yields, 0..MAX_SUBTRIS
+     (host scan)   exclusive prefix sum of the counts = output offsets, in submission order
+     setup_emit    writes those TriSetup records at their offsets
+
+   Both passes call setup_triangle(), so they agree exactly.  Per triangle:
+     1. view-volume culling: all three vertices outside one plane of the view volume -> none;
+     2. back faces by the course text's n.e test (eq. 9) in camera space; culled where the
+        variant's CULL mode says so, else flagged and later lit with the flipped normal;
+     3. clipping in homogeneous space, only for triangles that cross the near plane (w = z,
+        so nothing ever divides by w <= 0) or the guard band (keeps the fixed-point range of
+        pipeline/layout.py); Sutherland-Hodgman, at most MAX_CLIP_VERTS vertices;
+     4. each fan triangle of the result is snapped to the subpixel grid, wound counter-
+        clockwise on screen, dropped if its area is zero or its box holds no pixel centre,
+        and gets its edge functions with the top-left fill rule folded into C, and its
+        interpolation planes for l_i/w (perspective-correct barycentrics of the *source*
+        triangle) and the depth key z/w, which are affine in screen space.
+   Plane and area arithmetic is in double where the device has it (SETUP_FP64).           */
+#include "common.h"
+
+#if SETUP_FP64
+#pragma OPENCL EXTENSION cl_khr_fp64 : enable
+typedef double real;
+#else
+typedef float real;
+#endif
+
+typedef struct {
+    float4 clip;    /* homogeneous clip-space position */
+    float4 bary;    /* barycentric coordinates with respect to the source triangle (.w unused) */
+} ClipVertex;
+
+/* signed distance to clip plane k (>= 0 inside): near, then the guard band x+, x-, y+, y- */
+inline float clip_plane_distance(int k, float4 c, float guard_x, float guard_y)
+{
+    switch (k) {
+    case 0: return c.w - c.z;
+    case 1: return guard_x * c.w - c.x;
+    case 2: return guard_x * c.w + c.x;
+    case 3: return guard_y * c.w - c.y;
+    default: return guard_y * c.w + c.y;
+    }
+}
+
+/* view-volume outcode: bit k set when outside plane k (x, y in [-w, w], near, far) */
+inline int view_outcode(float4 c, float far_key)
+{
+    int code = 0;
+    code |= (c.x < -c.w) << 0;
+    code |= (c.x > c.w) << 1;
+    code |= (c.y < -c.w) << 2;
+    code |= (c.y > c.w) << 3;
+    code |= (c.w - c.z < 0.0f) << 4;            /* in front of the near plane */
+    code |= (c.z - far_key * c.w < 0.0f) << 5;  /* behind the far plane */
+    return code;
+}
+
+/* clip space -> subpixel grid; image row 0 at the top (y flips) */
+inline int2 snap_to_subpixel(float4 c, float width_px, float height_px)
+{
+    float x_ndc = c.x / c.w;
+    float y_ndc = c.y / c.w;
+    float x_px = x_ndc * (0.5f * width_px) + 0.5f * width_px;
+    float y_px = -y_ndc * (0.5f * height_px) + 0.5f * height_px;
+    return (int2)(convert_int_rte(x_px * (float)SUBPIXEL_SCALE),
+                  convert_int_rte(y_px * (float)SUBPIXEL_SCALE));
+}
+
+inline long floor_div_subpx(long v) { return v >> SUBPIXEL_BITS; }   /* arithmetic shift */
+
+/* Setup of fan triangle (a, b, c) of a clipped polygon.  Returns 1 if it is rasterizable
+   (and writes it to *out when out is not NULL), 0 if it is dropped. */
+inline int setup_subtriangle(ClipVertex a, ClipVertex b, ClipVertex c, int src_tri, int flags,
+                             float4 flat_color, __constant const FrameUniforms* u,
+                             __global TriSetup* out)
+{
+    float width_px = u->viewport.x, height_px = u->viewport.y;
+    ClipVertex v[3] = {a, b, c};
+    int2 s[3];
+    for (int k = 0; k < 3; ++k) s[k] = snap_to_subpixel(v[k].clip, width_px, height_px);
+    long area2 = (long)(s[1].x - s[0].x) * (long)(s[2].y - s[0].y)
+               - (long)(s[2].x - s[0].x) * (long)(s[1].y - s[0].y);
+    if (area2 == 0) return 0;
+    if (area2 < 0) {   /* canonical winding: swap vertices 1 and 2 */
+        ClipVertex tv = v[1]; v[1] = v[2]; v[2] = tv;
+        int2 ts = s[1]; s[1] = s[2]; s[2] = ts;
+        area2 = -area2;
+    }
+    int min_x = min(s[0].x, min(s[1].x, s[2].x)), max_x = max(s[0].x, max(s[1].x, s[2].x));
+    int min_y = min(s[0].y, min(s[1].y, s[2].y)), max_y = max(s[0].y, max(s[1].y, s[2].y));
+    /* pixel px is a candidate when its centre px*S + S/2 lies in [min, max] */
+    int x0 = (int)(-floor_div_subpx(SUBPIXEL_HALF - (long)min_x));
+    int x1 = (int)floor_div_subpx((long)max_x - SUBPIXEL_HALF);
+    int y0 = (int)(-floor_div_subpx(SUBPIXEL_HALF - (long)min_y));
+    int y1 = (int)floor_div_subpx((long)max_y - SUBPIXEL_HALF);
+    x0 = max(x0, 0); y0 = max(y0, 0);
+    x1 = min(x1, (int)width_px - 1); y1 = min(y1, (int)height_px - 1);
+    if (x0 > x1 || y0 > y1) return 0;
+    if (out == 0) return 1;
+
+    TriSetup t;
+    t.src_tri = src_tri;
+    t.flags = flags;
+    long edge_c[3];
+    for (int k = 0; k < 3; ++k) {
+        int2 p = s[k], q = s[(k + 1) % 3];
+        int ea = p.y - q.y, eb = q.x - p.x;
+        long ec = -((long)ea * p.x + (long)eb * p.y);
+        /* top-left rule: pixels on a top or left edge are inside, on others outside */
+        bool top_left = ea > 0 || (ea == 0 && eb > 0);
+        t.edge_a[k] = ea;
+        t.edge_b[k] = eb;
+        edge_c[k] = top_left ? ec : ec - 1;
+    }
+    t.edge_c = (long4)(edge_c[0], edge_c[1], edge_c[2], 0);
+    t.bbox_px = (int4)(x0, y0, x1, y1);
+
+    /* planes through the three snapped vertices of f = (l0/w, l1/w, l2/w, z/w) */
+    real inv_scale = (real)1.0 / (real)SUBPIXEL_SCALE;
+    real px[3], py[3];
+    real f[3][4];
+    for (int k = 0; k < 3; ++k) {
+        px[k] = (real)s[k].x * inv_scale;
+        py[k] = (real)s[k].y * inv_scale;
+        real inv_w = (real)1.0 / (real)v[k].clip.w;
+        f[k][0] = (real)v[k].bary.x * inv_w;
+        f[k][1] = (real)v[k].bary.y * inv_w;
+        f[k][2] = (real)v[k].bary.z * inv_w;
+        f[k][3] = (real)v[k].clip.z * inv_w;
+    }
+    real area = (real)area2 * inv_scale * inv_scale;
+    real ux = px[1] - px[0], uy = py[1] - py[0], vx = px[2] - px[0], vy = py[2] - py[0];
+    float g_dx[4], g_dy[4], g_c[4];
+    for (int j = 0; j < 4; ++j) {
+        real d1 = f[1][j] - f[0][j], d2 = f[2][j] - f[0][j];
+        g_dx[j] = (float)((d1 * vy - d2 * uy) / area);
+        g_dy[j] = (float)((d2 * ux - d1 * vx) / area);
+        g_c[j] = (float)f[0][j];
+    }
+    t.plane_dx = (float4)(g_dx[0], g_dx[1], g_dx[2], g_dx[3]);
+    t.plane_dy = (float4)(g_dy[0], g_dy[1], g_dy[2], g_dy[3]);
+    t.plane_c = (float4)(g_c[0], g_c[1], g_c[2], g_c[3]);
+    t.ref_px = (float4)((float)px[0], (float)py[0], 0.0f, 0.0f);
+    t.flat_color = flat_color;
+    *out = t;
+    return 1;
+}
+
+inline int setup_triangle(int i, __global const TriIn* tris, __global const uchar* tri_flags,
+                          __global const VertexOut* verts, __global const Material* materials,
+                          __constant const FrameUniforms* u, __constant const Light* lights,
+                          __global TriSetup* out)
+{
+    TriIn tri = tris[i];
+    VertexOut v0 = verts[tri.v[0]], v1 = verts[tri.v[1]], v2 = verts[tri.v[2]];
+    float far_key = u->depth.z;
+
+    /* 1. view-volume culling */
+    if (view_outcode(v0.clip_pos, far_key) & view_outcode(v1.clip_pos, far_key)
+        & view_outcode(v2.clip_pos, far_key))
+        return 0;
+
+    /* 2. back faces: n.e >= 0 is front (eq. 9), n = (p1 - p0) x (p2 - p0), CCW is front */
+    float3 p0 = v0.view_pos.xyz, p1 = v1.view_pos.xyz, p2 = v2.view_pos.xyz;
+    float3 n = cross(p1 - p0, p2 - p0);
+#if PROJECTION == PROJECTION_PERSPECTIVE
+    float n_dot_e = dot(n, -p0);
+#else
+    float n_dot_e = n.z;
+#endif
+    bool back = n_dot_e < 0.0f;
+#if CULL == CULL_BACK
+    if (back) return 0;
+#elif CULL == CULL_AUTO
+    if (back && (tri_flags[i] & TRI_FLAG_CULL_BACK)) return 0;
+#endif
+    int flags = back ? SETUP_FLAG_BACKFACING : 0;
+
+    float4 flat_color = (float4)(0.0f);
+#if SHADING == SHADING_FLAT
+    if (out != 0) {   /* lit once, at the centroid, with the face normal (towards the viewer) */
+        float3 face_n = safe_normalize(back ? -n : n);
+        float3 centroid = (p0 + p1 + p2) * (1.0f / 3.0f);
+        flat_color = (float4)(shade_point(centroid, face_n, materials[tri.material], lights,
+                                          u->depth.w), 1.0f);
+    }
+#endif
+
+    /* 3. clip only what crosses the near plane or the guard band */
+    float guard_x = u->viewport.z, guard_y = u->viewport.w;
+    ClipVertex poly[2][MAX_CLIP_VERTS];
+    poly[0][0].clip = v0.clip_pos; poly[0][0].bary = (float4)(1.0f, 0.0f, 0.0f, 0.0f);
+    poly[0][1].clip = v1.clip_pos; poly[0][1].bary = (float4)(0.0f, 1.0f, 0.0f, 0.0f);
+    poly[0][2].clip = v2.clip_pos; poly[0][2].bary = (float4)(0.0f, 0.0f, 1.0f, 0.0f);
+    int n_poly = 3, cur = 0;
+    for (int k = 0; k < 5; ++k) {
+        float d[3];
+        bool any_out = false;
+        for (int j = 0; j < 3; ++j) {
+            d[j] = clip_plane_distance(k, poly[0][j].clip, guard_x, guard_y);
+            any_out |= d[j] < 0.0f;
+        }
+        if (any_out) break;
+        if (k == 4) {   /* wholly inside: the common case, no clipping */
+            return setup_subtriangle(poly[0][0], poly[0][1], poly[0][2], i, flags, flat_color,
+                                     u, out);
+        }
+    }
+    for (int k = 0; k < 5 && n_poly >= 3; ++k) {
+        int nxt = 1 - cur, n_out = 0;
+        for (int j = 0; j < n_poly; ++j) {
+            ClipVertex a = poly[cur][j], b = poly[cur][(j + 1) % n_poly];
+            float da = clip_plane_distance(k, a.clip, guard_x, guard_y);
+            float db = clip_plane_distance(k, b.clip, guard_x, guard_y);
+            if (da >= 0.0f) poly[nxt][n_out++] = a;
+            if ((da >= 0.0f) != (db >= 0.0f)) {
+                float t = da / (da - db);
+                ClipVertex m;
+                m.clip = a.clip + t * (b.clip - a.clip);
+                m.bary = a.bary + t * (b.bary - a.bary);
+                if (k == 0) m.clip.z = m.clip.w;   /* exactly on the near plane */
+                poly[nxt][n_out++] = m;
+            }
+        }
+        n_poly = n_out;
+        cur = nxt;
+    }
+    /* 4. the clipped polygon as a fan */
+    int count = 0;
+    for (int j = 1; j + 1 < n_poly; ++j)
+        count += setup_subtriangle(poly[cur][0], poly[cur][j], poly[cur][j + 1], i, flags,
+                                   flat_color, u, out ? out + count : out);
+    return count;
+}
+
+__kernel void setup_count(__global const TriIn* tris, __global const uchar* tri_flags,
+                          const int n_tris, __global const VertexOut* verts,
+                          __global const Material* materials, __constant const FrameUniforms* u,
+                          __constant const Light* lights,
+                          __global uint* counts)                /* n_tris */
+{
+    int i = get_global_id(0);
+    if (i >= n_tris) return;
+    counts[i] = setup_triangle(i, tris, tri_flags, verts, materials, u, lights, 0);
+}
+
+__kernel void setup_emit(__global const TriIn* tris, __global const uchar* tri_flags,
+                         const int n_tris, __global const VertexOut* verts,
+                         __global const Material* materials, __constant const FrameUniforms* u,
+                         __constant const Light* lights,
+                         __global const uint* offsets,          /* n_tris + 1, scanned counts */
+                         __global TriSetup* out)                /* offsets[n_tris] */
+{
+    int i = get_global_id(0);
+    if (i >= n_tris) return;
+    if (offsets[i + 1] == offsets[i]) return;
+    setup_triangle(i, tris, tri_flags, verts, materials, u, lights, out + offsets[i]);
+}
