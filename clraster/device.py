@@ -26,6 +26,15 @@ def _platforms():
         raise DeviceError(f"no OpenCL platform found ({exc}); {_INSTALL_HINT}") from None
 
 
+def _type_name(bits):
+    import pyopencl as cl
+    for flag, name in ((cl.device_type.GPU, "GPU"), (cl.device_type.CPU, "CPU"),
+                       (cl.device_type.ACCELERATOR, "ACCELERATOR")):
+        if bits & flag:
+            return name
+    return "OTHER"
+
+
 def _device_list():
     import pyopencl as cl
     found = []
@@ -36,7 +45,7 @@ def _device_list():
             continue
         for d_i, dev in enumerate(devs):
             found.append((DeviceInfo(f"{p_i}:{d_i}", plat.name.strip(), dev.name.strip(),
-                                     cl.device_type.to_string(dev.type)), dev))
+                                     _type_name(dev.type)), dev))
     return found
 
 

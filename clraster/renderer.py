@@ -90,6 +90,24 @@ class Renderer:
         headlight: add a light along the view when the scene has none."""
         import pyopencl as cl
         width, height = int(width), int(height)
+        st = self.run_stages(scene, width, height, shading, near, far, ambient, cull, camera,
+                             projection, attenuation, headlight)
+        rgba = np.empty((height, width, 4), np.uint8)
+        depth = np.empty((height, width), np.float32)
+        tri_id = np.empty((height, width), np.int32)
+        cl.enqueue_copy(self.queue, rgba, st["color"])
+        cl.enqueue_copy(self.queue, depth, st["depth"])
+        cl.enqueue_copy(self.queue, tri_id, st["tri_id"])
+        self.queue.finish()
+        stats = {k: st[k] for k in ("n_triangles", "n_setup", "n_bin_entries", "n_batches",
+                                    "near", "far", "variant")}
+        return Frame(np.ascontiguousarray(rgba[:, :, :3]), depth, tri_id, stats)
+
+    def run_stages(self, scene, width, height, shading="phong", near=None, far=None,
+                   ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
+                   headlight=True):
+        """Run every stage and return its device buffers and counts without reading them
+        back (the kernel tests compare each buffer with the numpy twin of its stage)."""
         params = frame_params(scene, width, height, camera, projection, near, far, ambient,
                               headlight)
         ds = self.device_scene(scene)
@@ -107,14 +125,17 @@ class Renderer:
                                              width, height, uniforms)
         color_b, depth_b, id_b = self.shade.run(q, variant, ds, tris, verts, uniforms, lights,
                                                 depth_key, vis_tri, width, height)
-        rgba = np.empty((height, width, 4), np.uint8)
-        depth = np.empty((height, width), np.float32)
-        tri_id = np.empty((height, width), np.int32)
-        cl.enqueue_copy(q, rgba, color_b)
-        cl.enqueue_copy(q, depth, depth_b)
-        cl.enqueue_copy(q, tri_id, id_b)
-        q.finish()
-        stats = {"n_triangles": ds.n_triangles, "n_setup": n_setup, "n_bin_entries": bins[3],
-                 "n_batches": bins[2], "near": params.near, "far": params.far,
-                 "variant": variant}
-        return Frame(np.ascontiguousarray(rgba[:, :, :3]), depth, tri_id, stats)
+        return {"params": params, "variant": variant, "scene_buffers": ds,
+                "uniforms": uniforms, "lights": lights, "verts": verts, "tris": tris,
+                "bins": bins, "depth_key": depth_key, "vis_tri": vis_tri, "color": color_b,
+                "depth": depth_b, "tri_id": id_b, "tiles": (tiles_x, tiles_y),
+                "n_triangles": ds.n_triangles, "n_setup": n_setup, "n_bin_entries": bins[3],
+                "n_batches": bins[2], "near": params.near, "far": params.far}
+
+    def read(self, buf, dtype, count):
+        """Copy ``count`` elements of ``dtype`` from a device buffer (tests, debugging)."""
+        import pyopencl as cl
+        out = np.empty(int(count), dtype)
+        if out.size:
+            cl.enqueue_copy(self.queue, out, buf)
+        return out

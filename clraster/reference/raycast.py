@@ -1,0 +1,183 @@
+"""An independent float64 renderer: one ray per pixel centre, exact barycentrics.
+
+It shares only conventions with the kernels (camera model, near/far defaults, lighting
+equations); no fixed point, no clipping, no interpolation planes.  Where it may legally differ
+from the rasterizer: pixels whose centre lies on (or within float error of) a triangle edge —
+the rasterizer decides those by the top-left rule on snapped vertices — and silhouettes moved
+by the subpixel snap (at most 1/512 px per vertex)."""
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..pipeline.frame_setup import frame_params
+from ..scene.model import DirectionalLight, OrthographicCamera, PerspectiveCamera, PointLight
+
+_BLOCK = 1 << 22          # pixel x triangle pairs per vectorised block
+
+
+@dataclass
+class ReferenceFrame:
+    color: np.ndarray          # (H, W, 3) uint8
+    color_float: np.ndarray    # (H, W, 3) float64 in [0, 1]
+    depth: np.ndarray          # (H, W) float64 distance along the view axis, inf if empty
+    triangle_id: np.ndarray    # (H, W) int32, -1 if empty
+
+
+def _unit(v):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
+
+
+def _lights_world(scene, world_from_cam, headlight):
+    lights = [li for li in scene.lights if li.on]
+    if not lights and headlight:
+        lights = [DirectionalLight(direction=tuple(world_from_cam[:3, :3] @ (0, 0, -1.0)))]
+    return lights
+
+
+def shade_world(p, n, eye, mat, lights, ambient, attenuation):
+    """Colour (k, 3) in [0,1] of points p (k,3) with unit normals n, unit vectors to the eye
+    e, material arrays mat (dict of (k,3)/(k,)), in world space, float64."""
+    c = mat["emissive"] + ambient * mat["ambient"]
+    for li in lights:
+        inten = np.asarray(li.color, float) * li.intensity
+        if isinstance(li, DirectionalLight):
+            l = np.broadcast_to(_unit(-np.asarray(li.direction, float)), p.shape)
+            scale = np.ones(len(p))
+        else:
+            d = np.asarray(li.location, float) - p
+            dist2 = (d * d).sum(axis=1)
+            l = _unit(d)
+            scale = np.where(dist2 > 0, 1.0 / np.where(attenuation & (dist2 > 0), dist2, 1.0),
+                             0.0)
+        ndl = (n * l).sum(axis=1)
+        lit = ndl > 0
+        s = _unit(eye + l)
+        nds = (n * s).sum(axis=1)
+        m = mat["exponent"]
+        spec = np.where(nds > 0, np.where(m > 0, np.abs(nds) ** m, 1.0), 0.0)
+        term = inten * (ndl[:, None] * mat["diffuse"] + spec[:, None] * mat["specular"])
+        c = c + np.where(lit[:, None], term * scale[:, None], 0.0)
+    return np.clip(c, 0.0, 1.0)
+
+
+def render_reference(scene, width, height, shading="phong", near=None, far=None, ambient=0.2,
+                     cull="auto", camera=None, projection=None, attenuation=False,
+                     headlight=True):
+    """Float64 ray-cast image of ``scene`` with the same options as ``Renderer.render``."""
+    fp = frame_params(scene, width, height, camera, projection, near, far, ambient, headlight)
+    cam = fp.camera
+    w2c = cam.world_from_camera()
+    rot, cam_pos = w2c[:3, :3], w2c[:3, 3]
+    aspect = width / height
+    xs = ((np.arange(width) + 0.5) / width) * 2 - 1
+    ys = 1 - ((np.arange(height) + 0.5) / height) * 2
+    gx, gy = np.meshgrid(xs, ys)
+    gx, gy = gx.reshape(-1), gy.reshape(-1)
+    n_px = width * height
+    if fp.projection == "perspective":
+        angle = (cam.height_angle if isinstance(cam, PerspectiveCamera)
+                 else 2 * np.arctan(cam.height / 2 / max(cam.focal_distance, 1e-9)))
+        th = np.tan(angle / 2)
+        d_cam = np.column_stack([gx * th * aspect, gy * th, -np.ones(n_px)])
+        origins = np.broadcast_to(cam_pos, (n_px, 3))
+    else:
+        vh = (cam.height if isinstance(cam, OrthographicCamera)
+              else 2 * max(cam.focal_distance, 1e-9) * np.tan(cam.height_angle / 2))
+        o_cam = np.column_stack([gx * vh / 2 * aspect, gy * vh / 2, np.zeros(n_px)])
+        origins = o_cam @ rot.T + cam_pos
+        d_cam = np.tile([0.0, 0.0, -1.0], (n_px, 1))
+    dirs = d_cam @ rot.T            # |d_cam.z| = 1: the ray parameter is the view depth
+
+    tri = scene.triangles
+    p0, p1, p2 = (scene.positions[tri[:, k]] for k in range(3))
+    e1, e2 = p1 - p0, p2 - p0
+    fn = np.cross(e1, e2)
+    best_t = np.full(n_px, np.inf)
+    best_id = np.full(n_px, -1, np.int64)
+    best_u = np.zeros(n_px)
+    best_v = np.zeros(n_px)
+    n_t = len(tri)
+    if n_t:
+        cull_tri = (np.ones(n_t, bool) if cull == "back" else
+                    scene.triangle_cull if cull == "auto" else np.zeros(n_t, bool))
+        step = max(1, _BLOCK // n_t)
+        for a in range(0, n_px, step):
+            o, d = origins[a:a + step], dirs[a:a + step]
+            pv = np.cross(d[:, None, :], e2[None])                  # (P, T, 3)
+            det = (e1[None] * pv).sum(-1)
+            ok_det = det != 0
+            inv = np.where(ok_det, 1.0 / np.where(ok_det, det, 1.0), 0.0)
+            tv = o[:, None, :] - p0[None]
+            u = (tv * pv).sum(-1) * inv
+            qv = np.cross(tv, e1[None])
+            v = (d[:, None, :] * qv).sum(-1) * inv
+            t = (e2[None] * qv).sum(-1) * inv
+            if fp.projection == "perspective":
+                n_dot_e = (fn[None] * (o[:, None, :] - p0[None])).sum(-1)
+            else:
+                n_dot_e = -(fn[None] * d[:, None, :]).sum(-1)
+            hit = ok_det & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= fp.near) & (t <= fp.far)
+            hit &= ~((n_dot_e < 0) & cull_tri[None])
+            tt = np.where(hit, t, np.inf)
+            idx = np.argmin(tt, axis=1)                              # first of equal depths
+            rows = np.arange(len(o))
+            tmin = tt[rows, idx]
+            got = np.isfinite(tmin)
+            sl = slice(a, a + len(o))
+            best_t[sl] = tmin
+            best_id[sl] = np.where(got, idx, -1)
+            best_u[sl] = u[rows, idx]
+            best_v[sl] = v[rows, idx]
+
+    color = np.zeros((n_px, 3))
+    hit = best_id >= 0
+    if hit.any():
+        ids = best_id[hit]
+        t_ = tri[ids]
+        u, v = best_u[hit], best_v[hit]
+        bary = np.column_stack([1 - u - v, u, v])
+        p = origins[hit] + dirs[hit] * best_t[hit][:, None]
+        eye = (_unit(cam_pos - p) if fp.projection == "perspective"
+               else np.broadcast_to(-dirs[hit][0], p.shape))
+        f_n = fn[ids]
+        pp0 = p0[ids]
+        n_dot_e = ((f_n * (cam_pos - pp0)).sum(1) if fp.projection == "perspective"
+                   else -(f_n * dirs[hit]).sum(1))
+        back = n_dot_e < 0
+        sign = np.where(back, -1.0, 1.0)[:, None]
+        lights = _lights_world(scene, w2c, headlight)
+        mats = scene.materials
+
+        def mat_arrays(mat_ids):
+            return {"ambient": np.array([mats[i].ambient for i in mat_ids], float).reshape(-1, 3),
+                    "diffuse": np.array([mats[i].diffuse for i in mat_ids], float).reshape(-1, 3),
+                    "specular": np.array([mats[i].specular for i in mat_ids], float).reshape(-1, 3),
+                    "emissive": np.array([mats[i].emissive for i in mat_ids], float).reshape(-1, 3),
+                    "exponent": np.array([mats[i].exponent for i in mat_ids], float)}
+        if shading == "flat":
+            cen = (p0[ids] + p1[ids] + scene.positions[t_[:, 2]]) / 3
+            e_c = (_unit(cam_pos - cen) if fp.projection == "perspective" else eye)
+            c = shade_world(cen, _unit(f_n) * sign, e_c, mat_arrays(scene.triangle_material[ids]),
+                            lights, ambient, attenuation)
+        elif shading == "gouraud":
+            c = np.zeros((len(ids), 3))
+            vn = _unit(scene.normals)
+            for k in range(3):
+                vk = t_[:, k]
+                pk = scene.positions[vk]
+                e_k = (_unit(cam_pos - pk) if fp.projection == "perspective" else eye)
+                ck = shade_world(pk, vn[vk] * sign, e_k, mat_arrays(scene.vertex_material[vk]),
+                                 lights, ambient, attenuation)
+                c += bary[:, k:k + 1] * ck
+            c = np.clip(c, 0, 1)
+        else:
+            vn = _unit(scene.normals)
+            n = _unit(sum(bary[:, k:k + 1] * vn[t_[:, k]] for k in range(3))) * sign
+            c = shade_world(p, n, eye, mat_arrays(scene.triangle_material[ids]), lights,
+                            ambient, attenuation)
+        color[hit] = c
+    color = color.reshape(height, width, 3)
+    return ReferenceFrame(np.floor(color * 255 + 0.5).astype(np.uint8), color,
+                          best_t.reshape(height, width),
+                          best_id.reshape(height, width).astype(np.int32))

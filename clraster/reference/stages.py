@@ -1,0 +1,207 @@
+"""Numpy twins of the pipeline stages, written from the same specification as the kernels
+(same float32 operation order where results must match bit for bit, float64 where the kernel
+uses double).  Slow (Python loops over triangles); for small test inputs."""
+import numpy as np
+
+from ..pipeline import layout
+from ..pipeline.bin import batch_layout
+
+f32 = np.float32
+
+
+def transform_np(arrays, uniforms):
+    """clip_pos, view_pos, view_normal (n, 4) float32 for the uploaded ``arrays``."""
+    p = arrays["pos_local"].astype(np.float32).copy()
+    p[:, 3] = 1
+    m_clip = uniforms["clip_from_local"][0].astype(np.float64)
+    m_view = uniforms["view_from_local"][0].astype(np.float64)
+    clip = (p.astype(np.float64) @ m_clip.T).astype(np.float32)
+    view = (p.astype(np.float64) @ m_view.T).astype(np.float32)
+    n = arrays["normal_local"][:, :3].astype(np.float64) @ m_view[:3, :3].T
+    length = np.linalg.norm(n, axis=1, keepdims=True)
+    n = np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+    return clip, view, np.column_stack([n, np.zeros(len(n))]).astype(np.float32)
+
+
+def _snap(c, w_px, h_px):
+    x_ndc = f32(c[0]) / f32(c[3])
+    y_ndc = f32(c[1]) / f32(c[3])
+    x_px = x_ndc * (f32(0.5) * f32(w_px)) + f32(0.5) * f32(w_px)
+    y_px = -y_ndc * (f32(0.5) * f32(h_px)) + f32(0.5) * f32(h_px)
+    return (int(np.rint(f32(x_px * f32(layout.SUBPIXEL_SCALE)))),
+            int(np.rint(f32(y_px * f32(layout.SUBPIXEL_SCALE)))))
+
+
+def _plane_dist(k, c, gx, gy):
+    x, y, z, w = (f32(v) for v in c)
+    return [w - z, gx * w - x, gx * w + x, gy * w - y, gy * w + y][k]
+
+
+def _outcode(c, far_key):
+    x, y, z, w = (f32(v) for v in c)
+    return ((x < -w) << 0 | (x > w) << 1 | (y < -w) << 2 | (y > w) << 3
+            | ((w - z) < 0) << 4 | ((z - far_key * w) < 0) << 5)
+
+
+def _subtri(verts, src, flags, w_px, h_px):
+    v = list(verts)
+    s = [_snap(c, w_px, h_px) for c, _ in v]
+    area2 = (s[1][0] - s[0][0]) * (s[2][1] - s[0][1]) - (s[2][0] - s[0][0]) * (s[1][1] - s[0][1])
+    if area2 == 0:
+        return None
+    if area2 < 0:
+        v[1], v[2] = v[2], v[1]
+        s[1], s[2] = s[2], s[1]
+        area2 = -area2
+    xs, ys = [p[0] for p in s], [p[1] for p in s]
+    S, H = layout.SUBPIXEL_SCALE, layout.SUBPIXEL_HALF
+    x0 = max(-((H - min(xs)) // S), 0)
+    x1 = min((max(xs) - H) // S, int(w_px) - 1)
+    y0 = max(-((H - min(ys)) // S), 0)
+    y1 = min((max(ys) - H) // S, int(h_px) - 1)
+    if x0 > x1 or y0 > y1:
+        return None
+    rec = np.zeros((), layout.TRI_SETUP)
+    rec["src_tri"], rec["flags"] = src, flags
+    for k in range(3):
+        p, q = s[k], s[(k + 1) % 3]
+        ea, eb = p[1] - q[1], q[0] - p[0]
+        ec = -(ea * p[0] + eb * p[1])
+        top_left = ea > 0 or (ea == 0 and eb > 0)
+        rec["edge_a"][k], rec["edge_b"][k] = ea, eb
+        rec["edge_c"][k] = ec if top_left else ec - 1
+    rec["bbox_px"] = (x0, y0, x1, y1)
+    px = [p[0] / S for p in s]
+    py = [p[1] / S for p in s]
+    f = [[float(b[0]) / float(c[3]), float(b[1]) / float(c[3]), float(b[2]) / float(c[3]),
+          float(c[2]) / float(c[3])] for c, b in v]
+    area = area2 / (S * S)
+    ux, uy, vx, vy = px[1] - px[0], py[1] - py[0], px[2] - px[0], py[2] - py[0]
+    for j in range(4):
+        d1, d2 = f[1][j] - f[0][j], f[2][j] - f[0][j]
+        rec["plane_dx"][j] = (d1 * vy - d2 * uy) / area
+        rec["plane_dy"][j] = (d2 * ux - d1 * vx) / area
+        rec["plane_c"][j] = f[0][j]
+    rec["ref_px"][:2] = (px[0], py[0])
+    return rec
+
+
+def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"):
+    """(counts per input triangle, TriSetup records in output order)."""
+    u = uniforms[0]
+    w_px, h_px, gx, gy = (f32(v) for v in u["viewport"])
+    far_key = f32(u["depth"][2])
+    out, counts = [], []
+    for i, t in enumerate(arrays["tri_in"]):
+        vi = t["v"]
+        cs = [clip[k] for k in vi]
+        if _outcode(cs[0], far_key) & _outcode(cs[1], far_key) & _outcode(cs[2], far_key):
+            counts.append(0)
+            continue
+        p0, p1, p2 = (view[k][:3].astype(np.float64) for k in vi)
+        n = np.cross(p1 - p0, p2 - p0)
+        n_dot_e = float(np.dot(n, -p0)) if projection == "perspective" else float(n[2])
+        back = n_dot_e < 0
+        cull_this = (cull == "back") or (cull == "auto" and arrays["tri_flags"][i] & 1)
+        if back and cull_this:
+            counts.append(0)
+            continue
+        flags = layout.SETUP_FLAG_BACKFACING if back else 0
+        poly = [(cs[k].astype(np.float32), np.eye(3, dtype=np.float32)[k]) for k in range(3)]
+        inside = all(_plane_dist(k, c, gx, gy) >= 0 for k in range(5) for c, _ in poly)
+        if not inside:
+            for k in range(5):
+                if len(poly) < 3:
+                    break
+                nxt = []
+                for j in range(len(poly)):
+                    a, b = poly[j], poly[(j + 1) % len(poly)]
+                    da, db = _plane_dist(k, a[0], gx, gy), _plane_dist(k, b[0], gx, gy)
+                    if da >= 0:
+                        nxt.append(a)
+                    if (da >= 0) != (db >= 0):
+                        tt = f32(da / (da - db))
+                        c = (a[0] + tt * (b[0] - a[0])).astype(np.float32)
+                        if k == 0:
+                            c[2] = c[3]
+                        nxt.append((c, (a[1] + tt * (b[1] - a[1])).astype(np.float32)))
+                poly = nxt
+        recs = []
+        for j in range(1, len(poly) - 1):
+            r = _subtri((poly[0], poly[j], poly[j + 1]), i, flags, w_px, h_px)
+            if r is not None:
+                recs.append(r)
+        counts.append(len(recs))
+        out += recs
+    tris = np.array(out, dtype=layout.TRI_SETUP) if out else np.zeros(0, layout.TRI_SETUP)
+    return np.array(counts, np.uint32), tris
+
+
+def _edge_values(t, px, py):
+    """int64 edge functions (3, ...) at pixel centres px, py (integer arrays)."""
+    S, H = layout.SUBPIXEL_SCALE, layout.SUBPIXEL_HALF
+    xs = px.astype(np.int64) * S + H
+    ys = py.astype(np.int64) * S + H
+    return np.stack([np.int64(t["edge_a"][k]) * xs + np.int64(t["edge_b"][k]) * ys
+                     + np.int64(t["edge_c"][k]) for k in range(3)])
+
+
+def coverage_np(t, width, height):
+    """(H, W) bool: pixel centres inside setup triangle t (exact, fill rule included)."""
+    py, px = np.mgrid[0:height, 0:width]
+    e = _edge_values(t, px, py)
+    return (e >= 0).all(axis=0)
+
+
+def tile_overlap_np(t, tx, ty):
+    """The binning rule: box of pixel centres meets the tile, no edge negative everywhere."""
+    T = layout.TILE_PX
+    b = t["bbox_px"]
+    x0, x1 = max(tx * T, b[0]), min(tx * T + T - 1, b[2])
+    y0, y1 = max(ty * T, b[1]), min(ty * T + T - 1, b[3])
+    if x0 > x1 or y0 > y1:
+        return False
+    for k in range(3):
+        a, bb = int(t["edge_a"][k]), int(t["edge_b"][k])
+        x = (x1 if a > 0 else x0) * layout.SUBPIXEL_SCALE + layout.SUBPIXEL_HALF
+        y = (y1 if bb > 0 else y0) * layout.SUBPIXEL_SCALE + layout.SUBPIXEL_HALF
+        if a * x + bb * y + int(t["edge_c"][k]) < 0:
+            return False
+    return True
+
+
+def bin_np(tris, tiles_x, tiles_y):
+    """Per tile, the list of setup-triangle indices binned there, in submission order."""
+    bins = [[] for _ in range(tiles_x * tiles_y)]
+    for i, t in enumerate(tris):
+        for ty in range(tiles_y):
+            for tx in range(tiles_x):
+                if tile_overlap_np(t, tx, ty):
+                    bins[ty * tiles_x + tx].append(i)
+    return bins
+
+
+def raster_np(tris, width, height, far_key):
+    """(depth key (H, W) float32, visible setup index (H, W) int32), all triangles in order."""
+    depth = np.zeros((height, width), np.float32)
+    vis = np.full((height, width), -1, np.int32)
+    py, px = np.mgrid[0:height, 0:width]
+    cx = px.astype(np.float32) + f32(0.5)
+    cy = py.astype(np.float32) + f32(0.5)
+    for i, t in enumerate(tris):
+        cov = coverage_np(t, width, height)
+        d = (f32(t["plane_c"][3]) + f32(t["plane_dx"][3]) * (cx - f32(t["ref_px"][0]))
+             + f32(t["plane_dy"][3]) * (cy - f32(t["ref_px"][1])))
+        take = cov & (d > depth) & (d >= f32(far_key))
+        depth[take] = d[take]
+        vis[take] = i
+    return depth, vis
+
+
+def bins_from_device(offsets, bin_tris, n_tiles, n_batches):
+    return [bin_tris[offsets[t * n_batches]:offsets[(t + 1) * n_batches]].tolist()
+            for t in range(n_tiles)]
+
+
+__all__ = ["transform_np", "setup_np", "coverage_np", "tile_overlap_np", "bin_np",
+           "raster_np", "bins_from_device", "batch_layout"]

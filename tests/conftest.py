@@ -1,0 +1,69 @@
+"""Test fixtures: one Renderer per available OpenCL device (parametrized), helpers.
+
+Device quirks known to matter are listed here with the version they apply to: none so far
+(PoCL 3.0 / 3.1 CPU pass everything)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import clraster
+
+ROOT = Path(__file__).resolve().parent.parent
+SCENES = ROOT / "scenes"
+SHARED_VRML = ROOT.parent / "shared" / "vrml1"
+FAILED_DIR = ROOT / "out" / "failed"
+
+
+def _device_specs():
+    try:
+        return [d.index for d in clraster.devices()]
+    except clraster.DeviceError:
+        return []
+
+
+DEVICES = _device_specs()
+
+
+@pytest.fixture(scope="session", params=DEVICES or [None], ids=lambda s: f"dev{s}")
+def renderer(request):
+    if request.param is None:
+        pytest.fail("no OpenCL device: install with pip install '.[pocl]'")
+    return clraster.Renderer(request.param)
+
+
+def save_failure(name, *images):
+    """Write images of a failing comparison to out/failed/ for inspection."""
+    FAILED_DIR.mkdir(parents=True, exist_ok=True)
+    img = np.concatenate([np.asarray(i, np.uint8) for i in images], axis=1)
+    clraster.write_ppm(str(FAILED_DIR / f"{name}.ppm"), img)
+
+
+def compare_to_reference(name, frame, ref, interior_tol=4, bad_level=8, max_bad_frac=1e-3,
+                         max_cov_frac=3e-3):
+    """The acceptance rule of issue 2: interior pixels (both hit the same triangle, and the
+    pixel and its 4 neighbours do so, away from silhouettes and colour edges) within
+    ``interior_tol`` levels, at most ``max_bad_frac`` of them more than ``bad_level`` off,
+    coverage (hit / miss) differing on at most ``max_cov_frac`` of the pixels."""
+    ids, rids = frame.triangle_id, ref.triangle_id
+    cov_diff = ((ids >= 0) != (rids >= 0)).mean()
+    same = (ids == rids) & (ids >= 0)
+    interior = same.copy()
+    interior[1:, :] &= same[:-1, :]
+    interior[:-1, :] &= same[1:, :]
+    interior[:, 1:] &= same[:, :-1]
+    interior[:, :-1] &= same[:, 1:]
+    err = np.abs(frame.color.astype(int) - ref.color.astype(int)).max(axis=2)
+    worst = int(err[interior].max()) if interior.any() else 0
+    bad = float((err[interior] > bad_level).mean()) if interior.any() else 0.0
+    ok = cov_diff <= max_cov_frac and bad <= max_bad_frac and (
+        np.percentile(err[interior], 99.9) <= interior_tol if interior.any() else True)
+    if not ok:
+        save_failure(name, frame.color, ref.color, np.repeat(np.minimum(err * 16, 255)
+                                                             .astype(np.uint8)[..., None], 3, 2))
+    assert cov_diff <= max_cov_frac, f"{name}: coverage differs on {cov_diff:.4%} of pixels"
+    assert bad <= max_bad_frac, f"{name}: {bad:.4%} of interior pixels > {bad_level} off"
+    if interior.any():
+        assert np.percentile(err[interior], 99.9) <= interior_tol, \
+            f"{name}: interior error {worst} (99.9th pct {np.percentile(err[interior], 99.9)})"
+    return {"cov_diff": cov_diff, "worst": worst, "bad_frac": bad, "n_interior": int(interior.sum())}
