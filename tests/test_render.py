@@ -51,36 +51,27 @@ def test_projection_override(renderer, projection):
 
 
 def room_scene():
-    """A box room, faces facing inwards, camera standing inside: walls cross the camera plane."""
+    """A box room [-2, 2]^3, walls facing inwards, camera standing inside: the side walls
+    cross the camera plane."""
     walls = []
     for axis in range(3):
-        for sign in (-1, 1):
-            p, n, t = primitives.grid_mesh(4, 4, size=4.0, z=0.0)
-            # rotate the +Z grid to face inwards on wall (axis, sign)
-            if axis == 2:
-                rot = np.diag([1.0, sign * 1.0, sign * 1.0]) if sign > 0 else np.diag([1.0, 1.0, 1.0])
-                p = p @ rot.T
-                p[:, 2] = -2.0 * sign if sign > 0 else -2.0
-                if sign > 0:
-                    p[:, 2] = 2.0
-                    t = t[:, [0, 2, 1]]
-            elif axis == 0:
-                p = p[:, [2, 1, 0]]
-                p[:, 0] = 2.0 * sign
-                if sign < 0:
-                    t = t[:, [0, 2, 1]]
-            else:
-                p = p[:, [0, 2, 1]]
-                p[:, 1] = 2.0 * sign
-                if sign > 0:
-                    t = t[:, [0, 2, 1]]
-            walls.append((p, n, t))
+        for sign in (-1.0, 1.0):
+            g, _, t = primitives.grid_mesh(4, 4, size=4.0)
+            u_ax, v_ax = [k for k in range(3) if k != axis]
+            p = np.zeros_like(g)
+            p[:, u_ax], p[:, v_ax], p[:, axis] = g[:, 0], g[:, 1], 2.0 * sign
+            inward = np.zeros(3)
+            inward[axis] = -sign
+            e_u, e_v = np.eye(3)[u_ax], np.eye(3)[v_ax]
+            if np.dot(np.cross(e_u, e_v), inward) < 0:
+                t = t[:, [0, 2, 1]]
+            walls.append((p, np.tile(inward, (len(p), 1)), t))
     pos, nrm, tri, which = primitives.merge(*walls)
     mats = [clraster.Material(diffuse=c) for c in
             [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1), (1, 0, 1)]]
     s = clraster.Scene(pos, nrm, tri, triangle_material=which, materials=mats)
-    s.cameras = [clraster.PerspectiveCamera(position=(0.3, 0.2, 1.0), height_angle=1.3)
-                 .look_at((0.0, 0.0, -2.0))]
+    s.cameras = [clraster.PerspectiveCamera(position=(1.8, 0.2, 0.5), height_angle=1.3)
+                 .look_at((1.5, 0.0, -2.0))]
     s.lights = [clraster.PointLight(location=(0.0, 1.0, 0.0))]
     return s
 

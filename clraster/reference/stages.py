@@ -157,8 +157,8 @@ def tile_overlap_np(t, tx, ty):
     """The binning rule: box of pixel centres meets the tile, no edge negative everywhere."""
     T = layout.TILE_PX
     b = t["bbox_px"]
-    x0, x1 = max(tx * T, b[0]), min(tx * T + T - 1, b[2])
-    y0, y1 = max(ty * T, b[1]), min(ty * T + T - 1, b[3])
+    x0, x1 = max(tx * T, int(b[0])), min(tx * T + T - 1, int(b[2]))
+    y0, y1 = max(ty * T, int(b[1])), min(ty * T + T - 1, int(b[3]))
     if x0 > x1 or y0 > y1:
         return False
     for k in range(3):
