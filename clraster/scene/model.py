@@ -151,11 +151,20 @@ class Scene:
         return len(self.positions)
 
     def bounds(self):
-        """(min xyz, max xyz) of the vertices used by triangles, float64; None if empty."""
+        """(min xyz, max xyz) of the vertices used by triangles, float64; None if empty.
+        Computed once: a Scene's arrays are treated as read-only after construction."""
+        cached = self.__dict__.get("_bounds_cache")
+        if cached is not None and cached[0] is self.positions and cached[1] is self.triangles:
+            return cached[2]
         if self.n_triangles == 0:
-            return None
-        used = self.positions[np.unique(self.triangles)]
-        return used.min(axis=0), used.max(axis=0)
+            result = None
+        else:
+            used = np.zeros(self.n_vertices, bool)
+            used[self.triangles.reshape(-1)] = True
+            pts = self.positions[used]
+            result = (pts.min(axis=0), pts.max(axis=0))
+        self.__dict__["_bounds_cache"] = (self.positions, self.triangles, result)
+        return result
 
     @property
     def origin(self):

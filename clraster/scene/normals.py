@@ -35,15 +35,20 @@ def crease_normals(positions, triangles, crease_angle, faces_of_tri=None):
     cos_crease = np.cos(crease_angle)
     own = fn[corner_tri[order]]                        # (C, 3) this corner's face normal
     own_face = face_id[corner_tri[order]]
-    acc = own.copy()
+    # a face counts once per vertex: only its first corner in the vertex's group is summed
+    vf = np.lexsort((np.arange(len(sorted_v)), own_face, sorted_v))
+    first = np.ones(len(sorted_v), bool)
+    first[vf[1:]] = (sorted_v[vf[1:]] != sorted_v[vf[:-1]]) | (own_face[vf[1:]] != own_face[vf[:-1]])
+    # every corner sums its vertex's faces in the same (group) order, so corners that take
+    # the same faces get bit-identical normals and merge into one vertex
+    acc = np.zeros_like(own)
     max_len = int(lengths.max()) if len(lengths) else 0
     for k in range(max_len):
         idx = by_len[:np.count_nonzero(glen_sorted > k)]
         other = group_start[idx] + k                   # k-th corner of the same vertex
-        other_tri = corner_tri[order[other]]
-        other_n = fn[other_tri]
-        same_face = face_id[other_tri] == own_face[idx]
-        take = (~same_face) & ((own[idx] * other_n).sum(axis=1) > cos_crease)
+        other_n = own[other]
+        take = first[other] & ((own_face[other] == own_face[idx])
+                               | ((own[idx] * other_n).sum(axis=1) > cos_crease))
         acc[idx[take]] += other_n[take]
     length = np.linalg.norm(acc, axis=1, keepdims=True)
     acc = np.divide(acc, length, out=np.zeros_like(acc), where=length > 0)
