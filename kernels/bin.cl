@@ -33,26 +33,12 @@ inline bool tile_overlaps(__global const TriSetup* t, int tx, int ty)
     return true;
 }
 
-__kernel void bin_count(__global const TriSetup* tris, const uint n_tris, const uint batch_size,
-                        const uint n_batches, const int tiles_x,
-                        __global uint* counts)            /* n_tiles * n_batches, zeroed */
-{
-    uint b = get_global_id(0);
-    if (b >= n_batches) return;
-    uint end = min(n_tris, (b + 1) * batch_size);
-    for (uint i = b * batch_size; i < end; ++i) {
-        __global const TriSetup* t = &tris[i];
-        for (int ty = t->bbox_px.y >> TILE_LOG2; ty <= (t->bbox_px.w >> TILE_LOG2); ++ty)
-            for (int tx = t->bbox_px.x >> TILE_LOG2; tx <= (t->bbox_px.z >> TILE_LOG2); ++tx)
-                if (tile_overlaps(t, tx, ty)) counts[(ty * tiles_x + tx) * n_batches + b] += 1;
-    }
-}
-
-__kernel void bin_fill(__global const TriSetup* tris, const uint n_tris, const uint batch_size,
-                       const uint n_batches, const int tiles_x,
-                       __global const uint* offsets,      /* n_tiles * n_batches + 1 */
-                       __global uint* cursors,            /* n_tiles * n_batches, zeroed */
-                       __global uint* bin_tris)           /* offsets[n_tiles * n_batches] */
+/* The walk both passes share: work-item b visits batch b's triangles and the tiles each
+   touches, bumping its own (tile, b) counter; with bin_tris given it also writes the
+   triangle at offsets[slot] + counter (the fill pass). */
+inline void bin_walk(__global const TriSetup* tris, uint n_tris, uint batch_size,
+                     uint n_batches, int tiles_x, __global uint* counters,
+                     __global const uint* offsets, __global uint* bin_tris)
 {
     uint b = get_global_id(0);
     if (b >= n_batches) return;
@@ -63,8 +49,24 @@ __kernel void bin_fill(__global const TriSetup* tris, const uint n_tris, const u
             for (int tx = t->bbox_px.x >> TILE_LOG2; tx <= (t->bbox_px.z >> TILE_LOG2); ++tx)
                 if (tile_overlaps(t, tx, ty)) {
                     uint slot = (ty * tiles_x + tx) * n_batches + b;
-                    bin_tris[offsets[slot] + cursors[slot]] = i;
-                    cursors[slot] += 1;
+                    if (bin_tris != 0) bin_tris[offsets[slot] + counters[slot]] = i;
+                    counters[slot] += 1;
                 }
     }
+}
+
+__kernel void bin_count(__global const TriSetup* tris, const uint n_tris, const uint batch_size,
+                        const uint n_batches, const int tiles_x,
+                        __global uint* counts)            /* n_tiles * n_batches, zeroed */
+{
+    bin_walk(tris, n_tris, batch_size, n_batches, tiles_x, counts, 0, 0);
+}
+
+__kernel void bin_fill(__global const TriSetup* tris, const uint n_tris, const uint batch_size,
+                       const uint n_batches, const int tiles_x,
+                       __global const uint* offsets,      /* n_tiles * n_batches + 1 */
+                       __global uint* cursors,            /* n_tiles * n_batches, zeroed */
+                       __global uint* bin_tris)           /* offsets[n_tiles * n_batches] */
+{
+    bin_walk(tris, n_tris, batch_size, n_batches, tiles_x, cursors, offsets, bin_tris);
 }
