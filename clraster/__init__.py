@@ -6,7 +6,8 @@
 """
 from .device import DeviceInfo, devices
 from .errors import (CapacityError, ClrasterError, DeviceError, ImageFormatError,
-                     KernelBuildError, LayoutMismatchError, RenderOptionError, SceneError)
+                     KernelBuildError, LayoutMismatchError, ParseError, RenderOptionError,
+                     SceneError)
 from .ppm import read_ppm, write_ppm
 from .renderer import Frame, Renderer
 from .scene.model import (DirectionalLight, Material, OrthographicCamera, PerspectiveCamera,
@@ -18,5 +19,6 @@ __version__ = "0.1.0"
 __all__ = ["load", "devices", "DeviceInfo", "Renderer", "Frame", "Scene", "Material",
            "DirectionalLight", "PointLight", "PerspectiveCamera", "OrthographicCamera",
            "write_ppm", "read_ppm", "ClrasterError", "DeviceError", "KernelBuildError",
-           "LayoutMismatchError", "CapacityError", "SceneError", "RenderOptionError",
+           "LayoutMismatchError", "CapacityError", "SceneError", "ParseError",
+           "RenderOptionError",
            "ImageFormatError"]

@@ -22,7 +22,15 @@ class CapacityError(ClrasterError):
 
 
 class SceneError(ClrasterError):
-    """A scene file cannot be read: bad syntax, wrong version, bad reference."""
+    """A scene cannot be read or built: wrong version, bad reference, bad arrays."""
+
+
+class ParseError(SceneError):
+    """A syntax error in a scene file; ``filename``, ``line`` and ``column`` say where."""
+
+    def __init__(self, filename, line, column, message):
+        self.filename, self.line, self.column = filename, line, column
+        super().__init__(f"{filename}:{line}:{column}: {message}")
 
 
 class RenderOptionError(ClrasterError, ValueError):

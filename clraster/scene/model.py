@@ -41,6 +41,27 @@ class PointLight:
 
 
 @dataclass
+class SpotLight:
+    location: tuple = (0.0, 0.0, 1.0)      # world space
+    direction: tuple = (0.0, 0.0, -1.0)    # world space, the way the light travels
+    color: tuple = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+    on: bool = True
+    drop_off_rate: float = 0.0             # spot exponent 128 * drop_off_rate
+    cut_off_angle: float = 0.785398        # half angle of the cone, radians
+
+
+@dataclass(eq=False)
+class Texture:
+    """An RGBA8 image, row 0 at t = 0 (the bottom, as VRML's SFImage), and its wrap modes."""
+    image: np.ndarray                      # (H, W, 4) uint8
+    wrap_s: str = "REPEAT"                 # REPEAT | CLAMP
+    wrap_t: str = "REPEAT"
+    components: int = 3                    # 1, 2: intensity (modulates); 3, 4: colour
+    name: str = ""
+
+
+@dataclass
 class _Camera:
     position: tuple = (0.0, 0.0, 1.0)
     orientation: tuple = (0.0, 0.0, 1.0, 0.0)   # axis x y z, angle (radians)
@@ -101,7 +122,10 @@ class Scene:
     positions (V, 3) float64, normals (V, 3) float (need not be unit), vertex_material (V,)
     int32, triangles (T, 3) int32 vertex indices (CCW = front), triangle_material (T,) int32,
     triangle_cull (T,) bool (solid shape with known ordering: back faces may be culled),
-    materials, lights, cameras (the first is used), warnings from the loader."""
+    materials, lights, cameras (the first is used), warnings from the loader.
+    Optional: uv (V, 2) texture coordinates, triangle_texture (T,) int32 index into textures
+    or -1, triangle_lights (T,) uint32 bit mask of the lights (bit i: scene.lights[i]) that
+    reach the triangle (None: every light reaches every triangle; at most 32 lights then)."""
     positions: np.ndarray
     normals: np.ndarray
     triangles: np.ndarray
@@ -113,6 +137,10 @@ class Scene:
     cameras: list = field(default_factory=list)
     warnings: list = field(default_factory=list)
     name: str = ""
+    uv: np.ndarray = None
+    triangle_texture: np.ndarray = None
+    textures: list = field(default_factory=list)
+    triangle_lights: np.ndarray = None
 
     def __post_init__(self):
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
@@ -136,6 +164,22 @@ class Scene:
         self.triangle_cull = np.ascontiguousarray(self.triangle_cull, bool)
         if not self.materials:
             self.materials = [Material()]
+        if self.uv is not None:
+            self.uv = np.ascontiguousarray(self.uv, np.float64).reshape(-1, 2)
+            if len(self.uv) != n_v:
+                raise SceneError(f"{len(self.uv)} texture coordinates for {n_v} vertices")
+        if self.triangle_texture is None:
+            self.triangle_texture = np.full(n_t, -1, np.int32)
+        self.triangle_texture = np.ascontiguousarray(self.triangle_texture, np.int32)
+        if len(self.triangle_texture) != n_t or (
+                n_t and self.triangle_texture.max() >= len(self.textures)):
+            raise SceneError("triangle_texture: wrong length or index past the textures")
+        if (self.triangle_texture >= 0).any() and self.uv is None:
+            raise SceneError("textured triangles need uv coordinates")
+        if self.triangle_lights is not None:
+            self.triangle_lights = np.ascontiguousarray(self.triangle_lights, np.uint32)
+            if len(self.triangle_lights) != n_t:
+                raise SceneError("triangle_lights: one mask per triangle")
         for name, arr, n in (("triangle_material", self.triangle_material, n_t),
                              ("vertex_material", self.vertex_material, n_v)):
             if len(arr) != n or (n and (arr.min() < 0 or arr.max() >= len(self.materials))):
@@ -179,7 +223,7 @@ class Scene:
         out = copy.deepcopy(self)
         out.positions = self.positions + off
         for obj in out.lights + out.cameras:
-            attr = "location" if isinstance(obj, PointLight) else "position"
+            attr = "location" if isinstance(obj, (PointLight, SpotLight)) else "position"
             if hasattr(obj, attr):
                 setattr(obj, attr, tuple(np.asarray(getattr(obj, attr), float) + off))
         return out
