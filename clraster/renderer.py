@@ -17,7 +17,7 @@ from .pipeline.scan import ScanStage
 from .pipeline.setup import SetupStage
 from .pipeline.shade import ShadeStage
 from .pipeline.transform import TransformStage
-from .pipeline.variants import CULL, SHADING, Variant
+from .pipeline.variants import CULL, SHADING, TEXTURE_FILTER, Variant
 
 
 @dataclass
@@ -67,31 +67,40 @@ class Renderer:
             self._scenes[scene] = ds
         return ds
 
-    def variant(self, scene, shading, projection, cull, params, attenuation):
+    def variant(self, scene, shading, projection, cull, params, attenuation,
+                texture_filter="bilinear"):
         if shading not in SHADING:
             raise RenderOptionError(f"shading {shading!r}: use flat, gouraud or phong")
         if cull not in CULL:
             raise RenderOptionError(f"cull {cull!r}: use auto, back or none")
-        two_sided = cull == "none" or (cull == "auto" and self.device_scene(scene).any_two_sided)
+        if texture_filter not in TEXTURE_FILTER:
+            raise RenderOptionError(f"texture_filter {texture_filter!r}: use nearest or bilinear")
+        ds = self.device_scene(scene)
+        two_sided = cull == "none" or (cull == "auto" and ds.any_two_sided)
         return Variant(shading=shading, projection=params.projection, cull=cull,
                        num_dir_lights=params.n_dir, num_point_lights=params.n_point,
+                       num_spot_lights=params.n_spot,
+                       light_masks=ds.light_masks and len(scene.lights) > 0,
+                       textures=ds.textures, texture_filter=texture_filter,
+                       vertex_materials=ds.vertex_materials,
                        attenuation=bool(attenuation), two_sided=two_sided,
                        setup_fp64=self.fp64)
 
     def render(self, scene, width=640, height=480, shading="phong", near=None, far=None,
                ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
-               headlight=True):
+               headlight=True, texture_filter="bilinear"):
         """Render ``scene`` to a :class:`Frame` of ``width`` x ``height`` pixels.
 
         shading: flat | gouraud | phong; projection: None (the camera's), perspective or
         parallel; cull: auto (back faces of solid shapes with known ordering), back (every
         back face) or none; near/far: clip distances (default: from the scene's bounds);
         ambient: I_a of eq. 18; attenuation: point lights fall off as 1/d^2 (course text);
-        headlight: add a light along the view when the scene has none."""
+        headlight: add a light along the view when the scene has none; texture_filter:
+        nearest or bilinear."""
         import pyopencl as cl
         width, height = int(width), int(height)
         st = self.run_stages(scene, width, height, shading, near, far, ambient, cull, camera,
-                             projection, attenuation, headlight)
+                             projection, attenuation, headlight, texture_filter)
         rgba = np.empty((height, width, 4), np.uint8)
         depth = np.empty((height, width), np.float32)
         tri_id = np.empty((height, width), np.int32)
@@ -105,13 +114,14 @@ class Renderer:
 
     def run_stages(self, scene, width, height, shading="phong", near=None, far=None,
                    ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
-                   headlight=True):
+                   headlight=True, texture_filter="bilinear"):
         """Run every stage and return its device buffers and counts without reading them
         back (the kernel tests compare each buffer with the numpy twin of its stage)."""
         params = frame_params(scene, width, height, camera, projection, near, far, ambient,
                               headlight)
         ds = self.device_scene(scene)
-        variant = self.variant(scene, shading, projection, cull, params, attenuation)
+        variant = self.variant(scene, shading, projection, cull, params, attenuation,
+                               texture_filter)
         q = self.queue
         uniforms = upload(self.context, params.uniforms)
         lights = upload(self.context, params.lights)

@@ -2,9 +2,13 @@
    first, then the variant's -D options:
      SHADING          SHADING_FLAT | SHADING_GOURAUD | SHADING_PHONG
      PROJECTION       PROJECTION_PERSPECTIVE | PROJECTION_PARALLEL
-     NUM_DIR_LIGHTS, NUM_POINT_LIGHTS   lights in the __constant Light array, directional first
-     ATTENUATION      1: point lights fall off as 1/d^2 (the course text's model)
-     TWO_SIDED        1: back faces survive culling and are lit with the flipped normal      */
+     NUM_DIR_LIGHTS, NUM_POINT_LIGHTS, NUM_SPOT_LIGHTS   lights in the __constant Light
+                      array, in that order
+     LIGHT_MASKS      1: each triangle carries a bit mask of the lights that reach it (lights
+                      scoped by VRML Separators); 0: every light reaches everything
+     ATTENUATION      1: point and spot lights fall off as 1/d^2 (the course text's model)
+     TWO_SIDED        1: back faces survive culling and are lit with the flipped normal
+     TEXTURES, TEXTURE_FILTER, VERTEX_MATERIALS   see shade.cl                             */
 #ifndef CLRASTER_COMMON_H
 #define CLRASTER_COMMON_H
 
@@ -42,20 +46,52 @@ inline float specular_power(float x, float m)
 
 /* The contribution of one light (course text eq. 15-17): diffuse max(0,n.l) kd I, specular
    max(0,n.s)^m ks I with s = normalize(e + l) (= (e - i)/|e - i|, i = -l), none where n.l <= 0. */
-inline float3 light_term(float3 n, float3 l, float3 e, float3 intensity, Material mat)
+inline float3 light_term(float3 n, float3 l, float3 e, float3 intensity, float3 kd,
+                         Material mat)
 {
     float ndl = dot(n, l);
     if (ndl <= 0.0f) return (float3)(0.0f);
     float3 s = safe_normalize(e + l);
     float spec = specular_power(dot(n, s), mat.emissive.w);
-    return intensity * (ndl * mat.diffuse.xyz + spec * mat.specular.xyz);
+    return intensity * (ndl * kd + spec * mat.specular.xyz);
 }
 
-/* Lit colour of a point in camera space, clamped to [0,1] (course text 8.2.4).
-   Run by transform (Gouraud, per vertex), setup (flat, per triangle) and shade (Phong, per
-   pixel).  Light loops have compile-time trip counts and unroll. */
-inline float3 shade_point(float3 view_pos, float3 n, Material mat, __constant const Light* lights,
-                          float ambient)
+#if LIGHT_MASKS
+#define LIGHT_REACHES(mask, i) ((((mask) >> (i)) & 1u) != 0u)
+#else
+#define LIGHT_REACHES(mask, i) 1
+#endif
+
+/* A positional light (point or spot): intensity reaching view_pos and the unit vector to the
+   light; zero when the light lies on the surface itself (no direction) or, for a spot, when
+   the point is outside its cone (spot factor cos^(128 dropOffRate) inside, as OpenGL). */
+inline float3 positional_light(__constant const Light* li, float3 view_pos, bool spot,
+                               float3* l_out)
+{
+    float3 to_light = li->vector.xyz - view_pos;
+    float dist2 = dot(to_light, to_light);
+    *l_out = (float3)(0.0f);
+    if (dist2 <= 0.0f) return (float3)(0.0f);
+    float3 l = to_light * (1.0f / sqrt(dist2));
+    *l_out = l;
+    float3 intensity = li->color.xyz;
+#if ATTENUATION
+    intensity *= 1.0f / dist2;
+#endif
+    if (spot) {
+        float cos_angle = dot(-l, li->spot.xyz);
+        if (cos_angle < li->spot.w) return (float3)(0.0f);
+        intensity *= specular_power(cos_angle, li->color.w);
+    }
+    return intensity;
+}
+
+/* Lit colour of a point in camera space, clamped to [0,1] (course text 8.2.4), with diffuse
+   colour kd (the material's, or interpolated per vertex).  Run by transform (Gouraud, per
+   vertex), setup (flat, per triangle) and shade (Phong, per pixel).  Light loops have
+   compile-time trip counts and unroll. */
+inline float3 shade_point(float3 view_pos, float3 n, float3 kd, Material mat,
+                          __constant const Light* lights, float ambient, uint light_mask)
 {
 #if PROJECTION == PROJECTION_PERSPECTIVE
     float3 e = safe_normalize(-view_pos);
@@ -65,21 +101,16 @@ inline float3 shade_point(float3 view_pos, float3 n, Material mat, __constant co
     float3 c = mat.emissive.xyz + ambient * mat.ambient.xyz;
 #if NUM_DIR_LIGHTS > 0
     for (int i = 0; i < NUM_DIR_LIGHTS; ++i)
-        c += light_term(n, lights[i].vector.xyz, e, lights[i].color.xyz, mat);
+        if (LIGHT_REACHES(light_mask, i))
+            c += light_term(n, lights[i].vector.xyz, e, lights[i].color.xyz, kd, mat);
 #endif
-#if NUM_POINT_LIGHTS > 0
-    for (int i = NUM_DIR_LIGHTS; i < NUM_DIR_LIGHTS + NUM_POINT_LIGHTS; ++i) {
-        float3 to_light = lights[i].vector.xyz - view_pos;
-        float dist2 = dot(to_light, to_light);
-        if (dist2 > 0.0f) {   /* a light on the surface itself gives no direction: no light */
-            float3 l = to_light * (1.0f / sqrt(dist2));
-#if ATTENUATION
-            float3 intensity = lights[i].color.xyz * (1.0f / dist2);
-#else
-            float3 intensity = lights[i].color.xyz;
-#endif
-            c += light_term(n, l, e, intensity, mat);
-        }
+#if NUM_POINT_LIGHTS + NUM_SPOT_LIGHTS > 0
+    for (int i = NUM_DIR_LIGHTS; i < NUM_DIR_LIGHTS + NUM_POINT_LIGHTS + NUM_SPOT_LIGHTS; ++i) {
+        if (!LIGHT_REACHES(light_mask, i)) continue;
+        float3 l;
+        float3 intensity = positional_light(&lights[i], view_pos,
+                                            i >= NUM_DIR_LIGHTS + NUM_POINT_LIGHTS, &l);
+        c += light_term(n, l, e, intensity, kd, mat);
     }
 #endif
     return clamp(c, 0.0f, 1.0f);

@@ -148,7 +148,8 @@ inline int setup_subtriangle(ClipVertex a, ClipVertex b, ClipVertex c, int src_t
 }
 
 inline int setup_triangle(int i, __global const TriIn* tris, __global const uchar* tri_flags,
-                          __global const VertexOut* verts, __global const Material* materials,
+                          __global const VertexOut* verts, __global const int* vert_material,
+                          __global const Material* materials,
                           __constant const FrameUniforms* u, __constant const Light* lights,
                           __global TriSetup* out)
 {
@@ -182,8 +183,16 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
     if (out != 0) {   /* lit once, at the centroid, with the face normal (towards the viewer) */
         float3 face_n = safe_normalize(back ? -n : n);
         float3 centroid = (p0 + p1 + p2) * (1.0f / 3.0f);
-        flat_color = (float4)(shade_point(centroid, face_n, materials[tri.material], lights,
-                                          u->depth.w), 1.0f);
+        Material mat = materials[tri.material];
+#if VERTEX_MATERIALS   /* the diffuse colour at the centroid: the mean of the vertices' */
+        float3 kd = (materials[vert_material[tri.v[0]]].diffuse.xyz
+                     + materials[vert_material[tri.v[1]]].diffuse.xyz
+                     + materials[vert_material[tri.v[2]]].diffuse.xyz) * (1.0f / 3.0f);
+#else
+        float3 kd = mat.diffuse.xyz;
+#endif
+        flat_color = (float4)(shade_point(centroid, face_n, kd, mat, lights, u->depth.w,
+                                          tri.light_mask), 1.0f);
     }
 #endif
 
@@ -236,17 +245,19 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
 
 __kernel void setup_count(__global const TriIn* tris, __global const uchar* tri_flags,
                           const int n_tris, __global const VertexOut* verts,
+                          __global const int* vert_material,
                           __global const Material* materials, __constant const FrameUniforms* u,
                           __constant const Light* lights,
                           __global uint* counts)                /* n_tris */
 {
     int i = get_global_id(0);
     if (i >= n_tris) return;
-    counts[i] = setup_triangle(i, tris, tri_flags, verts, materials, u, lights, 0);
+    counts[i] = setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights, 0);
 }
 
 __kernel void setup_emit(__global const TriIn* tris, __global const uchar* tri_flags,
                          const int n_tris, __global const VertexOut* verts,
+                         __global const int* vert_material,
                          __global const Material* materials, __constant const FrameUniforms* u,
                          __constant const Light* lights,
                          __global const uint* offsets,          /* n_tris + 1, scanned counts */
@@ -255,5 +266,6 @@ __kernel void setup_emit(__global const TriIn* tris, __global const uchar* tri_f
     int i = get_global_id(0);
     if (i >= n_tris) return;
     if (offsets[i + 1] == offsets[i]) return;
-    setup_triangle(i, tris, tri_flags, verts, materials, u, lights, out + offsets[i]);
+    setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights,
+                   out + offsets[i]);
 }

@@ -4,11 +4,53 @@
      depth_view distance along the view axis; +inf where empty
      tri_id     the scene's (source) triangle index; -1 where empty
    Interpolation is perspective-correct: q_i = l_i/w are affine in screen space (planes from
-   setup), l_i = q_i / (q0 + q1 + q2).  Straight-line code: PoCL vectorizes across pixels. */
+   setup), l_i = q_i / (q0 + q1 + q2).  Straight-line code: PoCL vectorizes across pixels.
+   Variant options read here:
+     TEXTURES          1: textured triangles modulate their lit colour by a texel (course
+                       text 8.4; VRML 1.0 modulates); the texture coordinates interpolate
+                       perspective-correctly; 0: no texture code at all
+     TEXTURE_FILTER    0 nearest, 1 bilinear; wrap REPEAT or CLAMP per axis
+     VERTEX_MATERIALS  1: the diffuse colour interpolates between the vertices' materials */
 #include "common.h"
 
+#if TEXTURES
+inline int wrap_texel(int i, int size, bool clamp_mode)
+{
+    if (clamp_mode) return clamp(i, 0, size - 1);
+    int m = i % size;
+    return m < 0 ? m + size : m;
+}
+
+inline float4 fetch_texel(__global const uchar4* texels, TextureInfo ti, int x, int y)
+{
+    x = wrap_texel(x, ti.width, (ti.flags & TEXTURE_FLAG_CLAMP_S) != 0);
+    y = wrap_texel(y, ti.height, (ti.flags & TEXTURE_FLAG_CLAMP_T) != 0);
+    return convert_float4(texels[ti.offset + y * ti.width + x]) * (1.0f / 255.0f);
+}
+
+/* texel colour at (s, t); rows run bottom-up (t = 0 is row 0) */
+inline float4 sample_texture(__global const uchar4* texels, TextureInfo ti, float2 st)
+{
+    float x = st.x * (float)ti.width, y = st.y * (float)ti.height;
+#if TEXTURE_FILTER == 0
+    return fetch_texel(texels, ti, (int)floor(x), (int)floor(y));
+#else
+    x -= 0.5f;
+    y -= 0.5f;
+    float fx = floor(x), fy = floor(y);
+    int x0 = (int)fx, y0 = (int)fy;
+    float ax = x - fx, ay = y - fy;
+    float4 c00 = fetch_texel(texels, ti, x0, y0), c10 = fetch_texel(texels, ti, x0 + 1, y0);
+    float4 c01 = fetch_texel(texels, ti, x0, y0 + 1), c11 = fetch_texel(texels, ti, x0 + 1, y0 + 1);
+    return (c00 * (1.0f - ax) + c10 * ax) * (1.0f - ay) + (c01 * (1.0f - ax) + c11 * ax) * ay;
+#endif
+}
+#endif
+
 __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
-                    __global const VertexOut* verts, __global const Material* materials,
+                    __global const VertexOut* verts, __global const int* vert_material,
+                    __global const float2* vert_uv, __global const Material* materials,
+                    __global const TextureInfo* texture_info, __global const uchar4* texels,
                     __constant const FrameUniforms* u, __constant const Light* lights,
                     __global const float* depth_key, __global const int* vis_tri,
                     __global uchar4* color, __global float* depth_view, __global int* tri_id)
@@ -32,16 +74,18 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
     depth_view[i] = near + (1.0f - key) * (far - near);
 #endif
     tri_id[i] = t->src_tri;
-    bool back = (t->flags & SETUP_FLAG_BACKFACING) != 0;
-#if SHADING == SHADING_FLAT
-    float3 c = t->flat_color.xyz;
-#else
+    TriIn src = tri_in[t->src_tri];
+#if SHADING != SHADING_FLAT || TEXTURES
     float dx = (float)(i % width) + 0.5f - t->ref_px.x;
     float dy = (float)(i / width) + 0.5f - t->ref_px.y;
     float4 q = t->plane_c + t->plane_dx * dx + t->plane_dy * dy;
     float inv_sum = 1.0f / (q.x + q.y + q.z);
     float l0 = q.x * inv_sum, l1 = q.y * inv_sum, l2 = q.z * inv_sum;
-    TriIn src = tri_in[t->src_tri];
+#endif
+#if SHADING == SHADING_FLAT
+    float3 c = t->flat_color.xyz;
+#else
+    bool back = (t->flags & SETUP_FLAG_BACKFACING) != 0;
     __global const VertexOut* v0 = &verts[src.v[0]];
     __global const VertexOut* v1 = &verts[src.v[1]];
     __global const VertexOut* v2 = &verts[src.v[2]];
@@ -54,8 +98,24 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
     float3 n = safe_normalize(l0 * v0->view_normal.xyz + l1 * v1->view_normal.xyz
                               + l2 * v2->view_normal.xyz);
     if (back) n = -n;
-    float3 c = shade_point(pos, n, materials[src.material], lights, u->depth.w);
+    Material mat = materials[src.material];
+#if VERTEX_MATERIALS
+    float3 kd = l0 * materials[vert_material[src.v[0]]].diffuse.xyz
+              + l1 * materials[vert_material[src.v[1]]].diffuse.xyz
+              + l2 * materials[vert_material[src.v[2]]].diffuse.xyz;
+#else
+    float3 kd = mat.diffuse.xyz;
 #endif
+    float3 c = shade_point(pos, n, kd, mat, lights, u->depth.w, src.light_mask);
+#endif
+#endif
+#if TEXTURES
+    if (src.texture >= 0) {
+        TextureInfo ti = texture_info[src.texture];
+        float2 st = l0 * vert_uv[src.v[0]] + l1 * vert_uv[src.v[1]] + l2 * vert_uv[src.v[2]];
+        float4 texel = sample_texture(texels, ti, st);
+        c *= (ti.flags & TEXTURE_FLAG_INTENSITY) ? texel.xxx : texel.xyz;
+    }
 #endif
     uchar4 out;
     out.xyz = convert_uchar3_sat(floor(c * 255.0f + 0.5f));

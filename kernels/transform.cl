@@ -6,6 +6,7 @@
 __kernel void transform(__global const float4* pos_local,      /* n_vertices */
                         __global const float4* normal_local,   /* n_vertices, any length */
                         __global const int* vert_material,     /* n_vertices */
+                        __global const uint* vert_light_mask,  /* n_vertices */
                         const int n_vertices,
                         __constant const FrameUniforms* u,
                         __constant const Light* lights,
@@ -25,9 +26,12 @@ __kernel void transform(__global const float4* pos_local,      /* n_vertices */
     v.view_normal = (float4)(n, 0.0f);
 #if SHADING == SHADING_GOURAUD
     Material mat = materials[vert_material[i]];
-    v.color_front = (float4)(shade_point(v.view_pos.xyz, n, mat, lights, u->depth.w), 1.0f);
+    uint mask = vert_light_mask[i];
+    v.color_front = (float4)(shade_point(v.view_pos.xyz, n, mat.diffuse.xyz, mat, lights,
+                                         u->depth.w, mask), 1.0f);
 #if TWO_SIDED
-    v.color_back = (float4)(shade_point(v.view_pos.xyz, -n, mat, lights, u->depth.w), 1.0f);
+    v.color_back = (float4)(shade_point(v.view_pos.xyz, -n, mat.diffuse.xyz, mat, lights,
+                                        u->depth.w, mask), 1.0f);
 #else
     v.color_back = v.color_front;
 #endif

@@ -1,8 +1,36 @@
 """A scene's arrays on the device, uploaded once and reused by every render of that scene."""
 import numpy as np
 
+from ..scene.model import DirectionalLight, PointLight, SpotLight
 from . import layout
 from .buffers import upload
+
+MAX_MASKED_LIGHTS = 32          # bits of TriIn.light_mask
+
+
+def light_table_order(scene):
+    """Indices of the scene's lights that are on, in the kernels' table order: directional,
+    then point, then spot lights (each in file order)."""
+    kinds = (DirectionalLight, PointLight, SpotLight)
+    on = [i for i, li in enumerate(scene.lights) if li.on]
+    return [i for k in kinds for i in on if isinstance(scene.lights[i], k)]
+
+
+def light_masks(scene):
+    """(T,) uint32 masks over the light table, or None when every light reaches every
+    triangle (or the table is too long to mask: then every light reaches everything)."""
+    order = light_table_order(scene)
+    if scene.triangle_lights is None or not order or len(order) > MAX_MASKED_LIGHTS:
+        return None
+    src = scene.triangle_lights.astype(np.uint64)
+    out = np.zeros(scene.n_triangles, np.uint64)
+    for j, i in enumerate(order):
+        bit = (src >> np.uint64(i)) & np.uint64(1) if i < 32 else np.ones_like(src)
+        out |= bit << np.uint64(j)
+    full = (1 << len(order)) - 1
+    if (out == full).all():
+        return None
+    return out.astype(np.uint32)
 
 
 def material_table(materials):
@@ -17,6 +45,22 @@ def material_table(materials):
     return table
 
 
+def texture_tables(textures):
+    """(TEXTURE_INFO records, texels (n, 4) uint8) packing every texture into one buffer."""
+    info = np.zeros(max(len(textures), 1), layout.TEXTURE_INFO)
+    chunks, offset = [], 0
+    for k, tex in enumerate(textures):
+        h, w = tex.image.shape[:2]
+        flags = ((layout.TEXTURE_FLAG_CLAMP_S if tex.wrap_s == "CLAMP" else 0)
+                 | (layout.TEXTURE_FLAG_CLAMP_T if tex.wrap_t == "CLAMP" else 0)
+                 | (layout.TEXTURE_FLAG_INTENSITY if tex.components <= 2 else 0))
+        info[k] = (offset, w, h, flags)
+        chunks.append(tex.image.reshape(-1, 4))
+        offset += w * h
+    texels = np.concatenate(chunks) if chunks else np.zeros((1, 4), np.uint8)
+    return info, np.ascontiguousarray(texels, np.uint8)
+
+
 def host_arrays(scene):
     """The arrays uploaded for ``scene`` (also what the numpy twins of the stages read)."""
     n_v = scene.n_vertices
@@ -25,13 +69,25 @@ def host_arrays(scene):
     pos[:, 3] = 1.0
     nrm = np.zeros((n_v, 4), np.float32)
     nrm[:, :3] = scene.normals
+    masks = light_masks(scene)
     tri_in = np.zeros(scene.n_triangles, layout.TRI_IN)
     tri_in["v"] = scene.triangles
     tri_in["material"] = scene.triangle_material
+    tri_in["texture"] = scene.triangle_texture
+    tri_in["light_mask"] = 0xFFFFFFFF if masks is None else masks
+    vert_mask = np.full(n_v, 0xFFFFFFFF, np.uint32)
+    if masks is not None:
+        vert_mask[scene.triangles.reshape(-1)] = np.repeat(masks, 3)
+    uv = np.zeros((n_v, 2), np.float32)
+    if scene.uv is not None:
+        uv[:] = scene.uv
     flags = np.where(scene.triangle_cull, layout.TRI_FLAG_CULL_BACK, 0).astype(np.uint8)
+    tex_info, texels = texture_tables(scene.textures)
     return {"pos_local": pos, "normal_local": nrm,
-            "vert_material": scene.vertex_material.astype(np.int32), "tri_in": tri_in,
-            "tri_flags": flags, "materials": material_table(scene.materials)}
+            "vert_material": scene.vertex_material.astype(np.int32), "vert_light_mask": vert_mask,
+            "vert_uv": uv, "tri_in": tri_in, "tri_flags": flags,
+            "materials": material_table(scene.materials), "texture_info": tex_info,
+            "texels": texels}
 
 
 class DeviceScene:
@@ -41,6 +97,10 @@ class DeviceScene:
         self.origin = scene.origin
         self.any_two_sided = bool(self.n_triangles and not scene.triangle_cull.all())
         arrays = host_arrays(scene)
+        self.light_masks = light_masks(scene) is not None
+        self.textures = bool((scene.triangle_texture >= 0).any())
+        self.vertex_materials = bool(scene.per_vertex_material and self.n_triangles and (
+            scene.vertex_material[scene.triangles] != scene.triangle_material[:, None]).any())
         for name, arr in arrays.items():
             setattr(self, name, upload(context, arr))
         self.uploads = 1

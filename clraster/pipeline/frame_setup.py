@@ -6,8 +6,10 @@ import numpy as np
 
 from .. import math3d
 from ..errors import RenderOptionError
-from ..scene.model import DirectionalLight, OrthographicCamera, PerspectiveCamera, PointLight
+from ..scene.model import (DirectionalLight, OrthographicCamera, PerspectiveCamera, PointLight,
+                           SpotLight)
 from . import layout
+from .device_scene import light_table_order
 
 DEFAULT_HEIGHT_ANGLE = 0.785398
 
@@ -27,9 +29,10 @@ def default_camera(scene):
 @dataclass
 class FrameParams:
     uniforms: np.ndarray          # (1,) FRAME_UNIFORMS
-    lights: np.ndarray            # (n,) LIGHT, directional first
+    lights: np.ndarray            # (n,) LIGHT: directional, point, spot
     n_dir: int
     n_point: int
+    n_spot: int
     projection: str
     near: float
     far: float
@@ -103,20 +106,27 @@ def frame_params(scene, width, height, camera=None, projection=None, near=None, 
                      layout.GUARD_BAND_PX / (height / 2.0))
     u["depth"] = (n, f, far_key, ambient)
 
-    lights = [li for li in scene.lights if li.on]
+    lights = [scene.lights[i] for i in light_table_order(scene)]
     if not lights and headlight:
         lights = [DirectionalLight(direction=tuple(world_from_cam[:3, :3] @ (0.0, 0.0, -1.0)))]
-    dirs = [li for li in lights if isinstance(li, DirectionalLight)]
-    points = [li for li in lights if isinstance(li, PointLight)]
-    table = np.zeros(max(len(dirs) + len(points), 1), layout.LIGHT)
+    table = np.zeros(max(len(lights), 1), layout.LIGHT)
     rot = view_from_world[:3, :3]
-    for i, li in enumerate(dirs):
-        d = rot @ np.asarray(li.direction, float)
-        norm = np.linalg.norm(d)
-        table[i]["vector"][:3] = -d / norm if norm > 0 else 0.0
+    for i, li in enumerate(lights):
         table[i]["color"][:3] = np.asarray(li.color, float) * li.intensity
-    for i, li in enumerate(points, start=len(dirs)):
+        if isinstance(li, DirectionalLight):
+            d = rot @ np.asarray(li.direction, float)
+            norm = np.linalg.norm(d)
+            table[i]["vector"][:3] = -d / norm if norm > 0 else 0.0
+            continue
         table[i]["vector"][:3] = math3d.transform_points(view_from_world, [li.location])[0]
         table[i]["vector"][3] = 1.0
-        table[i]["color"][:3] = np.asarray(li.color, float) * li.intensity
-    return FrameParams(u, table, len(dirs), len(points), projection, n, f, copy.copy(cam))
+        if isinstance(li, SpotLight):
+            d = rot @ np.asarray(li.direction, float)
+            norm = np.linalg.norm(d)
+            table[i]["spot"][:3] = d / norm if norm > 0 else (0.0, 0.0, -1.0)
+            table[i]["spot"][3] = np.cos(min(max(li.cut_off_angle, 0.0), np.pi))
+            table[i]["color"][3] = 128.0 * min(max(li.drop_off_rate, 0.0), 1.0)
+    n_dir = sum(isinstance(li, DirectionalLight) for li in lights)
+    n_point = sum(isinstance(li, PointLight) for li in lights)
+    n_spot = sum(isinstance(li, SpotLight) for li in lights)
+    return FrameParams(u, table, n_dir, n_point, n_spot, projection, n, f, copy.copy(cam))

@@ -49,8 +49,10 @@ if TILE_PX not in (8, 16):
 _f4 = (np.float32, 4)
 _i4 = (np.int32, 4)
 
-#: One input triangle (scene → setup).  Count: n_triangles.
-TRI_IN = np.dtype([("v", np.int32, 3), ("material", np.int32)])
+#: One input triangle (scene → setup, shade).  Count: n_triangles.
+TRI_IN = np.dtype([("v", np.int32, 3), ("material", np.int32),
+                   ("texture", np.int32),          # index into TEXTURE_INFO, -1: none
+                   ("light_mask", np.uint32)])     # bit i: light i of the table reaches it
 
 #: Per-vertex result of the transform stage (transform → setup, shade).  Count: n_vertices.
 VERTEX_OUT = np.dtype([
@@ -82,11 +84,21 @@ FRAME_UNIFORMS = np.dtype([
     ("depth", _f4),                # near, far, far depth key, ambient intensity I_a
 ])
 
-#: A light in camera space.
+#: A light in camera space; the table holds directional, then point, then spot lights.
 LIGHT = np.dtype([
-    ("color", _f4),                # intensity * colour
-    ("vector", _f4),               # directional: unit vector towards the light; point: position
+    ("color", _f4),                # intensity * colour; .w: spot exponent 128 * dropOffRate
+    ("vector", _f4),               # directional: unit vector towards the light; else position
+    ("spot", _f4),                 # spot: unit direction the light travels, .w cos(cutOffAngle)
 ])
+
+#: Where each texture's texels lie in the texel buffer (uchar4, rows bottom-up).
+TEXTURE_INFO = np.dtype([
+    ("offset", np.int32), ("width", np.int32), ("height", np.int32),
+    ("flags", np.int32),           # TEXTURE_FLAG_*
+])
+TEXTURE_FLAG_CLAMP_S = 1
+TEXTURE_FLAG_CLAMP_T = 2
+TEXTURE_FLAG_INTENSITY = 4         # 1 or 2 components: modulate by intensity only
 
 #: A material; emissive.w carries the specular exponent m = 128 * shininess.
 MATERIAL = np.dtype([
@@ -94,7 +106,8 @@ MATERIAL = np.dtype([
 ])
 
 STRUCTS = {"TriIn": TRI_IN, "VertexOut": VERTEX_OUT, "TriSetup": TRI_SETUP,
-           "FrameUniforms": FRAME_UNIFORMS, "Light": LIGHT, "Material": MATERIAL}
+           "FrameUniforms": FRAME_UNIFORMS, "Light": LIGHT, "Material": MATERIAL,
+           "TextureInfo": TEXTURE_INFO}
 
 _C_SCALARS = {np.dtype(np.float32): "float", np.dtype(np.int32): "int",
               np.dtype(np.int64): "long", np.dtype(np.uint32): "uint"}
@@ -128,6 +141,8 @@ def constants():
         "MAX_CLIP_VERTS": MAX_CLIP_VERTS, "SCAN_CHUNK": SCAN_CHUNK,
         "TRI_FLAG_CULL_BACK": TRI_FLAG_CULL_BACK,
         "SETUP_FLAG_BACKFACING": SETUP_FLAG_BACKFACING,
+        "TEXTURE_FLAG_CLAMP_S": TEXTURE_FLAG_CLAMP_S, "TEXTURE_FLAG_CLAMP_T": TEXTURE_FLAG_CLAMP_T,
+        "TEXTURE_FLAG_INTENSITY": TEXTURE_FLAG_INTENSITY,
     }
 
 

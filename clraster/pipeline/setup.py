@@ -10,7 +10,8 @@ LOCAL = 64
 class SetupStage:
     FILE = "setup.cl"
     OPTIONS = ("SHADING", "PROJECTION", "CULL", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS",
-               "ATTENUATION", "TWO_SIDED", "SETUP_FP64")
+               "NUM_SPOT_LIGHTS", "LIGHT_MASKS", "VERTEX_MATERIALS", "ATTENUATION", "TWO_SIDED",
+               "SETUP_FP64")
 
     def __init__(self, context, programs, scan):
         self.programs = programs
@@ -26,8 +27,8 @@ class SetupStage:
             return self.pool.get("tri_setup", layout.TRI_SETUP.itemsize), 0
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
         g = (round_up(n, LOCAL),)
-        args = (dscene.tri_in, dscene.tri_flags, np.int32(n), verts, dscene.materials,
-                uniforms, lights)
+        args = (dscene.tri_in, dscene.tri_flags, np.int32(n), verts, dscene.vert_material,
+                dscene.materials, uniforms, lights)
         prog.setup_count(queue, g, (LOCAL,), *args, offsets)
         n_setup = self.scan.run(queue, variant, offsets, n, "setup triangles")
         # setup_emit -> n_setup * TriSetup (bin, raster and shade read it)

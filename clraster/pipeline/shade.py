@@ -6,7 +6,8 @@ LOCAL = 64
 
 class ShadeStage:
     FILE = "shade.cl"
-    OPTIONS = ("SHADING", "PROJECTION", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS", "ATTENUATION")
+    OPTIONS = ("SHADING", "PROJECTION", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS", "NUM_SPOT_LIGHTS",
+               "LIGHT_MASKS", "TEXTURES", "TEXTURE_FILTER", "VERTEX_MATERIALS", "ATTENUATION")
 
     def __init__(self, context, programs):
         self.programs = programs
@@ -21,5 +22,6 @@ class ShadeStage:
         tri_id = self.pool.get("tri_id", n_px * 4)
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
         prog.shade(queue, (round_up(n_px, LOCAL),), (LOCAL,), tris, dscene.tri_in, verts,
-                   dscene.materials, uniforms, lights, depth_key, vis_tri, color, depth, tri_id)
+                   dscene.vert_material, dscene.vert_uv, dscene.materials, dscene.texture_info,
+                   dscene.texels, uniforms, lights, depth_key, vis_tri, color, depth, tri_id)
         return color, depth, tri_id

@@ -9,8 +9,8 @@ LOCAL = 64
 
 class TransformStage:
     FILE = "transform.cl"
-    OPTIONS = ("SHADING", "PROJECTION", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS", "ATTENUATION",
-               "TWO_SIDED")
+    OPTIONS = ("SHADING", "PROJECTION", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS", "NUM_SPOT_LIGHTS",
+               "LIGHT_MASKS", "ATTENUATION", "TWO_SIDED")
 
     def __init__(self, context, programs):
         self.programs = programs
@@ -23,6 +23,7 @@ class TransformStage:
         if n:
             prog = self.programs.get(self.FILE, variant, self.OPTIONS)
             prog.transform(queue, (round_up(n, LOCAL),), (LOCAL,), dscene.pos_local,
-                           dscene.normal_local, dscene.vert_material, np.int32(n), uniforms,
+                           dscene.normal_local, dscene.vert_material, dscene.vert_light_mask,
+                           np.int32(n), uniforms,
                            lights, dscene.materials, out)
         return out

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 SHADING = {"flat": 0, "gouraud": 1, "phong": 2}
 PROJECTION = {"perspective": 0, "parallel": 1}
 CULL = {"none": 0, "auto": 1, "back": 2}
+TEXTURE_FILTER = {"nearest": 0, "bilinear": 1}
 
 
 @dataclass(frozen=True)
@@ -18,6 +19,11 @@ class Variant:
     cull: str = "auto"
     num_dir_lights: int = 1
     num_point_lights: int = 0
+    num_spot_lights: int = 0
+    light_masks: bool = False          # lights scoped by Separator: per-triangle masks
+    textures: bool = False
+    texture_filter: str = "bilinear"
+    vertex_materials: bool = False     # diffuse colour varies per vertex (PER_VERTEX binding)
     attenuation: bool = False
     two_sided: bool = True
     setup_fp64: bool = True
@@ -30,6 +36,11 @@ OPTIONS = {
     "CULL": lambda v: CULL[v.cull],
     "NUM_DIR_LIGHTS": lambda v: int(v.num_dir_lights),
     "NUM_POINT_LIGHTS": lambda v: int(v.num_point_lights),
+    "NUM_SPOT_LIGHTS": lambda v: int(v.num_spot_lights),
+    "LIGHT_MASKS": lambda v: int(bool(v.light_masks)),
+    "TEXTURES": lambda v: int(bool(v.textures)),
+    "TEXTURE_FILTER": lambda v: TEXTURE_FILTER[v.texture_filter],
+    "VERTEX_MATERIALS": lambda v: int(bool(v.vertex_materials)),
     "ATTENUATION": lambda v: int(bool(v.attenuation)),
     "TWO_SIDED": lambda v: int(bool(v.two_sided)),
     "SETUP_FP64": lambda v: int(bool(v.setup_fp64)),
@@ -37,7 +48,9 @@ OPTIONS = {
 
 #: what common.h needs defined when a stage does not use an option
 NEUTRAL = {"SHADING": 0, "PROJECTION": 0, "CULL": 0, "NUM_DIR_LIGHTS": 0,
-           "NUM_POINT_LIGHTS": 0, "ATTENUATION": 0, "TWO_SIDED": 0, "SETUP_FP64": 0}
+           "NUM_POINT_LIGHTS": 0, "NUM_SPOT_LIGHTS": 0, "LIGHT_MASKS": 0, "TEXTURES": 0,
+           "TEXTURE_FILTER": 0, "VERTEX_MATERIALS": 0, "ATTENUATION": 0, "TWO_SIDED": 0,
+           "SETUP_FP64": 0}
 
 
 def defines(variant, used):

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..pipeline.device_scene import light_table_order
 from ..pipeline.frame_setup import frame_params
-from ..scene.model import DirectionalLight, OrthographicCamera, PerspectiveCamera, PointLight
+from ..scene.model import DirectionalLight, OrthographicCamera, PerspectiveCamera, SpotLight
 
 _BLOCK = 1 << 22          # pixel x triangle pairs per vectorised block
 
@@ -29,17 +30,23 @@ def _unit(v):
 
 
 def _lights_world(scene, world_from_cam, headlight):
-    lights = [li for li in scene.lights if li.on]
-    if not lights and headlight:
-        lights = [DirectionalLight(direction=tuple(world_from_cam[:3, :3] @ (0, 0, -1.0)))]
-    return lights
+    """(lights, their scene indices or None for the headlight)."""
+    order = light_table_order(scene)
+    if not order and headlight:
+        return [DirectionalLight(direction=tuple(world_from_cam[:3, :3] @ (0, 0, -1.0)))], [None]
+    return [scene.lights[i] for i in order], order
 
 
-def shade_world(p, n, eye, mat, lights, ambient, attenuation):
+def _power(x, m):
+    return np.where(x > 0, np.where(m > 0, np.abs(x) ** m, 1.0), 0.0)
+
+
+def shade_world(p, n, eye, mat, lights, ambient, attenuation, reach=None):
     """Colour (k, 3) in [0,1] of points p (k,3) with unit normals n, unit vectors to the eye
-    e, material arrays mat (dict of (k,3)/(k,)), in world space, float64."""
+    e, material arrays mat (dict of (k,3)/(k,)), in world space, float64.  reach: (k, L)
+    bool, which lights reach each point (None: all)."""
     c = mat["emissive"] + ambient * mat["ambient"]
-    for li in lights:
+    for j, li in enumerate(lights):
         inten = np.asarray(li.color, float) * li.intensity
         if isinstance(li, DirectionalLight):
             l = np.broadcast_to(_unit(-np.asarray(li.direction, float)), p.shape)
@@ -50,20 +57,47 @@ def shade_world(p, n, eye, mat, lights, ambient, attenuation):
             l = _unit(d)
             scale = np.where(dist2 > 0, 1.0 / np.where(attenuation & (dist2 > 0), dist2, 1.0),
                              0.0)
+            if isinstance(li, SpotLight):
+                cos_a = (-l * _unit(np.asarray(li.direction, float))).sum(axis=1)
+                inside = cos_a >= np.cos(min(max(li.cut_off_angle, 0.0), np.pi))
+                scale = scale * np.where(inside, _power(cos_a, 128.0 * min(max(
+                    li.drop_off_rate, 0.0), 1.0)), 0.0)
+        if reach is not None:
+            scale = scale * reach[:, j]
         ndl = (n * l).sum(axis=1)
         lit = ndl > 0
         s = _unit(eye + l)
         nds = (n * s).sum(axis=1)
-        m = mat["exponent"]
-        spec = np.where(nds > 0, np.where(m > 0, np.abs(nds) ** m, 1.0), 0.0)
+        spec = _power(nds, mat["exponent"])
         term = inten * (ndl[:, None] * mat["diffuse"] + spec[:, None] * mat["specular"])
         c = c + np.where(lit[:, None], term * scale[:, None], 0.0)
     return np.clip(c, 0.0, 1.0)
 
 
+def sample_texture(tex, st, filter_mode):
+    """(k, 4) float64 texels of Texture ``tex`` at (k, 2) coordinates; rows bottom-up."""
+    img = tex.image.astype(np.float64) / 255.0
+    h, w = img.shape[:2]
+
+    def wrap(i, size, mode):
+        return np.clip(i, 0, size - 1) if mode == "CLAMP" else np.mod(i, size)
+    x, y = st[:, 0] * w, st[:, 1] * h
+    if filter_mode == "nearest":
+        return img[wrap(np.floor(y).astype(int), h, tex.wrap_t),
+                   wrap(np.floor(x).astype(int), w, tex.wrap_s)]
+    x, y = x - 0.5, y - 0.5
+    x0, y0 = np.floor(x), np.floor(y)
+    ax, ay = (x - x0)[:, None], (y - y0)[:, None]
+    x0, y0 = x0.astype(int), y0.astype(int)
+    xs = [wrap(x0, w, tex.wrap_s), wrap(x0 + 1, w, tex.wrap_s)]
+    ys = [wrap(y0, h, tex.wrap_t), wrap(y0 + 1, h, tex.wrap_t)]
+    return ((img[ys[0], xs[0]] * (1 - ax) + img[ys[0], xs[1]] * ax) * (1 - ay)
+            + (img[ys[1], xs[0]] * (1 - ax) + img[ys[1], xs[1]] * ax) * ay)
+
+
 def render_reference(scene, width, height, shading="phong", near=None, far=None, ambient=0.2,
                      cull="auto", camera=None, projection=None, attenuation=False,
-                     headlight=True):
+                     headlight=True, texture_filter="bilinear"):
     """Float64 ray-cast image of ``scene`` with the same options as ``Renderer.render``."""
     fp = frame_params(scene, width, height, camera, projection, near, far, ambient, headlight)
     cam = fp.camera
@@ -146,8 +180,16 @@ def render_reference(scene, width, height, shading="phong", near=None, far=None,
                    else -(f_n * dirs[hit]).sum(1))
         back = n_dot_e < 0
         sign = np.where(back, -1.0, 1.0)[:, None]
-        lights = _lights_world(scene, w2c, headlight)
+        lights, light_ids = _lights_world(scene, w2c, headlight)
+        if scene.triangle_lights is not None and light_ids != [None]:
+            masks = scene.triangle_lights[ids].astype(np.uint64)
+            reach = np.stack([((masks >> np.uint64(i)) & np.uint64(1)).astype(bool) if i < 32
+                              else np.ones(len(ids), bool) for i in light_ids], axis=1) \
+                if light_ids else None
+        else:
+            reach = None
         mats = scene.materials
+        diffuse = np.array([m.diffuse for m in mats], float)
 
         def mat_arrays(mat_ids):
             return {"ambient": np.array([mats[i].ambient for i in mat_ids], float).reshape(-1, 3),
@@ -155,11 +197,14 @@ def render_reference(scene, width, height, shading="phong", near=None, far=None,
                     "specular": np.array([mats[i].specular for i in mat_ids], float).reshape(-1, 3),
                     "emissive": np.array([mats[i].emissive for i in mat_ids], float).reshape(-1, 3),
                     "exponent": np.array([mats[i].exponent for i in mat_ids], float)}
+        vert_kd = diffuse[scene.vertex_material[t_]]            # (k, 3 corners, 3)
         if shading == "flat":
             cen = (p0[ids] + p1[ids] + scene.positions[t_[:, 2]]) / 3
             e_c = (_unit(cam_pos - cen) if fp.projection == "perspective" else eye)
-            c = shade_world(cen, _unit(f_n) * sign, e_c, mat_arrays(scene.triangle_material[ids]),
-                            lights, ambient, attenuation)
+            ma = mat_arrays(scene.triangle_material[ids])
+            if scene.per_vertex_material:
+                ma["diffuse"] = vert_kd.mean(axis=1)
+            c = shade_world(cen, _unit(f_n) * sign, e_c, ma, lights, ambient, attenuation, reach)
         elif shading == "gouraud":
             c = np.zeros((len(ids), 3))
             vn = _unit(scene.normals)
@@ -168,14 +213,23 @@ def render_reference(scene, width, height, shading="phong", near=None, far=None,
                 pk = scene.positions[vk]
                 e_k = (_unit(cam_pos - pk) if fp.projection == "perspective" else eye)
                 ck = shade_world(pk, vn[vk] * sign, e_k, mat_arrays(scene.vertex_material[vk]),
-                                 lights, ambient, attenuation)
+                                 lights, ambient, attenuation, reach)
                 c += bary[:, k:k + 1] * ck
             c = np.clip(c, 0, 1)
         else:
             vn = _unit(scene.normals)
             n = _unit(sum(bary[:, k:k + 1] * vn[t_[:, k]] for k in range(3))) * sign
-            c = shade_world(p, n, eye, mat_arrays(scene.triangle_material[ids]), lights,
-                            ambient, attenuation)
+            ma = mat_arrays(scene.triangle_material[ids])
+            if scene.per_vertex_material:
+                ma["diffuse"] = (bary[:, :, None] * vert_kd).sum(axis=1)
+            c = shade_world(p, n, eye, ma, lights, ambient, attenuation, reach)
+        tex_ids = scene.triangle_texture[ids]
+        for k in np.unique(tex_ids[tex_ids >= 0]):
+            sel = tex_ids == k
+            tex = scene.textures[k]
+            st = (bary[sel][:, :, None] * scene.uv[t_[sel]]).sum(axis=1)
+            texel = sample_texture(tex, st, texture_filter)
+            c[sel] = c[sel] * (texel[:, :1] if tex.components <= 2 else texel[:, :3])
         color[hit] = c
     color = color.reshape(height, width, 3)
     return ReferenceFrame(np.floor(color * 255 + 0.5).astype(np.uint8), color,

@@ -153,10 +153,12 @@ class Scene:
             raise SceneError(f"triangle vertex index out of range 0..{n_v - 1}")
         if self.triangle_material is None:
             self.triangle_material = np.zeros(n_t, np.int32)
+        self.triangle_material = np.ascontiguousarray(self.triangle_material, np.int32)
+        #: True when vertex_material was given: the diffuse colour then varies per vertex
+        self.per_vertex_material = self.vertex_material is not None
         if self.vertex_material is None:
-            self.vertex_material = np.zeros(n_v, np.int32)
-            if n_t:
-                self.vertex_material[self.triangles] = np.asarray(self.triangle_material)[:, None]
+            self._split_vertices_by_material()
+            n_v = len(self.positions)
         if self.triangle_cull is None:
             self.triangle_cull = np.zeros(n_t, bool)
         self.triangle_material = np.ascontiguousarray(self.triangle_material, np.int32)
@@ -185,6 +187,27 @@ class Scene:
             if len(arr) != n or (n and (arr.min() < 0 or arr.max() >= len(self.materials))):
                 raise SceneError(f"{name}: wrong length or index past the {len(self.materials)}"
                                  " materials")
+
+    def _split_vertices_by_material(self):
+        """Give each vertex one material: vertices shared by triangles of different
+        materials are duplicated (per-vertex lighting needs one material per vertex)."""
+        n_t = len(self.triangles)
+        corner_v = self.triangles.reshape(-1).astype(np.int64)
+        corner_m = np.repeat(self.triangle_material.astype(np.int64), 3)
+        vm = np.full(len(self.positions), -1, np.int64)
+        vm[corner_v] = corner_m
+        if n_t == 0 or (vm[corner_v] == corner_m).all():
+            self.vertex_material = np.maximum(vm, 0).astype(np.int32)
+            return
+        key = corner_v * (int(corner_m.max()) + 1) + corner_m
+        uniq, inverse = np.unique(key, return_inverse=True)
+        src = uniq // (int(corner_m.max()) + 1)
+        self.positions = self.positions[src]
+        self.normals = self.normals[src]
+        if self.uv is not None:
+            self.uv = np.asarray(self.uv)[src]
+        self.vertex_material = (uniq % (int(corner_m.max()) + 1)).astype(np.int32)
+        self.triangles = inverse.reshape(-1, 3).astype(np.int32)
 
     @property
     def n_triangles(self):
