@@ -69,7 +69,8 @@ def parallel(height, aspect, near, far):
 
 def transform_points(m, pts):
     pts = np.asarray(pts, dtype=np.float64)
-    return pts @ m[:3, :3].T + m[:3, 3]
+    with np.errstate(invalid="ignore", over="ignore"):   # NaN input stays NaN; callers check
+        return pts @ m[:3, :3].T + m[:3, 3]
 
 
 def transform_normals(m, normals):
