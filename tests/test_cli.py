@@ -59,3 +59,31 @@ def test_cli_keeps_existing_output_on_error(tmp_path):
 def test_cli_devices():
     r = cli("devices")
     assert r.returncode == 0 and "CPU" in r.stdout
+
+
+@pytest.mark.parametrize("text", [
+    "#VRML V1.0 ascii\nSeparator {\n Material { diffuseColor 1 x 0 }\n}",
+    "#VRML V1.0 ascii\nSeparator {\n Coordinate3 { point [ 0 0 0",
+    "#VRML V1.0 ascii\nInfo { string \"open",
+    "#VRML V2.0 utf8\nShape {}",
+    "#VRML V1.0 ascii\nSeparator { USE missing }",
+])
+def test_cli_broken_files(tmp_path, text):
+    bad = tmp_path / "bad.wrl"
+    bad.write_text(text)
+    out = tmp_path / "o.ppm"
+    out.write_bytes(b"keep")
+    r = cli("render", str(bad), "-o", str(out))
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in r.stderr
+    assert "bad.wrl:" in lines[0]
+    assert out.read_bytes() == b"keep"
+
+
+def test_cli_warnings_exit_0(tmp_path):
+    w = tmp_path / "w.wrl"
+    w.write_text("#VRML V1.0 ascii\nFog { }\nCube { }\n")
+    r = cli("render", str(w), "-o", str(tmp_path / "o.ppm"), "--size", "32x24")
+    assert r.returncode == 0
+    assert "warning" in r.stderr and "Fog" in r.stderr

@@ -489,10 +489,32 @@ class Builder:
         pos_l, nrm_l, uv_l, vmat_l, tri_l, tmat_l, tex_l, mask_l, cull_l = ([] for _ in range(9))
         base = 0
         for c in self.chunks:
+            t = len(c.tris)
             cn = c.corner_normals
+            if cn is None and not textured and (c.corner_material == c.corner_material[:, :1]).all():
+                # smooth-mesh shortcut: one normal and one material per position means the
+                # vertices are the used positions themselves, no corner dedupe needed
+                vn, cn = crease_normals(c.positions, c.tris, c.crease_angle, c.faces,
+                                        per_vertex=True)
+                vmat = np.zeros(len(c.positions), np.int64)
+                vmat[c.tris.reshape(-1)] = np.repeat(c.tri_material, 3)
+                pos_mat_ok = vn is not None and (vmat[c.tris] == c.corner_material).all()
+                if pos_mat_ok:
+                    used = np.zeros(len(c.positions), bool)
+                    used[c.tris.reshape(-1)] = True
+                    remap = np.cumsum(used) - 1
+                    pos_l.append(c.positions[used])
+                    nrm_l.append(vn[used])
+                    vmat_l.append(vmat[used].astype(np.int32))
+                    tri_l.append(remap[c.tris] + base)
+                    tmat_l.append(c.tri_material)
+                    tex_l.append(np.full(t, c.texture))
+                    mask_l.append(np.full(t, c.light_mask, np.uint64))
+                    cull_l.append(np.full(t, c.cull))
+                    base += int(used.sum())
+                    continue
             if cn is None:
                 cn = crease_normals(c.positions, c.tris, c.crease_angle, c.faces)
-            t = len(c.tris)
             cols = [c.tris.reshape(-1, 1).astype(np.float64), cn.reshape(-1, 3),
                     c.corner_material.reshape(-1, 1).astype(np.float64)]
             if textured:
@@ -529,14 +551,29 @@ class Builder:
 
 
 def _unique_rows(key):
-    """(unique rows, inverse) of a float64 matrix, by exact bit pattern, in first-seen order."""
+    """(unique rows, inverse) of a float64 matrix, by exact bit pattern, in first-seen order.
+
+    Rows are hashed to 64 bits and the hashes made unique (one sort of integers instead of
+    one of wide rows); every row is then compared with its group's representative, and any
+    hash collision falls back to sorting the rows themselves."""
     key = key + 0.0                                   # -0.0 -> 0.0
-    view = key.view(np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).reshape(-1)
-    _, first, inverse = np.unique(view, return_index=True, return_inverse=True)
+    bits = np.ascontiguousarray(key).view(np.uint64)
+    h = np.zeros(len(key), np.uint64)
+    with np.errstate(over="ignore"):
+        for j in range(bits.shape[1]):
+            h = (h ^ bits[:, j]) * np.uint64(0x9E3779B97F4A7C15)
+            h ^= h >> np.uint64(29)
+    _, first, inverse = np.unique(h, return_index=True, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    if not np.array_equal(bits, bits[first[inverse]]):          # a collision: exact path
+        view = np.ascontiguousarray(key).view(
+            np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).reshape(-1)
+        _, first, inverse = np.unique(view, return_index=True, return_inverse=True)
+        inverse = inverse.reshape(-1)
     order = np.argsort(first, kind="stable")
     rank = np.empty_like(order)
     rank[order] = np.arange(len(order))
-    return key[first[order]], rank[inverse.reshape(-1)]
+    return key[first[order]], rank[inverse]
 
 
 def _default_uv(coords, tris):

@@ -267,10 +267,13 @@ class Parser:
             body = re.sub(r"#[^\n\r]*", " ", body)
         arr = None
         if "x" not in body and "X" not in body:
+            flat = body.replace(",", " ")
+            # integer lists parse as integers (faster); a '.' or exponent needs floats
+            as_int = integer and "." not in flat and "e" not in flat and "E" not in flat
             try:
                 with warnings.catch_warnings():
                     warnings.simplefilter("error")
-                    arr = np.fromstring(body.replace(",", " "), dtype=np.float64, sep=" ")
+                    arr = np.fromstring(flat, dtype=np.int64 if as_int else np.float64, sep=" ")
             except (ValueError, DeprecationWarning):
                 arr = None
         if arr is None:                       # hex/octal values, or an error to locate
@@ -282,7 +285,7 @@ class Parser:
                 off = self.text.find(bad, start)
                 self.error(f"expected a number for {what}, found {bad!r}", off)
         self.pos = end + 1
-        if integer:
+        if integer and arr.dtype != np.int64:
             arr = arr.astype(np.int64)
         if width > 1:
             if arr.size % width:
