@@ -80,7 +80,7 @@ class Renderer:
         return Variant(shading=shading, projection=params.projection, cull=cull,
                        num_dir_lights=params.n_dir, num_point_lights=params.n_point,
                        num_spot_lights=params.n_spot,
-                       light_masks=ds.light_masks and len(scene.lights) > 0,
+                       light_masks=ds.light_masks,
                        textures=ds.textures, texture_filter=texture_filter,
                        vertex_materials=ds.vertex_materials,
                        attenuation=bool(attenuation), two_sided=two_sided,

@@ -37,7 +37,8 @@ inline float3 safe_normalize(float3 v)
     return len2 > 0.0f ? v * (1.0f / sqrt(len2)) : (float3)(0.0f);
 }
 
-/* x^m for x in [0,1] without pow(): exp2(m log2 x); x^0 = 1 for x > 0; 0 for x <= 0 */
+/* x^m for x in [0,1] as exp2(m log2 x) (the power builtin is slow and scalar on PoCL);
+   x^0 = 1 for x > 0; 0 for x <= 0 */
 inline float specular_power(float x, float m)
 {
     if (x <= 0.0f) return 0.0f;
