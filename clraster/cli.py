@@ -34,6 +34,8 @@ def build_parser():
     r.add_argument("--cull", choices=("auto", "back", "none"), default="auto")
     r.add_argument("--attenuation", action="store_true",
                    help="point lights fall off as 1/d^2 (the course text's model)")
+    r.add_argument("--texture-filter", choices=("nearest", "bilinear", "mipmap"),
+                   default="mipmap", help="texture sampling (default: mipmap, trilinear)")
     r.add_argument("--device", default=None, help="'P:D' index or a device name substring")
     r.add_argument("--ascii", action="store_true", help="write P3 instead of P6")
     sub.add_parser("devices", help="list OpenCL devices")
@@ -59,7 +61,7 @@ def main(argv=None):
             frame = Renderer(args.device).render(
                 scene, width=w, height=h, shading=args.shading, near=args.near, far=args.far,
                 ambient=args.ambient, cull=args.cull, projection=args.projection,
-                attenuation=args.attenuation)
+                attenuation=args.attenuation, texture_filter=args.texture_filter)
             write_ppm(args.output, frame.color, ascii=args.ascii)
             return 0
         build_parser().print_help(sys.stderr)

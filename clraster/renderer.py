@@ -68,13 +68,13 @@ class Renderer:
         return ds
 
     def variant(self, scene, shading, projection, cull, params, attenuation,
-                texture_filter="bilinear"):
+                texture_filter="mipmap"):
         if shading not in SHADING:
             raise RenderOptionError(f"shading {shading!r}: use flat, gouraud or phong")
         if cull not in CULL:
             raise RenderOptionError(f"cull {cull!r}: use auto, back or none")
         if texture_filter not in TEXTURE_FILTER:
-            raise RenderOptionError(f"texture_filter {texture_filter!r}: use nearest or bilinear")
+            raise RenderOptionError(f"texture_filter {texture_filter!r}: use nearest, bilinear or mipmap")
         ds = self.device_scene(scene)
         two_sided = cull == "none" or (cull == "auto" and ds.any_two_sided)
         return Variant(shading=shading, projection=params.projection, cull=cull,
@@ -88,7 +88,7 @@ class Renderer:
 
     def render(self, scene, width=640, height=480, shading="phong", near=None, far=None,
                ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
-               headlight=True, texture_filter="bilinear"):
+               headlight=True, texture_filter="mipmap"):
         """Render ``scene`` to a :class:`Frame` of ``width`` x ``height`` pixels.
 
         shading: flat | gouraud | phong; projection: None (the camera's), perspective or
@@ -96,7 +96,7 @@ class Renderer:
         back face) or none; near/far: clip distances (default: from the scene's bounds);
         ambient: I_a of eq. 18; attenuation: point lights fall off as 1/d^2 (course text);
         headlight: add a light along the view when the scene has none; texture_filter:
-        nearest or bilinear."""
+        nearest, bilinear or mipmap (trilinear)."""
         import pyopencl as cl
         width, height = int(width), int(height)
         st = self.run_stages(scene, width, height, shading, near, far, ambient, cull, camera,
@@ -114,7 +114,7 @@ class Renderer:
 
     def run_stages(self, scene, width, height, shading="phong", near=None, far=None,
                    ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
-                   headlight=True, texture_filter="bilinear"):
+                   headlight=True, texture_filter="mipmap"):
         """Run every stage and return its device buffers and counts without reading them
         back (the kernel tests compare each buffer with the numpy twin of its stage)."""
         params = frame_params(scene, width, height, camera, projection, near, far, ambient,

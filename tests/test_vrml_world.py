@@ -244,7 +244,7 @@ def checker_ppm(path, n=8, cell=1):
     clraster.write_ppm(str(path), img)
 
 
-@pytest.mark.parametrize("filt", ["nearest", "bilinear"])
+@pytest.mark.parametrize("filt", ["nearest", "bilinear", "mipmap"])
 def test_texture_file_wrap_and_transform(renderer, tmp_path, filt):
     checker_ppm(tmp_path / "checker.ppm")
     text = HEADER + CAMERA + """
@@ -301,6 +301,14 @@ def _real_worlds():
 
 
 DRAWABLE = ("IndexedFaceSet", "Cube", "Sphere", "Cone", "Cylinder")
+
+
+@pytest.mark.skipif(not _real_worlds(), reason="../shared/vrml1 not present")
+@pytest.mark.parametrize("shading", ["flat", "phong"])
+def test_real_textured_world_matches_reference(renderer, shading):
+    s = clraster.load(SHARED_VRML / "castle/old/vrml_1/castle.wrl")
+    assert s.textures and s.triangle_lights is None
+    render_check(renderer, s, f"castle_{shading}", 80, 60, shading=shading)
 
 
 @pytest.mark.skipif(not _real_worlds(), reason="../shared/vrml1 not present")

@@ -45,8 +45,26 @@ def material_table(materials):
     return table
 
 
+def mip_levels(image):
+    """[level 0, 1, ...] of an (H, W, 4) uint8 image down to 1x1.  Level k + 1 averages 2x2
+    texels of level k (1x2 or 2x1 once a side is 1); sizes halve, rounding down, to at least
+    1, so an odd last row or column is dropped."""
+    levels = [image]
+    cur = image.astype(np.float64)
+    while cur.shape[0] > 1 or cur.shape[1] > 1:
+        if cur.shape[0] > 1:
+            h = cur.shape[0] // 2
+            cur = (cur[0:2 * h:2] + cur[1:2 * h:2]) / 2
+        if cur.shape[1] > 1:
+            w = cur.shape[1] // 2
+            cur = (cur[:, 0:2 * w:2] + cur[:, 1:2 * w:2]) / 2
+        levels.append(np.floor(cur + 0.5).astype(np.uint8))
+    return levels
+
+
 def texture_tables(textures):
-    """(TEXTURE_INFO records, texels (n, 4) uint8) packing every texture into one buffer."""
+    """(TEXTURE_INFO records, texels (n, 4) uint8) packing every texture, with its mip
+    chain, into one buffer."""
     info = np.zeros(max(len(textures), 1), layout.TEXTURE_INFO)
     chunks, offset = [], 0
     for k, tex in enumerate(textures):
@@ -54,9 +72,11 @@ def texture_tables(textures):
         flags = ((layout.TEXTURE_FLAG_CLAMP_S if tex.wrap_s == "CLAMP" else 0)
                  | (layout.TEXTURE_FLAG_CLAMP_T if tex.wrap_t == "CLAMP" else 0)
                  | (layout.TEXTURE_FLAG_INTENSITY if tex.components <= 2 else 0))
-        info[k] = (offset, w, h, flags)
-        chunks.append(tex.image.reshape(-1, 4))
-        offset += w * h
+        levels = mip_levels(tex.image)
+        info[k] = (offset, w, h, flags, len(levels))
+        for lv in levels:
+            chunks.append(lv.reshape(-1, 4))
+            offset += lv.shape[0] * lv.shape[1]
     texels = np.concatenate(chunks) if chunks else np.zeros((1, 4), np.uint8)
     return info, np.ascontiguousarray(texels, np.uint8)
 

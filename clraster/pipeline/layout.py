@@ -95,6 +95,8 @@ LIGHT = np.dtype([
 TEXTURE_INFO = np.dtype([
     ("offset", np.int32), ("width", np.int32), ("height", np.int32),
     ("flags", np.int32),           # TEXTURE_FLAG_*
+    ("levels", np.int32),          # mip levels stored from offset on: level k is
+                                   # max(1, width >> k) x max(1, height >> k), 2x2 box filtered
 ])
 TEXTURE_FLAG_CLAMP_S = 1
 TEXTURE_FLAG_CLAMP_T = 2

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 SHADING = {"flat": 0, "gouraud": 1, "phong": 2}
 PROJECTION = {"perspective": 0, "parallel": 1}
 CULL = {"none": 0, "auto": 1, "back": 2}
-TEXTURE_FILTER = {"nearest": 0, "bilinear": 1}
+TEXTURE_FILTER = {"nearest": 0, "bilinear": 1, "mipmap": 2}   # mipmap: trilinear
 
 
 @dataclass(frozen=True)
@@ -22,7 +22,7 @@ class Variant:
     num_spot_lights: int = 0
     light_masks: bool = False          # lights scoped by Separator: per-triangle masks
     textures: bool = False
-    texture_filter: str = "bilinear"
+    texture_filter: str = "mipmap"
     vertex_materials: bool = False     # diffuse colour varies per vertex (PER_VERTEX binding)
     attenuation: bool = False
     two_sided: bool = True

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..pipeline.device_scene import light_table_order
+from ..pipeline.device_scene import light_table_order, mip_levels
 from ..pipeline.frame_setup import frame_params
 from ..scene.model import DirectionalLight, OrthographicCamera, PerspectiveCamera, SpotLight
 
@@ -74,18 +74,12 @@ def shade_world(p, n, eye, mat, lights, ambient, attenuation, reach=None):
     return np.clip(c, 0.0, 1.0)
 
 
-def sample_texture(tex, st, filter_mode):
-    """(k, 4) float64 texels of Texture ``tex`` at (k, 2) coordinates; rows bottom-up."""
-    img = tex.image.astype(np.float64) / 255.0
+def _bilinear(img, st, tex):
     h, w = img.shape[:2]
 
     def wrap(i, size, mode):
         return np.clip(i, 0, size - 1) if mode == "CLAMP" else np.mod(i, size)
-    x, y = st[:, 0] * w, st[:, 1] * h
-    if filter_mode == "nearest":
-        return img[wrap(np.floor(y).astype(int), h, tex.wrap_t),
-                   wrap(np.floor(x).astype(int), w, tex.wrap_s)]
-    x, y = x - 0.5, y - 0.5
+    x, y = st[:, 0] * w - 0.5, st[:, 1] * h - 0.5
     x0, y0 = np.floor(x), np.floor(y)
     ax, ay = (x - x0)[:, None], (y - y0)[:, None]
     x0, y0 = x0.astype(int), y0.astype(int)
@@ -95,33 +89,68 @@ def sample_texture(tex, st, filter_mode):
             + (img[ys[1], xs[0]] * (1 - ax) + img[ys[1], xs[1]] * ax) * ay)
 
 
+def sample_texture(tex, st, filter_mode, st_dx=None, st_dy=None):
+    """(k, 4) float64 texels of Texture ``tex`` at (k, 2) coordinates; rows bottom-up.
+    mipmap: trilinear between the levels around log2 of the larger derivative (texels per
+    pixel) of the coordinates, st_dx and st_dy (k, 2)."""
+    img = tex.image.astype(np.float64) / 255.0
+    h, w = img.shape[:2]
+    if filter_mode == "nearest":
+        ix = np.floor(st[:, 0] * w).astype(int)
+        iy = np.floor(st[:, 1] * h).astype(int)
+        ix = np.clip(ix, 0, w - 1) if tex.wrap_s == "CLAMP" else np.mod(ix, w)
+        iy = np.clip(iy, 0, h - 1) if tex.wrap_t == "CLAMP" else np.mod(iy, h)
+        return img[iy, ix]
+    if filter_mode == "bilinear":
+        return _bilinear(img, st, tex)
+    levels = [lv.astype(np.float64) / 255.0 for lv in mip_levels(tex.image)]
+    size = np.array([w, h], float)
+    rho = np.maximum(np.linalg.norm(st_dx * size, axis=1), np.linalg.norm(st_dy * size, axis=1))
+    lod = np.minimum(np.where(rho > 1, np.log2(np.maximum(rho, 1)), 0.0), len(levels) - 1)
+    l0 = np.floor(lod).astype(int)
+    a = (lod - l0)[:, None]
+    out = np.zeros((len(st), 4))
+    for k in np.unique(l0):
+        sel = l0 == k
+        k1 = min(k + 1, len(levels) - 1)
+        out[sel] = (_bilinear(levels[k], st[sel], tex) * (1 - a[sel])
+                    + _bilinear(levels[k1], st[sel], tex) * a[sel])
+    return out
+
+
 def render_reference(scene, width, height, shading="phong", near=None, far=None, ambient=0.2,
                      cull="auto", camera=None, projection=None, attenuation=False,
-                     headlight=True, texture_filter="bilinear"):
+                     headlight=True, texture_filter="mipmap"):
     """Float64 ray-cast image of ``scene`` with the same options as ``Renderer.render``."""
     fp = frame_params(scene, width, height, camera, projection, near, far, ambient, headlight)
     cam = fp.camera
     w2c = cam.world_from_camera()
     rot, cam_pos = w2c[:3, :3], w2c[:3, 3]
     aspect = width / height
-    xs = ((np.arange(width) + 0.5) / width) * 2 - 1
-    ys = 1 - ((np.arange(height) + 0.5) / height) * 2
-    gx, gy = np.meshgrid(xs, ys)
-    gx, gy = gx.reshape(-1), gy.reshape(-1)
+
+    def rays(px, py):
+        """World-space ray origins and directions through image points (px, py) (pixels)."""
+        gx = (px / width) * 2 - 1
+        gy = 1 - (py / height) * 2
+        n = len(px)
+        if fp.projection == "perspective":
+            angle = (cam.height_angle if isinstance(cam, PerspectiveCamera)
+                     else 2 * np.arctan(cam.height / 2 / max(cam.focal_distance, 1e-9)))
+            th = np.tan(angle / 2)
+            d_cam = np.column_stack([gx * th * aspect, gy * th, -np.ones(n)])
+            o = np.broadcast_to(cam_pos, (n, 3))
+        else:
+            vh = (cam.height if isinstance(cam, OrthographicCamera)
+                  else 2 * max(cam.focal_distance, 1e-9) * np.tan(cam.height_angle / 2))
+            o = np.column_stack([gx * vh / 2 * aspect, gy * vh / 2, np.zeros(n)]) @ rot.T + cam_pos
+            d_cam = np.tile([0.0, 0.0, -1.0], (n, 1))
+        return o, d_cam @ rot.T     # |d_cam.z| = 1: the ray parameter is the view depth
+
+    py_c, px_c = np.mgrid[0:height, 0:width]
+    px_c = px_c.reshape(-1) + 0.5
+    py_c = py_c.reshape(-1) + 0.5
     n_px = width * height
-    if fp.projection == "perspective":
-        angle = (cam.height_angle if isinstance(cam, PerspectiveCamera)
-                 else 2 * np.arctan(cam.height / 2 / max(cam.focal_distance, 1e-9)))
-        th = np.tan(angle / 2)
-        d_cam = np.column_stack([gx * th * aspect, gy * th, -np.ones(n_px)])
-        origins = np.broadcast_to(cam_pos, (n_px, 3))
-    else:
-        vh = (cam.height if isinstance(cam, OrthographicCamera)
-              else 2 * max(cam.focal_distance, 1e-9) * np.tan(cam.height_angle / 2))
-        o_cam = np.column_stack([gx * vh / 2 * aspect, gy * vh / 2, np.zeros(n_px)])
-        origins = o_cam @ rot.T + cam_pos
-        d_cam = np.tile([0.0, 0.0, -1.0], (n_px, 1))
-    dirs = d_cam @ rot.T            # |d_cam.z| = 1: the ray parameter is the view depth
+    origins, dirs = rays(px_c, py_c)
 
     tri = scene.triangles
     p0, p1, p2 = (scene.positions[tri[:, k]] for k in range(3))
@@ -224,11 +253,28 @@ def render_reference(scene, width, height, shading="phong", near=None, far=None,
                 ma["diffuse"] = (bary[:, :, None] * vert_kd).sum(axis=1)
             c = shade_world(p, n, eye, ma, lights, ambient, attenuation, reach)
         tex_ids = scene.triangle_texture[ids]
+
+        def bary_at(sel, dx, dy):
+            """Barycentrics of the hit triangles for rays through offset image points."""
+            o, d = rays(px_c[hit][sel] + dx, py_c[hit][sel] + dy)
+            a, e1_, e2_ = p0[ids[sel]], (p1 - p0)[ids[sel]], (p2 - p0)[ids[sel]]
+            pv = np.cross(d, e2_)
+            inv = 1.0 / (e1_ * pv).sum(1)
+            tv = o - a
+            u_ = (tv * pv).sum(1) * inv
+            v_ = (d * np.cross(tv, e1_)).sum(1) * inv
+            return np.column_stack([1 - u_ - v_, u_, v_])
         for k in np.unique(tex_ids[tex_ids >= 0]):
             sel = tex_ids == k
             tex = scene.textures[k]
-            st = (bary[sel][:, :, None] * scene.uv[t_[sel]]).sum(axis=1)
-            texel = sample_texture(tex, st, texture_filter)
+            uvs = scene.uv[t_[sel]]
+            st = (bary[sel][:, :, None] * uvs).sum(axis=1)
+            st_dx = st_dy = None
+            if texture_filter == "mipmap":          # central differences of exact rays
+                h_ = 1e-3
+                st_dx = ((bary_at(sel, h_, 0) - bary_at(sel, -h_, 0))[:, :, None] * uvs).sum(1) / (2 * h_)
+                st_dy = ((bary_at(sel, 0, h_) - bary_at(sel, 0, -h_))[:, :, None] * uvs).sum(1) / (2 * h_)
+            texel = sample_texture(tex, st, texture_filter, st_dx, st_dy)
             c[sel] = c[sel] * (texel[:, :1] if tex.components <= 2 else texel[:, :3])
         color[hit] = c
     color = color.reshape(height, width, 3)

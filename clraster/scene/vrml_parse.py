@@ -102,6 +102,24 @@ def parse_int(tok):
     return int(tok, 0)
 
 
+INT_RANGE = 2**31           # SFLong is 32-bit
+
+
+def _is_int(tok):
+    try:
+        return abs(parse_int(tok)) < INT_RANGE
+    except ValueError:
+        return False
+
+
+def _is_float(tok):
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
+
+
 def _is_number(tok):
     try:
         float(tok)
@@ -163,11 +181,15 @@ class Parser:
     def number(self, what, integer=False):
         start = self.pos
         tok = self.word(f"a number for {what}")
+        if integer:
+            if not _is_int(tok):
+                self.error(f"expected an integer for {what}, found {tok!r}", start)
+            return parse_int(tok)
         try:
-            return parse_int(tok) if integer else float(tok)
+            return float(tok)
         except ValueError:
             try:
-                return float(parse_int(tok)) if not integer else int(float(tok))
+                return float(parse_int(tok))
             except ValueError:
                 self.error(f"expected a number for {what}, found {tok!r}", start)
 
@@ -276,17 +298,25 @@ class Parser:
                     arr = np.fromstring(flat, dtype=np.int64 if as_int else np.float64, sep=" ")
             except (ValueError, DeprecationWarning):
                 arr = None
+        if integer and arr is not None and arr.dtype != np.int64:
+            # floats in an integer list: only whole numbers in range pass
+            if not (np.isfinite(arr).all() and (arr == np.round(arr)).all()
+                    and (np.abs(arr) < INT_RANGE).all()):
+                arr = None                    # locate the bad value below
+            else:
+                arr = arr.astype(np.int64)
         if arr is None:                       # hex/octal values, or an error to locate
             toks = body.replace(",", " ").split()
-            try:
-                arr = np.array([parse_int(t) if integer else float(t) for t in toks], np.float64)
-            except ValueError:
-                bad = next(t for t in toks if not _is_number(t))
+            valid = _is_int if integer else _is_number
+            bad = next((t for t in toks if not valid(t)), None)
+            if bad is not None:
                 off = self.text.find(bad, start)
-                self.error(f"expected a number for {what}, found {bad!r}", off)
+                kind = "an integer" if integer else "a number"
+                self.error(f"expected {kind} for {what}, found {bad!r}", off)
+            arr = (np.array([parse_int(t) for t in toks], np.int64) if integer
+                   else np.array([float(t) if _is_float(t) else float(parse_int(t))
+                                  for t in toks], np.float64))
         self.pos = end + 1
-        if integer and arr.dtype != np.int64:
-            arr = arr.astype(np.int64)
         if width > 1:
             if arr.size % width:
                 self.error(f"{what}: {arr.size} numbers is not a multiple of {width}", start)
