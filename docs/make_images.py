@@ -33,6 +33,8 @@ def main():
     write_png(ROOT / "docs" / "shading.png", np.concatenate(row, axis=1))
     sample = clraster.load(ROOT / "scenes" / "course_sample.wrl")
     write_png(ROOT / "docs" / "course_sample.png", r.render(sample, 320, 240).color)
+    world = clraster.load(ROOT / "scenes" / "primitives_and_lights.wrl")
+    write_png(ROOT / "docs" / "primitives_and_lights.png", r.render(world, 480, 300).color)
 
 
 if __name__ == "__main__":
