@@ -17,7 +17,8 @@ from .pipeline.scan import ScanStage
 from .pipeline.setup import SetupStage
 from .pipeline.shade import ShadeStage
 from .pipeline.transform import TransformStage
-from .pipeline.variants import CULL, SHADING, TEXTURE_FILTER, Variant
+from .pipeline.variants import (CULL, DEPTH_FORMAT, INTERPOLATION, SHADING, TEXTURE_FILTER,
+                                 Variant)
 
 
 @dataclass
@@ -68,13 +69,22 @@ class Renderer:
         return ds
 
     def variant(self, scene, shading, projection, cull, params, attenuation,
-                texture_filter="mipmap"):
+                texture_filter="mipmap", quality=None):
         if shading not in SHADING:
             raise RenderOptionError(f"shading {shading!r}: use flat, gouraud or phong")
         if cull not in CULL:
             raise RenderOptionError(f"cull {cull!r}: use auto, back or none")
         if texture_filter not in TEXTURE_FILTER:
             raise RenderOptionError(f"texture_filter {texture_filter!r}: use nearest, bilinear or mipmap")
+        q = dict(quality or {})
+        bits = int(q.get("subpixel_bits", layout.SUBPIXEL_BITS))
+        if bits not in layout.SUBPIXEL_BITS_CHOICES:
+            raise RenderOptionError(f"subpixel_bits {bits}: use one of {layout.SUBPIXEL_BITS_CHOICES}")
+        if q.get("interpolation", "perspective") not in INTERPOLATION:
+            raise RenderOptionError(f"interpolation {q['interpolation']!r}: use perspective or affine")
+        if q.get("depth_format", "reversed") not in DEPTH_FORMAT:
+            raise RenderOptionError(f"depth_format {q['depth_format']!r}: use one of "
+                                    + ", ".join(DEPTH_FORMAT))
         ds = self.device_scene(scene)
         two_sided = cull == "none" or (cull == "auto" and ds.any_two_sided)
         return Variant(shading=shading, projection=params.projection, cull=cull,
@@ -84,11 +94,15 @@ class Renderer:
                        textures=ds.textures, texture_filter=texture_filter,
                        vertex_materials=ds.vertex_materials,
                        attenuation=bool(attenuation), two_sided=two_sided,
-                       setup_fp64=self.fp64)
+                       subpixel_bits=bits,
+                       interpolation=q.get("interpolation", "perspective"),
+                       depth_format=q.get("depth_format", "reversed"),
+                       fast_math=bool(q.get("fast_math", False)), setup_fp64=self.fp64)
 
     def render(self, scene, width=640, height=480, shading="phong", near=None, far=None,
                ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
-               headlight=True, texture_filter="mipmap"):
+               headlight=True, texture_filter="mipmap", subpixel_bits=8,
+               interpolation="perspective", depth_format="reversed", fast_math=False):
         """Render ``scene`` to a :class:`Frame` of ``width`` x ``height`` pixels.
 
         shading: flat | gouraud | phong; projection: None (the camera's), perspective or
@@ -96,11 +110,17 @@ class Renderer:
         back face) or none; near/far: clip distances (default: from the scene's bounds);
         ambient: I_a of eq. 18; attenuation: point lights fall off as 1/d^2 (course text);
         headlight: add a light along the view when the scene has none; texture_filter:
-        nearest, bilinear or mipmap (trilinear)."""
+        nearest, bilinear or mipmap (trilinear).  Quality settings, each a compiled kernel
+        variant: subpixel_bits 8 or 4; interpolation perspective or affine (the course
+        text's); depth_format reversed (float32 near/w), zw (float32 z/w), int24, int16 or
+        view_z (the course text's naive Z-buffer); fast_math (-cl-fast-relaxed-math and an
+        approximate specular power)."""
         import pyopencl as cl
         width, height = int(width), int(height)
         st = self.run_stages(scene, width, height, shading, near, far, ambient, cull, camera,
-                             projection, attenuation, headlight, texture_filter)
+                             projection, attenuation, headlight, texture_filter,
+                             dict(subpixel_bits=subpixel_bits, interpolation=interpolation,
+                                  depth_format=depth_format, fast_math=fast_math))
         rgba = np.empty((height, width, 4), np.uint8)
         depth = np.empty((height, width), np.float32)
         tri_id = np.empty((height, width), np.int32)
@@ -114,14 +134,14 @@ class Renderer:
 
     def run_stages(self, scene, width, height, shading="phong", near=None, far=None,
                    ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
-                   headlight=True, texture_filter="mipmap"):
+                   headlight=True, texture_filter="mipmap", quality=None):
         """Run every stage and return its device buffers and counts without reading them
         back (the kernel tests compare each buffer with the numpy twin of its stage)."""
         params = frame_params(scene, width, height, camera, projection, near, far, ambient,
-                              headlight)
+                              headlight, (quality or {}).get("depth_format", "reversed"))
         ds = self.device_scene(scene)
         variant = self.variant(scene, shading, projection, cull, params, attenuation,
-                               texture_filter)
+                               texture_filter, quality)
         q = self.queue
         uniforms = upload(self.context, params.uniforms)
         lights = upload(self.context, params.lights)

@@ -8,9 +8,20 @@
                       scoped by VRML Separators); 0: every light reaches everything
      ATTENUATION      1: point and spot lights fall off as 1/d^2 (the course text's model)
      TWO_SIDED        1: back faces survive culling and are lit with the flipped normal
-     TEXTURES, TEXTURE_FILTER, VERTEX_MATERIALS   see shade.cl                             */
+     TEXTURES, TEXTURE_FILTER, VERTEX_MATERIALS   see shade.cl
+     SUBPIXEL_BITS    fixed-point precision of snapped vertices (setup, bin, raster)
+     INTERPOLATION    0 perspective-correct, 1 affine in screen space (the course text's
+                      scanline interpolation, eq. 10-14 and 19-24): setup's planes
+     DEPTH_FORMAT     see raster.cl
+     FAST_MATH        1: built with -cl-fast-relaxed-math, Schlick's approximation of the
+                      specular power                                                      */
 #ifndef CLRASTER_COMMON_H
 #define CLRASTER_COMMON_H
+
+/* the fixed-point grid: SUBPIXEL_BITS (4 or 8) comes from the variant; the range proof in
+   clraster/pipeline/layout.py holds for 8 and so for fewer bits */
+#define SUBPIXEL_SCALE (1 << SUBPIXEL_BITS)
+#define SUBPIXEL_HALF (SUBPIXEL_SCALE >> 1)
 
 #define SHADING_FLAT 0
 #define SHADING_GOURAUD 1
@@ -42,7 +53,11 @@ inline float3 safe_normalize(float3 v)
 inline float specular_power(float x, float m)
 {
     if (x <= 0.0f) return 0.0f;
+#if FAST_MATH   /* Schlick (1994): x^m ~ x / (m - m x + x), no transcendental at all */
+    return m > 0.0f ? x / (m - m * x + x) : 1.0f;
+#else
     return m > 0.0f ? exp2(m * log2(x)) : 1.0f;
+#endif
 }
 
 /* The contribution of one light (course text eq. 15-17): diffuse max(0,n.l) kd I, specular

@@ -13,7 +13,15 @@
    No local memory, no barriers.  The bin is walked in submission order; a pixel is taken when
    it is covered (all three edge functions >= 0: the fill rule is already in C) and its depth
    key is strictly greater (reversed depth: near/w or the parallel map, larger is nearer), so
-   of equal depths the first submitted triangle wins.  Keys below the far key are clipped. */
+   of equal depths the first submitted triangle wins.  Keys below the far key are clipped.
+
+   DEPTH_FORMAT (the key, larger is nearer, always interpolated affinely in screen space):
+     0  float32 reversed-Z, near / w: exact interpolation, relative precision everywhere
+     1  float32 2 - z01, z01 the standard [0,1] depth z/w (stored so that it keeps z01's
+        absolute precision, as a float32 z/w buffer does): precision crowds at the near plane
+     2  as 1, quantised to 24-bit integers, 3 to 16-bit (hardware Z-buffers of the course text)
+     4  1 - distance / far interpolated affinely: the course text's naive view-space Z-buffer,
+        wrong under perspective                                                           */
 #include "common.h"
 
 __kernel void raster(__global const TriSetup* tris,
@@ -30,7 +38,7 @@ __kernel void raster(__global const TriSetup* tris,
     int tx = tile % tiles_x, ty = tile / tiles_x;
     int y = (ty << TILE_LOG2) + row, x0 = tx << TILE_LOG2;
     if (y >= height) return;
-    float far_key = u->depth.z;
+    float far_key = u->depth_format.x;
     uint begin = bin_offsets[tile * n_batches], end = bin_offsets[(tile + 1) * n_batches];
 
     row_int lane_x = x0 + ROW_LANES;
@@ -55,6 +63,10 @@ __kernel void raster(__global const TriSetup* tris,
         if (!any(covered)) continue;
         row_float d = t->plane_c.w + t->plane_dx.w * (center_x - t->ref_px.x)
                     + t->plane_dy.w * (center_y - t->ref_px.y);
+#if DEPTH_FORMAT == 2 || DEPTH_FORMAT == 3
+        float steps = u->depth_format.y;
+        d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);
+#endif
         row_int pass = covered & (d > depth) & (d >= far_key);
         depth = select(depth, d, pass);
         tri = select(tri, (row_int)((int)idx), pass);

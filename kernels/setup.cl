@@ -69,6 +69,30 @@ inline int2 snap_to_subpixel(float4 c, float width_px, float height_px)
 
 inline long floor_div_subpx(long v) { return v >> SUBPIXEL_BITS; }   /* arithmetic shift */
 
+/* The depth key of a vertex in the variant's DEPTH_FORMAT (larger is nearer, see raster.cl).
+   Formats 0 to 3 are affine in screen space; 4 (the course text's naive Z-buffer) is
+   view distance interpolated as if it were. */
+inline real depth_key_at_vertex(float4 c, __constant const FrameUniforms* u)
+{
+    real near = (real)u->depth.x, far = (real)u->depth.y;
+#if PROJECTION == PROJECTION_PERSPECTIVE
+    real dist = (real)c.w;
+#else
+    real dist = near + ((real)1.0 - (real)c.z) * (far - near);
+#endif
+#if DEPTH_FORMAT == 0
+    return (real)c.z / (real)c.w;                      /* near / w (perspective) */
+#elif DEPTH_FORMAT == 4
+    return (real)1.0 - dist / far;
+#else            /* 2 - z01, z01 the standard [0,1] depth: keeps z01's absolute precision */
+#if PROJECTION == PROJECTION_PERSPECTIVE
+    return (real)2.0 - far * (dist - near) / (dist * (far - near));
+#else
+    return (real)2.0 - (dist - near) / (far - near);
+#endif
+#endif
+}
+
 /* Setup of fan triangle (a, b, c) of a clipped polygon.  Returns 1 if it is rasterizable
    (and writes it to *out when out is not NULL), 0 if it is dropped. */
 inline int setup_subtriangle(ClipVertex a, ClipVertex b, ClipVertex c, int src_tri, int flags,
@@ -124,10 +148,16 @@ inline int setup_subtriangle(ClipVertex a, ClipVertex b, ClipVertex c, int src_t
         px[k] = (real)s[k].x * inv_scale;
         py[k] = (real)s[k].y * inv_scale;
         real inv_w = (real)1.0 / (real)v[k].clip.w;
+#if INTERPOLATION == 0      /* l_i / w: affine in screen space, so l_i comes out exact */
         f[k][0] = (real)v[k].bary.x * inv_w;
         f[k][1] = (real)v[k].bary.y * inv_w;
         f[k][2] = (real)v[k].bary.z * inv_w;
-        f[k][3] = (real)v[k].clip.z * inv_w;
+#else                       /* l_i itself, interpolated affinely: wrong under perspective */
+        f[k][0] = (real)v[k].bary.x;
+        f[k][1] = (real)v[k].bary.y;
+        f[k][2] = (real)v[k].bary.z;
+#endif
+        f[k][3] = depth_key_at_vertex(v[k].clip, u);
     }
     real area = (real)area2 * inv_scale * inv_scale;
     real ux = px[1] - px[0], uy = py[1] - py[0], vx = px[2] - px[0], vy = py[2] - py[0];

@@ -103,10 +103,17 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
     __global const TriSetup* t = &tris[s];
     float key = depth_key[i];
     float near = u->depth.x, far = u->depth.y;
-#if PROJECTION == PROJECTION_PERSPECTIVE
+    /* the distance the depth buffer holds, decoded from the variant's DEPTH_FORMAT */
+#if DEPTH_FORMAT == 4
+    depth_view[i] = (1.0f - key) * far;
+#elif PROJECTION == PROJECTION_PERSPECTIVE && DEPTH_FORMAT == 0
     depth_view[i] = near / key;
-#else
+#elif DEPTH_FORMAT == 0
     depth_view[i] = near + (1.0f - key) * (far - near);
+#elif PROJECTION == PROJECTION_PERSPECTIVE
+    depth_view[i] = far * near / (far - (2.0f - key) * (far - near));
+#else
+    depth_view[i] = near + (2.0f - key) * (far - near);
 #endif
     tri_id[i] = t->src_tri;
     TriIn src = tri_in[t->src_tri];

@@ -173,9 +173,8 @@ def test_perspective_floor_near_point_light(renderer):
     """A floor under a nearby point light seen at an angle: attributes must be interpolated
     perspective-correctly (affine interpolation would move the highlight)."""
     p, n, t = primitives.grid_mesh(2, 2, size=20.0)
-    p = p[:, [0, 2, 1]] * (1, 1, -1)          # the XZ plane, facing +Y
+    p = p[:, [0, 2, 1]] * (1, 1, -1)          # rotated onto the XZ plane, facing +Y
     n = np.tile([0, 1.0, 0], (len(p), 1))
-    t = t[:, [0, 2, 1]]
     mat = clraster.Material(diffuse=(0.7, 0.7, 0.7), specular=(1, 1, 1), shininess=0.1)
     s = clraster.Scene(p, n, t, materials=[mat])
     s.cameras = [clraster.PerspectiveCamera(position=(0, 1.0, 4.0)).look_at((0, 0, -2.0))]

@@ -38,8 +38,7 @@ def test_depth_precision_near_planes(renderer):
 
 def test_floor_to_the_horizon(renderer):
     p, n, t = primitives.grid_mesh(40, 40, size=4000.0)
-    p = p[:, [0, 2, 1]] * (1, 1, -1)
-    t = t[:, [0, 2, 1]]
+    p = p[:, [0, 2, 1]] * (1, 1, -1)          # rotated onto the XZ plane, facing +Y
     mats = [clraster.Material(diffuse=(0.2, 0.8, 0.3))]
     s = scene(p, t, mats, normals=np.tile([0, 1.0, 0], (len(p), 1)),
               cam=clraster.PerspectiveCamera(position=(0, 0.5, 0)).look_at((0, 0.45, -10)),

@@ -19,7 +19,7 @@ def batch_layout(n_setup):
 
 class BinStage:
     FILE = "bin.cl"
-    OPTIONS = ()
+    OPTIONS = ("SUBPIXEL_BITS",)
 
     def __init__(self, context, programs, scan):
         self.programs = programs

@@ -50,7 +50,7 @@ def _view_depth_range(view_from_world, scene):
 
 
 def frame_params(scene, width, height, camera=None, projection=None, near=None, far=None,
-                 ambient=0.2, headlight=True):
+                 ambient=0.2, headlight=True, depth_format="reversed"):
     if width < 1 or height < 1 or width > layout.MAX_VIEWPORT_PX or height > layout.MAX_VIEWPORT_PX:
         raise RenderOptionError(f"image size {width}x{height}: each side must be 1.."
                                 f"{layout.MAX_VIEWPORT_PX} pixels")
@@ -105,6 +105,10 @@ def frame_params(scene, width, height, camera=None, projection=None, near=None, 
     u["viewport"] = (width, height, layout.GUARD_BAND_PX / (width / 2.0),
                      layout.GUARD_BAND_PX / (height / 2.0))
     u["depth"] = (n, f, far_key, ambient)
+    # the far plane in the variant's depth format (raster.cl), and integer quantisation
+    from .variants import DEPTH_BITS
+    fmt_far = {"reversed": far_key, "view_z": 0.0}.get(depth_format, 1.0)
+    u["depth_format"] = (fmt_far, float(2 ** DEPTH_BITS.get(depth_format, 0) - 1), 0.0, 0.0)
 
     lights = [scene.lights[i] for i in light_table_order(scene)]
     if not lights and headlight:

@@ -20,7 +20,8 @@ grid, so snapping a clipped vertex loses nothing.
 """
 import numpy as np
 
-SUBPIXEL_BITS = 8
+SUBPIXEL_BITS = 8                            # the default and the most the range proof allows;
+SUBPIXEL_BITS_CHOICES = (4, 8)               # a variant may choose fewer (Vulkan's minimum 4)
 SUBPIXEL_SCALE = 1 << SUBPIXEL_BITS
 SUBPIXEL_HALF = SUBPIXEL_SCALE // 2          # pixel centre offset, in subpixels
 
@@ -81,7 +82,9 @@ FRAME_UNIFORMS = np.dtype([
     ("clip_from_local", np.float32, (4, 4)),   # rows of the 4x4 matrix, local (scene origin) → clip
     ("view_from_local", np.float32, (4, 4)),   # rows, local → camera space
     ("viewport", _f4),             # width_px, height_px, guard_x_ndc, guard_y_ndc
-    ("depth", _f4),                # near, far, far depth key, ambient intensity I_a
+    ("depth", _f4),                # near, far, far plane as reversed key (clipping), I_a
+    ("depth_format", _f4),         # far key in the variant's depth format, quantisation
+                                   # steps (2^bits - 1, integer formats), unused, unused
 ])
 
 #: A light in camera space; the table holds directional, then point, then spot lights.
@@ -138,8 +141,7 @@ def c_struct(name, dtype):
 def constants():
     """The #defines every kernel sees."""
     return {
-        "SUBPIXEL_BITS": SUBPIXEL_BITS, "SUBPIXEL_SCALE": SUBPIXEL_SCALE,
-        "SUBPIXEL_HALF": SUBPIXEL_HALF, "TILE_LOG2": TILE_LOG2, "TILE_PX": TILE_PX,
+        "TILE_LOG2": TILE_LOG2, "TILE_PX": TILE_PX,
         "MAX_CLIP_VERTS": MAX_CLIP_VERTS, "SCAN_CHUNK": SCAN_CHUNK,
         "TRI_FLAG_CULL_BACK": TRI_FLAG_CULL_BACK,
         "SETUP_FLAG_BACKFACING": SETUP_FLAG_BACKFACING,

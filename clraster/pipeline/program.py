@@ -94,7 +94,8 @@ class ProgramCache:
             header += f"#define LAYOUT_CHECK_BODY {_layout_check_body()}\n"
         src = header + load_source(filename)
         try:
-            prog = cl.Program(self.context, src).build(options=["-cl-std=CL1.2"])
+            flags = ["-cl-std=CL1.2"] + (["-cl-fast-relaxed-math"] if opts.get("FAST_MATH") else [])
+            prog = cl.Program(self.context, src).build(options=flags)
         except cl.RuntimeError as exc:
             raise KernelBuildError(f"building kernels/{filename} failed:\n{exc}") from None
         self.builds += 1

@@ -7,7 +7,7 @@ from .buffers import BufferPool
 
 class RasterStage:
     FILE = "raster.cl"
-    OPTIONS = ()
+    OPTIONS = ("SUBPIXEL_BITS", "DEPTH_FORMAT",)
 
     def __init__(self, context, programs):
         self.programs = programs

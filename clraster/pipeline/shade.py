@@ -7,7 +7,8 @@ LOCAL = 64
 class ShadeStage:
     FILE = "shade.cl"
     OPTIONS = ("SHADING", "PROJECTION", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS", "NUM_SPOT_LIGHTS",
-               "LIGHT_MASKS", "TEXTURES", "TEXTURE_FILTER", "VERTEX_MATERIALS", "ATTENUATION")
+               "LIGHT_MASKS", "TEXTURES", "TEXTURE_FILTER", "VERTEX_MATERIALS", "ATTENUATION",
+               "DEPTH_FORMAT", "FAST_MATH")
 
     def __init__(self, context, programs):
         self.programs = programs

@@ -10,7 +10,8 @@ LOCAL = 64
 class TransformStage:
     FILE = "transform.cl"
     OPTIONS = ("SHADING", "PROJECTION", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS", "NUM_SPOT_LIGHTS",
-               "LIGHT_MASKS", "ATTENUATION", "TWO_SIDED")
+               "LIGHT_MASKS", "ATTENUATION", "TWO_SIDED",
+               "FAST_MATH")
 
     def __init__(self, context, programs):
         self.programs = programs

@@ -10,6 +10,10 @@ SHADING = {"flat": 0, "gouraud": 1, "phong": 2}
 PROJECTION = {"perspective": 0, "parallel": 1}
 CULL = {"none": 0, "auto": 1, "back": 2}
 TEXTURE_FILTER = {"nearest": 0, "bilinear": 1, "mipmap": 2}   # mipmap: trilinear
+INTERPOLATION = {"perspective": 0, "affine": 1}
+DEPTH_FORMAT = {"reversed": 0, "zw": 1, "int24": 2, "int16": 3, "view_z": 4}
+DEPTH_BITS = {"int24": 24, "int16": 16}
+SAMPLES = (1, 4, 16)
 
 
 @dataclass(frozen=True)
@@ -25,6 +29,10 @@ class Variant:
     texture_filter: str = "mipmap"
     vertex_materials: bool = False     # diffuse colour varies per vertex (PER_VERTEX binding)
     attenuation: bool = False
+    subpixel_bits: int = 8
+    interpolation: str = "perspective"
+    depth_format: str = "reversed"
+    fast_math: bool = False
     two_sided: bool = True
     setup_fp64: bool = True
 
@@ -44,13 +52,18 @@ OPTIONS = {
     "ATTENUATION": lambda v: int(bool(v.attenuation)),
     "TWO_SIDED": lambda v: int(bool(v.two_sided)),
     "SETUP_FP64": lambda v: int(bool(v.setup_fp64)),
+    "SUBPIXEL_BITS": lambda v: int(v.subpixel_bits),
+    "INTERPOLATION": lambda v: INTERPOLATION[v.interpolation],
+    "DEPTH_FORMAT": lambda v: DEPTH_FORMAT[v.depth_format],
+    "FAST_MATH": lambda v: int(bool(v.fast_math)),
 }
 
 #: what common.h needs defined when a stage does not use an option
 NEUTRAL = {"SHADING": 0, "PROJECTION": 0, "CULL": 0, "NUM_DIR_LIGHTS": 0,
            "NUM_POINT_LIGHTS": 0, "NUM_SPOT_LIGHTS": 0, "LIGHT_MASKS": 0, "TEXTURES": 0,
            "TEXTURE_FILTER": 0, "VERTEX_MATERIALS": 0, "ATTENUATION": 0, "TWO_SIDED": 0,
-           "SETUP_FP64": 0}
+           "SETUP_FP64": 0, "SUBPIXEL_BITS": 8, "INTERPOLATION": 0, "DEPTH_FORMAT": 0,
+           "FAST_MATH": 0}
 
 
 def defines(variant, used):

@@ -23,13 +23,12 @@ def transform_np(arrays, uniforms):
     return clip, view, np.column_stack([n, np.zeros(len(n))]).astype(np.float32)
 
 
-def _snap(c, w_px, h_px):
+def _snap(c, w_px, h_px, bits=layout.SUBPIXEL_BITS):
     x_ndc = f32(c[0]) / f32(c[3])
     y_ndc = f32(c[1]) / f32(c[3])
     x_px = x_ndc * (f32(0.5) * f32(w_px)) + f32(0.5) * f32(w_px)
     y_px = -y_ndc * (f32(0.5) * f32(h_px)) + f32(0.5) * f32(h_px)
-    return (int(np.rint(f32(x_px * f32(layout.SUBPIXEL_SCALE)))),
-            int(np.rint(f32(y_px * f32(layout.SUBPIXEL_SCALE)))))
+    return (int(np.rint(f32(x_px * f32(1 << bits)))), int(np.rint(f32(y_px * f32(1 << bits)))))
 
 
 def _plane_dist(k, c, gx, gy):
@@ -43,9 +42,21 @@ def _outcode(c, far_key):
             | ((w - z) < 0) << 4 | ((z - far_key * w) < 0) << 5)
 
 
-def _subtri(verts, src, flags, w_px, h_px):
+def _depth_key(c, u, projection, depth_format):
+    near, far = float(u["depth"][0]), float(u["depth"][1])
+    dist = float(c[3]) if projection == "perspective" else near + (1 - float(c[2])) * (far - near)
+    if depth_format == "reversed":
+        return float(c[2]) / float(c[3])
+    if depth_format == "view_z":
+        return 1 - dist / far
+    if projection == "perspective":
+        return 2 - far * (dist - near) / (dist * (far - near))
+    return 2 - (dist - near) / (far - near)
+
+
+def _subtri(verts, src, flags, w_px, h_px, bits, u, projection, depth_format, affine):
     v = list(verts)
-    s = [_snap(c, w_px, h_px) for c, _ in v]
+    s = [_snap(c, w_px, h_px, bits) for c, _ in v]
     area2 = (s[1][0] - s[0][0]) * (s[2][1] - s[0][1]) - (s[2][0] - s[0][0]) * (s[1][1] - s[0][1])
     if area2 == 0:
         return None
@@ -54,7 +65,7 @@ def _subtri(verts, src, flags, w_px, h_px):
         s[1], s[2] = s[2], s[1]
         area2 = -area2
     xs, ys = [p[0] for p in s], [p[1] for p in s]
-    S, H = layout.SUBPIXEL_SCALE, layout.SUBPIXEL_HALF
+    S, H = 1 << bits, 1 << (bits - 1)
     x0 = max(-((H - min(xs)) // S), 0)
     x1 = min((max(xs) - H) // S, int(w_px) - 1)
     y0 = max(-((H - min(ys)) // S), 0)
@@ -73,8 +84,8 @@ def _subtri(verts, src, flags, w_px, h_px):
     rec["bbox_px"] = (x0, y0, x1, y1)
     px = [p[0] / S for p in s]
     py = [p[1] / S for p in s]
-    f = [[float(b[0]) / float(c[3]), float(b[1]) / float(c[3]), float(b[2]) / float(c[3]),
-          float(c[2]) / float(c[3])] for c, b in v]
+    f = [[float(b[k]) if affine else float(b[k]) / float(c[3]) for k in range(3)]
+         + [_depth_key(c, u, projection, depth_format)] for c, b in v]
     area = area2 / (S * S)
     ux, uy, vx, vy = px[1] - px[0], py[1] - py[0], px[2] - px[0], py[2] - py[0]
     for j in range(4):
@@ -86,7 +97,8 @@ def _subtri(verts, src, flags, w_px, h_px):
     return rec
 
 
-def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"):
+def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective",
+             subpixel_bits=layout.SUBPIXEL_BITS, depth_format="reversed", interpolation="perspective"):
     """(counts per input triangle, TriSetup records in output order)."""
     u = uniforms[0]
     w_px, h_px, gx, gy = (f32(v) for v in u["viewport"])
@@ -128,7 +140,8 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
                 poly = nxt
         recs = []
         for j in range(1, len(poly) - 1):
-            r = _subtri((poly[0], poly[j], poly[j + 1]), i, flags, w_px, h_px)
+            r = _subtri((poly[0], poly[j], poly[j + 1]), i, flags, w_px, h_px, subpixel_bits,
+                        u, projection, depth_format, interpolation == "affine")
             if r is not None:
                 recs.append(r)
         counts.append(len(recs))
@@ -137,23 +150,23 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
     return np.array(counts, np.uint32), tris
 
 
-def _edge_values(t, px, py):
+def _edge_values(t, px, py, bits=layout.SUBPIXEL_BITS):
     """int64 edge functions (3, ...) at pixel centres px, py (integer arrays)."""
-    S, H = layout.SUBPIXEL_SCALE, layout.SUBPIXEL_HALF
+    S, H = 1 << bits, 1 << (bits - 1)
     xs = px.astype(np.int64) * S + H
     ys = py.astype(np.int64) * S + H
     return np.stack([np.int64(t["edge_a"][k]) * xs + np.int64(t["edge_b"][k]) * ys
                      + np.int64(t["edge_c"][k]) for k in range(3)])
 
 
-def coverage_np(t, width, height):
+def coverage_np(t, width, height, bits=layout.SUBPIXEL_BITS):
     """(H, W) bool: pixel centres inside setup triangle t (exact, fill rule included)."""
     py, px = np.mgrid[0:height, 0:width]
-    e = _edge_values(t, px, py)
+    e = _edge_values(t, px, py, bits)
     return (e >= 0).all(axis=0)
 
 
-def tile_overlap_np(t, tx, ty):
+def tile_overlap_np(t, tx, ty, bits=layout.SUBPIXEL_BITS):
     """The binning rule: box of pixel centres meets the tile, no edge negative everywhere."""
     T = layout.TILE_PX
     b = t["bbox_px"]
@@ -163,35 +176,39 @@ def tile_overlap_np(t, tx, ty):
         return False
     for k in range(3):
         a, bb = int(t["edge_a"][k]), int(t["edge_b"][k])
-        x = (x1 if a > 0 else x0) * layout.SUBPIXEL_SCALE + layout.SUBPIXEL_HALF
-        y = (y1 if bb > 0 else y0) * layout.SUBPIXEL_SCALE + layout.SUBPIXEL_HALF
+        x = (x1 if a > 0 else x0) * (1 << bits) + (1 << (bits - 1))
+        y = (y1 if bb > 0 else y0) * (1 << bits) + (1 << (bits - 1))
         if a * x + bb * y + int(t["edge_c"][k]) < 0:
             return False
     return True
 
 
-def bin_np(tris, tiles_x, tiles_y):
+def bin_np(tris, tiles_x, tiles_y, bits=layout.SUBPIXEL_BITS):
     """Per tile, the list of setup-triangle indices binned there, in submission order."""
     bins = [[] for _ in range(tiles_x * tiles_y)]
     for i, t in enumerate(tris):
         for ty in range(tiles_y):
             for tx in range(tiles_x):
-                if tile_overlap_np(t, tx, ty):
+                if tile_overlap_np(t, tx, ty, bits):
                     bins[ty * tiles_x + tx].append(i)
     return bins
 
 
-def raster_np(tris, width, height, far_key):
-    """(depth key (H, W) float32, visible setup index (H, W) int32), all triangles in order."""
+def raster_np(tris, width, height, far_key, bits=layout.SUBPIXEL_BITS, depth_steps=0.0):
+    """(depth key (H, W) float32, visible setup index (H, W) int32), all triangles in order.
+    depth_steps > 0: keys quantised to that many integer steps (int24/int16 formats)."""
     depth = np.zeros((height, width), np.float32)
     vis = np.full((height, width), -1, np.int32)
     py, px = np.mgrid[0:height, 0:width]
     cx = px.astype(np.float32) + f32(0.5)
     cy = py.astype(np.float32) + f32(0.5)
     for i, t in enumerate(tris):
-        cov = coverage_np(t, width, height)
+        cov = coverage_np(t, width, height, bits)
         d = (f32(t["plane_c"][3]) + f32(t["plane_dx"][3]) * (cx - f32(t["ref_px"][0]))
              + f32(t["plane_dy"][3]) * (cy - f32(t["ref_px"][1])))
+        if depth_steps:
+            steps = f32(depth_steps)
+            d = f32(2) - np.floor((f32(2) - d) * steps + f32(0.5)) * (f32(1) / steps)
         take = cov & (d > depth) & (d >= f32(far_key))
         depth[take] = d[take]
         vis[take] = i
