@@ -38,7 +38,25 @@ def build_parser():
                    default="mipmap", help="texture sampling (default: mipmap, trilinear)")
     r.add_argument("--device", default=None, help="'P:D' index or a device name substring")
     r.add_argument("--ascii", action="store_true", help="write P3 instead of P6")
+    q = r.add_argument_group("quality settings (each a compiled kernel variant)")
+    q.add_argument("--samples", type=int, choices=(1, 4, 16), default=1,
+                   help="antialiasing samples per pixel")
+    q.add_argument("--interpolation", choices=("perspective", "affine"), default="perspective")
+    q.add_argument("--depth-format", choices=("reversed", "zw", "int24", "int16", "view_z"),
+                   default="reversed")
+    q.add_argument("--subpixel-bits", type=int, choices=(4, 8), default=8)
+    q.add_argument("--fast-math", action="store_true",
+                   help="-cl-fast-relaxed-math and an approximate specular power")
     sub.add_parser("devices", help="list OpenCL devices")
+    b = sub.add_parser("bench", help="speed against error of every quality setting")
+    b.add_argument("--quick", action="store_true", help="fewer settings and runs (< 1 min)")
+    b.add_argument("--size", type=_size, default=None,
+                   help="WxH (default 320x240; 160x120 with --quick)")
+    b.add_argument("--csv", default=None, help="write the rows as CSV")
+    b.add_argument("--markdown", default=None, help="write the table as Markdown")
+    b.add_argument("--plot", default=None, help="PNG of time against error (matplotlib)")
+    b.add_argument("--device", default=None, help="'P:D' index or a device name substring")
+    b.add_argument("--quiet", action="store_true", help="no progress lines")
     return p
 
 
@@ -50,6 +68,9 @@ def main(argv=None):
             for d in devices():
                 print(d)
             return 0
+        if args.command == "bench":
+            from .bench import main as bench_main
+            return bench_main(args)
         if args.command == "render":
             from .ppm import write_ppm
             from .renderer import Renderer
@@ -61,7 +82,10 @@ def main(argv=None):
             frame = Renderer(args.device).render(
                 scene, width=w, height=h, shading=args.shading, near=args.near, far=args.far,
                 ambient=args.ambient, cull=args.cull, projection=args.projection,
-                attenuation=args.attenuation, texture_filter=args.texture_filter)
+                attenuation=args.attenuation, texture_filter=args.texture_filter,
+                samples=args.samples, interpolation=args.interpolation,
+                depth_format=args.depth_format, subpixel_bits=args.subpixel_bits,
+                fast_math=args.fast_math)
             write_ppm(args.output, frame.color, ascii=args.ascii)
             return 0
         build_parser().print_help(sys.stderr)

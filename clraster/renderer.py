@@ -13,12 +13,17 @@ from .pipeline.device_scene import DeviceScene
 from .pipeline.frame_setup import frame_params
 from .pipeline.program import ProgramCache
 from .pipeline.raster import RasterStage
+from .pipeline.resolve import ResolveStage
 from .pipeline.scan import ScanStage
 from .pipeline.setup import SetupStage
 from .pipeline.shade import ShadeStage
 from .pipeline.transform import TransformStage
-from .pipeline.variants import (CULL, DEPTH_FORMAT, INTERPOLATION, SHADING, TEXTURE_FILTER,
-                                 Variant)
+from .pipeline.variants import (CULL, DEPTH_FORMAT, INTERPOLATION, SAMPLES, SHADING,
+                                 TEXTURE_FILTER, Variant)
+
+
+#: light slots of the generic kernel: directional, point, spot
+GENERIC_LIGHTS = (4, 4, 4)
 
 
 @dataclass
@@ -59,6 +64,7 @@ class Renderer:
         self.bin = BinStage(self.context, self.programs, scan)
         self.raster = RasterStage(self.context, self.programs)
         self.shade = ShadeStage(self.context, self.programs)
+        self.resolve = ResolveStage(self.context, self.programs)
         self._scenes = weakref.WeakKeyDictionary()
 
     def device_scene(self, scene):
@@ -87,6 +93,13 @@ class Renderer:
                                     + ", ".join(DEPTH_FORMAT))
         ds = self.device_scene(scene)
         two_sided = cull == "none" or (cull == "auto" and ds.any_two_sided)
+        if q.get("generic"):         # every feature on, decided at run time
+            return Variant(shading=shading, projection=params.projection, cull=cull,
+                           num_dir_lights=params.n_dir, num_point_lights=params.n_point,
+                           num_spot_lights=params.n_spot, light_masks=True, textures=True,
+                           texture_filter=texture_filter, vertex_materials=True,
+                           attenuation=bool(attenuation), two_sided=True, subpixel_bits=bits,
+                           samples=int(q.get("samples", 1)), setup_fp64=self.fp64)
         return Variant(shading=shading, projection=params.projection, cull=cull,
                        num_dir_lights=params.n_dir, num_point_lights=params.n_point,
                        num_spot_lights=params.n_spot,
@@ -97,12 +110,14 @@ class Renderer:
                        subpixel_bits=bits,
                        interpolation=q.get("interpolation", "perspective"),
                        depth_format=q.get("depth_format", "reversed"),
-                       fast_math=bool(q.get("fast_math", False)), setup_fp64=self.fp64)
+                       fast_math=bool(q.get("fast_math", False)),
+                       samples=int(q.get("samples", 1)), setup_fp64=self.fp64)
 
     def render(self, scene, width=640, height=480, shading="phong", near=None, far=None,
                ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
                headlight=True, texture_filter="mipmap", subpixel_bits=8,
-               interpolation="perspective", depth_format="reversed", fast_math=False):
+               interpolation="perspective", depth_format="reversed", fast_math=False,
+               generic=False, samples=1):
         """Render ``scene`` to a :class:`Frame` of ``width`` x ``height`` pixels.
 
         shading: flat | gouraud | phong; projection: None (the camera's), perspective or
@@ -114,13 +129,17 @@ class Renderer:
         variant: subpixel_bits 8 or 4; interpolation perspective or affine (the course
         text's); depth_format reversed (float32 near/w), zw (float32 z/w), int24, int16 or
         view_z (the course text's naive Z-buffer); fast_math (-cl-fast-relaxed-math and an
-        approximate specular power)."""
+        approximate specular power); samples: 1, 4 or 16 per pixel (supersampling, then a
+        box filter; depth and triangle id of the nearest sample).  generic: use a kernel that handles every feature at
+        run time instead of the one specialised to this scene (for measuring what
+        specialisation saves)."""
         import pyopencl as cl
         width, height = int(width), int(height)
         st = self.run_stages(scene, width, height, shading, near, far, ambient, cull, camera,
                              projection, attenuation, headlight, texture_filter,
                              dict(subpixel_bits=subpixel_bits, interpolation=interpolation,
-                                  depth_format=depth_format, fast_math=fast_math))
+                                  depth_format=depth_format, fast_math=fast_math,
+                                  generic=generic, samples=samples))
         rgba = np.empty((height, width, 4), np.uint8)
         depth = np.empty((height, width), np.float32)
         tri_id = np.empty((height, width), np.int32)
@@ -137,8 +156,19 @@ class Renderer:
                    headlight=True, texture_filter="mipmap", quality=None):
         """Run every stage and return its device buffers and counts without reading them
         back (the kernel tests compare each buffer with the numpy twin of its stage)."""
+        quality = quality or {}
+        samples = int(quality.get("samples", 1))
+        if samples not in SAMPLES:
+            raise RenderOptionError(f"samples {samples}: use 1, 4 or 16")
+        factor = {1: 1, 4: 2, 16: 4}[samples]
+        out_width, out_height = width, height
+        width, height = width * factor, height * factor
+        if max(width, height) > layout.MAX_VIEWPORT_PX:
+            raise RenderOptionError(f"{out_width}x{out_height} with {samples} samples renders "
+                                    f"{width}x{height}, past {layout.MAX_VIEWPORT_PX} px")
         params = frame_params(scene, width, height, camera, projection, near, far, ambient,
-                              headlight, (quality or {}).get("depth_format", "reversed"))
+                              headlight, quality.get("depth_format", "reversed"),
+                              GENERIC_LIGHTS if quality.get("generic") else None)
         ds = self.device_scene(scene)
         variant = self.variant(scene, shading, projection, cull, params, attenuation,
                                texture_filter, quality)
@@ -155,6 +185,9 @@ class Renderer:
                                              width, height, uniforms)
         color_b, depth_b, id_b = self.shade.run(q, variant, ds, tris, verts, uniforms, lights,
                                                 depth_key, vis_tri, width, height)
+        if samples > 1:
+            color_b, depth_b, id_b = self.resolve.run(q, variant, color_b, depth_b, id_b,
+                                                      out_width, out_height)
         return {"params": params, "variant": variant, "scene_buffers": ds,
                 "uniforms": uniforms, "lights": lights, "verts": verts, "tris": tris,
                 "bins": bins, "depth_key": depth_key, "vis_tri": vis_tri, "color": color_b,

@@ -111,3 +111,18 @@ def test_depth_formats_on_close_planes(renderer, fmt, resolves):
     f = renderer.render(s, W, H, near=1e-3, far=1e5, depth_format=fmt)
     nearer = (f.triangle_id >= 2).mean()
     assert (nearer == 1.0) == resolves
+
+
+@pytest.mark.parametrize("samples", [4, 16])
+def test_supersampling_matches_supersampled_reference(renderer, samples):
+    s = make_scene()
+    f = renderer.render(s, 48, 36, samples=samples)
+    ref = render_reference(s, 48, 36, samples=samples)
+    assert f.stats["variant"].samples == samples
+    err = np.abs(f.color.astype(int) - ref.color.astype(int)).max(axis=2)
+    assert np.percentile(err, 99.9) <= 4 and (err > 8).mean() <= 1e-3
+    one = renderer.render(s, 48, 36)
+    edges = np.abs(one.color.astype(int) - f.color.astype(int)).max(axis=2) > 0
+    assert edges.any(), "antialiasing changed nothing"
+    hit = f.triangle_id >= 0
+    assert np.isfinite(f.depth[hit]).all() and np.isinf(f.depth[~hit]).all()

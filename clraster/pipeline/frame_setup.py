@@ -50,7 +50,7 @@ def _view_depth_range(view_from_world, scene):
 
 
 def frame_params(scene, width, height, camera=None, projection=None, near=None, far=None,
-                 ambient=0.2, headlight=True, depth_format="reversed"):
+                 ambient=0.2, headlight=True, depth_format="reversed", pad_lights=None):
     if width < 1 or height < 1 or width > layout.MAX_VIEWPORT_PX or height > layout.MAX_VIEWPORT_PX:
         raise RenderOptionError(f"image size {width}x{height}: each side must be 1.."
                                 f"{layout.MAX_VIEWPORT_PX} pixels")
@@ -113,6 +113,12 @@ def frame_params(scene, width, height, camera=None, projection=None, near=None, 
     lights = [scene.lights[i] for i in light_table_order(scene)]
     if not lights and headlight:
         lights = [DirectionalLight(direction=tuple(world_from_cam[:3, :3] @ (0.0, 0.0, -1.0)))]
+    if pad_lights is not None:
+        # the generic kernel: up to (dir, point, spot) lights, the unused ones dark
+        kinds = (DirectionalLight, PointLight, SpotLight)
+        lights = [li for k, n_max in zip(kinds, pad_lights)
+                  for li in ([li for li in lights if isinstance(li, k)]
+                             + [k(intensity=0.0)] * n_max)[:max(n_max, 1)]]
     table = np.zeros(max(len(lights), 1), layout.LIGHT)
     rot = view_from_world[:3, :3]
     for i, li in enumerate(lights):

@@ -33,6 +33,7 @@ class Variant:
     interpolation: str = "perspective"
     depth_format: str = "reversed"
     fast_math: bool = False
+    samples: int = 1                   # antialiasing: 1, 4 or 16 samples per pixel (SSAA)
     two_sided: bool = True
     setup_fp64: bool = True
 
@@ -56,6 +57,7 @@ OPTIONS = {
     "INTERPOLATION": lambda v: INTERPOLATION[v.interpolation],
     "DEPTH_FORMAT": lambda v: DEPTH_FORMAT[v.depth_format],
     "FAST_MATH": lambda v: int(bool(v.fast_math)),
+    "SSAA_FACTOR": lambda v: {1: 1, 4: 2, 16: 4}[v.samples],
 }
 
 #: what common.h needs defined when a stage does not use an option
@@ -63,7 +65,7 @@ NEUTRAL = {"SHADING": 0, "PROJECTION": 0, "CULL": 0, "NUM_DIR_LIGHTS": 0,
            "NUM_POINT_LIGHTS": 0, "NUM_SPOT_LIGHTS": 0, "LIGHT_MASKS": 0, "TEXTURES": 0,
            "TEXTURE_FILTER": 0, "VERTEX_MATERIALS": 0, "ATTENUATION": 0, "TWO_SIDED": 0,
            "SETUP_FP64": 0, "SUBPIXEL_BITS": 8, "INTERPOLATION": 0, "DEPTH_FORMAT": 0,
-           "FAST_MATH": 0}
+           "FAST_MATH": 0, "SSAA_FACTOR": 1}
 
 
 def defines(variant, used):

@@ -120,8 +120,21 @@ def sample_texture(tex, st, filter_mode, st_dx=None, st_dy=None):
 
 def render_reference(scene, width, height, shading="phong", near=None, far=None, ambient=0.2,
                      cull="auto", camera=None, projection=None, attenuation=False,
-                     headlight=True, texture_filter="mipmap"):
-    """Float64 ray-cast image of ``scene`` with the same options as ``Renderer.render``."""
+                     headlight=True, texture_filter="mipmap", samples=1):
+    """Float64 ray-cast image of ``scene`` with the same options as ``Renderer.render``;
+    samples 4 or 16: a regular grid of 2x2 or 4x4 rays per pixel, box filtered."""
+    if samples != 1:
+        k = {4: 2, 16: 4}[samples]
+        big = render_reference(scene, width * k, height * k, shading, near, far, ambient, cull,
+                               camera, projection, attenuation, headlight, texture_filter)
+        col = big.color_float.reshape(height, k, width, k, 3).mean(axis=(1, 3))
+        byte = big.color.astype(np.int64).reshape(height, k, width, k, 3).sum(axis=(1, 3))
+        dep = big.depth.reshape(height, k, width, k).transpose(0, 2, 1, 3).reshape(height, width, -1)
+        ids = big.triangle_id.reshape(height, k, width, k).transpose(0, 2, 1, 3).reshape(height, width, -1)
+        nearest = np.argmin(dep, axis=2)
+        pick = lambda a: np.take_along_axis(a, nearest[..., None], 2)[..., 0]
+        return ReferenceFrame(((byte + k * k // 2) // (k * k)).astype(np.uint8), col,
+                              pick(dep), np.where(np.isfinite(pick(dep)), pick(ids), -1))
     fp = frame_params(scene, width, height, camera, projection, near, far, ambient, headlight)
     cam = fp.camera
     w2c = cam.world_from_camera()

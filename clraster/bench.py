@@ -1,0 +1,239 @@
+"""``clraster bench``: speed against error for every quality setting, on generated scenes.
+
+Each setting is a compiled kernel variant.  For every (scene, setting) the table gives the
+median frame time over several renders after a warm-up, megapixels per second, and the error
+against the float64 ray caster (clraster.reference): PSNR, worst pixel error, the fraction of
+pixels more than 8 levels off, and the 99th percentile of the depth buffer's relative distance
+error over pixels where both show the same triangle (the maximum is set by edge-on
+silhouette triangles, where a 1/256 px snap moves depth a lot).
+A setting is on the Pareto front when no other setting of that scene is both faster and more
+accurate (PSNR)."""
+import csv
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .reference import render_reference
+from .renderer import Renderer
+from .scene import primitives
+from .scene.model import (DirectionalLight, Material, PerspectiveCamera, PointLight, Scene,
+                          Texture)
+
+#: name -> render() keyword arguments
+SETTINGS = {
+    "default": {},
+    "flat": {"shading": "flat"},
+    "gouraud": {"shading": "gouraud"},
+    "affine": {"interpolation": "affine"},
+    "depth-zw": {"depth_format": "zw"},
+    "depth-int24": {"depth_format": "int24"},
+    "depth-int16": {"depth_format": "int16"},
+    "depth-viewz": {"depth_format": "view_z"},
+    "subpixel-4": {"subpixel_bits": 4},
+    "fast-math": {"fast_math": True},
+    "generic-kernel": {"generic": True},
+    "aa-4": {"samples": 4},
+    "aa-16": {"samples": 16},
+}
+TEXTURE_SETTINGS = {"tex-nearest": {"texture_filter": "nearest"},
+                    "tex-bilinear": {"texture_filter": "bilinear"}}
+QUICK_SETTINGS = ("default", "flat", "gouraud", "affine", "depth-zw", "depth-int16",
+                  "fast-math", "generic-kernel", "aa-4")
+
+
+def _sphere(quick=False):
+    s = primitives.sphere_scene(1500 if quick else 4000, material=Material(diffuse=(0.8, 0.35, 0.2),
+                                                        specular=(0.7, 0.7, 0.7), shininess=0.4))
+    s.cameras = [PerspectiveCamera(position=(0.4, 0.5, 2.8)).look_at((0, 0, 0))]
+    s.lights = [DirectionalLight(direction=(-0.3, -0.5, -1.0)),
+                PointLight(location=(1.5, 1.2, 1.5), color=(0.3, 0.4, 0.8))]
+    return s
+
+
+def _floor(quick=False):
+    """A floor to the horizon under a near point light, checker-textured: perspective
+    interpolation, texture filtering and depth at a grazing angle."""
+    p, n, t = primitives.grid_mesh(8, 8, size=200.0)
+    p = p[:, [0, 2, 1]] * (1, 1, -1)
+    yy, xx = np.mgrid[0:64, 0:64]
+    img = np.zeros((64, 64, 4), np.uint8)
+    img[..., 3] = 255
+    img[((yy // 8 + xx // 8) % 2) == 0, :3] = (230, 220, 200)
+    img[((yy // 8 + xx // 8) % 2) == 1, :3] = (60, 90, 140)
+    s = Scene(p, np.tile([0, 1.0, 0], (len(p), 1)), t, uv=(p[:, [0, 2]] / 20.0),
+              triangle_texture=np.zeros(len(t), np.int32), textures=[Texture(img)],
+              materials=[Material(diffuse=(0.9, 0.9, 0.9), specular=(0.4, 0.4, 0.4),
+                                  shininess=0.1)])
+    s.cameras = [PerspectiveCamera(position=(0, 1.0, 6.0)).look_at((0, 0.4, -20))]
+    s.lights = [PointLight(location=(0.5, 0.6, 2.0)), DirectionalLight(direction=(0, -1, -1),
+                                                                       intensity=0.4)]
+    return s
+
+
+def _planes(quick=False):
+    """Two large planes 1e-3 apart at distance 100, near 1e-3 and far 1e5, the farther
+    submitted first: depth precision."""
+    def quad(z):
+        return [(-60, -60, z), (60, -60, z), (60, 60, z), (-60, 60, z)]
+    pos = np.array(quad(-100.001) + quad(-100.0), float)
+    s = Scene(pos, np.tile([0, 0, 1.0], (8, 1)), [(0, 1, 2), (0, 2, 3), (4, 5, 6), (4, 6, 7)],
+              triangle_material=[0, 0, 1, 1],
+              materials=[Material(diffuse=(0.9, 0.1, 0.1)), Material(diffuse=(0.1, 0.2, 0.9))])
+    s.cameras = [PerspectiveCamera(position=(0, 0, 0))]
+    return s
+
+
+#: name -> (make scene, extra render options, uses textures)
+SCENES = {"sphere": (_sphere, {}, False),
+          "floor": (_floor, {}, True),
+          "planes": (_planes, {"near": 1e-3, "far": 1e5}, False)}
+
+
+@dataclass
+class Row:
+    scene: str
+    setting: str
+    ms: float
+    mpix_s: float
+    psnr: float
+    max_err: int
+    bad_frac: float
+    depth_err: float
+    pareto: bool = False
+
+
+def _psnr(a, b):
+    mse = np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2)
+    return float("inf") if mse == 0 else float(10 * np.log10(255.0 ** 2 / mse))
+
+
+def _time(renderer, scene, w, h, kw, runs):
+    renderer.render(scene, w, h, **kw)                 # warm-up: build, upload, first touch
+    times, frame = [], None
+    for _ in range(runs):
+        t0 = time.perf_counter()
+        frame = renderer.render(scene, w, h, **kw)
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), frame
+
+
+def mark_pareto(rows):
+    for r in rows:
+        r.pareto = not any(o is not r and o.ms <= r.ms and o.psnr >= r.psnr
+                           and (o.ms < r.ms or o.psnr > r.psnr) for o in rows)
+
+
+def run(size=(320, 240), quick=False, device=None, scenes=None, progress=None):
+    """Rows of the bench, one per (scene, setting)."""
+    w, h = size
+    renderer = Renderer(device)
+    runs = 3 if quick else 7
+    rows = []
+    for name in scenes or SCENES:
+        make, extra, textured = SCENES[name]
+        scene = make(quick)
+        settings = dict(SETTINGS, **(TEXTURE_SETTINGS if textured else {}))
+        if quick:
+            settings = {k: v for k, v in settings.items() if k in QUICK_SETTINGS}
+        refs = {}
+        scene_rows = []
+        for setting, kw in settings.items():
+            kw = dict(extra, **kw)
+            shading = kw.get("shading", "phong")
+            # the reference samples the pixel as the setting does (1, 4 or 16 rays)
+            ref_kw = {k: v for k, v in kw.items() if k in ("shading", "near", "far", "samples")}
+            key = (shading, kw.get("samples", 1))
+            if key not in refs:
+                refs[key] = render_reference(scene, w, h, **ref_kw)
+            ref = refs[key]
+            ms, frame = _time(renderer, scene, w, h, kw, runs)
+            err = np.abs(frame.color.astype(int) - ref.color.astype(int)).max(axis=2)
+            same = (frame.triangle_id == ref.triangle_id) & (ref.triangle_id >= 0)
+            depth_err = (float(np.percentile(np.abs(frame.depth[same] - ref.depth[same])
+                                             / ref.depth[same], 99)) if same.any() else 0.0)
+            scene_rows.append(Row(name, setting, 1e3 * ms, w * h / ms / 1e6,
+                                  _psnr(frame.color, ref.color), int(err.max()),
+                                  float((err > 8).mean()), depth_err))
+            if progress:
+                progress(scene_rows[-1])
+        mark_pareto(scene_rows)
+        rows += scene_rows
+    return rows, renderer.device.name
+
+
+COLUMNS = ("scene", "setting", "ms", "mpix_s", "psnr", "max_err", "bad_frac", "depth_err",
+           "pareto")
+
+
+def _fmt(r):
+    return (r.scene, r.setting, f"{r.ms:.2f}", f"{r.mpix_s:.1f}",
+            "inf" if r.psnr == float("inf") else f"{r.psnr:.1f}", str(r.max_err),
+            f"{r.bad_frac:.4f}", f"{r.depth_err:.2e}", "*" if r.pareto else "")
+
+
+def markdown(rows, header):
+    out = [header, "", "| " + " | ".join(COLUMNS) + " |",
+           "|" + "---|" * 2 + "---:|" * (len(COLUMNS) - 2)]
+    out += ["| " + " | ".join(_fmt(r)) + " |" for r in rows]
+    return "\n".join(out) + "\n"
+
+
+def write_csv(path, rows):
+    with open(path, "w", newline="") as f:
+        wr = csv.writer(f)
+        wr.writerow(COLUMNS)
+        for r in rows:
+            wr.writerow([r.scene, r.setting, f"{r.ms:.4f}", f"{r.mpix_s:.3f}", f"{r.psnr:.3f}",
+                         r.max_err, f"{r.bad_frac:.6f}", f"{r.depth_err:.6e}", int(r.pareto)])
+
+
+def plot(path, rows):
+    """Time against error per scene (needs matplotlib); returns False when it is missing."""
+    try:
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+    except ImportError:
+        return False
+    names = list(dict.fromkeys(r.scene for r in rows))
+    fig, axes = plt.subplots(1, len(names), figsize=(5 * len(names), 4), squeeze=False)
+    for ax, name in zip(axes[0], names):
+        sub = [r for r in rows if r.scene == name]
+        for r in sub:
+            y = min(r.psnr, 100.0)
+            ax.scatter(r.ms, y, c="C3" if r.pareto else "C0")
+            ax.annotate(r.setting, (r.ms, y), fontsize=7)
+        ax.set_title(name)
+        ax.set_xlabel("ms per frame")
+        ax.set_ylabel("PSNR dB (capped at 100)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    return True
+
+
+def main(args):
+    size = tuple(args.size) if args.size else ((160, 120) if args.quick else (320, 240))
+    quiet = getattr(args, "quiet", False) or not sys.stderr.isatty()
+
+    def progress(r):
+        if not quiet:
+            sys.stderr.write(f"  {r.scene:8s} {r.setting:14s} {r.ms:8.2f} ms\n")
+    t0 = time.perf_counter()
+    rows, device = run(size, args.quick, args.device, progress=progress)
+    header = (f"clraster bench, {time.strftime('%Y-%m-%d')}, {size[0]}x{size[1]}, device "
+              f"{device}; * = on the speed-error Pareto front of its scene")
+    text = markdown(rows, header)
+    print(text)
+    print(f"({time.perf_counter() - t0:.0f} s)")
+    if args.csv:
+        write_csv(args.csv, rows)
+    if args.markdown:
+        with open(args.markdown, "w") as f:
+            f.write(text)
+    if args.plot and not plot(args.plot, rows):
+        sys.stderr.write("clraster: --plot needs matplotlib (pip install matplotlib); "
+                         "no plot written\n")
+    return 0
