@@ -6,8 +6,11 @@ against the float64 ray caster (clraster.reference): PSNR, worst pixel error, th
 pixels more than 8 levels off, and the 99th percentile of the depth buffer's relative distance
 error over pixels where both show the same triangle (the maximum is set by edge-on
 silhouette triangles, where a 1/256 px snap moves depth a lot).
-A setting is on the Pareto front when no other setting of that scene is both faster and more
-accurate (PSNR)."""
+Every setting is compared with the reference of the default model (Phong, mipmapped textures)
+sampled as the setting samples (1, 4 or 16 rays per pixel), so a cheaper model (flat shading,
+affine interpolation, another depth format) shows its error.  A setting is on a Pareto front
+when no other setting is both faster and more accurate: per scene, and over all scenes
+(total time against the worst PSNR), which is how a global setting is chosen."""
 import csv
 import statistics
 import sys
@@ -41,7 +44,7 @@ SETTINGS = {
 TEXTURE_SETTINGS = {"tex-nearest": {"texture_filter": "nearest"},
                     "tex-bilinear": {"texture_filter": "bilinear"}}
 QUICK_SETTINGS = ("default", "flat", "gouraud", "affine", "depth-zw", "depth-int16",
-                  "fast-math", "generic-kernel", "aa-4")
+                  "fast-math", "generic-kernel")
 
 
 def _sphere(quick=False):
@@ -126,6 +129,23 @@ def mark_pareto(rows):
                            and (o.ms < r.ms or o.psnr > r.psnr) for o in rows)
 
 
+def summary(rows):
+    """One row per setting run on every scene: total ms, worst PSNR, worst pixel, largest
+    bad fraction and depth error; Pareto-marked over settings."""
+    scenes = list(dict.fromkeys(r.scene for r in rows))
+    out = []
+    for setting in dict.fromkeys(r.setting for r in rows):
+        sub = [r for r in rows if r.setting == setting]
+        if len(sub) != len(scenes):
+            continue
+        out.append(Row("all", setting, sum(r.ms for r in sub),
+                       sum(r.mpix_s for r in sub) / len(sub), min(r.psnr for r in sub),
+                       max(r.max_err for r in sub), max(r.bad_frac for r in sub),
+                       max(r.depth_err for r in sub)))
+    mark_pareto(out)
+    return out
+
+
 def run(size=(320, 240), quick=False, device=None, scenes=None, progress=None):
     """Rows of the bench, one per (scene, setting)."""
     w, h = size
@@ -142,10 +162,9 @@ def run(size=(320, 240), quick=False, device=None, scenes=None, progress=None):
         scene_rows = []
         for setting, kw in settings.items():
             kw = dict(extra, **kw)
-            shading = kw.get("shading", "phong")
-            # the reference samples the pixel as the setting does (1, 4 or 16 rays)
-            ref_kw = {k: v for k, v in kw.items() if k in ("shading", "near", "far", "samples")}
-            key = (shading, kw.get("samples", 1))
+            # the default model's reference, sampled as the setting samples (1, 4, 16 rays)
+            ref_kw = {k: v for k, v in kw.items() if k in ("near", "far", "samples")}
+            key = kw.get("samples", 1)
             if key not in refs:
                 refs[key] = render_reference(scene, w, h, **ref_kw)
             ref = refs[key]
@@ -174,10 +193,18 @@ def _fmt(r):
             f"{r.bad_frac:.4f}", f"{r.depth_err:.2e}", "*" if r.pareto else "")
 
 
+def _table(rows):
+    out = ["| " + " | ".join(COLUMNS) + " |", "|" + "---|" * 2 + "---:|" * (len(COLUMNS) - 2)]
+    return out + ["| " + " | ".join(_fmt(r)) + " |" for r in rows]
+
+
 def markdown(rows, header):
-    out = [header, "", "| " + " | ".join(COLUMNS) + " |",
-           "|" + "---|" * 2 + "---:|" * (len(COLUMNS) - 2)]
-    out += ["| " + " | ".join(_fmt(r)) + " |" for r in rows]
+    """A table per scene, then the summary over all scenes."""
+    out = [header, ""]
+    for name in dict.fromkeys(r.scene for r in rows):
+        out += [f"### {name}", ""] + _table([r for r in rows if r.scene == name]) + [""]
+    out += ["### all scenes: total ms, worst PSNR / pixel / fractions", ""]
+    out += _table(summary(rows))
     return "\n".join(out) + "\n"
 
 

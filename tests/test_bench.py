@@ -22,3 +22,4 @@ def test_bench_rows_pareto_and_csv(tmp_path):
     assert header[:7] == ["scene", "setting", "ms", "mpix_s", "psnr", "max_err", "bad_frac"]
     md = bench.markdown(rows, "title")
     assert md.count("\n| planes |") == len(rows)
+    assert "\n| all | default |" in md
