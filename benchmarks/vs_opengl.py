@@ -139,6 +139,26 @@ def scene_sphere(n_tris):
     return s
 
 
+def scene_spheres(n_spheres=1000, tris_each=360):
+    """``n_spheres`` small spheres in one mesh, a directional and a point light."""
+    n_lon = 15
+    n_lat = tris_each // (2 * n_lon) + 1
+    p0, n0, t0 = primitives.uv_sphere(n_lat, n_lon, radius=0.045)
+    rng = np.random.default_rng(1)
+    side = int(np.ceil(n_spheres ** (1 / 3)))
+    centers = np.stack(np.meshgrid(*[np.linspace(-1, 1, side)] * 3), -1).reshape(-1, 3)
+    centers = centers[:n_spheres] + rng.uniform(-0.03, 0.03, (n_spheres, 3))
+    pos = (p0[None] + centers[:, None]).reshape(-1, 3)
+    nrm = np.tile(n0, (n_spheres, 1))
+    tri = (t0[None] + (np.arange(n_spheres) * len(p0))[:, None, None]).reshape(-1, 3)
+    mat = clraster.Material(diffuse=(0.3, 0.6, 0.8), specular=(0.6, 0.6, 0.6), shininess=0.3)
+    s = clraster.Scene(pos, nrm, tri, materials=[mat], triangle_cull=np.ones(len(tri), bool))
+    s.cameras = [clraster.PerspectiveCamera(position=(0.3, 0.4, 3.4)).look_at((0, 0, 0))]
+    s.lights = [clraster.DirectionalLight(direction=(-0.4, -0.5, -1.0)),
+                clraster.PointLight(location=(1.2, 1.5, 1.8), color=(0.6, 0.5, 0.4))]
+    return s
+
+
 def scene_layers(n_layers):
     p, n, t = primitives.quad_layers(n_layers)
     mat = clraster.Material(diffuse=(0.7, 0.6, 0.5), specular=(0.5, 0.5, 0.5), shininess=0.2)
@@ -150,6 +170,8 @@ def scene_layers(n_layers):
 
 SCENES = {"sphere": ("1M-triangle sphere, 1 directional light",
                      lambda: scene_sphere(1_000_000)),
+          "spheres": ("1000 small spheres (360k triangles), directional + point light",
+                      lambda: scene_spheres(1000, 360)),
           "layers": ("64 screen-filling layers back to front, point light",
                      lambda: scene_layers(64))}
 
@@ -194,7 +216,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--size", default="1920x1080")
     ap.add_argument("--pairs", type=int, default=5)
-    ap.add_argument("--scenes", default="sphere,layers")
+    ap.add_argument("--scenes", default="sphere,spheres,layers")
     ap.add_argument("--device", default=None)
     args = ap.parse_args(argv)
     w, h = (int(v) for v in args.size.split("x"))

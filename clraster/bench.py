@@ -48,7 +48,7 @@ QUICK_SETTINGS = ("default", "flat", "gouraud", "affine", "depth-zw", "depth-int
 
 
 def _sphere(quick=False):
-    s = primitives.sphere_scene(1500 if quick else 4000, material=Material(diffuse=(0.8, 0.35, 0.2),
+    s = primitives.sphere_scene(1500 if quick else 2000, material=Material(diffuse=(0.8, 0.35, 0.2),
                                                         specular=(0.7, 0.7, 0.7), shininess=0.4))
     s.cameras = [PerspectiveCamera(position=(0.4, 0.5, 2.8)).look_at((0, 0, 0))]
     s.lights = [DirectionalLight(direction=(-0.3, -0.5, -1.0)),
@@ -242,7 +242,7 @@ def plot(path, rows):
 
 
 def main(args):
-    size = tuple(args.size) if args.size else ((160, 120) if args.quick else (320, 240))
+    size = tuple(args.size) if args.size else ((160, 120) if args.quick else (256, 192))
     quiet = getattr(args, "quiet", False) or not sys.stderr.isatty()
 
     def progress(r):

@@ -51,7 +51,7 @@ def build_parser():
     b = sub.add_parser("bench", help="speed against error of every quality setting")
     b.add_argument("--quick", action="store_true", help="fewer settings and runs (< 1 min)")
     b.add_argument("--size", type=_size, default=None,
-                   help="WxH (default 320x240; 160x120 with --quick)")
+                   help="WxH (default 256x192; 160x120 with --quick)")
     b.add_argument("--csv", default=None, help="write the rows as CSV")
     b.add_argument("--markdown", default=None, help="write the table as Markdown")
     b.add_argument("--plot", default=None, help="PNG of time against error (matplotlib)")
