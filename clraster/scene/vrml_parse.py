@@ -67,7 +67,6 @@ NODE_FIELDS = {
     "WWWAnchor": {"name": "SFString", "description": "SFString", "map": "SFEnum"},
     "WWWInline": {"name": "SFString", "bboxSize": "SFVec3f", "bboxCenter": "SFVec3f"},
 }
-GROUP_NODES = {"Separator", "Group", "TransformSeparator", "Switch", "WWWAnchor", "LOD"}
 
 _SF_COUNT = {"SFFloat": 1, "SFLong": 1, "SFVec2f": 2, "SFVec3f": 3, "SFColor": 3,
              "SFRotation": 4, "SFMatrix": 16}
