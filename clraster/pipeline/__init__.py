@@ -5,4 +5,5 @@
       --bin (count, scan, fill)--> per-tile lists of setup indices, submission order
       --raster--> depth key + setup index per pixel (visibility)
       --shade--> colour, view depth, source triangle id per pixel
+      --resolve--> (antialiasing only) the supersampled frame box-filtered to output pixels
 """
