@@ -239,37 +239,34 @@ class Parser:
             return self.image(what)
         self.error(f"{what}: field type {ftype} is not supported")
 
+    def delimited(self, opening, what, read_item, separator=None):
+        """Items read by ``read_item`` after the ``opening`` character (consumed here) up to
+        its closing one; ``separator`` characters between items are skipped."""
+        close = {"[": "]", "(": ")"}[opening]
+        start = self.pos
+        self.expect(opening, f"in {what}")
+        out = []
+        while True:
+            c = self.peek()
+            if c == close:
+                self.pos += 1
+                return out
+            if c == "":
+                self.error(f"unterminated '{opening}' in {what}", start)
+            if separator is not None and c == separator:
+                self.pos += 1
+                continue
+            out.append(read_item())
+
     def bitmask(self, what):
         if self.peek() != "(":
             return {self.word(f"a value for {what}")}
-        self.pos += 1
-        names = set()
-        while True:
-            c = self.peek()
-            if c == ")":
-                self.pos += 1
-                return names
-            if c == "|":
-                self.pos += 1
-                continue
-            if c == "":
-                self.error(f"unterminated '(' in {what}")
-            names.add(self.word(f"a flag name in {what}"))
+        return set(self.delimited("(", what, lambda: self.word(f"a flag name in {what}"), "|"))
 
     def mf_list(self, one, what):
         if self.peek() != "[":
             return [one()]
-        start = self.pos
-        self.pos += 1
-        out = []
-        while True:
-            c = self.peek()
-            if c == "]":
-                self.pos += 1
-                return out
-            if c == "":
-                self.error(f"unterminated '[' in {what}", start)
-            out.append(one())
+        return self.delimited("[", what, one)
 
     def mf_numbers(self, ftype, what):
         width = _MF_WIDTH[ftype]
@@ -398,19 +395,9 @@ class Parser:
 
     def field_declarations(self):
         """``fields [ SFFloat width, MFColor c ]`` of a self-describing node."""
-        start = self.pos
-        self.expect("[", "after 'fields'")
-        decl = {}
-        while True:
-            c = self.peek()
-            if c == "]":
-                self.pos += 1
-                return decl
-            if c == "":
-                self.error("unterminated field declarations", start)
-            ftype = self.word("a field type")
-            fname = self.word("a field name")
-            decl[fname] = ftype if ftype in _ALL_TYPES else "unknown"
+        pairs = self.delimited("[", "field declarations",
+                               lambda: (self.word("a field type"), self.word("a field name")))
+        return {name: (ftype if ftype in _ALL_TYPES else "unknown") for ftype, name in pairs}
 
     # -- the tree ------------------------------------------------------------------------
     def parse(self):
