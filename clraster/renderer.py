@@ -93,25 +93,19 @@ class Renderer:
                                     + ", ".join(DEPTH_FORMAT))
         ds = self.device_scene(scene)
         two_sided = cull == "none" or (cull == "auto" and ds.any_two_sided)
+        features = dict(light_masks=ds.light_masks, textures=ds.textures,
+                        vertex_materials=ds.vertex_materials, two_sided=two_sided,
+                        interpolation=q.get("interpolation", "perspective"),
+                        depth_format=q.get("depth_format", "reversed"),
+                        fast_math=bool(q.get("fast_math", False)))
         if q.get("generic"):         # every feature on, decided at run time
-            return Variant(shading=shading, projection=params.projection, cull=cull,
-                           num_dir_lights=params.n_dir, num_point_lights=params.n_point,
-                           num_spot_lights=params.n_spot, light_masks=True, textures=True,
-                           texture_filter=texture_filter, vertex_materials=True,
-                           attenuation=bool(attenuation), two_sided=True, subpixel_bits=bits,
-                           samples=int(q.get("samples", 1)), setup_fp64=self.fp64)
+            features = dict(light_masks=True, textures=True, vertex_materials=True,
+                            two_sided=True)
         return Variant(shading=shading, projection=params.projection, cull=cull,
                        num_dir_lights=params.n_dir, num_point_lights=params.n_point,
-                       num_spot_lights=params.n_spot,
-                       light_masks=ds.light_masks,
-                       textures=ds.textures, texture_filter=texture_filter,
-                       vertex_materials=ds.vertex_materials,
-                       attenuation=bool(attenuation), two_sided=two_sided,
-                       subpixel_bits=bits,
-                       interpolation=q.get("interpolation", "perspective"),
-                       depth_format=q.get("depth_format", "reversed"),
-                       fast_math=bool(q.get("fast_math", False)),
-                       samples=int(q.get("samples", 1)), setup_fp64=self.fp64)
+                       num_spot_lights=params.n_spot, texture_filter=texture_filter,
+                       attenuation=bool(attenuation), subpixel_bits=bits,
+                       samples=int(q.get("samples", 1)), setup_fp64=self.fp64, **features)
 
     def render(self, scene, width=640, height=480, shading="phong", near=None, far=None,
                ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
