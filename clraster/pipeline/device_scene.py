@@ -6,6 +6,7 @@ from . import layout
 from .buffers import upload
 
 MAX_MASKED_LIGHTS = 32          # bits of TriIn.light_mask
+ALL_LIGHTS = 0xFFFFFFFF         # the mask of a triangle every light reaches
 
 
 def light_table_order(scene):
@@ -94,8 +95,8 @@ def host_arrays(scene):
     tri_in["v"] = scene.triangles
     tri_in["material"] = scene.triangle_material
     tri_in["texture"] = scene.triangle_texture
-    tri_in["light_mask"] = 0xFFFFFFFF if masks is None else masks
-    vert_mask = np.full(n_v, 0xFFFFFFFF, np.uint32)
+    tri_in["light_mask"] = ALL_LIGHTS if masks is None else masks
+    vert_mask = np.full(n_v, ALL_LIGHTS, np.uint32)
     if masks is not None:
         vert_mask[scene.triangles.reshape(-1)] = np.repeat(masks, 3)
     uv = np.zeros((n_v, 2), np.float32)
@@ -117,7 +118,9 @@ class DeviceScene:
         self.origin = scene.origin
         self.any_two_sided = bool(self.n_triangles and not scene.triangle_cull.all())
         arrays = host_arrays(scene)
-        self.light_masks = light_masks(scene) is not None
+        # scoped lights: some triangle is not reached by every light (light_masks() is None
+        # exactly when all masks are ALL_LIGHTS)
+        self.light_masks = bool((arrays["tri_in"]["light_mask"] != ALL_LIGHTS).any())
         self.textures = bool((scene.triangle_texture >= 0).any())
         self.vertex_materials = bool(scene.per_vertex_material and self.n_triangles and (
             scene.vertex_material[scene.triangles] != scene.triangle_material[:, None]).any())
