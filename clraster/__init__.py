@@ -1,24 +1,32 @@
 """clraster: a GPU-style tile rasterizer in OpenCL kernels, driven from Python.
 
     scene = clraster.load("scenes/course_sample.wrl")
-    frame = clraster.Renderer().render(scene, width=640, height=480, shading="phong")
-    clraster.write_ppm("out.ppm", frame.color)
+    camera = clraster.PerspectiveCamera(position=(4, 3, 8)).look_at(scene.origin).fit(scene)
+    frame = clraster.Renderer().render(scene, width=640, height=480, camera=camera)
+    frame.save("out.png")                   # or write_ppm("out.ppm", frame.color)
+
+    results = clraster.render_many([clraster.Job("a.wrl", "a.png"), ...], executor=None)
 """
 from .device import DeviceInfo, devices
 from .errors import (CapacityError, ClrasterError, DeviceError, ImageFormatError,
                      KernelBuildError, LayoutMismatchError, ParseError, RenderOptionError,
                      SceneError)
-from .ppm import read_ppm, write_ppm
+from .jobs import Job, load_jobs
+from .output import write_image
+from .ppm import read_pgm, read_ppm, write_ppm
 from .renderer import Frame, Renderer
-from .scene.model import (DirectionalLight, Material, OrthographicCamera, PerspectiveCamera,
-                          PointLight, Scene)
+from .scene.cameras import OrthographicCamera, PerspectiveCamera, orbit
+from .scene.model import DirectionalLight, Material, PointLight, Scene, SpotLight
 from .scene.vrml import load
+from .views import CameraSpec
+from .workers import JobResult, render_many
 
 __version__ = "0.1.0"
 
 __all__ = ["load", "devices", "DeviceInfo", "Renderer", "Frame", "Scene", "Material",
-           "DirectionalLight", "PointLight", "PerspectiveCamera", "OrthographicCamera",
-           "write_ppm", "read_ppm", "ClrasterError", "DeviceError", "KernelBuildError",
+           "DirectionalLight", "PointLight", "SpotLight", "PerspectiveCamera",
+           "OrthographicCamera", "CameraSpec", "orbit", "Job", "JobResult", "load_jobs",
+           "render_many", "write_image", "write_ppm", "read_ppm", "read_pgm", "ClrasterError", "DeviceError", "KernelBuildError",
            "LayoutMismatchError", "CapacityError", "SceneError", "ParseError",
            "RenderOptionError",
            "ImageFormatError"]

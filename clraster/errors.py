@@ -38,4 +38,5 @@ class RenderOptionError(ClrasterError, ValueError):
 
 
 class ImageFormatError(ClrasterError):
-    """A PPM/PGM file cannot be parsed."""
+    """An image file cannot be parsed, or cannot be written in the format its name asks
+    for (an unknown extension, or a format whose optional package is not installed)."""

@@ -1,11 +1,10 @@
-"""PPM (netpbm P3/P6) writing and reading."""
-import os
+"""Netpbm files: PPM (P3/P6) colour images, and 16-bit PGM (P5) for depth maps."""
 import re
-import tempfile
 
 import numpy as np
 
 from .errors import ImageFormatError
+from .fileio import atomic_write
 
 
 def _as_rgb8(image):
@@ -39,17 +38,7 @@ def encode_ppm(image, ascii=False):
 def write_ppm(path, image, ascii=False):
     """Write an (H, W, 3) uint8 image as PPM.  An existing file is only replaced by the
     complete new one (written to a temporary file in the same folder, then renamed)."""
-    data = encode_ppm(image, ascii)
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".clraster-", suffix=".ppm", dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write(path, encode_ppm(image, ascii))
 
 
 _HEADER_TOKEN = re.compile(rb"(?:\s|#[^\n\r]*[\n\r]?)*([^\s#]+)")
@@ -98,3 +87,41 @@ def read_ppm(path):
     if maxval != 255:
         vals = (vals * 255 * 2 + maxval) // (2 * maxval)
     return vals.astype(np.uint8).reshape(h, w, 3)
+
+
+def encode_pgm16(values, comment=""):
+    """The bytes of a binary 16-bit PGM (P5, maxval 65535, big-endian) for (H, W) values
+    0..65535; ``comment`` lines go in the header."""
+    vals = np.asarray(values)
+    if vals.ndim != 2:
+        raise ImageFormatError(f"PGM: expected an (H, W) array, got shape {vals.shape}")
+    h, w = vals.shape
+    notes = "".join(f"# {line}\n" for line in comment.splitlines())
+    return (b"P5\n" + notes.encode() + b"%d %d\n65535\n" % (w, h)
+            + np.clip(vals, 0, 65535).astype(">u2").tobytes())
+
+
+def read_pgm(path):
+    """Read a binary PGM (P5) file: (H, W) uint8 for maxval < 256, else uint16."""
+    with open(path, "rb") as f:
+        data = f.read()
+    pos, fields = 0, []
+    for _ in range(4):
+        m = _HEADER_TOKEN.match(data, pos)
+        if not m:
+            raise ImageFormatError(f"{path}: truncated PGM header")
+        fields.append(m.group(1))
+        pos = m.end()
+    if fields[0] != b"P5":
+        raise ImageFormatError(f"{path}: not a binary PGM file (magic {fields[0][:8]!r})")
+    try:
+        w, h, maxval = (int(x) for x in fields[1:])
+    except ValueError:
+        raise ImageFormatError(f"{path}: bad PGM header {fields[1:]}") from None
+    dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
+    raw = data[pos + 1:pos + 1 + w * h * dtype.itemsize]
+    if len(raw) < w * h * dtype.itemsize:
+        raise ImageFormatError(f"{path}: raster is {len(raw)} bytes, "
+                               f"{w * h * dtype.itemsize} needed for {w}x{h}")
+    out = np.frombuffer(raw, dtype).reshape(h, w)
+    return out.astype(np.uint16 if maxval > 255 else np.uint8)

@@ -38,6 +38,17 @@ class Frame:
     triangle_id: np.ndarray
     stats: dict
 
+    def save(self, path, depth_out=None, id_out=None, ascii=False):
+        """Write the image (format by extension: .ppm, .png; .jpg etc. with Pillow) and, when
+        given, the depth map (.pgm or .npy) and triangle ids (.npy); see clraster.output."""
+        from .output import frame_files, write_files
+        write_files(frame_files(self, path, depth_out, id_out, ascii), make_dirs=False)
+
+    def _repr_png_(self):
+        """Notebooks (IPython, Jupyter) display a Frame as its image."""
+        from .png import encode_png
+        return encode_png(self.color)
+
 
 class Renderer:
     """Renders :class:`clraster.Scene` objects on one OpenCL device.
@@ -66,12 +77,16 @@ class Renderer:
         self.shade = ShadeStage(self.context, self.programs)
         self.resolve = ResolveStage(self.context, self.programs)
         self._scenes = weakref.WeakKeyDictionary()
+        #: scenes uploaded to the device by this renderer; with ``programs.builds`` it shows
+        #: what a run of many frames re-did (a turntable: 1 upload, no build after frame 1)
+        self.uploads = 0
 
     def device_scene(self, scene):
         ds = self._scenes.get(scene)
         if ds is None:
             ds = DeviceScene(self.context, scene)
             self._scenes[scene] = ds
+            self.uploads += 1
         return ds
 
     def variant(self, scene, shading, projection, cull, params, attenuation,

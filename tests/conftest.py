@@ -2,6 +2,9 @@
 
 Device quirks known to matter are listed here with the version they apply to: none so far
 (PoCL 3.0 / 3.1 CPU pass everything)."""
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +16,16 @@ ROOT = Path(__file__).resolve().parent.parent
 SCENES = ROOT / "scenes"
 SHARED_VRML = ROOT.parent / "shared" / "vrml1"
 FAILED_DIR = ROOT / "out" / "failed"
+
+
+def cli_env():
+    return dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+
+
+def cli(*args, cwd=ROOT):
+    """Run ``python -m clraster ARGS`` with pipes for its output (not a terminal)."""
+    return subprocess.run([sys.executable, "-m", "clraster", *map(str, args)],
+                          capture_output=True, text=True, env=cli_env(), cwd=cwd)
 
 
 def _device_specs():

@@ -1,18 +1,11 @@
-import os
-import subprocess
-import sys
+import json
 
 import numpy as np
 import pytest
 
 import clraster
-from conftest import ROOT, SCENES
-
-
-def cli(*args):
-    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    return subprocess.run([sys.executable, "-m", "clraster", *args], capture_output=True,
-                          text=True, env=env, cwd=ROOT)
+from clraster.png import encode_png
+from conftest import SCENES, cli
 
 
 @pytest.mark.parametrize("path", sorted(SCENES.glob("*.wrl")), ids=lambda p: p.name)
@@ -87,3 +80,54 @@ def test_cli_warnings_exit_0(tmp_path):
     r = cli("render", str(w), "-o", str(tmp_path / "o.ppm"), "--size", "32x24")
     assert r.returncode == 0
     assert "warning" in r.stderr and "Fog" in r.stderr
+
+
+def test_cli_camera_overrides_match_the_api(renderer, tmp_path):
+    path = SCENES / "primitives_and_lights.wrl"
+    out = tmp_path / "o.png"
+    r = cli("render", path, "-o", out, "--size", "96x64", "--camera-position", "6,4,8",
+            "--look-at", "0,0.5,0", "--fov", "35", "--fit", "--depth-out", tmp_path / "d.npy",
+            "--id-out", tmp_path / "i.npy")
+    assert r.returncode == 0, r.stderr
+    scene = clraster.load(path)
+    cam = clraster.PerspectiveCamera(position=(6, 4, 8), height_angle=np.radians(35))
+    frame = renderer.render(scene, 96, 64, camera=cam.look_at((0, 0.5, 0)).fit(scene, 96 / 64))
+    assert out.read_bytes() == encode_png(frame.color)
+    assert np.array_equal(np.load(tmp_path / "i.npy"), frame.triangle_id)
+    assert np.array_equal(np.load(tmp_path / "d.npy"), frame.depth)
+
+
+def test_cli_orthographic_override(renderer, tmp_path):
+    out = tmp_path / "o.ppm"
+    r = cli("render", SCENES / "course_sample.wrl", "-o", out, "--size", "64x48",
+            "--camera-position", "1,3,10", "--height", "8")
+    assert r.returncode == 0, r.stderr
+    scene = clraster.load(SCENES / "course_sample.wrl")
+    cam = clraster.OrthographicCamera(position=(1, 3, 10), height=8).look_at(scene.origin)
+    assert clraster.read_ppm(out).tobytes() == renderer.render(scene, 64, 48,
+                                                                camera=cam).color.tobytes()
+
+
+@pytest.mark.parametrize("args, message", [
+    (("--fov", "30", "--height", "2"), "not allowed with"),
+    (("--camera-position", "1,2"), "three numbers"),
+    (("--fov", "200"), "0 < degrees < 180"),
+    (("-o", "x.jpeg", "--ascii"), "ascii"),
+    (("-o", "x.gif2"), "unknown image extension"),
+])
+def test_cli_camera_and_output_errors(tmp_path, args, message):
+    out = ("-o", tmp_path / "x.png") if "-o" not in args else ()
+    r = cli("render", SCENES / "course_sample.wrl", *out, *args)
+    assert r.returncode == 2 and message in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_cli_info_text_and_json():
+    r = cli("info", SCENES / "primitives_and_lights.wrl")
+    assert r.returncode == 0 and "triangles" in r.stdout and "lights" in r.stdout
+    r = cli("info", SCENES / "primitives_and_lights.wrl", "--json")
+
+    info = json.loads(r.stdout)
+    assert info["triangles"] == clraster.load(SCENES / "primitives_and_lights.wrl").n_triangles
+    r = cli("info", "missing.wrl")
+    assert r.returncode == 2 and "missing.wrl" in r.stderr

@@ -126,4 +126,3 @@ class DeviceScene:
             scene.vertex_material[scene.triangles] != scene.triangle_material[:, None]).any())
         for name, arr in arrays.items():
             setattr(self, name, upload(context, arr))
-        self.uploads = 1

@@ -6,24 +6,11 @@ import numpy as np
 
 from .. import math3d
 from ..errors import RenderOptionError
+from ..scene.cameras import scene_camera
 from ..scene.model import (DirectionalLight, OrthographicCamera, PerspectiveCamera, PointLight,
                            SpotLight)
 from . import layout
 from .device_scene import light_table_order
-
-DEFAULT_HEIGHT_ANGLE = 0.785398
-
-
-def default_camera(scene):
-    """A camera on +Z looking at the bounds' centre, framing the bounding sphere."""
-    b = scene.bounds()
-    if b is None:
-        return PerspectiveCamera(position=(0.0, 0.0, 1.0))
-    center = (b[0] + b[1]) / 2
-    radius = max(np.linalg.norm(b[1] - b[0]) / 2, 1e-9)
-    dist = radius / np.sin(DEFAULT_HEIGHT_ANGLE / 2) * 1.05
-    return PerspectiveCamera(position=tuple(center + (0.0, 0.0, dist)),
-                             height_angle=DEFAULT_HEIGHT_ANGLE, focal_distance=dist)
 
 
 @dataclass
@@ -54,8 +41,7 @@ def frame_params(scene, width, height, camera=None, projection=None, near=None, 
     if width < 1 or height < 1 or width > layout.MAX_VIEWPORT_PX or height > layout.MAX_VIEWPORT_PX:
         raise RenderOptionError(f"image size {width}x{height}: each side must be 1.."
                                 f"{layout.MAX_VIEWPORT_PX} pixels")
-    cam = camera if camera is not None else (scene.cameras[0] if scene.cameras
-                                             else default_camera(scene))
+    cam = camera if camera is not None else scene_camera(scene)
     if projection is None:
         projection = "parallel" if isinstance(cam, OrthographicCamera) else "perspective"
     if projection not in ("perspective", "parallel"):

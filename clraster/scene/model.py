@@ -6,8 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import math3d
 from ..errors import SceneError
+from .cameras import OrthographicCamera, PerspectiveCamera  # noqa: F401 (re-exported)
 
 
 @dataclass
@@ -59,60 +59,6 @@ class Texture:
     wrap_t: str = "REPEAT"
     components: int = 3                    # 1, 2: intensity (modulates); 3, 4: colour
     name: str = ""
-
-
-@dataclass
-class _Camera:
-    position: tuple = (0.0, 0.0, 1.0)
-    orientation: tuple = (0.0, 0.0, 1.0, 0.0)   # axis x y z, angle (radians)
-    focal_distance: float = 5.0
-
-    def world_from_camera(self):
-        """4x4: camera space (looking down -Z, +Y up) -> world."""
-        ax = self.orientation
-        return math3d.translate(self.position) @ math3d.rotate_axis_angle(ax[:3], ax[3])
-
-    def look_at(self, target, up=(0.0, 1.0, 0.0)):
-        """Point the camera at ``target`` (world space) keeping ``up`` up; returns self."""
-        pos = np.asarray(self.position, float)
-        fwd = np.asarray(target, float) - pos
-        if np.linalg.norm(fwd) == 0:
-            raise SceneError("look_at: target equals the camera position")
-        fwd /= np.linalg.norm(fwd)
-        right = np.cross(fwd, up)
-        if np.linalg.norm(right) < 1e-12:
-            right = np.cross(fwd, (1.0, 0.0, 0.0) if abs(fwd[0]) < 0.9 else (0.0, 0.0, 1.0))
-        right /= np.linalg.norm(right)
-        true_up = np.cross(right, fwd)
-        rot = np.column_stack([right, true_up, -fwd])
-        self.orientation = _axis_angle_from_matrix(rot)
-        self.focal_distance = float(np.linalg.norm(np.asarray(target, float) - pos))
-        return self
-
-
-@dataclass
-class PerspectiveCamera(_Camera):
-    height_angle: float = 0.785398          # full vertical angle, radians
-
-
-@dataclass
-class OrthographicCamera(_Camera):
-    height: float = 2.0                     # full view height, world units
-
-
-def _axis_angle_from_matrix(r):
-    angle = np.arccos(np.clip((np.trace(r) - 1) / 2, -1.0, 1.0))
-    if angle < 1e-12:
-        return (0.0, 0.0, 1.0, 0.0)
-    if np.pi - angle < 1e-6:
-        # axis from the largest diagonal of (R + I) / 2
-        m = (r + np.eye(3)) / 2
-        k = int(np.argmax(np.diag(m)))
-        axis = m[:, k] / np.sqrt(m[k, k])
-    else:
-        axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-        axis /= 2 * np.sin(angle)
-    return (float(axis[0]), float(axis[1]), float(axis[2]), float(angle))
 
 
 @dataclass(eq=False)

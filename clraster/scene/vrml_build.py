@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from .. import math3d
-from .model import (DirectionalLight, Material, OrthographicCamera, PerspectiveCamera,
-                    PointLight, Scene, SpotLight, Texture, _axis_angle_from_matrix)
+from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
+from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
 from .normals import crease_normals
 from .shapes import cone, cube, cylinder, sphere
 from .textures import TextureLoadError, load_image, sfimage_to_rgba
@@ -188,7 +188,7 @@ class Builder:
         r = u @ vt
         if np.linalg.det(r) < 0:
             r = u @ np.diag([1, 1, -1]) @ vt
-        common = dict(position=tuple(pos), orientation=_axis_angle_from_matrix(r),
+        common = dict(position=tuple(pos), orientation=axis_angle_from_matrix(r),
                       focal_distance=float(f.get("focalDistance", 5.0)))
         if node.kind == "PerspectiveCamera":
             cam = PerspectiveCamera(height_angle=float(f.get("heightAngle", 0.785398)), **common)

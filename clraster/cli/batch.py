@@ -1,0 +1,88 @@
+"""``clraster batch JOBS.json|JOBS.csv|SCENE... --out-dir DIR``: many images, one summary.
+
+Each input is a job file or a scene file (rendered from its own camera).  A job that fails
+is reported on its own line and the others go on; the exit status is 1 when any failed."""
+import sys
+import time
+from pathlib import Path
+
+from .options import add_quiet, add_render_options, render_options
+
+
+def add_parser(sub):
+    b = sub.add_parser("batch", help="render many scenes and views (job files or scenes)")
+    b.add_argument("inputs", nargs="+", metavar="JOBS_OR_SCENE",
+                   help="job files (.json, .csv) and scene files (.wrl, .wrl.gz, ...)")
+    b.add_argument("--out-dir", default=".", help="folder for relative and automatic output "
+                                                  "names (default: the current folder)")
+    b.add_argument("--format", choices=("png", "ppm", "jpg"), default="png",
+                   help="format of automatic output names (default png)")
+    where = b.add_mutually_exclusive_group()
+    where.add_argument("--jobs", type=int, default=1, metavar="N",
+                       help="worker processes on this machine (default 1: this process)")
+    where.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786",
+                       help="run on a Dask cluster (pip install 'clraster[distributed]')")
+    b.add_argument("--write-on-workers", action="store_true",
+                   help="with --scheduler: workers write the files themselves (needs a "
+                        "filesystem shared with them); default: images come back here")
+    add_render_options(b, as_defaults=True)
+    add_quiet(b)
+    b.set_defaults(run=run)
+
+
+def collect_jobs(args):
+    """Jobs (or error messages) from the inputs, in the order given."""
+    from ..jobs import Job, load_jobs, name_outputs
+    defaults = render_options(args)
+    if hasattr(args, "size"):
+        defaults["size"] = "%dx%d" % args.size
+    out_dir = Path(args.out_dir)
+    jobs = []
+    for item in args.inputs:
+        if Path(item).suffix.lower() in (".json", ".csv"):
+            jobs.extend(load_jobs(item, defaults, out_dir))
+        else:
+            jobs.append(Job.from_dict({"scene": item}, defaults))
+    return name_outputs(jobs, out_dir, "." + args.format)
+
+
+def run(args):
+    from ..errors import RenderOptionError
+    from ..output import check_names
+    from ..progress import Progress
+    from ..workers import connect, local_pool, render_many
+    if args.jobs < 1:
+        raise RenderOptionError(f"--jobs {args.jobs}: need at least 1")
+    check_names("x." + args.format)
+    jobs = collect_jobs(args)
+    progress = Progress(len(jobs), "jobs", "jobs/s", quiet=args.quiet)
+    failures = []
+
+    def report(result):
+        if not result.ok:
+            failures.append(result)
+            if progress.enabled:
+                sys.stderr.write("\r\033[K")
+            sys.stderr.write(f"clraster: job {result.index + 1} ({result.name}) failed: "
+                             f"{result.error}\n")
+        progress.update(failed=0 if result.ok else 1)
+
+    start = time.perf_counter()
+    executor, write = None, "worker"
+    if args.scheduler:
+        executor = connect(args.scheduler)
+        write = "worker" if args.write_on_workers else "caller"
+    elif args.jobs > 1:
+        executor = local_pool(args.jobs)
+    try:
+        results = render_many(jobs, executor, args.device, write, on_result=report)
+    finally:
+        progress.close()
+        if executor is not None:
+            (executor.close if args.scheduler else executor.shutdown)()
+    seconds = time.perf_counter() - start
+    done = sum(r.ok for r in results)
+    if not args.quiet:
+        sys.stderr.write(f"batch: {done} done, {len(results) - done} failed, {seconds:.2f} s "
+                         f"({len(results) / seconds:.2f} jobs/s)\n")
+    return 1 if failures else 0

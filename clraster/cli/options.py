@@ -1,0 +1,113 @@
+"""Option groups shared by the commands, and their translation into API arguments."""
+import argparse
+import sys
+
+from ..errors import RenderOptionError
+from ..jobs import parse_size
+from ..views import CameraSpec, parse_vector
+
+
+class Parser(argparse.ArgumentParser):
+    def error(self, message):            # one line on stderr, exit status 2
+        sys.stderr.write(f"clraster: {message}\n")
+        sys.exit(2)
+
+
+def _size(text):
+    try:
+        return parse_size(text)
+    except RenderOptionError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+def _vector(text):
+    try:
+        return parse_vector(text)
+    except RenderOptionError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+
+
+#: (flags, Renderer.render keyword, argparse settings); one table for every command
+RENDER_FLAGS = [
+    (("--shading",), "shading", dict(choices=("flat", "gouraud", "phong"), default="phong")),
+    (("--projection",), "projection", dict(choices=("perspective", "parallel"), default=None)),
+    (("--near",), "near", dict(type=float, default=None)),
+    (("--far",), "far", dict(type=float, default=None)),
+    (("--ambient",), "ambient", dict(type=float, default=0.2,
+                                     help="I_a of the course text's eq. 18 (default 0.2)")),
+    (("--cull",), "cull", dict(choices=("auto", "back", "none"), default="auto")),
+    (("--attenuation",), "attenuation", dict(action="store_true", default=False,
+                                             help="point lights fall off as 1/d^2")),
+    (("--texture-filter",), "texture_filter", dict(choices=("nearest", "bilinear", "mipmap"),
+                                                   default="mipmap")),
+]
+QUALITY_FLAGS = [
+    (("--samples",), "samples", dict(type=int, choices=(1, 4, 16), default=1,
+                                     help="antialiasing samples per pixel")),
+    (("--interpolation",), "interpolation", dict(choices=("perspective", "affine"),
+                                                 default="perspective")),
+    (("--depth-format",), "depth_format", dict(
+        choices=("reversed", "zw", "int24", "int16", "view_z"), default="reversed")),
+    (("--subpixel-bits",), "subpixel_bits", dict(type=int, choices=(4, 8), default=8)),
+    (("--fast-math",), "fast_math", dict(action="store_true", default=False,
+                                         help="-cl-fast-relaxed-math, approximate specular")),
+]
+
+
+def add_render_options(p, size=(640, 480), as_defaults=False):
+    """--size, shading, projection, ... and the quality settings.  as_defaults: leave
+    unset options out of the namespace (batch: job files override them)."""
+    def add(group, flags, dest, settings):
+        settings = dict(settings)
+        if as_defaults:
+            settings["default"] = argparse.SUPPRESS
+        group.add_argument(*flags, dest=dest, **settings)
+    add(p, ("--size",), "size", dict(type=_size, default=size,
+                                      help=f"WxH (default {size[0]}x{size[1]})"))
+    for flags, dest, settings in RENDER_FLAGS:
+        add(p, flags, dest, settings)
+    p.add_argument("--device", default=None, help="'P:D' index or a device name substring")
+    q = p.add_argument_group("quality settings (each a compiled kernel variant)")
+    for flags, dest, settings in QUALITY_FLAGS:
+        add(q, flags, dest, settings)
+
+
+def render_options(args):
+    """The Renderer.render keywords the namespace holds."""
+    return {dest: getattr(args, dest) for _, dest, _ in RENDER_FLAGS + QUALITY_FLAGS
+            if hasattr(args, dest)}
+
+
+def add_camera_options(p, position=True):
+    g = p.add_argument_group("camera (overrides the world's camera)")
+    if position:
+        g.add_argument("--camera-position", type=_vector, metavar="X,Y,Z", default=None)
+        g.add_argument("--look-at", type=_vector, metavar="X,Y,Z", default=None,
+                       help="the point to aim at (default with --camera-position: the "
+                            "scene's centre)")
+    g.add_argument("--up", type=_vector, metavar="X,Y,Z", default=(0.0, 1.0, 0.0),
+                   help="the world direction kept up (default 0,1,0)")
+    kind = g.add_mutually_exclusive_group()
+    kind.add_argument("--fov", type=float, metavar="DEG", default=None,
+                      help="perspective camera with this vertical field of view")
+    kind.add_argument("--height", type=float, metavar="H", default=None, dest="view_height",
+                      help="orthographic camera this many world units high")
+    if position:
+        g.add_argument("--fit", action="store_true",
+                       help="frame the bounding box from the resulting view direction")
+
+
+def camera_spec(args):
+    return CameraSpec(position=getattr(args, "camera_position", None),
+                      look_at=getattr(args, "look_at", None), up=args.up, fov_deg=args.fov,
+                      view_height=args.view_height, fit=getattr(args, "fit", False))
+
+
+def add_quiet(p):
+    p.add_argument("-q", "--quiet", action="store_true",
+                   help="no progress line and no summary (errors are still printed)")
+
+
+def warn(messages):
+    for w in messages:
+        sys.stderr.write(f"clraster: warning: {w}\n")

@@ -1,0 +1,97 @@
+"""``clraster info``: what a loaded scene holds, as a dict (``--json``) or as text."""
+import numpy as np
+
+from .scene.cameras import OrthographicCamera
+from .scene.model import DirectionalLight, PointLight, SpotLight
+
+
+def _vec(v):
+    return [round(float(x), 6) for x in v]
+
+
+def _camera(cam):
+    out = {"type": type(cam).__name__, "position": _vec(cam.position),
+           "orientation": _vec(cam.orientation), "focal_distance": float(cam.focal_distance)}
+    if isinstance(cam, OrthographicCamera):
+        out["height"] = float(cam.height)
+    else:
+        out["height_angle_deg"] = round(float(np.degrees(cam.height_angle)), 4)
+    return out
+
+
+def _light(light):
+    out = {"type": type(light).__name__, "on": bool(light.on), "color": _vec(light.color),
+           "intensity": float(light.intensity)}
+    if isinstance(light, (DirectionalLight, SpotLight)):
+        out["direction"] = _vec(light.direction)
+    if isinstance(light, (PointLight, SpotLight)):
+        out["location"] = _vec(light.location)
+    if isinstance(light, SpotLight):
+        out["cut_off_angle_deg"] = round(float(np.degrees(light.cut_off_angle)), 4)
+        out["drop_off_rate"] = float(light.drop_off_rate)
+    return out
+
+
+def scene_info(scene):
+    """A JSON-ready summary of ``scene``: counts, bounds, cameras, lights, materials,
+    textures and the loader's warnings."""
+    bounds = scene.bounds()
+    used = np.bincount(scene.triangle_material, minlength=len(scene.materials))
+    textured = np.bincount(scene.triangle_texture[scene.triangle_texture >= 0],
+                           minlength=len(scene.textures))
+    return {
+        "name": scene.name,
+        "triangles": int(scene.n_triangles),
+        "vertices": int(scene.n_vertices),
+        "bounds": None if bounds is None else {
+            "min": _vec(bounds[0]), "max": _vec(bounds[1]),
+            "center": _vec((bounds[0] + bounds[1]) / 2), "size": _vec(bounds[1] - bounds[0])},
+        "cameras": [_camera(c) for c in scene.cameras],
+        "lights": [_light(li) for li in scene.lights],
+        "materials": [{"diffuse": _vec(m.diffuse), "ambient": _vec(m.ambient),
+                       "specular": _vec(m.specular), "emissive": _vec(m.emissive),
+                       "shininess": float(m.shininess), "transparency": float(m.transparency),
+                       "triangles": int(n)}
+                      for m, n in zip(scene.materials, used)],
+        "textures": [{"name": t.name, "width": int(t.image.shape[1]),
+                      "height": int(t.image.shape[0]), "components": int(t.components),
+                      "wrap": [t.wrap_s, t.wrap_t], "triangles": int(n)}
+                     for t, n in zip(scene.textures, textured)],
+        "two_sided_triangles": int((~scene.triangle_cull).sum()),
+        "warnings": list(scene.warnings),
+    }
+
+
+def format_info(info, max_items=12):
+    """``scene_info`` as aligned text; long lists show their first ``max_items``."""
+    lines = [f"scene      {info['name']}",
+             f"triangles  {info['triangles']:,} ({info['two_sided_triangles']:,} two-sided)",
+             f"vertices   {info['vertices']:,}"]
+    b = info["bounds"]
+    lines.append("bounds     empty" if b is None else
+                 f"bounds     min {_fmt(b['min'])}  max {_fmt(b['max'])}  size {_fmt(b['size'])}")
+
+    def section(title, items, describe):
+        lines.append(f"{title:<10} {len(items)}" + ("" if items else " (none)"))
+        lines.extend(f"  {describe(x)}" for x in items[:max_items])
+        if len(items) > max_items:
+            lines.append(f"  ... {len(items) - max_items} more (--json lists all)")
+
+    section("cameras", info["cameras"], lambda c: f"{c['type']} at {_fmt(c['position'])}, "
+            + (f"height {c['height']:g}" if "height" in c
+               else f"{c['height_angle_deg']:g} deg vertical"))
+    section("lights", info["lights"], lambda li: li["type"] + ("" if li["on"] else " (off)")
+            + "".join(f", {k} {_fmt(li[k])}" for k in ("direction", "location") if k in li)
+            + f", colour {_fmt(li['color'])} x {li['intensity']:g}")
+    section("materials", info["materials"], lambda m: f"diffuse {_fmt(m['diffuse'])}, "
+            f"specular {_fmt(m['specular'])}, shininess {m['shininess']:g}: "
+            f"{m['triangles']:,} triangles")
+    section("textures", info["textures"], lambda t: f"{t['name'] or '(inline)'} "
+            f"{t['width']}x{t['height']}, {t['components']} components: "
+            f"{t['triangles']:,} triangles")
+    section("warnings", info["warnings"], str)
+    return "\n".join(lines)
+
+
+def _fmt(v):
+    return "(" + ", ".join(f"{x:.4g}" for x in v) + ")"

@@ -1,0 +1,205 @@
+"""Render jobs: one scene, one view, one set of options and where the files go.
+
+A :class:`Job` is plain, picklable data (a scene file path or a :class:`Scene`'s arrays, a
+:class:`CameraSpec`, render options), so the same job runs in this process, in a
+``concurrent.futures`` pool or on a Dask worker and gives the same bytes.  Jobs come from
+Python, from a JSON or CSV file (:func:`load_jobs`), or from a list of scene files."""
+import csv
+import json
+import os
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from .errors import RenderOptionError
+from .scene.cameras import OrthographicCamera, PerspectiveCamera
+from .views import CameraSpec, parse_vector
+
+#: keyword arguments of Renderer.render a job may set, and how a file's text becomes one
+RENDER_OPTIONS = {
+    "shading": str, "projection": str, "near": float, "far": float, "ambient": float,
+    "cull": str, "attenuation": "bool", "headlight": "bool", "texture_filter": str,
+    "subpixel_bits": int, "interpolation": str, "depth_format": str, "fast_math": "bool",
+    "samples": int,
+}
+#: camera keys of a job file, and the CameraSpec field each sets
+CAMERA_KEYS = {"camera_position": "position", "position": "position", "look_at": "look_at",
+               "up": "up", "fov": "fov_deg", "view_height": "view_height", "fit": "fit"}
+JOB_KEYS = ("scene", "output", "name", "size", "width", "height", "depth_out", "id_out",
+            "ascii", "camera")
+
+
+def parse_size(text):
+    """'WxH' -> (W, H) positive ints."""
+    try:
+        w, h = (int(v) for v in str(text).lower().split("x"))
+    except ValueError:
+        raise RenderOptionError(f"size {text!r}: use WxH, e.g. 640x480") from None
+    if w < 1 or h < 1:
+        raise RenderOptionError(f"size {text!r}: both sides must be at least 1 pixel")
+    return w, h
+
+
+def parse_bool(value):
+    if isinstance(value, bool):
+        return value
+    text = str(value).strip().lower()
+    if text in ("1", "true", "yes", "on"):
+        return True
+    if text in ("0", "false", "no", "off", ""):
+        return False
+    raise RenderOptionError(f"{value!r} is not a yes/no value (use true or false)")
+
+
+def _convert(key, kind, value):
+    try:
+        if kind == "bool":
+            return parse_bool(value)
+        return kind(value)
+    except (TypeError, ValueError):
+        raise RenderOptionError(f"{key} {value!r}: expected {getattr(kind, '__name__', kind)}") \
+            from None
+
+
+@dataclass
+class Job:
+    """One image to render.
+
+    scene: a VRML file path or a :class:`clraster.Scene`.  output: the image path (format by
+    extension; None: the arrays come back in the result).  depth_out, id_out: optional
+    depth map (.pgm/.npy) and triangle-id (.npy) paths.  camera: a :class:`CameraSpec`, a
+    camera object, or None for the scene's camera.  options: keyword arguments of
+    :meth:`Renderer.render` (shading, samples, ...).  name: a label for reports."""
+    scene: object
+    output: str = None
+    width: int = 640
+    height: int = 480
+    camera: object = None
+    options: dict = field(default_factory=dict)
+    depth_out: str = None
+    id_out: str = None
+    ascii: bool = False
+    name: str = None
+
+    def __post_init__(self):
+        unknown = set(self.options) - set(RENDER_OPTIONS)
+        if unknown:
+            raise RenderOptionError(f"unknown render option(s) {sorted(unknown)}; use "
+                                    + ", ".join(RENDER_OPTIONS))
+        if self.name is None:
+            self.name = (Path(self.scene).name if isinstance(self.scene, (str, os.PathLike))
+                         else getattr(self.scene, "name", "") or "scene")
+
+    def resolve_camera(self, scene):
+        if isinstance(self.camera, CameraSpec):
+            return self.camera.resolve(scene, self.width / self.height)
+        if self.camera is None or isinstance(self.camera, (PerspectiveCamera,
+                                                           OrthographicCamera)):
+            return self.camera
+        raise RenderOptionError(f"job camera {self.camera!r}: give a CameraSpec, a camera "
+                                "object or None")
+
+    @classmethod
+    def from_dict(cls, entry, defaults=None, base_dir=None, out_dir=None):
+        """A job from a JSON object or CSV row.  ``defaults`` fill unset keys; relative scene
+        paths are taken from ``base_dir``, relative output paths from ``out_dir``."""
+        given = {k: v for k, v in entry.items() if v is not None and v != ""}
+        defaults = dict(defaults or {})
+        if given.keys() & {"size", "width", "height"}:    # the job's own size wins whole
+            for key in ("size", "width", "height"):
+                defaults.pop(key, None)
+        merged = {**{k: v for k, v in defaults.items() if v is not None and v != ""}, **given}
+        camera = dict(merged.pop("camera", None) or {})
+        if not isinstance(camera, dict):
+            raise RenderOptionError("camera: give an object of position, look_at, up, fov, "
+                                    "view_height, fit")
+        spec, options, job = {}, {}, {}
+        for key, value in list(merged.items()) + [(k, v) for k, v in camera.items()]:
+            if key in CAMERA_KEYS:
+                spec[CAMERA_KEYS[key]] = value
+            elif key in RENDER_OPTIONS:
+                options[key] = _convert(key, RENDER_OPTIONS[key], value)
+            elif key in JOB_KEYS:
+                job[key] = value
+            else:
+                raise RenderOptionError(
+                    f"unknown job key {key!r}; use " + ", ".join(
+                        JOB_KEYS + tuple(CAMERA_KEYS) + tuple(RENDER_OPTIONS)))
+        if "scene" not in job:
+            raise RenderOptionError("a job needs a 'scene' (a VRML file path)")
+        if "fit" in spec:
+            spec["fit"] = parse_bool(spec["fit"])
+        for key in ("fov_deg", "view_height"):
+            if key in spec:
+                spec[key] = _convert(key, float, spec[key])
+        width, height = (parse_size(job.pop("size")) if "size" in job
+                         else (_convert("width", int, job.pop("width", 640)),
+                               _convert("height", int, job.pop("height", 480))))
+        job.pop("width", None), job.pop("height", None)
+        scene = Path(job.pop("scene"))
+        if base_dir is not None and not scene.is_absolute():
+            scene = Path(base_dir) / scene
+        for key in ("output", "depth_out", "id_out"):
+            if key in job and out_dir is not None and not Path(job[key]).is_absolute():
+                job[key] = str(Path(out_dir) / job[key])
+        if "ascii" in job:
+            job["ascii"] = parse_bool(job["ascii"])
+        if "up" in spec:
+            spec["up"] = parse_vector(spec["up"], "up")
+        return cls(scene=str(scene), width=width, height=height,
+                   camera=CameraSpec(**spec) if spec else None, options=options, **job)
+
+
+def load_jobs(path, defaults=None, out_dir=None):
+    """[Job or error message] from a JSON file (a list of objects, or {"defaults": {...},
+    "jobs": [...]}) or a CSV file (a header row of job keys).  Scene paths are relative to
+    the file's folder; an entry that is not a valid job becomes its error message, so the
+    others still run."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise RenderOptionError(f"{path}: cannot read the job file ({exc.strerror})") from None
+    if path.suffix.lower() == ".csv":
+        entries = [dict(row) for row in csv.DictReader(text.splitlines())]
+        file_defaults = {}
+    elif path.suffix.lower() == ".json":
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise RenderOptionError(f"{path}:{exc.lineno}:{exc.colno}: {exc.msg}") from None
+        if isinstance(data, dict):
+            file_defaults, entries = data.get("defaults", {}), data.get("jobs")
+        else:
+            file_defaults, entries = {}, data
+        if not isinstance(entries, list):
+            raise RenderOptionError(f"{path}: give a list of jobs, or an object with 'jobs'")
+    else:
+        raise RenderOptionError(f"{path}: job files are .json or .csv")
+    merged_defaults = {**(defaults or {}), **file_defaults}
+    jobs = []
+    for i, entry in enumerate(entries):
+        try:
+            if not isinstance(entry, dict):
+                raise RenderOptionError("a job is an object of keys (scene, output, ...)")
+            jobs.append(Job.from_dict(entry, merged_defaults, path.parent, out_dir))
+        except RenderOptionError as exc:
+            jobs.append(f"{path} job {i + 1}: {exc}")
+    return jobs
+
+
+def name_outputs(jobs, out_dir, extension=".png"):
+    """Give every job without an output ``out_dir/<scene stem><extension>``; names that
+    would collide get _2, _3, ... so no job overwrites another's image."""
+    taken = {os.path.abspath(j.output) for j in jobs if isinstance(j, Job) and j.output}
+    out = []
+    for job in jobs:
+        if isinstance(job, Job) and job.output is None:
+            stem = Path(job.name).stem or "scene"
+            candidate, k = Path(out_dir) / f"{stem}{extension}", 1
+            while os.path.abspath(candidate) in taken:
+                k += 1
+                candidate = Path(out_dir) / f"{stem}_{k}{extension}"
+            taken.add(os.path.abspath(candidate))
+            job = replace(job, output=str(candidate))
+        out.append(job)
+    return out

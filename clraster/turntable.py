@@ -1,0 +1,61 @@
+"""A turntable: frames of one scene from cameras circling its centre.
+
+The scene is uploaded and the kernels are built for the first frame; every later frame only
+sends new camera uniforms.  Files are encoded and written on a second thread while the next
+frame renders (zlib and file writes release the GIL)."""
+import time
+from concurrent.futures import ThreadPoolExecutor
+
+from .errors import RenderOptionError
+from .output import frame_files, write_files
+from .scene.cameras import orbit
+
+
+def frame_path(pattern, index):
+    """``pattern`` with its printf field filled: 'frames/f_%04d.png' % 7 -> f_0007.png."""
+    try:
+        first, second = pattern % 0, pattern % 1
+    except (TypeError, ValueError):
+        first = second = None
+    if first is None or first == second:
+        raise RenderOptionError(f"output {pattern!r}: name the frames with one printf "
+                                "field, e.g. 'frames/frame_%04d.png'")
+    return pattern % index
+
+
+def render_turntable(renderer, scene, pattern, frames=120, width=640, height=480,
+                     elevation_deg=None, degrees=360.0, camera=None, up=(0.0, 1.0, 0.0),
+                     options=None, depth_pattern=None, ascii=False, progress=None):
+    """Render ``frames`` views orbiting ``scene`` to files named by ``pattern`` (and
+    ``depth_pattern``, optional).  Returns {"frames", "seconds", "fps", "uploads", "builds",
+    "uploads_after_first", "builds_after_first"}: scene uploads and kernel builds of the
+    renderer during the run, and during the frames after the first (0 when only the camera
+    changed)."""
+    frame_path(pattern, 0)
+    if depth_pattern is not None:
+        frame_path(depth_pattern, 0)
+    cams = orbit(scene, frames, elevation_deg, camera, up, width / height, degrees)
+    uploads0, builds0 = renderer.uploads, renderer.programs.builds
+    start = time.perf_counter()
+    pending = []
+    with ThreadPoolExecutor(max_workers=1) as writer:
+        for i, cam in enumerate(cams):
+            frame = renderer.render(scene, width, height, camera=cam, **(options or {}))
+            files = frame_files(frame, frame_path(pattern, i),
+                                frame_path(depth_pattern, i) if depth_pattern else None,
+                                ascii=ascii)
+            pending.append(writer.submit(write_files, files))
+            while len(pending) > 2:           # at most two frames waiting to be written
+                pending.pop(0).result()
+            if i == 0:
+                after_first = (renderer.uploads, renderer.programs.builds)
+            if progress is not None:
+                progress.update()
+        for fut in pending:
+            fut.result()
+    seconds = time.perf_counter() - start
+    return {"frames": len(cams), "seconds": seconds, "fps": len(cams) / seconds,
+            "uploads": renderer.uploads - uploads0,
+            "builds": renderer.programs.builds - builds0,
+            "uploads_after_first": renderer.uploads - after_first[0],
+            "builds_after_first": renderer.programs.builds - after_first[1]}

@@ -1,0 +1,91 @@
+"""Camera overrides as plain data (CLI options, batch jobs), turned into a camera per scene.
+
+A :class:`CameraSpec` travels with a job (it pickles small) and is resolved against the scene
+once it is loaded, because "look at the centre" and "fit" need the scene's bounds."""
+import copy
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .errors import RenderOptionError
+from .scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera
+
+
+def parse_vector(text, name="vector"):
+    """'X,Y,Z' (or spaces, or a list of three numbers) -> a tuple of three finite floats."""
+    if isinstance(text, str):
+        parts = text.replace(",", " ").split()
+    else:
+        parts = list(text)
+    try:
+        vec = tuple(float(v) for v in parts)
+    except (TypeError, ValueError):
+        vec = ()
+    if len(vec) != 3 or not all(np.isfinite(vec)):
+        raise RenderOptionError(f"{name} {text!r}: give three numbers, e.g. 0,1.5,4")
+    return vec
+
+
+@dataclass
+class CameraSpec:
+    """What to change of the scene's camera.  Unset fields keep the scene's camera (its
+    first one, or the default camera on +Z).
+
+    position, look_at, up: world-space points / vector (look_at defaults to the bounds'
+    centre when only the position is given); fov_deg: a perspective camera with this full
+    vertical angle; view_height: an orthographic camera this many world units high; fit:
+    then frame the bounding box from the resulting view direction."""
+    position: tuple = None
+    look_at: tuple = None
+    up: tuple = (0.0, 1.0, 0.0)
+    fov_deg: float = None
+    view_height: float = None
+    fit: bool = False
+
+    def __post_init__(self):
+        for name in ("position", "look_at"):
+            if getattr(self, name) is not None:
+                setattr(self, name, parse_vector(getattr(self, name), name.replace("_", "-")))
+        self.up = parse_vector(self.up, "up")
+        if self.fov_deg is not None and self.view_height is not None:
+            raise RenderOptionError("give either a field of view (perspective) or a view "
+                                    "height (orthographic), not both")
+        if self.fov_deg is not None and not 0 < float(self.fov_deg) < 180:
+            raise RenderOptionError(f"fov {self.fov_deg}: need 0 < degrees < 180")
+        if self.view_height is not None and not float(self.view_height) > 0:
+            raise RenderOptionError(f"height {self.view_height}: need a positive view height")
+
+    @property
+    def changes_anything(self):
+        return (self.position is not None or self.look_at is not None or self.fit
+                or self.fov_deg is not None or self.view_height is not None)
+
+    def to_dict(self):
+        return asdict(self)
+
+    def base_camera(self, scene):
+        """A copy of the scene's camera, of the kind and angle or height asked for."""
+        base = scene_camera(scene)
+        keep = dict(position=base.position, orientation=base.orientation,
+                    focal_distance=base.focal_distance)
+        if self.fov_deg is not None:
+            return PerspectiveCamera(height_angle=float(np.radians(self.fov_deg)), **keep)
+        if self.view_height is not None:
+            return OrthographicCamera(height=float(self.view_height), **keep)
+        return copy.deepcopy(base)
+
+    def resolve(self, scene, aspect=1.0):
+        """The camera to render ``scene`` with (None: the scene's own, unchanged)."""
+        if not self.changes_anything:
+            return None
+        cam = self.base_camera(scene)
+        if self.position is not None:
+            cam.position = self.position
+        target = self.look_at
+        if target is None and self.position is not None:
+            target = tuple(scene.origin)
+        if target is not None:
+            cam.look_at(target, self.up)
+        if self.fit:
+            cam.fit(scene, aspect)
+        return cam
