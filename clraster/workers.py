@@ -79,6 +79,8 @@ def worker_scene(scene):
     cache = _local.__dict__.setdefault("scenes", OrderedDict())
     if isinstance(scene, Scene):
         key = ("arrays", scene_key(scene))
+    elif isinstance(scene, SpilledScene):
+        key = ("arrays", scene.key)
     else:
         path = os.path.abspath(os.fspath(scene))
         try:
@@ -90,7 +92,11 @@ def worker_scene(scene):
     if key in cache:
         cache.move_to_end(key)
         return cache[key]
-    loaded = scene if isinstance(scene, Scene) else load(scene)
+    if isinstance(scene, SpilledScene):
+        with open(scene.path, "rb") as f:
+            loaded = pickle.load(f)
+    else:
+        loaded = scene if isinstance(scene, Scene) else load(scene)
     cache[key] = loaded
     while len(cache) > SCENES_PER_WORKER:
         cache.popitem(last=False)
@@ -174,18 +180,49 @@ def render_many(jobs, executor=None, device=None, write="worker", on_result=None
         futures = _submit_dask(executor, prepared, device, worker_writes)
         from distributed import as_completed
     else:
+        from concurrent.futures import ProcessPoolExecutor, as_completed
+        if isinstance(executor, ProcessPoolExecutor):
+            prepared, spilled = _spill_scenes(prepared)
         futures = {executor.submit(run_job, job, i, device, worker_writes): i
                    for i, job in enumerate(prepared)}
-        from concurrent.futures import as_completed
-    for fut in as_completed(list(futures)):
-        i = futures[fut]
-        try:
-            result = fut.result()
-        except Exception as exc:     # the worker died or the job could not travel to it
-            result = JobResult(i, getattr(prepared[i], "name", str(i)), False,
-                               error=f"worker failed: {_describe(exc)}")
-        finish(result)
+    try:
+        for fut in as_completed(list(futures)):
+            i = futures[fut]
+            try:
+                result = fut.result()
+            except Exception as exc:     # the worker died or the job could not travel
+                result = JobResult(i, getattr(prepared[i], "name", str(i)), False,
+                                   error=f"worker failed: {_describe(exc)}")
+            finish(result)
+    finally:
+        for path in locals().get("spilled", ()):
+            os.unlink(path)
     return results
+
+
+@dataclass(frozen=True)
+class SpilledScene:
+    """A Scene written once to a local file for a process pool: each job carries this
+    small reference instead of pickling the scene's arrays again."""
+    path: str
+    key: str
+
+
+def _spill_scenes(jobs):
+    import tempfile
+    from .scene.model import Scene
+    spilled, out = {}, []
+    for job in jobs:
+        if isinstance(job, Job) and isinstance(job.scene, Scene):
+            key = scene_key(job.scene)
+            if key not in spilled:
+                fd, path = tempfile.mkstemp(prefix="clraster-scene-", suffix=".pickle")
+                with os.fdopen(fd, "wb") as f:
+                    pickle.dump(job.scene, f, protocol=pickle.HIGHEST_PROTOCOL)
+                spilled[key] = SpilledScene(path, key)
+            job = replace(job, scene=spilled[key])
+        out.append(job)
+    return out, [s.path for s in spilled.values()]
 
 
 def _prepare(job):

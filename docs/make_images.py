@@ -1,40 +1,41 @@
-"""Regenerate the README's pictures with clraster itself: python docs/make_images.py"""
-import struct
+"""Regenerate the README's gallery with clraster's own command line:
+
+    python docs/make_images.py
+
+Each picture is made by the command listed beside it in the README (the same list as
+GALLERY below).  The real-world worlds come from ../shared/vrml1 (Castle Game Engine's demo
+models, GPL >= 2 by their authors); those pictures are skipped when that folder is absent."""
+import shlex
+import subprocess
 import sys
-import zlib
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-import clraster  # noqa: E402
-from clraster.scene import primitives  # noqa: E402
 
-
-def write_png(path, img):
-    h, w, _ = img.shape
-    raw = b"".join(b"\x00" + img[y].tobytes() for y in range(h))
-
-    def chunk(tag, data):
-        return (struct.pack(">I", len(data)) + tag + data
-                + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF))
-    Path(path).write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-                           + chunk(b"IDAT", zlib.compress(raw, 9)) + chunk(b"IEND", b""))
+GALLERY = [
+    "clraster render scenes/course_sample.wrl -o docs/course_sample.png --size 320x240",
+    "clraster render scenes/shaded_sphere.wrl -o docs/sphere_flat.png --size 240x180 "
+    "--shading flat",
+    "clraster render scenes/shaded_sphere.wrl -o docs/sphere_gouraud.png --size 240x180 "
+    "--shading gouraud",
+    "clraster render scenes/shaded_sphere.wrl -o docs/sphere_phong.png --size 240x180",
+    "clraster render scenes/primitives_and_lights.wrl -o docs/primitives_and_lights.png "
+    "--size 480x300",
+    "clraster render ../shared/vrml1/castle/old/vrml_1/castle_with_lights_and_camera.wrl "
+    "-o docs/castle.png --size 480x300 --samples 4",
+    "clraster render ../shared/vrml1/vrml_1/kings_head.wrl -o docs/kings_head.png "
+    "--size 320x240 --camera-position 3,1,5 --fit --samples 4",
+]
 
 
 def main():
-    r = clraster.Renderer()
-    s = primitives.sphere_scene(1200)
-    s.cameras = [clraster.PerspectiveCamera(position=(0.4, 0.6, 3.0)).look_at((0, 0, 0))]
-    s.lights = [clraster.DirectionalLight(direction=(-0.4, -0.5, -1.0)),
-                clraster.PointLight(location=(1.5, 1.2, 1.5), color=(0.3, 0.4, 0.9))]
-    row = [r.render(s, 240, 180, shading=m).color for m in ("flat", "gouraud", "phong")]
-    write_png(ROOT / "docs" / "shading.png", np.concatenate(row, axis=1))
-    sample = clraster.load(ROOT / "scenes" / "course_sample.wrl")
-    write_png(ROOT / "docs" / "course_sample.png", r.render(sample, 320, 240).color)
-    world = clraster.load(ROOT / "scenes" / "primitives_and_lights.wrl")
-    write_png(ROOT / "docs" / "primitives_and_lights.png", r.render(world, 480, 300).color)
+    for command in GALLERY:
+        args = shlex.split(command)
+        if any(a.startswith("../shared/") and not (ROOT / a).exists() for a in args):
+            print("skipped (no ../shared/vrml1):", command)
+            continue
+        print(command)
+        subprocess.run([sys.executable, "-m", "clraster", *args[1:]], cwd=ROOT, check=True)
 
 
 if __name__ == "__main__":
