@@ -183,8 +183,27 @@ def load_jobs(path, defaults=None, out_dir=None):
                 raise RenderOptionError("a job is an object of keys (scene, output, ...)")
             jobs.append(Job.from_dict(entry, merged_defaults, path.parent, out_dir))
         except RenderOptionError as exc:
-            jobs.append(f"{path} job {i + 1}: {exc}")
+            jobs.append(f"{path}: {exc}")
     return jobs
+
+
+def refuse_shared_outputs(jobs):
+    """A job writing a file that an earlier job writes becomes an error message (one
+    image would silently overwrite the other)."""
+    owner, out = {}, []
+    for i, job in enumerate(jobs):
+        if isinstance(job, Job):
+            for path in (job.output, job.depth_out, job.id_out):
+                if path is None:
+                    continue
+                key = os.path.abspath(path)
+                if key in owner:
+                    job = (f"{job.name}: {path} is also written by job {owner[key] + 1}; "
+                           "give each job its own output")
+                    break
+                owner[key] = i
+        out.append(job)
+    return out
 
 
 def name_outputs(jobs, out_dir, extension=".png"):

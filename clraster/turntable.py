@@ -24,7 +24,7 @@ def frame_path(pattern, index):
 
 
 def render_turntable(renderer, scene, pattern, frames=120, width=640, height=480,
-                     elevation_deg=None, degrees=360.0, camera=None, up=(0.0, 1.0, 0.0),
+                     elevation_deg=None, degrees=360.0, camera=None, up=None,
                      options=None, depth_pattern=None, ascii=False, progress=None):
     """Render ``frames`` views orbiting ``scene`` to files named by ``pattern`` (and
     ``depth_pattern``, optional).  Returns {"frames", "seconds", "fps", "uploads", "builds",

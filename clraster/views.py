@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .errors import RenderOptionError
-from .scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera
+from .scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera, world_up
 
 
 def parse_vector(text, name="vector"):
@@ -32,12 +32,14 @@ class CameraSpec:
     first one, or the default camera on +Z).
 
     position, look_at, up: world-space points / vector (look_at defaults to the bounds'
-    centre when only the position is given); fov_deg: a perspective camera with this full
+    centre when only the position is given; up defaults to the world's, see
+    :func:`world_up`; an up alone turns the camera about its view axis to keep that
+    direction up); fov_deg: a perspective camera with this full
     vertical angle; view_height: an orthographic camera this many world units high; fit:
     then frame the bounding box from the resulting view direction."""
     position: tuple = None
     look_at: tuple = None
-    up: tuple = (0.0, 1.0, 0.0)
+    up: tuple = None
     fov_deg: float = None
     view_height: float = None
     fit: bool = False
@@ -46,7 +48,8 @@ class CameraSpec:
         for name in ("position", "look_at"):
             if getattr(self, name) is not None:
                 setattr(self, name, parse_vector(getattr(self, name), name.replace("_", "-")))
-        self.up = parse_vector(self.up, "up")
+        if self.up is not None:
+            self.up = parse_vector(self.up, "up")
         if self.fov_deg is not None and self.view_height is not None:
             raise RenderOptionError("give either a field of view (perspective) or a view "
                                     "height (orthographic), not both")
@@ -58,7 +61,8 @@ class CameraSpec:
     @property
     def changes_anything(self):
         return (self.position is not None or self.look_at is not None or self.fit
-                or self.fov_deg is not None or self.view_height is not None)
+                or self.fov_deg is not None or self.view_height is not None
+                or self.up is not None)
 
     def to_dict(self):
         return asdict(self)
@@ -84,8 +88,10 @@ class CameraSpec:
         target = self.look_at
         if target is None and self.position is not None:
             target = tuple(scene.origin)
+        if target is None and self.up is not None:       # only a new up: keep the direction
+            target = tuple(np.asarray(cam.position) + cam.basis()[2] * cam.focal_distance)
         if target is not None:
-            cam.look_at(target, self.up)
+            cam.look_at(target, self.up if self.up is not None else world_up(scene))
         if self.fit:
             cam.fit(scene, aspect)
         return cam

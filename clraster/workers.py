@@ -110,9 +110,9 @@ def run_job(job, index=0, device=None, write=True, scene=None):
     from .output import frame_files, write_files
     start = time.perf_counter()
     where = f"{os.uname().nodename}:{os.getpid()}"
+    if not isinstance(job, Job):                  # an entry that was not a valid job
+        return JobResult(index, "invalid job", False, error=str(job), worker=where)
     try:
-        if not isinstance(job, Job):
-            raise RenderOptionError(str(job))
         loaded = worker_scene(scene if scene is not None else job.scene)
         renderer = worker_renderer(device)
         frame = renderer.render(loaded, job.width, job.height,

@@ -4,7 +4,7 @@ import pytest
 
 import clraster
 from clraster.scene import primitives
-from clraster.scene.cameras import _corners, orbit
+from clraster.scene.cameras import _corners, orbit, world_up
 from clraster.views import CameraSpec, parse_vector
 
 
@@ -100,6 +100,10 @@ def test_camera_spec_resolves_against_the_scene():
     assert cam.height_angle == pytest.approx(np.radians(30))
     cam = CameraSpec(view_height=7.5).resolve(scene)
     assert isinstance(cam, clraster.OrthographicCamera) and cam.height == 7.5
+    rolled = CameraSpec(up=(1, 0, 0)).resolve(scene)     # only up: same direction, rolled
+    base = clraster.scene.cameras.scene_camera(scene)
+    np.testing.assert_allclose(rolled.basis()[2], base.basis()[2], atol=1e-12)
+    np.testing.assert_allclose(rolled.basis()[1], (1, 0, 0), atol=1e-12)
     with pytest.raises(clraster.RenderOptionError):
         CameraSpec(fov_deg=30, view_height=2)
     with pytest.raises(clraster.RenderOptionError):
@@ -108,3 +112,19 @@ def test_camera_spec_resolves_against_the_scene():
         parse_vector("1,2", "look-at")
     with pytest.raises(clraster.RenderOptionError):
         parse_vector("1,nan,2")
+
+
+def test_world_up_follows_the_world_camera():
+    scene = _box_scene(np.array([-5.0, -5, 0]), np.array([5.0, 5, 2]))
+    assert world_up(scene) == (0.0, 1.0, 0.0)                 # no camera: VRML's +Y
+    scene.cameras = [clraster.PerspectiveCamera(position=(0, -20, 6)).look_at((0, 0, 1),
+                                                                            up=(0, 0, 1))]
+    assert world_up(scene) == (0.0, 0.0, 1.0)                 # a Z-up world
+    center = (scene.bounds()[0] + scene.bounds()[1]) / 2
+    for c in orbit(scene, 8, 30):
+        back = np.asarray(c.position) - center
+        assert np.degrees(np.arcsin(back[2] / np.linalg.norm(back))) == pytest.approx(30)
+        assert c.basis()[1][2] > 0.8                          # the image keeps Z up
+    # a camera override aims with the world's up too
+    cam = CameraSpec(position=(30, 0, 1)).resolve(scene)
+    np.testing.assert_allclose(cam.basis()[1], (0, 0, 1), atol=1e-12)

@@ -71,6 +71,9 @@ def test_progress_on_a_terminal_and_not_with_quiet(tmp_path):
     quiet = _run_on_terminal("turntable", SAMPLE, "-o", tmp_path / "q_%02d.png", "--frames",
                              "5", "--size", "64x48", "--quiet")
     assert "frames" not in quiet and "\r" not in quiet
+    batch = _run_on_terminal("batch", SAMPLE, SCENES / "course_sample.wrl", "--out-dir",
+                             tmp_path / "b", "--size", "32x24")
+    assert "\rjobs 2/2" in batch and "batch: 2 done, 0 failed" in batch
 
 
 def _write_jobs(tmp_path):
@@ -151,6 +154,16 @@ def test_render_many_in_order_with_threads_and_failures():
         if a.ok:
             assert np.array_equal(a.color, b.color) and np.array_equal(a.depth, b.depth)
     assert not np.array_equal(serial[0].color, serial[1].color)
+
+
+def test_cli_batch_refuses_two_jobs_writing_one_file(tmp_path):
+    path = tmp_path / "dup.json"
+    path.write_text(json.dumps([{"scene": str(SAMPLE), "output": "same.png", "size": "16x12"},
+                                {"scene": str(SAMPLE), "output": "same.png", "size": "16x12",
+                                 "shading": "flat"}]))
+    r = cli("batch", path, "--out-dir", tmp_path)
+    assert r.returncode == 1 and "also written by job 1" in r.stderr, r.stderr
+    assert "batch: 1 done, 1 failed" in r.stderr
 
 
 def test_job_file_errors_are_per_job(tmp_path):

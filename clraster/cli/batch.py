@@ -32,7 +32,7 @@ def add_parser(sub):
 
 def collect_jobs(args):
     """Jobs (or error messages) from the inputs, in the order given."""
-    from ..jobs import Job, load_jobs, name_outputs
+    from ..jobs import Job, load_jobs, name_outputs, refuse_shared_outputs
     defaults = render_options(args)
     if hasattr(args, "size"):
         defaults["size"] = "%dx%d" % args.size
@@ -43,7 +43,7 @@ def collect_jobs(args):
             jobs.extend(load_jobs(item, defaults, out_dir))
         else:
             jobs.append(Job.from_dict({"scene": item}, defaults))
-    return name_outputs(jobs, out_dir, "." + args.format)
+    return refuse_shared_outputs(name_outputs(jobs, out_dir, "." + args.format))
 
 
 def run(args):

@@ -85,8 +85,9 @@ def add_camera_options(p, position=True):
         g.add_argument("--look-at", type=_vector, metavar="X,Y,Z", default=None,
                        help="the point to aim at (default with --camera-position: the "
                             "scene's centre)")
-    g.add_argument("--up", type=_vector, metavar="X,Y,Z", default=(0.0, 1.0, 0.0),
-                   help="the world direction kept up (default 0,1,0)")
+    g.add_argument("--up", type=_vector, metavar="X,Y,Z", default=None,
+                   help="the world direction kept up (default: the axis nearest the world "
+                        "camera's up, else 0,1,0)")
     kind = g.add_mutually_exclusive_group()
     kind.add_argument("--fov", type=float, metavar="DEG", default=None,
                       help="perspective camera with this vertical field of view")

@@ -125,13 +125,30 @@ def scene_camera(scene):
     return scene.cameras[0] if scene.cameras else default_camera(scene)
 
 
-def orbit(scene, frames, elevation_deg=None, camera=None, up=(0.0, 1.0, 0.0), aspect=1.0,
+def world_up(scene, camera=None):
+    """The world's up direction: the axis (+-X, +-Y, +-Z) nearest the up of ``camera`` (by
+    default the scene's first camera) when it is within 45 degrees of one, else +Y, VRML's
+    up.  Z-up worlds (many CAD and GIS exports) thus orbit and aim the way they were
+    authored."""
+    cam = camera if camera is not None else (scene.cameras[0] if scene.cameras else None)
+    if cam is None:
+        return (0.0, 1.0, 0.0)
+    cam_up = cam.basis()[1]
+    k = int(np.argmax(np.abs(cam_up)))
+    if abs(cam_up[k]) < np.cos(np.pi / 4):
+        return (0.0, 1.0, 0.0)
+    axis = [0.0, 0.0, 0.0]
+    axis[k] = float(np.sign(cam_up[k]))
+    return tuple(axis)
+
+
+def orbit(scene, frames, elevation_deg=None, camera=None, up=None, aspect=1.0,
           degrees=360.0, margin=FIT_MARGIN):
     """``frames`` cameras circling the scene's bounds centre about ``up``, a turntable.
 
     They start at the azimuth of ``camera`` (default: the scene's camera) and step by
-    ``degrees`` / frames.  elevation_deg: the angle above the plane normal to ``up``
-    (default: the camera's own).  All frames share one distance (perspective) or view
+    ``degrees`` / frames.  up: the axis of the orbit (default: :func:`world_up`);
+    elevation_deg: the angle above the plane normal to ``up`` (default: the camera's own).  All frames share one distance (perspective) or view
     height (orthographic), the largest that any frame needs to hold the whole bounding box,
     so the model does not pulse in size as it turns."""
     if int(frames) < 1:
@@ -142,7 +159,7 @@ def orbit(scene, frames, elevation_deg=None, camera=None, up=(0.0, 1.0, 0.0), as
         return [copy.deepcopy(base) for _ in range(int(frames))]
     center = (bounds[0] + bounds[1]) / 2
     corners = _corners(bounds)
-    up = np.asarray(up, float)
+    up = np.asarray(world_up(scene, base) if up is None else up, float)
     if np.linalg.norm(up) == 0:
         raise SceneError("orbit: the up vector is zero")
     up /= np.linalg.norm(up)
