@@ -44,36 +44,47 @@ def write_ppm(path, image, ascii=False):
 _HEADER_TOKEN = re.compile(rb"(?:\s|#[^\n\r]*[\n\r]?)*([^\s#]+)")
 
 
-def read_ppm(path):
-    """Read a P3 or P6 file: (H, W, 3) uint8.  Comments are allowed anywhere in the header
-    (and in P3 data); any maxval 1..65535 is accepted and rescaled to 0..255 when not 255."""
+def _read_header(path, magics, kind):
+    """(file bytes, magic, width, height, maxval, offset after the header's last token)."""
     with open(path, "rb") as f:
         data = f.read()
     pos, fields = 0, []
     for _ in range(4):
         m = _HEADER_TOKEN.match(data, pos)
         if not m:
-            raise ImageFormatError(f"{path}: truncated PPM header")
+            raise ImageFormatError(f"{path}: truncated {kind} header")
         fields.append(m.group(1))
         pos = m.end()
     magic = fields[0]
-    if magic not in (b"P3", b"P6"):
-        raise ImageFormatError(f"{path}: not a PPM file (magic {magic[:8]!r}; need P3 or P6)")
+    if magic not in magics:
+        need = " or ".join(m.decode() for m in magics)
+        raise ImageFormatError(f"{path}: not a {kind} file (magic {magic[:8]!r}; need {need})")
     try:
         w, h, maxval = (int(x) for x in fields[1:])
     except ValueError:
-        raise ImageFormatError(f"{path}: bad PPM header {fields[1:]}") from None
+        raise ImageFormatError(f"{path}: bad {kind} header {fields[1:]}") from None
     if w < 1 or h < 1 or not 1 <= maxval <= 65535:
-        raise ImageFormatError(f"{path}: bad PPM size {w}x{h} or maxval {maxval}")
+        raise ImageFormatError(f"{path}: bad {kind} size {w}x{h} or maxval {maxval}")
+    return data, magic, w, h, maxval, pos
+
+
+def _binary_raster(path, data, pos, n, maxval, w, h):
+    """n samples of a binary raster (one whitespace byte ends the header), as int64."""
+    dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
+    raw = data[pos + 1:pos + 1 + n * dtype.itemsize]
+    if len(raw) < n * dtype.itemsize:
+        raise ImageFormatError(f"{path}: raster is {len(raw)} bytes, "
+                               f"{n * dtype.itemsize} needed for {w}x{h}")
+    return np.frombuffer(raw, dtype).astype(np.int64)
+
+
+def read_ppm(path):
+    """Read a P3 or P6 file: (H, W, 3) uint8.  Comments are allowed anywhere in the header
+    (and in P3 data); any maxval 1..65535 is accepted and rescaled to 0..255 when not 255."""
+    data, magic, w, h, maxval, pos = _read_header(path, (b"P3", b"P6"), "PPM")
     n = w * h * 3
     if magic == b"P6":
-        pos += 1                          # exactly one whitespace byte ends the header
-        dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
-        raw = data[pos:pos + n * dtype.itemsize]
-        if len(raw) < n * dtype.itemsize:
-            raise ImageFormatError(f"{path}: raster is {len(raw)} bytes, "
-                                   f"{n * dtype.itemsize} needed for {w}x{h}")
-        vals = np.frombuffer(raw, dtype).astype(np.int64)
+        vals = _binary_raster(path, data, pos, n, maxval, w, h)
     else:
         body = re.sub(rb"#[^\n\r]*", b" ", data[pos:])
         try:
@@ -102,26 +113,8 @@ def encode_pgm16(values, comment=""):
 
 
 def read_pgm(path):
-    """Read a binary PGM (P5) file: (H, W) uint8 for maxval < 256, else uint16."""
-    with open(path, "rb") as f:
-        data = f.read()
-    pos, fields = 0, []
-    for _ in range(4):
-        m = _HEADER_TOKEN.match(data, pos)
-        if not m:
-            raise ImageFormatError(f"{path}: truncated PGM header")
-        fields.append(m.group(1))
-        pos = m.end()
-    if fields[0] != b"P5":
-        raise ImageFormatError(f"{path}: not a binary PGM file (magic {fields[0][:8]!r})")
-    try:
-        w, h, maxval = (int(x) for x in fields[1:])
-    except ValueError:
-        raise ImageFormatError(f"{path}: bad PGM header {fields[1:]}") from None
-    dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
-    raw = data[pos + 1:pos + 1 + w * h * dtype.itemsize]
-    if len(raw) < w * h * dtype.itemsize:
-        raise ImageFormatError(f"{path}: raster is {len(raw)} bytes, "
-                               f"{w * h * dtype.itemsize} needed for {w}x{h}")
-    out = np.frombuffer(raw, dtype).reshape(h, w)
-    return out.astype(np.uint16 if maxval > 255 else np.uint8)
+    """Read a binary PGM (P5) file: (H, W) uint8 for maxval < 256, else uint16 (values as
+    stored, not rescaled)."""
+    data, _, w, h, maxval, pos = _read_header(path, (b"P5",), "PGM")
+    vals = _binary_raster(path, data, pos, w * h, maxval, w, h)
+    return vals.astype(np.uint16 if maxval > 255 else np.uint8).reshape(h, w)

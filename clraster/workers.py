@@ -159,6 +159,7 @@ def render_many(jobs, executor=None, device=None, write="worker", on_result=None
     prepared = [_prepare(j) for j in jobs]
     worker_writes = write == "worker"
     results = [None] * len(prepared)
+    spilled = []                         # temporary scene files of a process pool
 
     def finish(result):
         if result.encoded:
@@ -195,7 +196,7 @@ def render_many(jobs, executor=None, device=None, write="worker", on_result=None
                                    error=f"worker failed: {_describe(exc)}")
             finish(result)
     finally:
-        for path in locals().get("spilled", ()):
+        for path in spilled:
             os.unlink(path)
     return results
 
