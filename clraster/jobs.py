@@ -11,8 +11,9 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .errors import RenderOptionError
+from .parsing import convert, parse_bool, parse_size
 from .scene.cameras import OrthographicCamera, PerspectiveCamera
-from .views import CameraSpec, parse_vector
+from .views import CameraSpec
 
 #: keyword arguments of Renderer.render a job may set, and how a file's text becomes one
 RENDER_OPTIONS = {
@@ -26,38 +27,6 @@ CAMERA_KEYS = {"camera_position": "position", "position": "position", "look_at":
                "up": "up", "fov": "fov_deg", "view_height": "view_height", "fit": "fit"}
 JOB_KEYS = ("scene", "output", "name", "size", "width", "height", "depth_out", "id_out",
             "ascii", "camera")
-
-
-def parse_size(text):
-    """'WxH' -> (W, H) positive ints."""
-    try:
-        w, h = (int(v) for v in str(text).lower().split("x"))
-    except ValueError:
-        raise RenderOptionError(f"size {text!r}: use WxH, e.g. 640x480") from None
-    if w < 1 or h < 1:
-        raise RenderOptionError(f"size {text!r}: both sides must be at least 1 pixel")
-    return w, h
-
-
-def parse_bool(value):
-    if isinstance(value, bool):
-        return value
-    text = str(value).strip().lower()
-    if text in ("1", "true", "yes", "on"):
-        return True
-    if text in ("0", "false", "no", "off", ""):
-        return False
-    raise RenderOptionError(f"{value!r} is not a yes/no value (use true or false)")
-
-
-def _convert(key, kind, value):
-    try:
-        if kind == "bool":
-            return parse_bool(value)
-        return kind(value)
-    except (TypeError, ValueError):
-        raise RenderOptionError(f"{key} {value!r}: expected {getattr(kind, '__name__', kind)}") \
-            from None
 
 
 @dataclass
@@ -117,7 +86,7 @@ class Job:
             if key in CAMERA_KEYS:
                 spec[CAMERA_KEYS[key]] = value
             elif key in RENDER_OPTIONS:
-                options[key] = _convert(key, RENDER_OPTIONS[key], value)
+                options[key] = convert(key, RENDER_OPTIONS[key], value)
             elif key in JOB_KEYS:
                 job[key] = value
             else:
@@ -126,14 +95,9 @@ class Job:
                         JOB_KEYS + tuple(CAMERA_KEYS) + tuple(RENDER_OPTIONS)))
         if "scene" not in job:
             raise RenderOptionError("a job needs a 'scene' (a VRML file path)")
-        if "fit" in spec:
-            spec["fit"] = parse_bool(spec["fit"])
-        for key in ("fov_deg", "view_height"):
-            if key in spec:
-                spec[key] = _convert(key, float, spec[key])
         width, height = (parse_size(job.pop("size")) if "size" in job
-                         else (_convert("width", int, job.pop("width", 640)),
-                               _convert("height", int, job.pop("height", 480))))
+                         else (convert("width", int, job.pop("width", 640)),
+                               convert("height", int, job.pop("height", 480))))
         job.pop("width", None), job.pop("height", None)
         scene = Path(job.pop("scene"))
         if base_dir is not None and not scene.is_absolute():
@@ -143,8 +107,6 @@ class Job:
                 job[key] = str(Path(out_dir) / job[key])
         if "ascii" in job:
             job["ascii"] = parse_bool(job["ascii"])
-        if "up" in spec:
-            spec["up"] = parse_vector(spec["up"], "up")
         return cls(scene=str(scene), width=width, height=height,
                    camera=CameraSpec(**spec) if spec else None, options=options, **job)
 

@@ -8,22 +8,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from .errors import RenderOptionError
+from .parsing import convert, parse_bool, parse_vector
 from .scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera, world_up
-
-
-def parse_vector(text, name="vector"):
-    """'X,Y,Z' (or spaces, or a list of three numbers) -> a tuple of three finite floats."""
-    if isinstance(text, str):
-        parts = text.replace(",", " ").split()
-    else:
-        parts = list(text)
-    try:
-        vec = tuple(float(v) for v in parts)
-    except (TypeError, ValueError):
-        vec = ()
-    if len(vec) != 3 or not all(np.isfinite(vec)):
-        raise RenderOptionError(f"{name} {text!r}: give three numbers, e.g. 0,1.5,4")
-    return vec
 
 
 @dataclass
@@ -45,17 +31,19 @@ class CameraSpec:
     fit: bool = False
 
     def __post_init__(self):
-        for name in ("position", "look_at"):
+        for name in ("position", "look_at", "up"):
             if getattr(self, name) is not None:
                 setattr(self, name, parse_vector(getattr(self, name), name.replace("_", "-")))
-        if self.up is not None:
-            self.up = parse_vector(self.up, "up")
+        for name in ("fov_deg", "view_height"):
+            if getattr(self, name) is not None:
+                setattr(self, name, convert(name, float, getattr(self, name)))
+        self.fit = parse_bool(self.fit)
         if self.fov_deg is not None and self.view_height is not None:
             raise RenderOptionError("give either a field of view (perspective) or a view "
                                     "height (orthographic), not both")
-        if self.fov_deg is not None and not 0 < float(self.fov_deg) < 180:
+        if self.fov_deg is not None and not 0 < self.fov_deg < 180:
             raise RenderOptionError(f"fov {self.fov_deg}: need 0 < degrees < 180")
-        if self.view_height is not None and not float(self.view_height) > 0:
+        if self.view_height is not None and not self.view_height > 0:
             raise RenderOptionError(f"height {self.view_height}: need a positive view height")
 
     @property

@@ -5,7 +5,8 @@ import pytest
 import clraster
 from clraster.scene import primitives
 from clraster.scene.cameras import _corners, orbit, world_up
-from clraster.views import CameraSpec, parse_vector
+from clraster.parsing import parse_vector
+from clraster.views import CameraSpec
 
 
 def _ndc(cam, points, aspect):

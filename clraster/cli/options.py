@@ -3,8 +3,8 @@ import argparse
 import sys
 
 from ..errors import RenderOptionError
-from ..jobs import parse_size
-from ..views import CameraSpec, parse_vector
+from ..parsing import parse_size, parse_vector
+from ..views import CameraSpec
 
 
 class Parser(argparse.ArgumentParser):
