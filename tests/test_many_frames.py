@@ -175,3 +175,33 @@ def test_job_file_errors_are_per_job(tmp_path):
     (tmp_path / "broken.json").write_text("[{")
     with pytest.raises(clraster.RenderOptionError, match="broken.json:1"):
         clraster.load_jobs(tmp_path / "broken.json")
+
+
+def test_render_many_on_a_process_pool_sends_array_scenes_once(tmp_path, monkeypatch):
+    import tempfile
+    from clraster.workers import local_pool
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))    # where scenes are spilled
+    scene = clraster.load(SAMPLE)
+    jobs = [clraster.Job(scene, width=40, height=30, camera=cam)
+            for cam in clraster.orbit(scene, 4, 10, aspect=4 / 3)]
+    with local_pool(2) as pool:
+        pooled = render_many(jobs, pool)
+    serial = render_many(jobs)
+    assert all(r.ok for r in pooled)
+    for a, b in zip(serial, pooled):
+        assert np.array_equal(a.color, b.color) and np.array_equal(a.triangle_id, b.triangle_id)
+    assert list(tmp_path.iterdir()) == []                      # the spilled scene is removed
+
+
+def test_installed_console_script(tmp_path):
+    script = os.path.join(os.path.dirname(sys.executable), "clraster")
+    if not os.path.exists(script):
+        pytest.skip("clraster is not installed in this environment (pip install .)")
+    run = [script, "render", SCENES / "course_sample.wrl", "-o", tmp_path / "c.png", "--size",
+           "32x24"]
+    r = subprocess.run(list(map(str, run)), capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "c.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    r = subprocess.run([script, "info", str(SCENES / "course_sample.wrl")], capture_output=True,
+                       text=True, cwd=tmp_path)
+    assert r.returncode == 0 and "triangles" in r.stdout
