@@ -1,8 +1,10 @@
 """Running jobs: in this process, in a ``concurrent.futures`` executor or on Dask workers.
 
-Every worker process (or thread) keeps one :class:`Renderer` per device and the last few
-scenes it loaded, so the OpenCL context, the compiled kernels and the scene's device
-buffers are made once per worker, not once per job.  Results come back in job order; a job
+Every process keeps one :class:`Renderer` per device and the last few scenes it loaded, so
+the OpenCL context, the compiled kernels and the scene's device buffers are made once per
+worker process, not once per job.  Threads of one process (a thread pool, a Dask worker
+with several threads) share them: rendering takes the process's lock (PoCL already spreads
+one frame over every core), while encoding and writing the files run outside it.  Results come back in job order; a job
 that fails becomes a failed :class:`JobResult` and the others go on."""
 import hashlib
 import os
@@ -20,7 +22,10 @@ from .jobs import Job
 #: scenes each worker keeps loaded (with their device buffers), least recently used out
 SCENES_PER_WORKER = 4
 
-_local = threading.local()
+#: the per-process cache: renderers by device, scenes by content; _LOCK guards it and the
+#: renderers' OpenCL queues
+_STATE = {"renderers": {}, "scenes": OrderedDict()}
+_LOCK = threading.RLock()
 
 
 @dataclass
@@ -64,8 +69,9 @@ def scene_key(scene):
 
 
 def worker_renderer(device=None):
-    """This thread's Renderer for ``device``, made on first use and kept."""
-    renderers = _local.__dict__.setdefault("renderers", {})
+    """This process's Renderer for ``device``, made on first use and kept (call with _LOCK
+    held)."""
+    renderers = _STATE["renderers"]
     if device not in renderers:
         from .renderer import Renderer
         renderers[device] = Renderer(device)
@@ -73,10 +79,11 @@ def worker_renderer(device=None):
 
 
 def worker_scene(scene):
-    """The loaded Scene for a path or a Scene, from this thread's cache when it has it."""
+    """The loaded Scene for a path or a Scene, from this process's cache when it has it
+    (call with _LOCK held)."""
     from .scene.model import Scene
     from .scene.vrml import load
-    cache = _local.__dict__.setdefault("scenes", OrderedDict())
+    cache = _STATE["scenes"]
     if isinstance(scene, Scene):
         key = ("arrays", scene_key(scene))
     elif isinstance(scene, SpilledScene):
@@ -113,10 +120,11 @@ def run_job(job, index=0, device=None, write=True, scene=None):
     if not isinstance(job, Job):                  # an entry that was not a valid job
         return JobResult(index, "invalid job", False, error=str(job), worker=where)
     try:
-        loaded = worker_scene(scene if scene is not None else job.scene)
-        renderer = worker_renderer(device)
-        frame = renderer.render(loaded, job.width, job.height,
-                                camera=job.resolve_camera(loaded), **job.options)
+        with _LOCK:
+            loaded = worker_scene(scene if scene is not None else job.scene)
+            frame = worker_renderer(device).render(loaded, job.width, job.height,
+                                                   camera=job.resolve_camera(loaded),
+                                                   **job.options)
         result = JobResult(index, job.name, True, stats=frame.stats, worker=where)
         files = frame_files(frame, job.output, job.depth_out, job.id_out, job.ascii)
         if not files:
@@ -282,11 +290,11 @@ def connect(scheduler):
 
 
 def worker_stats():
-    """What this worker thread holds: renderers, cached scenes, and their scene uploads and
-    kernel builds so far (run it as a task to see that a worker made them once)."""
-    renderers = _local.__dict__.get("renderers", {})
-    return {"worker": f"{os.uname().nodename}:{os.getpid()}",
-            "renderers": len(renderers),
-            "scenes": len(_local.__dict__.get("scenes", ())),
-            "uploads": sum(r.uploads for r in renderers.values()),
-            "builds": sum(r.programs.builds for r in renderers.values())}
+    """What this worker process holds: renderers, cached scenes, and their scene uploads
+    and kernel builds so far (run it as a task to see that a worker made them once)."""
+    with _LOCK:
+        renderers = _STATE["renderers"]
+        return {"worker": f"{os.uname().nodename}:{os.getpid()}",
+                "renderers": len(renderers), "scenes": len(_STATE["scenes"]),
+                "uploads": sum(r.uploads for r in renderers.values()),
+                "builds": sum(r.programs.builds for r in renderers.values())}

@@ -82,3 +82,4 @@ def test_cli_batch_on_a_scheduler_same_bytes(client, tmp_path):
     assert len(names) == 3 and names == sorted(p.name for p in (tmp_path / "d").iterdir())
     for n in names:
         assert (tmp_path / "s" / n).read_bytes() == (tmp_path / "d" / n).read_bytes()
+

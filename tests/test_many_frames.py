@@ -12,7 +12,7 @@ import pytest
 import clraster
 from clraster.png import encode_png
 from clraster.turntable import render_turntable
-from clraster.workers import render_many
+from clraster.workers import render_many, worker_stats
 from conftest import ROOT, SCENES, cli, cli_env
 
 SAMPLE = SCENES / "primitives_and_lights.wrl"
@@ -148,6 +148,13 @@ def test_render_many_in_order_with_threads_and_failures():
     assert "nowhere.wrl" in serial[2].error and "toon" in serial[4].error
     with ThreadPoolExecutor(2) as pool:
         threaded = render_many(jobs, pool)
+    # both threads used this process's one renderer, and uploaded the scene once
+    stats = worker_stats()
+    assert stats["renderers"] == 1 and stats["scenes"] >= 1
+    uploads = stats["uploads"]
+    with ThreadPoolExecutor(2) as pool:
+        render_many(jobs, pool)
+    assert worker_stats()["uploads"] == uploads
     assert [r.index for r in threaded] == list(range(len(jobs)))
     for a, b in zip(serial, threaded):
         assert a.ok == b.ok
