@@ -125,8 +125,8 @@ def test_cli_batch_of_scenes_and_csv(tmp_path):
     csv_path.write_text("scene,output,camera_position,fov,shading\n"
                         f"{SCENES / 'course_sample.wrl'},v1.ppm,\"5,5,5\",30,flat\n"
                         f"{SCENES / 'course_sample.wrl'},v2.ppm,,,\n")
-    r = cli("batch", SCENES / "course_sample.wrl", twin, csv_path, "--out-dir", tmp_path / "o",
-            "--size", "32x24", "--format", "ppm")
+    r = cli("batch", SCENES / "course_sample.wrl", tmp_path / "x", csv_path, "--out-dir",
+            tmp_path / "o", "--size", "32x24", "--format", "ppm")          # x/: a folder
     assert r.returncode == 0, r.stderr
     names = sorted(p.name for p in (tmp_path / "o").iterdir())
     assert names == ["course_sample.ppm", "course_sample_2.ppm", "v1.ppm", "v2.ppm"]

@@ -1,6 +1,7 @@
 """``clraster batch JOBS.json|JOBS.csv|SCENE... --out-dir DIR``: many images, one summary.
 
-Each input is a job file or a scene file (rendered from its own camera).  A job that fails
+Each input is a job file, a scene file (rendered from its own camera), or a folder of scene
+files.  A job that fails
 is reported on its own line and the others go on; the exit status is 1 when any failed."""
 import sys
 import time
@@ -8,11 +9,15 @@ from pathlib import Path
 
 from .options import add_quiet, add_render_options, render_options
 
+#: the files a folder given to batch contributes: VRML worlds, plain or gzip-compressed
+SCENE_SUFFIXES = (".wrl", ".wrl.gz", ".wrz")
+
 
 def add_parser(sub):
     b = sub.add_parser("batch", help="render many scenes and views (job files or scenes)")
     b.add_argument("inputs", nargs="+", metavar="JOBS_OR_SCENE",
-                   help="job files (.json, .csv) and scene files (.wrl, .wrl.gz, ...)")
+                   help="job files (.json, .csv), scene files, and folders (every "
+                        ".wrl, .wrl.gz and .wrz file in them)")
     b.add_argument("--out-dir", default=".", help="folder for relative and automatic output "
                                                   "names (default: the current folder)")
     b.add_argument("--format", choices=("png", "ppm", "jpg"), default="png",
@@ -39,7 +44,11 @@ def collect_jobs(args):
     out_dir = Path(args.out_dir)
     jobs = []
     for item in args.inputs:
-        if Path(item).suffix.lower() in (".json", ".csv"):
+        if Path(item).is_dir():
+            scenes = sorted(p for p in Path(item).iterdir()
+                            if p.is_file() and p.name.lower().endswith(SCENE_SUFFIXES))
+            jobs.extend(Job.from_dict({"scene": str(p)}, defaults) for p in scenes)
+        elif Path(item).suffix.lower() in (".json", ".csv"):
             jobs.extend(load_jobs(item, defaults, out_dir))
         else:
             jobs.append(Job.from_dict({"scene": item}, defaults))
