@@ -3,10 +3,18 @@ import numpy as np
 
 
 def face_normals(positions, triangles):
-    """(T, 3) unit normals of CCW triangles (zero for degenerate ones)."""
-    p = positions[triangles]
-    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    length = np.linalg.norm(n, axis=1, keepdims=True)
+    """(T, 3) unit normals of CCW triangles (zero for degenerate ones).  The cross product
+    is written out per component: np.cross's general machinery costs twice as much on a
+    million triangles, for the same operations in the same order."""
+    tri = np.asarray(triangles)
+    p0 = positions[tri[:, 0]]
+    e1 = positions[tri[:, 1]] - p0
+    e2 = positions[tri[:, 2]] - p0
+    n = np.empty_like(e1)
+    n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+    n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+    n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    length = np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
     return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
 
 
@@ -37,6 +45,30 @@ def _pairwise(own, own_face, first, starts, lengths, cos_crease):
     return acc
 
 
+def _first_corners(corner_vertex, corner_face, shared):
+    """(C,) bool: the corners that count their face at their vertex.  A face counts once
+    per vertex, so of a polygon's triangles meeting at a vertex only the first corner does
+    (a triangle touches a vertex once, so without shared faces every corner counts)."""
+    first = np.ones(len(corner_vertex), bool)
+    if shared:
+        vf = np.lexsort((np.arange(len(corner_vertex)), corner_face, corner_vertex))
+        first[vf[1:]] = ((corner_vertex[vf[1:]] != corner_vertex[vf[:-1]])
+                         | (corner_face[vf[1:]] != corner_face[vf[:-1]]))
+    return first
+
+
+def _per_position_sum(index, values, weights_ok, n):
+    """(n, 3) sums of the rows of ``values`` by ``index`` (rows with weights_ok False
+    skipped; None: all rows)."""
+    w = values if weights_ok is None else values * weights_ok[:, None]
+    return np.stack([np.bincount(index, weights=w[:, d], minlength=n) for d in range(3)], 1)
+
+
+def _normalized(v):
+    length = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
+    return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
+
+
 def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_vertex=False):
     """(T, 3, 3) normal per triangle corner: the normalized mean of the unit normals of the
     faces around that vertex whose angle to this face's normal is below ``crease_angle``
@@ -45,56 +77,39 @@ def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_ve
 
     Fast path: where every face at a vertex is within crease_angle / 2 of the vertex's mean
     normal, every pair is within crease_angle (triangle inequality), so all its corners get
-    the vertex's whole sum; the other vertices take the pairwise passes.
+    the vertex's whole sum.  It works on corners in triangle order, summing by position
+    with bincount; only the corners of the other vertices are sorted by vertex for the
+    pairwise passes.
 
     per_vertex=True: returns (vertex normals, None) when every vertex took the fast path --
     (V, 3) indexed by position, unused positions zero -- else (None, corner normals)."""
     tri = np.asarray(triangles)
-    n_t = len(tri)
+    n_t, n_p = len(tri), len(positions)
     fn = face_normals(positions, tri)
     face_id = np.arange(n_t) if faces_of_tri is None else np.asarray(faces_of_tri)
-    corner_vertex = tri.reshape(-1)
-    corner_tri = np.repeat(np.arange(n_t), 3)
-    order = np.argsort(corner_vertex)      # any deterministic grouping will do
-    sorted_v = corner_vertex[order]
-    starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
-    lengths = np.diff(np.r_[starts, len(sorted_v)])
-    group = np.repeat(np.arange(len(starts)), lengths)
-    own = fn[corner_tri[order]]                        # (C, 3) this corner's face normal
-    own_face = face_id[corner_tri[order]]
-    # a face counts once per vertex: only its first corner in the vertex's group is summed
-    # (a triangle touches a vertex once, so this only matters for polygons' triangles)
-    first = np.ones(len(sorted_v), bool)
+    corner_vertex = tri.reshape(-1).astype(np.intp)
+    own = np.repeat(fn, 3, axis=0)                     # (C, 3) each corner's face normal
+    own_face = np.repeat(face_id, 3)
     diffs = np.diff(face_id)
-    shared = (diffs == 0).any() if (diffs >= 0).all() else len(np.unique(face_id)) < n_t
-    if faces_of_tri is not None and shared:
-        vf = np.lexsort((np.arange(len(sorted_v)), own_face, sorted_v))
-        first[vf[1:]] = ((sorted_v[vf[1:]] != sorted_v[vf[:-1]])
-                         | (own_face[vf[1:]] != own_face[vf[:-1]]))
+    shared = faces_of_tri is not None and (
+        (diffs == 0).any() if (diffs >= 0).all() else len(np.unique(face_id)) < n_t)
+    first = _first_corners(corner_vertex, own_face, shared)
 
-    n_g = len(starts)
-    w = np.where(first[:, None], own, 0.0)
-    total = np.stack([np.bincount(group, weights=w[:, d], minlength=n_g) for d in range(3)], 1)
-    mean = total / np.maximum(np.linalg.norm(total, axis=1, keepdims=True), 1e-300)
-    ok = (np.einsum("ij,ij->i", own, mean[group]) > np.cos(crease_angle / 2)) | \
+    total = _per_position_sum(corner_vertex, own, first if shared else None, n_p)
+    mean = _normalized(total)
+    ok = (np.einsum("ij,ij->i", own, mean[corner_vertex]) > np.cos(crease_angle / 2)) | \
         ~own.any(axis=1)
-    uniform = np.bincount(group, weights=~ok, minlength=n_g) == 0
-    if per_vertex and uniform.all():
-        length = np.linalg.norm(total, axis=1, keepdims=True)
-        out = np.zeros((len(positions), 3))
-        out[sorted_v[starts]] = np.divide(total, length, out=np.zeros_like(total),
-                                          where=length > 0)
-        return out, None
-    acc = total[group]
-    slow = ~uniform[group]
-    if slow.any():
-        idx = np.flatnonzero(slow)
-        sub_len = lengths[~uniform]
-        sub_starts = np.r_[0, np.cumsum(sub_len)[:-1]]
-        acc[idx] = _pairwise(own[idx], own_face[idx], first[idx], sub_starts, sub_len,
-                             np.cos(crease_angle))
-    length = np.linalg.norm(acc, axis=1, keepdims=True)
-    acc = np.divide(acc, length, out=np.zeros_like(acc), where=length > 0)
-    out = np.empty((n_t * 3, 3))
-    out[order] = acc
+    creased = np.bincount(corner_vertex, weights=~ok, minlength=n_p) > 0     # per position
+    if per_vertex and not creased.any():
+        return mean, None
+    acc = total[corner_vertex]
+    slow = np.flatnonzero(creased[corner_vertex])
+    if len(slow):
+        order = slow[np.argsort(corner_vertex[slow], kind="stable")]
+        sorted_v = corner_vertex[order]
+        starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
+        lengths = np.diff(np.r_[starts, len(sorted_v)])
+        acc[order] = _pairwise(own[order], own_face[order], first[order], starts, lengths,
+                               np.cos(crease_angle))
+    out = _normalized(acc)
     return (None, out.reshape(n_t, 3, 3)) if per_vertex else out.reshape(n_t, 3, 3)
