@@ -1,6 +1,7 @@
 """Robust polygon triangulation for IndexedFaceSet faces, whatever faceType claims.
 
-Per face: drop repeated consecutive indices and a closing repeat of the first; fewer than 3
+Per face: drop repeated consecutive points (the same index, or the same position) and a
+closing repeat of the first; fewer than 3
 distinct vertices -> dropped; project onto the best-fit plane (Newell normal); a triangle as
 it is, a convex polygon as a fan, anything else by ear clipping (which also handles outlines
 that touch themselves through a repeated vertex, as MGF converters write holes).
@@ -19,13 +20,18 @@ def split_faces(coord_index):
     return starts[keep], stops[keep]
 
 
-def _clean(corners, coord_index):
-    """Corner list without consecutive repeats (cyclically) of the same coordinate index."""
+def _clean(corners, coord_index, positions):
+    """Corner list without consecutive repeats (cyclically) of the same point: the same
+    coordinate index, or another index at the same position (a zero-length edge would hide
+    the turn at its corner from the convexity test)."""
+    def same(a, b):
+        ia, ib = coord_index[a], coord_index[b]
+        return ia == ib or (positions[ia] == positions[ib]).all()
     out = []
     for c in corners:
-        if not out or coord_index[c] != coord_index[out[-1]]:
+        if not out or not same(c, out[-1]):
             out.append(c)
-    while len(out) > 1 and coord_index[out[0]] == coord_index[out[-1]]:
+    while len(out) > 1 and same(out[0], out[-1]):
         out.pop()
     return out
 
@@ -59,7 +65,7 @@ def _is_convex(p2):
         cr = _cross2(a, b, c)
         if cr < 0:
             return False
-        d = (b - a) @ (c - b)
+        d = (b[0] - a[0]) * (c[0] - b[0]) + (b[1] - a[1]) * (c[1] - b[1])   # as _convex_fans
         turn += np.arctan2(cr, d)
     return abs(turn - 2 * np.pi) < 1e-6
 
@@ -116,6 +122,54 @@ def ear_clip(p2):
     return tris
 
 
+#: polygons of 4 .. VECTOR_MAX_CORNERS corners go through the vectorised convex path; its
+#: sums over corners run corner by corner, the order numpy's np.sum uses below 8 elements,
+#: so its decisions are bit-for-bit those of the per-face path
+VECTOR_MAX_CORNERS = 7
+
+
+def _convex_fans(ci, positions, starts, n):
+    """The per-face path's result for faces of ``n`` corners that need no cleaning and
+    are convex, all at once: (fan triangles as corner indices, their face positions in
+    ``starts``, mask of the faces handled; zero-area faces count as handled, with no
+    triangles)."""
+    corners = starts[:, None] + np.arange(n)                  # (F, n)
+    v = ci[corners]
+    pts = positions[v]                                        # (F, n, 3)
+    nxt = np.roll(pts, -1, axis=1)
+    repeats = (pts == nxt).all(axis=2).any(axis=1)            # cyclic consecutive repeat
+    terms = [(pts[..., 1] - nxt[..., 1]) * (pts[..., 2] + nxt[..., 2]),
+             (pts[..., 2] - nxt[..., 2]) * (pts[..., 0] + nxt[..., 0]),
+             (pts[..., 0] - nxt[..., 0]) * (pts[..., 1] + nxt[..., 1])]
+    normal = np.zeros((len(starts), 3))
+    for k in range(n):                                        # newell_normal's sums
+        for d in range(3):
+            normal[:, d] += terms[d][:, k]
+    flat = ~normal.any(axis=1)
+    axis = np.argmax(np.abs(normal), axis=1)
+    u = np.array([1, 2, 0])[axis]
+    w = np.array([2, 0, 1])[axis]
+    swap = normal[np.arange(len(starts)), axis] < 0
+    u, w = np.where(swap, w, u), np.where(swap, u, w)         # _project's axes and flip
+    rows = np.arange(len(starts))[:, None]
+    px, py = pts[rows, np.arange(n), u[:, None]], pts[rows, np.arange(n), w[:, None]]
+    ax, ay = np.roll(px, 1, axis=1), np.roll(py, 1, axis=1)   # previous corner
+    cx, cy = np.roll(px, -1, axis=1), np.roll(py, -1, axis=1)  # next corner
+    cr = (px - ax) * (cy - ay) - (py - ay) * (cx - ax)        # _cross2(a, b, c)
+    dot = (px - ax) * (cx - px) + (py - ay) * (cy - py)
+    angle = np.arctan2(cr, dot)
+    turn = np.zeros(len(starts))
+    for k in range(n):                                        # _is_convex's sum
+        turn += angle[:, k]
+    convex = ~(cr < 0).any(axis=1) & (np.abs(turn - 2 * np.pi) < 1e-6)
+    handled = ~repeats & (flat | convex)
+    fan = handled & ~flat
+    local = np.array([(0, k, k + 1) for k in range(1, n - 1)])           # (n - 2, 3)
+    tris = (starts[fan][:, None, None] + local[None]).reshape(-1, 3)
+    faces = np.repeat(np.flatnonzero(fan), n - 2)
+    return tris, faces, handled
+
+
 def triangulate(coord_index, positions, warn=None):
     """(T, 3) corner indices into ``coord_index`` and (T,) face numbers, for all faces.
 
@@ -133,9 +187,18 @@ def triangulate(coord_index, positions, warn=None):
         ok = (v[:, 0] != v[:, 1]) & (v[:, 1] != v[:, 2]) & (v[:, 0] != v[:, 2])
         tris.append(c[ok])
         faces.append(np.flatnonzero(tri3)[ok])
+    # vectorised: small convex polygons, as fans; the rest go face by face below
+    rest = ~tri3
+    for n in range(4, VECTOR_MAX_CORNERS + 1):
+        group = np.flatnonzero(lengths == n)
+        if len(group):
+            t, f, handled = _convex_fans(ci, positions, starts[group], n)
+            tris.append(t)
+            faces.append(group[f])
+            rest[group[handled]] = False
     failed = 0
-    for f in np.flatnonzero(~tri3):
-        corners = _clean(range(starts[f], stops[f]), ci)
+    for f in np.flatnonzero(rest):
+        corners = _clean(range(starts[f], stops[f]), ci, positions)
         if len(corners) < 3:
             continue
         if len(corners) == 3:
@@ -154,6 +217,8 @@ def triangulate(coord_index, positions, warn=None):
             if local is None:
                 failed += 1
                 local = [(0, k, k + 1) for k in range(1, len(corners) - 1)]
+        if not local:                      # ear clipping left only zero-area corners
+            continue
         cc = np.asarray(corners)
         tris.append(cc[np.asarray(local)])
         faces.append(np.full(len(local), f))
@@ -163,5 +228,7 @@ def triangulate(coord_index, positions, warn=None):
         return np.zeros((0, 3), np.int64), np.zeros(0, np.int64), len(starts)
     t = np.concatenate(tris).astype(np.int64)
     fc = np.concatenate(faces).astype(np.int64)
-    order = np.lexsort((np.arange(len(fc)), fc))          # keep the file's face order
-    return t[order], fc[order], len(starts)
+    if (np.diff(fc) < 0).any():                           # keep the file's face order
+        order = np.argsort(fc, kind="stable")
+        t, fc = t[order], fc[order]
+    return t, fc, len(starts)
