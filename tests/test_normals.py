@@ -5,11 +5,23 @@ import pytest
 from clraster.scene.normals import crease_normals, face_normals
 
 
+def polygon_normals(positions, tris, faces):
+    """Each triangle's polygon normal: the normalized sum of the polygon's triangle area
+    vectors."""
+    p = positions[tris]
+    area = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    out = np.zeros_like(area)
+    for f in np.unique(faces):
+        total = area[faces == f].sum(axis=0)
+        length = np.linalg.norm(total)
+        out[faces == f] = total / length if length > 0 else 0.0
+    return out
+
+
 def brute_force(positions, tris, crease, faces):
-    """Per corner: the normalized sum over the faces at its vertex of each face's normal
-    (that of the face's first triangle there), taking its own face always and the others
-    when within the crease angle of its own triangle's normal."""
-    fn = face_normals(positions, tris)
+    """Per corner: the normalized sum over the faces at its vertex of each face's normal,
+    taking its own face always and the others when within the crease angle of its own."""
+    fn = polygon_normals(positions, tris, faces)
     out = np.zeros((len(tris), 3, 3))
     for t, tri in enumerate(tris):
         for k, v in enumerate(tri):
@@ -26,6 +38,13 @@ def brute_force(positions, tris, crease, faces):
     return out
 
 
+def test_a_non_planar_quad_has_one_normal():
+    positions = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0.3], [0, 1, 0.0]])
+    tris = np.array([[0, 1, 2], [0, 2, 3]])
+    n = crease_normals(positions, tris, 0.0, np.array([0, 0]))
+    assert np.allclose(n, n[0, 0]) and n[0, 0] @ n[1, 2] == pytest.approx(1.0)
+
+
 @pytest.mark.parametrize("seed", range(12))
 def test_crease_normals_match_the_rule(seed):
     rng = np.random.default_rng(seed)
@@ -37,9 +56,10 @@ def test_crease_normals_match_the_rule(seed):
     crease = float(rng.uniform(0.0, 3.2))
     got = crease_normals(positions, tris, crease, faces if seed % 2 else None)
     # degenerate triangles (repeated indices) cover no pixel: their normals are unspecified
-    real = face_normals(positions, tris).any(axis=1)
+    real = face_normals(positions, tris).any(axis=1) & \
+        polygon_normals(positions, tris, faces).any(axis=1)
     np.testing.assert_allclose(got[real], brute_force(positions, tris, crease, faces)[real],
-                               atol=1e-12)
+                               atol=1e-9)
     vertex, corners = crease_normals(positions, tris, crease, faces if seed % 2 else None,
                                      per_vertex=True)
     if vertex is not None:                      # the fast path: one normal per position

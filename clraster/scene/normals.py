@@ -2,10 +2,13 @@
 import numpy as np
 
 
-def face_normals(positions, triangles):
-    """(T, 3) unit normals of CCW triangles (zero for degenerate ones).  The cross product
-    is written out per component: np.cross's general machinery costs twice as much on a
-    million triangles, for the same operations in the same order."""
+def face_normals(positions, triangles, faces_of_tri=None):
+    """(T, 3) unit normals of CCW triangles (zero for degenerate ones).  With
+    ``faces_of_tri`` (each triangle's polygon, in order), every triangle of a polygon gets
+    the polygon's normal: the sum of its triangles' area vectors (Newell's normal of the
+    polygon), so a non-planar quad's two triangles agree.  The cross product is written out
+    per component: np.cross's general machinery costs twice as much on a million
+    triangles, for the same operations in the same order."""
     tri = np.asarray(triangles)
     p0 = positions[tri[:, 0]]
     e1 = positions[tri[:, 1]] - p0
@@ -14,8 +17,11 @@ def face_normals(positions, triangles):
     n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
     n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
     n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    length = np.sqrt(np.einsum("ij,ij->i", n, n))[:, None]
-    return np.divide(n, length, out=np.zeros_like(n), where=length > 0)
+    if faces_of_tri is not None and len(tri):
+        face = np.asarray(faces_of_tri)
+        _, face = np.unique(face, return_inverse=True)
+        n = _sum_rows_by(face.reshape(-1), n, None, int(face.max()) + 1)[face.reshape(-1)]
+    return _normalized(n)
 
 
 def _pairwise(own, own_face, first, starts, lengths, cos_crease):
@@ -57,9 +63,9 @@ def _first_corners(corner_vertex, corner_face, shared):
     return first
 
 
-def _per_position_sum(index, values, weights_ok, n):
-    """(n, 3) sums of the rows of ``values`` by ``index`` (rows with weights_ok False
-    skipped; None: all rows)."""
+def _sum_rows_by(index, values, weights_ok, n):
+    """(n, 3): row k sums the rows of ``values`` whose ``index`` is k (rows where
+    ``weights_ok`` is False are skipped; None: every row counts)."""
     w = values if weights_ok is None else values * weights_ok[:, None]
     return np.stack([np.bincount(index, weights=w[:, d], minlength=n) for d in range(3)], 1)
 
@@ -72,8 +78,9 @@ def _normalized(v):
 def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_vertex=False):
     """(T, 3, 3) normal per triangle corner: the normalized mean of the unit normals of the
     faces around that vertex whose angle to this face's normal is below ``crease_angle``
-    (this face always counts).  ``faces_of_tri`` maps triangles to their polygon so that a
-    polygon's triangles count once; default: each triangle is its own face.
+    (this face always counts).  ``faces_of_tri`` maps triangles to their polygon: a
+    polygon counts once, with its own normal (see face_normals); default: each triangle is
+    its own face.
 
     Fast path: where every face at a vertex is within crease_angle / 2 of the vertex's mean
     normal, every pair is within crease_angle (triangle inequality), so all its corners get
@@ -85,17 +92,17 @@ def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_ve
     (V, 3) indexed by position, unused positions zero -- else (None, corner normals)."""
     tri = np.asarray(triangles)
     n_t, n_p = len(tri), len(positions)
-    fn = face_normals(positions, tri)
     face_id = np.arange(n_t) if faces_of_tri is None else np.asarray(faces_of_tri)
-    corner_vertex = tri.reshape(-1).astype(np.intp)
-    own = np.repeat(fn, 3, axis=0)                     # (C, 3) each corner's face normal
-    own_face = np.repeat(face_id, 3)
     diffs = np.diff(face_id)
     shared = faces_of_tri is not None and (
         (diffs == 0).any() if (diffs >= 0).all() else len(np.unique(face_id)) < n_t)
+    fn = face_normals(positions, tri, face_id if shared else None)
+    corner_vertex = tri.reshape(-1).astype(np.intp)
+    own = np.repeat(fn, 3, axis=0)                     # (C, 3) each corner's face normal
+    own_face = np.repeat(face_id, 3)
     first = _first_corners(corner_vertex, own_face, shared)
 
-    total = _per_position_sum(corner_vertex, own, first if shared else None, n_p)
+    total = _sum_rows_by(corner_vertex, own, first if shared else None, n_p)
     mean = _normalized(total)
     ok = (np.einsum("ij,ij->i", own, mean[corner_vertex]) > np.cos(crease_angle / 2)) | \
         ~own.any(axis=1)
