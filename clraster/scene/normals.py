@@ -18,9 +18,8 @@ def face_normals(positions, triangles, faces_of_tri=None):
     n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
     n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     if faces_of_tri is not None and len(tri):
-        face = np.asarray(faces_of_tri)
-        _, face = np.unique(face, return_inverse=True)
-        n = _sum_rows_by(face.reshape(-1), n, None, int(face.max()) + 1)[face.reshape(-1)]
+        face = _dense_ids(faces_of_tri)
+        n = _sum_rows_by(face, n, None, int(face.max()) + 1)[face]
     return _normalized(n)
 
 
@@ -57,10 +56,21 @@ def _first_corners(corner_vertex, corner_face, shared):
     (a triangle touches a vertex once, so without shared faces every corner counts)."""
     first = np.ones(len(corner_vertex), bool)
     if shared:
-        vf = np.lexsort((np.arange(len(corner_vertex)), corner_face, corner_vertex))
-        first[vf[1:]] = ((corner_vertex[vf[1:]] != corner_vertex[vf[:-1]])
-                         | (corner_face[vf[1:]] != corner_face[vf[:-1]]))
+        # one int64 key per (face, vertex); a stable sort keeps equal keys in corner order,
+        # and is near linear here because the corners already come face by face
+        key = (_dense_ids(corner_face).astype(np.int64) * (int(corner_vertex.max()) + 1)
+               + corner_vertex)
+        vf = np.argsort(key, kind="stable")
+        first[vf[1:]] = key[vf[1:]] != key[vf[:-1]]
     return first
+
+
+def _dense_ids(ids):
+    """``ids`` renumbered 0, 1, ... in sorted order (cheap when they are already sorted)."""
+    ids = np.asarray(ids).reshape(-1)
+    if len(ids) and (np.diff(ids) >= 0).all():
+        return np.r_[0, np.cumsum(np.diff(ids) != 0)]
+    return np.unique(ids, return_inverse=True)[1].reshape(-1)
 
 
 def _sum_rows_by(index, values, weights_ok, n):
@@ -84,9 +94,9 @@ def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_ve
 
     Fast path: where every face at a vertex is within crease_angle / 2 of the vertex's mean
     normal, every pair is within crease_angle (triangle inequality), so all its corners get
-    the vertex's whole sum.  It works on corners in triangle order, summing by position
-    with bincount; only the corners of the other vertices are sorted by vertex for the
-    pairwise passes.
+    the vertex's whole sum.  It sums by position with bincount, one triangle corner column
+    at a time; only the corners of the other vertices are sorted by vertex for the pairwise
+    passes.
 
     per_vertex=True: returns (vertex normals, None) when every vertex took the fast path --
     (V, 3) indexed by position, unused positions zero -- else (None, corner normals)."""
@@ -97,18 +107,23 @@ def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_ve
     shared = faces_of_tri is not None and (
         (diffs == 0).any() if (diffs >= 0).all() else len(np.unique(face_id)) < n_t)
     fn = face_normals(positions, tri, face_id if shared else None)
-    corner_vertex = tri.reshape(-1).astype(np.intp)
-    own = np.repeat(fn, 3, axis=0)                     # (C, 3) each corner's face normal
-    own_face = np.repeat(face_id, 3)
-    first = _first_corners(corner_vertex, own_face, shared)
+    first = _first_corners(tri.reshape(-1), np.repeat(face_id, 3), shared).reshape(n_t, 3)
 
-    total = _sum_rows_by(corner_vertex, own, first if shared else None, n_p)
+    # the fast path works a triangle column at a time (corner k of every triangle), so no
+    # (corners, 3) array is made: on a million triangles those are 72 MB each
+    total = np.zeros((n_p, 3))
+    for k in range(3):
+        total += _sum_rows_by(tri[:, k], fn, first[:, k] if shared else None, n_p)
     mean = _normalized(total)
-    ok = (np.einsum("ij,ij->i", own, mean[corner_vertex]) > np.cos(crease_angle / 2)) | \
-        ~own.any(axis=1)
-    creased = np.bincount(corner_vertex, weights=~ok, minlength=n_p) > 0     # per position
+    cos_half = np.cos(crease_angle / 2)
+    flat_face = ~fn.any(axis=1)
+    creased = np.zeros(n_p, bool)
+    for k in range(3):
+        ok = (np.einsum("ij,ij->i", fn, mean[tri[:, k]]) > cos_half) | flat_face
+        creased[tri[~ok, k]] = True
     if per_vertex and not creased.any():
         return mean, None
+    corner_vertex = tri.reshape(-1).astype(np.intp)
     acc = total[corner_vertex]
     slow = np.flatnonzero(creased[corner_vertex])
     if len(slow):
@@ -116,7 +131,7 @@ def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_ve
         sorted_v = corner_vertex[order]
         starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
         lengths = np.diff(np.r_[starts, len(sorted_v)])
-        acc[order] = _pairwise(own[order], own_face[order], first[order], starts, lengths,
-                               np.cos(crease_angle))
+        acc[order] = _pairwise(fn[order // 3], face_id[order // 3], first.reshape(-1)[order],
+                               starts, lengths, np.cos(crease_angle))
     out = _normalized(acc)
     return (None, out.reshape(n_t, 3, 3)) if per_vertex else out.reshape(n_t, 3, 3)

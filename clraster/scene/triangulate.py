@@ -132,36 +132,34 @@ def _convex_fans(ci, positions, starts, n):
     """The per-face path's result for faces of ``n`` corners that need no cleaning and
     are convex, all at once: (fan triangles as corner indices, their face positions in
     ``starts``, mask of the faces handled; zero-area faces count as handled, with no
-    triangles)."""
-    corners = starts[:, None] + np.arange(n)                  # (F, n)
-    v = ci[corners]
-    pts = positions[v]                                        # (F, n, 3)
-    nxt = np.roll(pts, -1, axis=1)
-    repeats = (pts == nxt).all(axis=2).any(axis=1)            # cyclic consecutive repeat
-    terms = [(pts[..., 1] - nxt[..., 1]) * (pts[..., 2] + nxt[..., 2]),
-             (pts[..., 2] - nxt[..., 2]) * (pts[..., 0] + nxt[..., 0]),
-             (pts[..., 0] - nxt[..., 0]) * (pts[..., 1] + nxt[..., 1])]
-    normal = np.zeros((len(starts), 3))
+    triangles).  It works one corner at a time over all faces, with (faces,) arrays, so
+    half a million quads need tens of MB rather than hundreds."""
+    count = len(starts)
+    pts = [positions[ci[starts + k]] for k in range(n)]       # n x (F, 3)
+    repeats = np.zeros(count, bool)                           # cyclic consecutive repeat
+    normal = np.zeros((count, 3))
     for k in range(n):                                        # newell_normal's sums
-        for d in range(3):
-            normal[:, d] += terms[d][:, k]
+        p, q = pts[k], pts[(k + 1) % n]
+        repeats |= (p == q).all(axis=1)
+        normal[:, 0] += (p[:, 1] - q[:, 1]) * (p[:, 2] + q[:, 2])
+        normal[:, 1] += (p[:, 2] - q[:, 2]) * (p[:, 0] + q[:, 0])
+        normal[:, 2] += (p[:, 0] - q[:, 0]) * (p[:, 1] + q[:, 1])
     flat = ~normal.any(axis=1)
     axis = np.argmax(np.abs(normal), axis=1)
     u = np.array([1, 2, 0])[axis]
     w = np.array([2, 0, 1])[axis]
-    swap = normal[np.arange(len(starts)), axis] < 0
+    swap = normal[np.arange(count), axis] < 0
     u, w = np.where(swap, w, u), np.where(swap, u, w)         # _project's axes and flip
-    rows = np.arange(len(starts))[:, None]
-    px, py = pts[rows, np.arange(n), u[:, None]], pts[rows, np.arange(n), w[:, None]]
-    ax, ay = np.roll(px, 1, axis=1), np.roll(py, 1, axis=1)   # previous corner
-    cx, cy = np.roll(px, -1, axis=1), np.roll(py, -1, axis=1)  # next corner
-    cr = (px - ax) * (cy - ay) - (py - ay) * (cx - ax)        # _cross2(a, b, c)
-    dot = (px - ax) * (cx - px) + (py - ay) * (cy - py)
-    angle = np.arctan2(cr, dot)
-    turn = np.zeros(len(starts))
-    for k in range(n):                                        # _is_convex's sum
-        turn += angle[:, k]
-    convex = ~(cr < 0).any(axis=1) & (np.abs(turn - 2 * np.pi) < 1e-6)
+    rows = np.arange(count)
+    xy = [(p[rows, u], p[rows, w]) for p in pts]              # n x 2 x (F,)
+    turn = np.zeros(count)
+    reflex = np.zeros(count, bool)
+    for k in range(n):                                        # _is_convex, corner by corner
+        (ax, ay), (bx, by), (cx, cy) = xy[k - 1], xy[k], xy[(k + 1) % n]
+        cr = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)    # _cross2(a, b, c)
+        reflex |= cr < 0
+        turn += np.arctan2(cr, (bx - ax) * (cx - bx) + (by - ay) * (cy - by))
+    convex = ~reflex & (np.abs(turn - 2 * np.pi) < 1e-6)
     handled = ~repeats & (flat | convex)
     fan = handled & ~flat
     local = np.array([(0, k, k + 1) for k in range(1, n - 1)])           # (n - 2, 3)
