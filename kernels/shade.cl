@@ -17,7 +17,7 @@
 #include "common.h"
 
 #if TEXTURES
-inline int wrap_texel(int i, int size, bool clamp_mode)
+CLR_INLINE int wrap_texel(int i, int size, bool clamp_mode)
 {
     if (clamp_mode) return clamp(i, 0, size - 1);
     int m = i % size;
@@ -25,7 +25,7 @@ inline int wrap_texel(int i, int size, bool clamp_mode)
 }
 
 /* level k of a texture: its offset, width and height (levels are stored one after another) */
-inline TextureInfo texture_level(TextureInfo ti, int level)
+CLR_INLINE TextureInfo texture_level(TextureInfo ti, int level)
 {
     int w = ti.width, h = ti.height, off = ti.offset;
     for (int k = 0; k < level; ++k) {
@@ -39,14 +39,14 @@ inline TextureInfo texture_level(TextureInfo ti, int level)
     return ti;
 }
 
-inline float4 fetch_texel(__global const uchar4* texels, TextureInfo ti, int x, int y)
+CLR_INLINE float4 fetch_texel(__global const uchar4* texels, TextureInfo ti, int x, int y)
 {
     x = wrap_texel(x, ti.width, (ti.flags & TEXTURE_FLAG_CLAMP_S) != 0);
     y = wrap_texel(y, ti.height, (ti.flags & TEXTURE_FLAG_CLAMP_T) != 0);
     return convert_float4(texels[ti.offset + y * ti.width + x]) * (1.0f / 255.0f);
 }
 
-inline float4 sample_bilinear(__global const uchar4* texels, TextureInfo ti, float2 st)
+CLR_INLINE float4 sample_bilinear(__global const uchar4* texels, TextureInfo ti, float2 st)
 {
     float x = st.x * (float)ti.width - 0.5f, y = st.y * (float)ti.height - 0.5f;
     float fx = floor(x), fy = floor(y);
@@ -59,7 +59,7 @@ inline float4 sample_bilinear(__global const uchar4* texels, TextureInfo ti, flo
 
 /* texel colour at (s, t); rows run bottom-up (t = 0 is row 0); d_dx, d_dy: derivatives of
    (s, t) per pixel (mipmap only) */
-inline float4 sample_texture(__global const uchar4* texels, TextureInfo ti, float2 st,
+CLR_INLINE float4 sample_texture(__global const uchar4* texels, TextureInfo ti, float2 st,
                              float2 d_dx, float2 d_dy)
 {
 #if TEXTURE_FILTER == 0
@@ -90,36 +90,37 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
                     __global const float* depth_key, __global const int* vis_tri,
                     __global uchar4* color, __global float* depth_view, __global int* tri_id)
 {
+    /* No branches: every work-item runs the same straight-line code and the outputs are
+       selected at the end, so that PoCL vectorizes the work-group loop.  Work-items past
+       the image (the global size is a multiple of the local size) compute the last pixel
+       again and write into the padding of the output buffers.  Empty pixels read index 0
+       of each table, which always holds at least one element. */
     int i = get_global_id(0);
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    if (i >= width * height) return;
-    int s = vis_tri[i];
-    if (s < 0) {
-        color[i] = (uchar4)(0, 0, 0, 255);
-        depth_view[i] = INFINITY;
-        tri_id[i] = -1;
-        return;
-    }
-    __global const TriSetup* t = &tris[s];
-    float key = depth_key[i];
+    int n_px = width * height;
+    int px = i < n_px ? i : n_px - 1;
+    int s = vis_tri[px];
+    bool hit = s >= 0;
+    __global const TriSetup* t = &tris[hit ? s : 0];
+    float key = hit ? depth_key[px] : 1.0f;
     float near = u->depth.x, far = u->depth.y;
     /* the distance the depth buffer holds, decoded from the variant's DEPTH_FORMAT */
 #if DEPTH_FORMAT == 4
-    depth_view[i] = (1.0f - key) * far;
+    float dist = (1.0f - key) * far;
 #elif PROJECTION == PROJECTION_PERSPECTIVE && DEPTH_FORMAT == 0
-    depth_view[i] = near / key;
+    float dist = near / key;
 #elif DEPTH_FORMAT == 0
-    depth_view[i] = near + (1.0f - key) * (far - near);
+    float dist = near + (1.0f - key) * (far - near);
 #elif PROJECTION == PROJECTION_PERSPECTIVE
-    depth_view[i] = far * near / (far - (2.0f - key) * (far - near));
+    float dist = far * near / (far - (2.0f - key) * (far - near));
 #else
-    depth_view[i] = near + (2.0f - key) * (far - near);
+    float dist = near + (2.0f - key) * (far - near);
 #endif
-    tri_id[i] = t->src_tri;
-    TriIn src = tri_in[t->src_tri];
+    int src_tri = hit ? t->src_tri : 0;
+    TriIn src = tri_in[src_tri];
 #if SHADING != SHADING_FLAT || TEXTURES
-    float dx = (float)(i % width) + 0.5f - t->ref_px.x;
-    float dy = (float)(i / width) + 0.5f - t->ref_px.y;
+    float dx = (float)(px % width) + 0.5f - t->ref_px.x;
+    float dy = (float)(px / width) + 0.5f - t->ref_px.y;
     float4 q = t->plane_c + t->plane_dx * dx + t->plane_dy * dy;
     float inv_sum = 1.0f / (q.x + q.y + q.z);
     float l0 = q.x * inv_sum, l1 = q.y * inv_sum, l2 = q.z * inv_sum;
@@ -134,12 +135,12 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
 #if SHADING == SHADING_GOURAUD
     float4 c4 = back ? l0 * v0->color_back + l1 * v1->color_back + l2 * v2->color_back
                      : l0 * v0->color_front + l1 * v1->color_front + l2 * v2->color_front;
-    float3 c = clamp(c4.xyz, 0.0f, 1.0f);
+    float3 c = clamp01_3(c4.xyz);
 #else
     float3 pos = l0 * v0->view_pos.xyz + l1 * v1->view_pos.xyz + l2 * v2->view_pos.xyz;
     float3 n = safe_normalize(l0 * v0->view_normal.xyz + l1 * v1->view_normal.xyz
                               + l2 * v2->view_normal.xyz);
-    if (back) n = -n;
+    n = back ? -n : n;
     Material mat = materials[src.material];
 #if VERTEX_MATERIALS
     float3 kd = l0 * materials[vert_material[src.v[0]]].diffuse.xyz
@@ -171,8 +172,10 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
         c *= (ti.flags & TEXTURE_FLAG_INTENSITY) ? texel.xxx : texel.xyz;
     }
 #endif
-    uchar4 out;
-    out.xyz = convert_uchar3_sat(floor(c * 255.0f + 0.5f));
-    out.w = 255;
-    color[i] = out;
+    /* c is in [0, 1]: truncation is floor(255 c + 0.5) */
+    uchar4 out = (uchar4)((uchar)(int)(c.x * 255.0f + 0.5f), (uchar)(int)(c.y * 255.0f + 0.5f),
+                          (uchar)(int)(c.z * 255.0f + 0.5f), (uchar)255);
+    color[i] = hit ? out : (uchar4)(0, 0, 0, 255);
+    depth_view[i] = hit ? dist : INFINITY;
+    tri_id[i] = hit ? src_tri : -1;
 }
