@@ -45,10 +45,12 @@ CLR_INLINE float4 mat_rows_mul(__constant const float4* rows, float4 p)
                     rows[3].x * p.x + rows[3].y * p.y + rows[3].z * p.z + rows[3].w * p.w);
 }
 
-/* Straight-line arithmetic that PoCL can vectorize across work-items.  Its builtins (dot,
-   sqrt, clamp, exp2, log2, ...) are calls into its kernel library that stay calls inside the
-   work-item loop, and a call stops the loop vectorizer; so the helpers below use plain
-   arithmetic, selects instead of branches, and clang's sqrt intrinsic. */
+/* Lighting arithmetic without PoCL's library calls.  Its builtins (dot, sqrt, clamp, exp2,
+   log2, ...) are calls into its kernel library that stay calls in the compiled work-group
+   loop (POCL_VECTORIZER_REMARKS=1 lists them), so the helpers below are plain arithmetic,
+   clang's sqrt intrinsic and polynomial exp2/log2.  The kernels are not vectorized across
+   work-items (LLVM 14 refuses the float3 code), so the early-outs stay branches: lights a
+   triangle does not see, faces turned away and points outside a spot cost nothing. */
 #if defined(__clang__)
 #define SQRT_F(x) __builtin_sqrtf(x)   /* llvm.sqrt: correctly rounded, vectorizable */
 #else
@@ -113,13 +115,13 @@ CLR_INLINE float exp2_approx(float y)
    x^0 = 1 for x > 0; 0 for x <= 0 */
 CLR_INLINE float specular_power(float x, float m)
 {
+    if (x <= 0.0f) return 0.0f;
 #if FAST_MATH   /* Schlick (1994): x^m ~ x / (m - m x + x), no transcendental at all */
-    float r = m > 0.0f ? x / (m - m * x + x) : 1.0f;
+    return m > 0.0f ? x / (m - m * x + x) : 1.0f;
 #else
     float xs = x > 1.17549435e-38f ? x : 1.17549435e-38f;          /* FLT_MIN */
-    float r = m > 0.0f ? exp2_approx(m * log2_approx(xs)) : 1.0f;
+    return m > 0.0f ? exp2_approx(m * log2_approx(xs)) : 1.0f;
 #endif
-    return x > 0.0f ? r : 0.0f;
 }
 
 /* The contribution of one light (course text eq. 15-17): diffuse max(0,n.l) kd I, specular
@@ -128,10 +130,10 @@ CLR_INLINE float3 light_term(float3 n, float3 l, float3 e, float3 intensity, flo
                              Material mat)
 {
     float ndl = dot3(n, l);
+    if (ndl <= 0.0f) return (float3)(0.0f);
     float3 s = safe_normalize(e + l);
     float spec = specular_power(dot3(n, s), mat.emissive.w);
-    float3 lit = intensity * (ndl * kd + spec * mat.specular.xyz);
-    return ndl > 0.0f ? lit : (float3)(0.0f);
+    return intensity * (ndl * kd + spec * mat.specular.xyz);
 }
 
 #if LIGHT_MASKS
@@ -148,17 +150,18 @@ CLR_INLINE float3 positional_light(__constant const Light* li, float3 view_pos, 
 {
     float3 to_light = li->vector.xyz - view_pos;
     float dist2 = dot3(to_light, to_light);
-    bool apart = dist2 > 0.0f;
-    float3 l = to_light * (apart ? 1.0f / SQRT_F(dist2) : 0.0f);
+    *l_out = (float3)(0.0f);
+    if (dist2 <= 0.0f) return (float3)(0.0f);
+    float3 l = to_light * (1.0f / SQRT_F(dist2));
     *l_out = l;
-    float3 intensity = apart ? li->color.xyz : (float3)(0.0f);
+    float3 intensity = li->color.xyz;
 #if ATTENUATION
-    intensity *= apart ? 1.0f / dist2 : 0.0f;
+    intensity *= 1.0f / dist2;
 #endif
     if (spot) {                     /* a compile-time constant once the light loop unrolls */
         float cos_angle = -dot3(l, li->spot.xyz);
-        float factor = specular_power(cos_angle, li->color.w);
-        intensity *= cos_angle < li->spot.w ? 0.0f : factor;
+        if (cos_angle < li->spot.w) return (float3)(0.0f);
+        intensity *= specular_power(cos_angle, li->color.w);
     }
     return intensity;
 }
@@ -177,18 +180,17 @@ CLR_INLINE float3 shade_point(float3 view_pos, float3 n, float3 kd, Material mat
 #endif
     float3 c = mat.emissive.xyz + ambient * mat.ambient.xyz;
 #if NUM_DIR_LIGHTS > 0
-    for (int i = 0; i < NUM_DIR_LIGHTS; ++i) {
-        float3 term = light_term(n, lights[i].vector.xyz, e, lights[i].color.xyz, kd, mat);
-        c += LIGHT_REACHES(light_mask, i) ? term : (float3)(0.0f);
-    }
+    for (int i = 0; i < NUM_DIR_LIGHTS; ++i)
+        if (LIGHT_REACHES(light_mask, i))
+            c += light_term(n, lights[i].vector.xyz, e, lights[i].color.xyz, kd, mat);
 #endif
 #if NUM_POINT_LIGHTS + NUM_SPOT_LIGHTS > 0
     for (int i = NUM_DIR_LIGHTS; i < NUM_DIR_LIGHTS + NUM_POINT_LIGHTS + NUM_SPOT_LIGHTS; ++i) {
+        if (!LIGHT_REACHES(light_mask, i)) continue;
         float3 l;
         float3 intensity = positional_light(&lights[i], view_pos,
                                             i >= NUM_DIR_LIGHTS + NUM_POINT_LIGHTS, &l);
-        float3 term = light_term(n, l, e, intensity, kd, mat);
-        c += LIGHT_REACHES(light_mask, i) ? term : (float3)(0.0f);
+        c += light_term(n, l, e, intensity, kd, mat);
     }
 #endif
     return clamp01_3(c);

@@ -4,7 +4,8 @@
      depth_view distance along the view axis; +inf where empty
      tri_id     the scene's (source) triangle index; -1 where empty
    Interpolation is perspective-correct: q_i = l_i/w are affine in screen space (planes from
-   setup), l_i = q_i / (q0 + q1 + q2).  Straight-line code: PoCL vectorizes across pixels.
+   setup), l_i = q_i / (q0 + q1 + q2).  PoCL runs it as a scalar loop over the
+   work-group's pixels: LLVM 14's loop vectorizer refuses its float3 code (see common.h).
    Variant options read here:
      TEXTURES          1: textured triangles modulate their lit colour by a texel (course
                        text 8.4; VRML 1.0 modulates); the texture coordinates interpolate
@@ -90,37 +91,36 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
                     __global const float* depth_key, __global const int* vis_tri,
                     __global uchar4* color, __global float* depth_view, __global int* tri_id)
 {
-    /* No branches: every work-item runs the same straight-line code and the outputs are
-       selected at the end, so that PoCL vectorizes the work-group loop.  Work-items past
-       the image (the global size is a multiple of the local size) compute the last pixel
-       again and write into the padding of the output buffers.  Empty pixels read index 0
-       of each table, which always holds at least one element. */
     int i = get_global_id(0);
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    int n_px = width * height;
-    int px = i < n_px ? i : n_px - 1;
-    int s = vis_tri[px];
-    bool hit = s >= 0;
-    __global const TriSetup* t = &tris[hit ? s : 0];
-    float key = hit ? depth_key[px] : 1.0f;
+    if (i >= width * height) return;
+    int s = vis_tri[i];
+    if (s < 0) {
+        color[i] = (uchar4)(0, 0, 0, 255);
+        depth_view[i] = INFINITY;
+        tri_id[i] = -1;
+        return;
+    }
+    __global const TriSetup* t = &tris[s];
+    float key = depth_key[i];
     float near = u->depth.x, far = u->depth.y;
     /* the distance the depth buffer holds, decoded from the variant's DEPTH_FORMAT */
 #if DEPTH_FORMAT == 4
-    float dist = (1.0f - key) * far;
+    depth_view[i] = (1.0f - key) * far;
 #elif PROJECTION == PROJECTION_PERSPECTIVE && DEPTH_FORMAT == 0
-    float dist = near / key;
+    depth_view[i] = near / key;
 #elif DEPTH_FORMAT == 0
-    float dist = near + (1.0f - key) * (far - near);
+    depth_view[i] = near + (1.0f - key) * (far - near);
 #elif PROJECTION == PROJECTION_PERSPECTIVE
-    float dist = far * near / (far - (2.0f - key) * (far - near));
+    depth_view[i] = far * near / (far - (2.0f - key) * (far - near));
 #else
-    float dist = near + (2.0f - key) * (far - near);
+    depth_view[i] = near + (2.0f - key) * (far - near);
 #endif
-    int src_tri = hit ? t->src_tri : 0;
-    TriIn src = tri_in[src_tri];
+    tri_id[i] = t->src_tri;
+    TriIn src = tri_in[t->src_tri];
 #if SHADING != SHADING_FLAT || TEXTURES
-    float dx = (float)(px % width) + 0.5f - t->ref_px.x;
-    float dy = (float)(px / width) + 0.5f - t->ref_px.y;
+    float dx = (float)(i % width) + 0.5f - t->ref_px.x;
+    float dy = (float)(i / width) + 0.5f - t->ref_px.y;
     float4 q = t->plane_c + t->plane_dx * dx + t->plane_dy * dy;
     float inv_sum = 1.0f / (q.x + q.y + q.z);
     float l0 = q.x * inv_sum, l1 = q.y * inv_sum, l2 = q.z * inv_sum;
@@ -140,7 +140,7 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
     float3 pos = l0 * v0->view_pos.xyz + l1 * v1->view_pos.xyz + l2 * v2->view_pos.xyz;
     float3 n = safe_normalize(l0 * v0->view_normal.xyz + l1 * v1->view_normal.xyz
                               + l2 * v2->view_normal.xyz);
-    n = back ? -n : n;
+    if (back) n = -n;
     Material mat = materials[src.material];
 #if VERTEX_MATERIALS
     float3 kd = l0 * materials[vert_material[src.v[0]]].diffuse.xyz
@@ -173,9 +173,6 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
     }
 #endif
     /* c is in [0, 1]: truncation is floor(255 c + 0.5) */
-    uchar4 out = (uchar4)((uchar)(int)(c.x * 255.0f + 0.5f), (uchar)(int)(c.y * 255.0f + 0.5f),
-                          (uchar)(int)(c.z * 255.0f + 0.5f), (uchar)255);
-    color[i] = hit ? out : (uchar4)(0, 0, 0, 255);
-    depth_view[i] = hit ? dist : INFINITY;
-    tri_id[i] = hit ? src_tri : -1;
+    color[i] = (uchar4)((uchar)(int)(c.x * 255.0f + 0.5f), (uchar)(int)(c.y * 255.0f + 0.5f),
+                        (uchar)(int)(c.z * 255.0f + 0.5f), (uchar)255);
 }

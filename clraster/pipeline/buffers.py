@@ -27,8 +27,8 @@ class BufferPool:
 def upload(context, array):
     import pyopencl as cl
     array = np.ascontiguousarray(array)
-    if array.nbytes == 0:         # one zero record: kernels may read index 0 of any table
-        array = np.zeros(max(1, -(-16 // max(array.dtype.itemsize, 1))), array.dtype)
+    if array.nbytes == 0:
+        array = np.zeros(16, np.uint8)
     return cl.Buffer(context, cl.mem_flags.READ_ONLY | cl.mem_flags.COPY_HOST_PTR, hostbuf=array)
 
 

@@ -18,13 +18,11 @@ class ShadeStage:
             width, height):
         """Returns (colour RGBA8, view depth float32, triangle id int32) buffers, W*H each."""
         n_px = width * height
-        # padded to the global size: the kernel has no bounds branch (see shade.cl)
-        padded = round_up(n_px, LOCAL)
-        color = self.pool.get("color", padded * 4)
-        depth = self.pool.get("depth", padded * 4)
-        tri_id = self.pool.get("tri_id", padded * 4)
+        color = self.pool.get("color", n_px * 4)
+        depth = self.pool.get("depth", n_px * 4)
+        tri_id = self.pool.get("tri_id", n_px * 4)
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
-        prog.shade(queue, (padded,), (LOCAL,), tris, dscene.tri_in, verts,
+        prog.shade(queue, (round_up(n_px, LOCAL),), (LOCAL,), tris, dscene.tri_in, verts,
                    dscene.vert_material, dscene.vert_uv, dscene.materials, dscene.texture_info,
                    dscene.texels, uniforms, lights, depth_key, vis_tri, color, depth, tri_id)
         return color, depth, tri_id

@@ -20,8 +20,7 @@ class TransformStage:
     def run(self, queue, variant, dscene, uniforms, lights):
         """Returns the VertexOut buffer (n_vertices * VERTEX_OUT)."""
         n = dscene.n_vertices
-        # at least one record: shade reads index 0 for empty pixels
-        out = self.pool.get("vertex_out", max(n, 1) * layout.VERTEX_OUT.itemsize)
+        out = self.pool.get("vertex_out", n * layout.VERTEX_OUT.itemsize)
         if n:
             prog = self.programs.get(self.FILE, variant, self.OPTIONS)
             prog.transform(queue, (round_up(n, LOCAL),), (LOCAL,), dscene.pos_local,
