@@ -99,7 +99,7 @@ class Job:
                          else (convert("width", int, job.pop("width", 640)),
                                convert("height", int, job.pop("height", 480))))
         job.pop("width", None), job.pop("height", None)
-        scene = Path(job.pop("scene"))
+        scene = Path(str(job.pop("scene"))).expanduser()
         if base_dir is not None and not scene.is_absolute():
             scene = Path(base_dir) / scene
         for key in ("output", "depth_out", "id_out"):
@@ -121,6 +121,7 @@ def load_jobs(path, defaults=None, out_dir=None):
         text = path.read_text()
     except OSError as exc:
         raise RenderOptionError(f"{path}: cannot read the job file ({exc.strerror})") from None
+    text = text.lstrip("\ufeff")           # spreadsheet exports often start with a BOM
     if path.suffix.lower() == ".csv":
         entries = [dict(row) for row in csv.DictReader(text.splitlines())]
         file_defaults = {}

@@ -5,10 +5,11 @@ from .errors import RenderOptionError
 
 
 def parse_size(text):
-    """'WxH' -> (W, H) positive ints."""
+    """'WxH' (or a [W, H] pair, as JSON writes it) -> (W, H) positive ints."""
     try:
-        w, h = (int(v) for v in str(text).lower().split("x"))
-    except ValueError:
+        parts = list(text) if isinstance(text, (list, tuple)) else str(text).lower().split("x")
+        w, h = (int(v) for v in parts)
+    except (TypeError, ValueError):
         raise RenderOptionError(f"size {text!r}: use WxH, e.g. 640x480") from None
     if w < 1 or h < 1:
         raise RenderOptionError(f"size {text!r}: both sides must be at least 1 pixel")

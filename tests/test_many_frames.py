@@ -173,6 +173,16 @@ def test_cli_batch_refuses_two_jobs_writing_one_file(tmp_path):
     assert "batch: 1 done, 1 failed" in r.stderr
 
 
+def test_job_files_as_spreadsheets_and_scripts_write_them(tmp_path):
+    (tmp_path / "bom.csv").write_text("\ufeffscene,size\r\n" + str(SAMPLE) + ",20x10\r\n",
+                                      encoding="utf-8")
+    (job,) = clraster.load_jobs(tmp_path / "bom.csv")
+    assert (job.width, job.height) == (20, 10)
+    (tmp_path / "list.json").write_text(json.dumps([{"scene": str(SAMPLE), "size": [30, 20]}]))
+    (job,) = clraster.load_jobs(tmp_path / "list.json")
+    assert (job.width, job.height) == (30, 20)
+
+
 def test_job_file_errors_are_per_job(tmp_path):
     path = _write_jobs(tmp_path)
     jobs = clraster.load_jobs(path)
