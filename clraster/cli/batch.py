@@ -93,5 +93,5 @@ def run(args):
     done = sum(r.ok for r in results)
     if not args.quiet:
         sys.stderr.write(f"batch: {done} done, {len(results) - done} failed, {seconds:.2f} s "
-                         f"({len(results) / seconds:.2f} jobs/s)\n")
+                         f"({done / seconds:.2f} images/s)\n")
     return 1 if failures else 0
