@@ -12,7 +12,7 @@ from clraster.scene import primitives
 def run(renderer, scene, w, h, **kw):
     st = renderer.run_stages(scene, w, h, **kw)
     rd = renderer.read
-    n_v, n_t = scene.n_vertices, scene.n_triangles
+    n_v = scene.n_vertices
     st["verts_host"] = rd(st["verts"], layout.VERTEX_OUT, n_v)
     st["tris_host"] = rd(st["tris"], layout.TRI_SETUP, st["n_setup"])
     offsets, bin_tris, n_batches, n_entries = st["bins"]

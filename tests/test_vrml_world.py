@@ -133,7 +133,6 @@ def test_transform_order_and_matrix_transform():
         MatrixTransform { matrix 1 0 0 0  0 1 0 0  0 0 1 0  0 0 5 1 }
         Coordinate3 { point [1 0 0, 0 1 0, 0 0 0] }
         IndexedFaceSet { coordIndex [0 1 2] }""", "x.wrl")
-    p = s.positions[np.argsort(s.positions[:, 2])]
     # point (1,0,0): +5 z, scaled x2 -> (2,0,5), rotated 90 deg about z -> (0,2,5), +1 x
     assert np.allclose(sorted(map(tuple, np.round(s.positions, 5))),
                        sorted([(1.0, 2.0, 5.0), (0.0, 0.0, 5.0), (1.0, 0.0, 5.0)]))
@@ -176,7 +175,6 @@ def test_robust_polygons():
     p = s.positions[s.triangles]
     area = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])[:, 2] / 2
     assert (area > 0).all()
-    faces = {}
     # L (3) + quad (16) + triangle (1) + square with hole (16 - 4)
     assert np.isclose(area.sum(), 3 + 16 + 1 + 12)
 
