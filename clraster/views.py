@@ -3,7 +3,7 @@
 A :class:`CameraSpec` travels with a job (it pickles small) and is resolved against the scene
 once it is loaded, because "look at the centre" and "fit" need the scene's bounds."""
 import copy
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -51,9 +51,6 @@ class CameraSpec:
         return (self.position is not None or self.look_at is not None or self.fit
                 or self.fov_deg is not None or self.view_height is not None
                 or self.up is not None)
-
-    def to_dict(self):
-        return asdict(self)
 
     def base_camera(self, scene):
         """A copy of the scene's camera, of the kind and angle or height asked for."""

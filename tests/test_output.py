@@ -40,6 +40,13 @@ def test_save_by_extension(frame, tmp_path, ext):
     assert os.stat(path).st_mode & 0o777 == 0o666 & ~clraster.fileio._UMASK
 
 
+def test_write_image_by_extension(frame, tmp_path):
+    clraster.write_image(tmp_path / "w.png", frame.color)
+    clraster.write_image(tmp_path / "w.ppm", frame.color, ascii=True)
+    assert (tmp_path / "w.png").read_bytes() == encode_png(frame.color)
+    assert np.array_equal(clraster.read_ppm(tmp_path / "w.ppm"), frame.color)
+
+
 def test_ascii_ppm_and_refusals(frame, tmp_path):
     frame.save(tmp_path / "a.ppm", ascii=True)
     assert (tmp_path / "a.ppm").read_bytes()[:2] == b"P3"
