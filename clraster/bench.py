@@ -22,8 +22,8 @@ import numpy as np
 from .reference import render_reference
 from .renderer import Renderer
 from .scene import primitives
-from .scene.model import (DirectionalLight, Material, PerspectiveCamera, PointLight, Scene,
-                          Texture)
+from .scene.cameras import PerspectiveCamera
+from .scene.model import DirectionalLight, Material, PointLight, Scene, Texture
 
 #: name -> render() keyword arguments
 SETTINGS = {

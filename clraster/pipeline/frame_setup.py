@@ -6,9 +6,8 @@ import numpy as np
 
 from .. import math3d
 from ..errors import RenderOptionError
-from ..scene.cameras import scene_camera
-from ..scene.model import (DirectionalLight, OrthographicCamera, PerspectiveCamera, PointLight,
-                           SpotLight)
+from ..scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera
+from ..scene.model import DirectionalLight, PointLight, SpotLight
 from . import layout
 from .device_scene import light_table_order
 

@@ -11,7 +11,8 @@ import numpy as np
 
 from ..pipeline.device_scene import light_table_order, mip_levels
 from ..pipeline.frame_setup import frame_params
-from ..scene.model import DirectionalLight, OrthographicCamera, PerspectiveCamera, SpotLight
+from ..scene.cameras import OrthographicCamera, PerspectiveCamera
+from ..scene.model import DirectionalLight, SpotLight
 
 _BLOCK = 1 << 22          # pixel x triangle pairs per vectorised block
 

@@ -1,6 +1,6 @@
 """The scene model (numpy arrays, no OpenCL) and the loaders that build it."""
-from .model import (DirectionalLight, Material, OrthographicCamera, PerspectiveCamera,
-                    PointLight, Scene, SpotLight, Texture)
+from .cameras import OrthographicCamera, PerspectiveCamera
+from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
 
 __all__ = ["Scene", "Material", "DirectionalLight", "PointLight", "PerspectiveCamera",
            "OrthographicCamera", "SpotLight", "Texture"]

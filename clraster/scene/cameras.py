@@ -115,7 +115,7 @@ def default_camera(scene):
         return PerspectiveCamera(position=(0.0, 0.0, 1.0))
     center = (b[0] + b[1]) / 2
     radius = max(np.linalg.norm(b[1] - b[0]) / 2, 1e-9)
-    dist = radius / np.sin(DEFAULT_HEIGHT_ANGLE / 2) * 1.05
+    dist = radius / np.sin(DEFAULT_HEIGHT_ANGLE / 2) * FIT_MARGIN
     return PerspectiveCamera(position=tuple(center + (0.0, 0.0, dist)),
                              height_angle=DEFAULT_HEIGHT_ANGLE, focal_distance=dist)
 

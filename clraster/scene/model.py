@@ -7,7 +7,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SceneError
-from .cameras import OrthographicCamera, PerspectiveCamera  # noqa: F401 (re-exported)
 
 
 @dataclass
