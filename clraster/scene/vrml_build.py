@@ -513,6 +513,8 @@ class Builder:
                     cull_l.append(np.full(t, c.cull))
                     base += int(used.sum())
                     continue
+                if vn is not None:      # smooth, but materials differ at some position:
+                    cn = vn[c.tris]     # the corner normals are the vertex normals
             if cn is None:
                 cn = crease_normals(c.positions, c.tris, c.crease_angle, c.faces)
             cols = [c.tris.reshape(-1, 1).astype(np.float64), cn.reshape(-1, 3),
