@@ -23,6 +23,12 @@ def frame_path(pattern, index):
     return pattern % index
 
 
+def _save(frame, path, depth_path, ascii):
+    """Encode and write one frame's files (on the writer thread: render returns new arrays
+    each frame, so nothing is shared with the next render)."""
+    write_files(frame_files(frame, path, depth_path, ascii=ascii))
+
+
 def render_turntable(renderer, scene, pattern, frames=120, width=640, height=480,
                      elevation_deg=None, degrees=360.0, camera=None, up=None,
                      options=None, depth_pattern=None, ascii=False, progress=None):
@@ -41,10 +47,9 @@ def render_turntable(renderer, scene, pattern, frames=120, width=640, height=480
     with ThreadPoolExecutor(max_workers=1) as writer:
         for i, cam in enumerate(cams):
             frame = renderer.render(scene, width, height, camera=cam, **(options or {}))
-            files = frame_files(frame, frame_path(pattern, i),
-                                frame_path(depth_pattern, i) if depth_pattern else None,
-                                ascii=ascii)
-            pending.append(writer.submit(write_files, files))
+            pending.append(writer.submit(
+                _save, frame, frame_path(pattern, i),
+                frame_path(depth_pattern, i) if depth_pattern else None, ascii))
             while len(pending) > 2:           # at most two frames waiting to be written
                 pending.pop(0).result()
             if i == 0:
