@@ -8,10 +8,11 @@
     results = clraster.render_many([clraster.Job("a.wrl", "a.png"), ...], executor=None)
 """
 from .device import DeviceInfo, devices
-from .errors import (CapacityError, ClrasterError, DeviceError, ImageFormatError,
+from .errors import (BudgetError, CapacityError, ClrasterError, DeviceError, ImageFormatError,
                      KernelBuildError, LayoutMismatchError, ParseError, RenderOptionError,
                      SceneError)
 from .jobs import Job, load_jobs
+from .limits import LoadLimits
 from .output import write_image
 from .ppm import read_pgm, read_ppm, write_ppm
 from .renderer import Frame, Renderer
@@ -27,6 +28,6 @@ __all__ = ["load", "devices", "DeviceInfo", "Renderer", "Frame", "Scene", "Mater
            "DirectionalLight", "PointLight", "SpotLight", "PerspectiveCamera",
            "OrthographicCamera", "CameraSpec", "orbit", "Job", "JobResult", "load_jobs",
            "render_many", "write_image", "write_ppm", "read_ppm", "read_pgm", "ClrasterError", "DeviceError", "KernelBuildError",
-           "LayoutMismatchError", "CapacityError", "SceneError", "ParseError",
+           "LayoutMismatchError", "CapacityError", "BudgetError", "LoadLimits", "SceneError", "ParseError",
            "RenderOptionError",
            "ImageFormatError"]

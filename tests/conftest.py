@@ -80,3 +80,30 @@ def compare_to_reference(name, frame, ref, interior_tol=4, bad_level=8, max_bad_
         assert np.percentile(err[interior], 99.9) <= interior_tol, \
             f"{name}: interior error {worst} (99.9th pct {np.percentile(err[interior], 99.9)})"
     return {"cov_diff": cov_diff, "worst": worst, "bad_frac": bad, "n_interior": int(interior.sum())}
+
+
+def run_limited(args, timeout=10.0, memory_bytes=2 << 30, cwd=ROOT, input=None):
+    """Run ``python ARGS`` (e.g. ``["-m", "clraster", "render", ...]`` or ``["-c", code]``)
+    under a wall-clock limit and an address-space cap (``resource.setrlimit``), for input
+    that might hang or eat memory.  A run past ``timeout`` fails the test; the result is
+    the CompletedProcess (text output)."""
+    import resource
+
+    def cap():
+        resource.setrlimit(resource.RLIMIT_AS, (memory_bytes, memory_bytes))
+    try:
+        return subprocess.run([sys.executable, *map(str, args)], capture_output=True,
+                              text=True, env=cli_env(), cwd=cwd, timeout=timeout,
+                              preexec_fn=cap, input=input, stdin=None if input is not None
+                              else subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"python {' '.join(map(str, args))[:200]} ran past {timeout} s")
+
+
+def assert_one_line_error(proc):
+    """The CLI's promise for a bad input: exit status 2 and one line on stderr, no
+    traceback."""
+    assert proc.returncode == 2, (proc.returncode, proc.stderr[-2000:])
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("clraster: "), proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import math3d
+from ..limits import DEFAULT_LIMITS
 from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
 from .normals import crease_normals
@@ -102,8 +103,9 @@ def transform_matrix(node):
 
 
 class Builder:
-    def __init__(self, log, load_inline):
+    def __init__(self, log, load_inline, limits=DEFAULT_LIMITS):
         self.log = log
+        self.limits = limits                  # clraster.limits.LoadLimits
         self.load_inline = load_inline        # path -> root Node (raises SceneError)
         self.chunks = []
         self.materials = []

@@ -1,0 +1,51 @@
+"""Budgets for reading untrusted input: one home for every limit the loader enforces.
+
+A VRML file is small text that can ask for a lot: DEF/USE and inlines multiply geometry,
+an SFImage or a texture file declares its own size, a gzip stream inflates a thousandfold.
+Every size read from a file is checked against what is really there and against these
+budgets before anything is allocated.  A budget that is hit on the whole scene (triangles,
+the scene file itself) is a :class:`clraster.BudgetError`; one hit by a single texture or
+inline is a warning, and the rest of the world is drawn.
+
+Change them per load (``clraster.load(path, max_triangles=...)``, ``limits=LoadLimits(...)``)
+or on the command line (``--max-triangles``, ``--confine``)."""
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Optional
+
+from .errors import RenderOptionError
+
+
+@dataclass(frozen=True)
+class LoadLimits:
+    #: triangles a scene may expand to, counted while building (DEF/USE and inlines
+    #: included), before the arrays that would hold them are made
+    max_triangles: int = 50_000_000
+    #: bytes of VRML text read from one file, after decompression (scene file or inline)
+    max_file_bytes: int = 1 << 30
+    #: bytes read from one texture file before it is decoded
+    max_texture_file_bytes: int = 256 << 20
+    #: decoded pixels of one texture (width x height); past it the texture is skipped
+    max_texture_pixels: int = 64 << 20
+    #: texture edge on the device: larger textures are downscaled, with a warning
+    max_texture_edge_px: int = 8192
+    #: inline files read while loading one scene (each file once, however often it is used)
+    max_inline_files: int = 10_000
+    #: textures and inlines must lie inside this folder (None: anywhere)
+    confine: Optional[Path] = None
+
+    def __post_init__(self):
+        for name in ("max_triangles", "max_file_bytes", "max_texture_file_bytes",
+                     "max_texture_pixels", "max_texture_edge_px", "max_inline_files"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise RenderOptionError(f"{name} {value!r}: give a positive whole number")
+        if self.confine is not None:
+            object.__setattr__(self, "confine", Path(self.confine).expanduser().resolve())
+
+    def with_overrides(self, **overrides):
+        """A copy with the given fields replaced; None values leave a field as it is."""
+        return replace(self, **{k: v for k, v in overrides.items() if v is not None})
+
+
+DEFAULT_LIMITS = LoadLimits()
