@@ -5,6 +5,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ImageFormatError, SceneError
+from ..limits import DEFAULT_LIMITS
 
 
 class TextureLoadError(SceneError):
@@ -30,8 +31,9 @@ def sfimage_to_rgba(width, height, components, values):
     return out
 
 
-def load_image(path):
-    """(image (H, W, 4) uint8 with row 0 = bottom, components) of an image file."""
+def load_image(path, limits=DEFAULT_LIMITS):
+    """(image (H, W, 4) uint8 with row 0 = bottom, components) of an image file, within the
+    texture budgets of ``limits`` (a :class:`clraster.limits.LoadLimits`)."""
     path = Path(path)
     if not path.is_file():
         raise TextureLoadError(f"texture file {path} not found")

@@ -3,31 +3,14 @@
 Supported: the whole VRML 1.0 node set that draws faces (see the README's table); text, lines
 and points are skipped with a warning.  Files may be gzip-compressed; WWWInline reads local
 files relative to the including file, nested, safe against cycles, and never fetches URLs."""
-import gzip
 from pathlib import Path
 
 from ..errors import SceneError
 from ..limits import DEFAULT_LIMITS, LoadLimits
+from .files import read_vrml_text
 from .vrml_build import Builder
 from .vrml_parse import parse_text
 from .warnings_log import WarningLog
-
-
-def _read_text(path):
-    path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise SceneError(f"{path}: cannot read ({exc.strerror})") from None
-    if data[:2] == b"\x1f\x8b":
-        try:
-            data = gzip.decompress(data)
-        except (OSError, EOFError) as exc:
-            raise SceneError(f"{path}: broken gzip data ({exc})") from None
-    text = data.decode("utf-8", errors="replace")
-    if "\r" in text:
-        text = text.replace("\r\n", "\n").replace("\r", "\n")
-    return text
 
 
 def _limits(limits, max_triangles, confine):
@@ -46,12 +29,13 @@ def _build(root, name, log, base_loader, limits):
     return b.scene(name)
 
 
-def _inline_loader(log):
+def _inline_loader(log, limits):
+    """path -> root Node of an inline file, each file read and parsed once."""
     cache = {}
 
     def load_inline(path):
         if path not in cache:
-            cache[path] = parse_text(_read_text(path), str(path), log)
+            cache[path] = parse_text(read_vrml_text(path, limits), str(path), log)
         return cache[path]
     return load_inline
 
@@ -64,7 +48,7 @@ def loads(text, filename="<string>", *, limits=None, max_triangles=None, confine
     if "\r" in text:
         text = text.replace("\r\n", "\n").replace("\r", "\n")
     root = parse_text(text, filename, log)
-    return _build(root, Path(filename).name, log, _inline_loader(log), limits)
+    return _build(root, Path(filename).name, log, _inline_loader(log, limits), limits)
 
 
 def load(path, *, limits=None, max_triangles=None, confine=None):
@@ -76,5 +60,5 @@ def load(path, *, limits=None, max_triangles=None, confine=None):
     warning in ``scene.warnings`` and the rest of the world is built."""
     limits = _limits(limits, max_triangles, confine)
     log = WarningLog()
-    root = parse_text(_read_text(path), str(path), log)
-    return _build(root, Path(path).name, log, _inline_loader(log), limits)
+    root = parse_text(read_vrml_text(path, limits), str(path), log)
+    return _build(root, Path(path).name, log, _inline_loader(log, limits), limits)

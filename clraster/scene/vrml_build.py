@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import math3d
 from ..limits import DEFAULT_LIMITS
+from .files import FileRefused, is_url, resolve_reference
 from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
 from .normals import crease_normals
@@ -152,16 +153,17 @@ class Builder:
         image = f.get("image")
         wrap = (f.get("wrapS", "REPEAT"), f.get("wrapT", "REPEAT"))
         if filename:
-            name = filename[2:] if filename.startswith("//") else filename
-            if "://" in name and not name.startswith("file://"):
-                self.log.warn("texture-url", f"{where}: texture URL {filename} not fetched")
+            try:
+                path = resolve_reference(node.filename, filename, self.limits)
+            except FileRefused as exc:
+                self.log.warn("texture-url" if is_url(filename) else ("texture", filename),
+                              f"{where}: texture {exc}")
             else:
-                path = (Path(node.filename).parent / name.replace("file://", "")).resolve()
                 key = (str(path), wrap)
                 if key in self._texture_ids:
                     return self._texture_ids[key]
                 try:
-                    rgba, comps = load_image(path)
+                    rgba, comps = load_image(path, self.limits)
                 except TextureLoadError as exc:
                     self.log.warn(("texture", str(path)), f"{where}: {exc}; "
                                   + ("using the inline image" if image and image[0] else
@@ -465,10 +467,12 @@ class Builder:
         where = f"{node.filename}:{node.line}"
         if not name:
             return None, None
-        if "://" in name and not name.startswith("file://"):
-            self.log.warn("inline-url", f"{where}: WWWInline URL {name} not fetched")
+        try:
+            path = str(resolve_reference(node.filename, name, self.limits))
+        except FileRefused as exc:
+            self.log.warn("inline-url" if is_url(name) else ("inline", name),
+                          f"{where}: WWWInline {exc}")
             return None, None
-        path = str((Path(node.filename).parent / name.replace("file://", "")).resolve())
         if path in active:
             self.log.warn(("inline-cycle", path), f"{where}: WWWInline {name} includes "
                           "itself; cycle cut")
