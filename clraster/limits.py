@@ -21,8 +21,9 @@ class LoadLimits:
     #: triangles a scene may expand to, counted while building (DEF/USE and inlines
     #: included), before the arrays that would hold them are made
     max_triangles: int = 50_000_000
-    #: bytes of VRML text read from one file, after decompression (scene file or inline)
-    max_file_bytes: int = 1 << 30
+    #: bytes of VRML text read from one file, after decompression (scene file or inline);
+    #: the largest real worlds are tens of MB, and parsing costs several times the text
+    max_file_bytes: int = 256 << 20
     #: bytes read from one texture file before it is decoded
     max_texture_file_bytes: int = 256 << 20
     #: decoded pixels of one texture (width x height); past it the texture is skipped
