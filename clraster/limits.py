@@ -9,11 +9,12 @@ inline is a warning, and the rest of the world is drawn.
 
 Change them per load (``clraster.load(path, max_triangles=...)``, ``limits=LoadLimits(...)``)
 or on the command line (``--max-triangles``, ``--confine``)."""
+import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Optional
 
-from .errors import RenderOptionError
+from .errors import RenderOptionError, printable
 
 
 @dataclass(frozen=True)
@@ -32,7 +33,9 @@ class LoadLimits:
     max_texture_edge_px: int = 8192
     #: inline files read while loading one scene (each file once, however often it is used)
     max_inline_files: int = 10_000
-    #: textures and inlines must lie inside this folder (None: anywhere)
+    #: textures and inlines must lie inside this existing folder, their real paths (symlinks
+    #: resolved) checked on the opened file (None: anywhere); the scene file itself is read
+    #: wherever it lies, since the user named it
     confine: Optional[Path] = None
 
     def __post_init__(self):
@@ -42,11 +45,25 @@ class LoadLimits:
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise RenderOptionError(f"{name} {value!r}: give a positive whole number")
         if self.confine is not None:
-            object.__setattr__(self, "confine", Path(self.confine).expanduser().resolve())
+            object.__setattr__(self, "confine", _confine_folder(self.confine))
 
     def with_overrides(self, **overrides):
         """A copy with the given fields replaced; None values leave a field as it is."""
         return replace(self, **{k: v for k, v in overrides.items() if v is not None})
+
+
+def _confine_folder(folder):
+    """The real path of the confinement folder, which must exist (a folder that does not
+    would refuse every texture and inline, which is never what was meant)."""
+    try:
+        real = Path(os.fsdecode(folder)).expanduser().resolve()
+        ok = real.is_dir()
+    except (OSError, RuntimeError, TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise RenderOptionError(f"confine {printable(repr(folder), 200)}: give an existing "
+                                "folder")
+    return real
 
 
 DEFAULT_LIMITS = LoadLimits()

@@ -188,7 +188,8 @@ def test_hostile_texture_and_inline_names_are_warnings(tmp_path):
             "    for node in ('Texture2 { filename \"%s\" }', 'WWWInline { name \"%s\" }'):\n"
             "        text = '#VRML V1.0 ascii\\nSeparator { ' + node % n + ' Cube {} }\\n'\n"
             "        s = loads(text, sys.argv[2])\n"
-            "        out[k + ' ' + node.split()[0]] = [s.n_triangles, len(s.textures), s.warnings]\n"
+            "        out[k + ' ' + node.split()[0]] = [s.n_triangles, len(s.textures),\n"
+            "                                          s.warnings]\n"
             "print(json.dumps(out))\n")
     names_json = json.dumps({k: v.replace("\\", "\\\\") for k, v in names.items()})
     proc = run_limited(["-c", code, names_json, tmp_path / "w.wrl"], timeout=10)
@@ -359,3 +360,10 @@ def test_warnings_of_a_failed_load_do_not_leak(tmp_path):
         loads(OVERFLOWING + "}", str(tmp_path / "w.wrl"))
     assert (warnings.showwarning, list(warnings.filters)) == before
     assert sys.modules["clraster.scene.files"]._ROUTE["depth"] == 0
+
+
+def test_confine_must_name_an_existing_folder(tmp_path):
+    (tmp_path / "w.wrl").write_text(CUBE)
+    for folder in (tmp_path / "missing", tmp_path / "w.wrl", "a\x00b"):
+        with pytest.raises(clraster.RenderOptionError, match="give an existing folder"):
+            clraster.load(tmp_path / "w.wrl", confine=folder)

@@ -241,9 +241,11 @@ def _gunzip(fd, data, max_bytes, where):
         try:
             piece = inflater.decompress(buf, min(_INFLATE_BYTES, max_bytes + 1 - len(out)))
         except zlib.error as exc:
-            what = "data after the end of the gzip stream is not gzip" if members and \
-                "header" in str(exc) else f"broken gzip data ({printable(str(exc).split(': ', 1)[-1], 80)})"
-            raise FileRefused(f"{where}: {what}") from None
+            if members and "header" in str(exc):
+                raise FileRefused(f"{where}: data after the end of the gzip stream is not "
+                                  "gzip") from None
+            zlib_words = printable(str(exc).split(": ", 1)[-1], 80)   # zlib's, not the file's
+            raise FileRefused(f"{where}: broken gzip data ({zlib_words})") from None
         out += piece
         if len(out) > max_bytes:
             raise FileTooLarge(f"{where}: more than {max_bytes} bytes once decompressed "
