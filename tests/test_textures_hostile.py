@@ -136,12 +136,15 @@ def test_broken_images_are_warnings(tmp_path):
     good = png_bytes()
     cases = {"truncated.png": good[:len(good) // 2], "empty.png": b"",
              "header.png": good[:30], "text.png": b"hello, not an image\n",
-             "bad crc.png": good[:40] + bytes([good[40] ^ 0xFF]) + good[41:]}
+             "bad crc.png": good[:40] + bytes([good[40] ^ 0xFF]) + good[41:],
+             # formats Pillow hands to other programs are not read
+             "eps.png": b"%!PS-Adobe-3.0 EPSF-3.0\n%%BoundingBox: 0 0 4 4\nshowpage\n"}
     for name, data in cases.items():
         (tmp_path / name).write_bytes(data)
         s = textured_cube(tmp_path, name)
         assert s.n_triangles == 12 and not s.textures, name
         assert len(s.warnings) == 1 and name in s.warnings[0], (name, s.warnings)
+    assert "not an image format" in s.warnings[0]      # EPS: not even opened by Pillow
 
 
 def test_pillow_warnings_become_scene_warnings_naming_the_texture(tmp_path):

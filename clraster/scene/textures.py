@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ImageFormatError, SceneError
+from ..errors import ImageFormatError, SceneError, printable
 from ..limits import DEFAULT_LIMITS
 from ..ppm import decode_ppm, parse_header
 from .files import FileRefused, LoadWarning, read_bytes, routed_warnings, shown
@@ -129,6 +129,10 @@ def _from_ppm(data, what, limits):
     return rgba, 3
 
 
+#: the image formats Pillow may read a texture as: raster formats that Pillow decodes
+#: itself (not EPS or PDF, which it hands to other programs)
+PILLOW_FORMATS = ("PNG", "JPEG", "GIF", "BMP", "TIFF", "PPM", "TGA", "SGI", "WEBP")
+
 _PIL_COMPONENTS = {"L": 1, "LA": 2, "La": 2, "RGB": 3, "RGBA": 4, "RGBa": 4, "P": 3,
                    "PA": 4, "I": 1, "I;16": 1, "I;16B": 1, "I;16L": 1, "F": 1, "1": 1}
 
@@ -147,18 +151,21 @@ def _from_pillow(data, what, limits):
     for message, category in raised:
         # Pillow's decompression-bomb warning: the texture budget was checked above instead
         if category.__name__ != "DecompressionBombWarning":
-            warnings.warn(LoadWarning(f"{what}: {category.__name__}: {message}"))
+            warnings.warn(LoadWarning(f"{what}: {category.__name__}: "
+                                      f"{printable(str(message), 80)}"))
     return rgba, comps
 
 
 def _decode_pillow(Image, data, what, limits):
     try:
-        im = Image.open(io.BytesIO(data))      # reads the header; pixels are decoded later
+        # reads the header; pixels are decoded later
+        im = Image.open(io.BytesIO(data), formats=PILLOW_FORMATS)
     except Image.DecompressionBombError:
         raise TextureLoadError(f"{what}: more pixels than Pillow's decompression-bomb "
                                "limit (PIL.Image.MAX_IMAGE_PIXELS)") from None
     except Exception:                          # Pillow raises many types for unknown data
-        raise TextureLoadError(f"{what}: not an image format clraster can read") from None
+        raise TextureLoadError(f"{what}: not an image format clraster can read "
+                               f"({', '.join(PILLOW_FORMATS)})") from None
     with im:
         w, h = im.size
         if w * h > limits.max_texture_pixels and im.format == "JPEG":
