@@ -302,8 +302,11 @@ def read_vrml_text(path, limits, what="scene file", confined=False):
 # WarningLog) instead.  The warnings module's state is process-wide and not thread-safe,
 # so the hook is installed once for all concurrent loads (a count under a lock) and
 # dispatches by thread: warnings of other threads go to the display they had before.
-# Another library changing the warnings filters from another thread while a load runs can
-# still interleave with this; loads on several threads of clraster itself cannot.
+# While any load runs, the filter is "always" for every thread (another thread's warning
+# that would show once may show again then).  Another library entering or leaving
+# warnings.catch_warnings on another thread while a load runs can still interleave with
+# this, as with any two users of that process-wide state; loads on several threads of
+# clraster itself cannot.
 _ROUTE_LOCK = threading.Lock()
 _ROUTE = {"depth": 0, "saved": None}
 _ROUTE_SINKS = threading.local()
