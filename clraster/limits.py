@@ -25,6 +25,9 @@ class LoadLimits:
     #: bytes of VRML text read from one file, after decompression (scene file or inline);
     #: the largest real worlds are tens of MB, and parsing costs several times the text
     max_file_bytes: int = 256 << 20
+    #: bytes of VRML text read in one load, the scene file and all its inlines together
+    #: (after decompression): bounds the time many inflating inlines can take
+    max_total_bytes: int = 512 << 20
     #: bytes read from one texture file before it is decoded
     max_texture_file_bytes: int = 256 << 20
     #: decoded pixels of one texture (width x height); past it the texture is skipped
@@ -39,8 +42,9 @@ class LoadLimits:
     confine: Optional[Path] = None
 
     def __post_init__(self):
-        for name in ("max_triangles", "max_file_bytes", "max_texture_file_bytes",
-                     "max_texture_pixels", "max_texture_edge_px", "max_inline_files"):
+        for name in ("max_triangles", "max_file_bytes", "max_total_bytes",
+                     "max_texture_file_bytes", "max_texture_pixels", "max_texture_edge_px",
+                     "max_inline_files"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise RenderOptionError(f"{name} {value!r}: give a positive whole number")

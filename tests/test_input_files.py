@@ -367,3 +367,14 @@ def test_confine_must_name_an_existing_folder(tmp_path):
     for folder in (tmp_path / "missing", tmp_path / "w.wrl", "a\x00b"):
         with pytest.raises(clraster.RenderOptionError, match="give an existing folder"):
             clraster.load(tmp_path / "w.wrl", confine=folder)
+
+
+def test_text_of_all_inlines_is_held_to_a_total_budget(tmp_path):
+    for k in range(3):
+        (tmp_path / f"i{k}.wrl.gz").write_bytes(gzip_member(CUBE.encode() + b" " * 1000))
+    text = world_with(" ".join(f'WWWInline {{ name "i{k}.wrl.gz" }}' for k in range(3)))
+    limits = clraster.LoadLimits(max_total_bytes=len(text) + 2 * (len(CUBE) + 1000) + 10)
+    s = loads(text, str(tmp_path / "w.wrl"), limits=limits)
+    assert s.n_triangles == 36
+    assert len(s.warnings) == 1 and "i2.wrl.gz" in s.warnings[0]
+    assert "max_total_bytes" in s.warnings[0]

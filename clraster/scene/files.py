@@ -219,7 +219,7 @@ def read_bytes(path, max_bytes, what="file", budget="max_file_bytes", confine=No
     return data
 
 
-def _gunzip(fd, data, max_bytes, where):
+def _gunzip(fd, data, max_bytes, where, budget):
     """The inflated bytes of the gzip stream that starts with ``data`` and goes on in
     ``fd``, read and inflated a chunk at a time: at most ``max_bytes`` of compressed input
     and of output are ever held.  Concatenated members are joined (as gzip -d does) and
@@ -232,7 +232,7 @@ def _gunzip(fd, data, max_bytes, where):
         if inflater is None:              # between members
             buf = buf.lstrip(b"\x00") if members else buf
             if not buf:
-                buf = _read_more(fd, where, read_total, max_bytes)
+                buf = _read_more(fd, where, read_total, max_bytes, budget)
                 read_total += len(buf)
                 if not buf:
                     break
@@ -249,46 +249,48 @@ def _gunzip(fd, data, max_bytes, where):
         out += piece
         if len(out) > max_bytes:
             raise FileTooLarge(f"{where}: more than {max_bytes} bytes once decompressed "
-                               "(LoadLimits.max_file_bytes)")
+                               f"(LoadLimits.{budget})")
         if inflater.eof:
             buf, inflater, members = inflater.unused_data, None, members + 1
             continue
         buf = inflater.unconsumed_tail
         if not buf and not piece:         # the inflater wants more input
-            buf = _read_more(fd, where, read_total, max_bytes)
+            buf = _read_more(fd, where, read_total, max_bytes, budget)
             read_total += len(buf)
             if not buf:
                 raise FileRefused(f"{where}: gzip data is truncated")
     return out
 
 
-def _read_more(fd, where, read_total, max_bytes):
+def _read_more(fd, where, read_total, max_bytes, budget):
     if read_total > max_bytes:
         raise FileTooLarge(f"{where}: more than {max_bytes} bytes of compressed data "
-                           "(LoadLimits.max_file_bytes)")
+                           f"(LoadLimits.{budget})")
     try:
         return os.read(fd, _CHUNK_BYTES)
     except OSError as exc:
         raise FileRefused(f"{where}: {_reason(exc)}") from None
 
 
-def read_vrml_text(path, limits, what="scene file", confined=False):
+def read_vrml_text(path, limits, what="scene file", confined=False, max_bytes=None,
+                   budget="max_file_bytes"):
     """The text of a VRML file (plain or gzip, told by its first bytes), newlines
-    normalised to \\n, at most ``limits.max_file_bytes`` of it (after decompression).
+    normalised to \\n, at most ``max_bytes`` of it after decompression (default
+    ``limits.max_file_bytes``; ``budget`` names the LoadLimits field a message cites).
     ``confined``: the file must lie inside ``limits.confine`` (inlines; the scene file the
     user named is read wherever it lies).  Raises :class:`FileRefused` /
     :class:`FileTooLarge` (a :class:`clraster.BudgetError`)."""
     where = f"{what} {shown(path)}"
+    cap = limits.max_file_bytes if max_bytes is None else max_bytes
     fd = open_regular(path, what, limits.confine if confined else None)
     try:
         data = _read_upto(fd, 1, where)    # up to 2 bytes: the gzip magic or not
         if data[:2] == _GZIP_MAGIC:
-            data = _gunzip(fd, data, limits.max_file_bytes, where)
+            data = _gunzip(fd, data, cap, where, budget)
         else:
-            data += _read_upto(fd, limits.max_file_bytes - len(data), where)
-            if len(data) > limits.max_file_bytes:
-                raise FileTooLarge(f"{where}: larger than {limits.max_file_bytes} bytes "
-                                   "(LoadLimits.max_file_bytes)")
+            data += _read_upto(fd, cap - len(data), where)
+            if len(data) > cap:
+                raise FileTooLarge(f"{where}: larger than {cap} bytes (LoadLimits.{budget})")
     finally:
         os.close(fd)
     if b"\r" in data:

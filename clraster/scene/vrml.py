@@ -69,10 +69,26 @@ def _build(root, name, log, base_loader, limits):
     return b.scene(name)
 
 
-def _inline_loader(log, limits):
+def _inline_loader(log, limits, bytes_read):
     """path -> root Node of an inline file, each file read and parsed once (a failure too:
-    it is raised again, as a project error, each time the file is named)."""
+    it is raised again, as a project error, each time the file is named).  ``bytes_read``:
+    the characters of VRML text the load has read so far (the scene file's), counted
+    against ``limits.max_total_bytes`` with every inline's."""
     cache = {}
+    total = [bytes_read]
+
+    def read(path):
+        left = limits.max_total_bytes - total[0]
+        if left < limits.max_file_bytes:
+            if left <= 0:
+                raise FileTooLarge(f"inline file {shown(path)}: the scene's files already "
+                                   f"hold {limits.max_total_bytes} bytes of text "
+                                   "(LoadLimits.max_total_bytes)")
+            text = read_vrml_text(path, limits, "inline file", True, left, "max_total_bytes")
+        else:
+            text = read_vrml_text(path, limits, "inline file", confined=True)
+        total[0] += len(text)
+        return parse_text(text, str(path), log)
 
     def load_inline(path):
         if path not in cache:
@@ -81,8 +97,7 @@ def _inline_loader(log, limits):
                                    f"{limits.max_inline_files} inline files in one scene "
                                    "(LoadLimits.max_inline_files)")
             try:
-                cache[path] = parse_text(read_vrml_text(path, limits, "inline file",
-                                                        confined=True), str(path), log)
+                cache[path] = read(path)
             except ClrasterError as exc:
                 cache[path] = exc
             except MemoryError:
@@ -114,7 +129,8 @@ def loads(text, filename="<string>", *, limits=None, max_triangles=None, confine
             if "\r" in text:
                 text = text.replace("\r\n", "\n").replace("\r", "\n")
             root = parse_text(text, filename, log)
-            scene = _build(root, Path(filename).name, log, _inline_loader(log, limits), limits)
+            scene = _build(root, Path(filename).name, log,
+                           _inline_loader(log, limits, len(text)), limits)
         scene.warnings = log.messages()       # with those raised as the scene was assembled
         return scene
 
@@ -137,7 +153,11 @@ def load(path, *, limits=None, max_triangles=None, confine=None):
     with _resource_guard(shown(path)):
         log = WarningLog()
         with routed_warnings(_python_warning_sink(log, shown(Path(path).name))):
-            root = parse_text(read_vrml_text(path, limits), path, log)
-            scene = _build(root, Path(path).name, log, _inline_loader(log, limits), limits)
+            text = read_vrml_text(path, limits)
+            text_bytes = len(text)
+            root = parse_text(text, path, log)
+            del text                           # the node tree is built: free the text
+            scene = _build(root, Path(path).name, log,
+                           _inline_loader(log, limits, text_bytes), limits)
         scene.warnings = log.messages()       # with those raised as the scene was assembled
         return scene
