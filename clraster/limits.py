@@ -23,7 +23,7 @@ class LoadLimits:
     #: included), before the arrays that would hold them are made
     max_triangles: int = 50_000_000
     #: bytes of VRML text read from one file, after decompression (scene file or inline);
-    #: the largest real worlds are tens of MB, and parsing costs several times the text
+    #: far above the text of real worlds; parsing holds several times the text in memory
     max_file_bytes: int = 256 << 20
     #: bytes of VRML text read in one load, the scene file and all its inlines together
     #: (after decompression): bounds the time many inflating inlines can take
