@@ -15,7 +15,7 @@ import os
 import numpy as np
 
 from .errors import ImageFormatError
-from .fileio import atomic_write
+from .fileio import atomic_write, check_file_name, write_all
 from .png import encode_png
 from .ppm import encode_pgm16, encode_ppm
 
@@ -99,12 +99,15 @@ def frame_files(frame, output=None, depth_out=None, id_out=None, ascii=False):
 
 
 def write_files(files, make_dirs=True):
-    """Write {path: bytes}, each file whole; ``make_dirs`` creates missing folders."""
-    for path, data in files.items():
-        folder = os.path.dirname(os.path.abspath(path))
-        if make_dirs:
-            os.makedirs(folder, exist_ok=True)
-        atomic_write(path, data)
+    """Write {path: bytes}, all or none: each file goes to its temporary first and they are
+    moved to their names only when every one is complete, so a failed second file (a
+    folder in its place, a full disk) leaves the first untouched.  ``make_dirs`` creates
+    missing folders."""
+    if make_dirs:
+        for path in files:
+            check_file_name(path)
+            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    write_all(files)
 
 
 def write_image(path, rgb, ascii=False):
@@ -116,9 +119,13 @@ def check_names(output=None, depth_out=None, id_out=None, ascii=False):
     """Raise ImageFormatError now, before any rendering, if a file could not be written in
     the format its name asks for (by encoding a 1x1 stand-in)."""
     probe = np.zeros((1, 1), np.float32)
+    for path in (output, depth_out, id_out):
+        if path is not None:
+            check_file_name(path)
     if output is not None:
         encode_image(output, np.zeros((1, 1, 3), np.uint8), ascii)
     if depth_out is not None:
         encode_depth(depth_out, probe)
     if id_out is not None:
         encode_ids(id_out, probe)
+

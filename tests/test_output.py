@@ -37,7 +37,9 @@ def test_save_by_extension(frame, tmp_path, ext):
     else:
         assert np.array_equal(back, frame.color)
     # the mode open() would give, not mkstemp's private 0600
-    assert os.stat(path).st_mode & 0o777 == 0o666 & ~clraster.fileio._UMASK
+    plain = tmp_path / f"plain{ext}"
+    plain.write_bytes(b"")
+    assert os.stat(path).st_mode & 0o777 == os.stat(plain).st_mode & 0o777
 
 
 def test_write_image_by_extension(frame, tmp_path):
