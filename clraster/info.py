@@ -1,5 +1,16 @@
-"""``clraster info``: what a loaded scene holds, as a dict (``--json``) or as text."""
+"""``clraster info``: what a loaded scene holds, as a dict, as strict JSON (``--json``) or
+as text.
+
+JSON: a number that is not finite (NaN or infinity, which a file can hold) is written as
+``null``, so every JSON parser reads the output (``NaN`` and ``Infinity`` are not JSON).
+Text: every line is escaped and capped (:func:`clraster.errors.printable`), since names
+and warnings come from the file."""
+import json
+import math
+
 import numpy as np
+
+from .errors import printable
 
 from .scene.cameras import OrthographicCamera
 from .scene.model import DirectionalLight, PointLight, SpotLight
@@ -62,6 +73,21 @@ def scene_info(scene):
     }
 
 
+def info_json(info):
+    """``scene_info`` as strict JSON text: non-finite numbers become null."""
+    return json.dumps(_finite(info), indent=2, allow_nan=False)
+
+
+def _finite(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
 def format_info(info, max_items=12):
     """``scene_info`` as aligned text; long lists show their first ``max_items``."""
     lines = [f"scene      {info['name']}",
@@ -90,7 +116,7 @@ def format_info(info, max_items=12):
             f"{t['width']}x{t['height']}, {t['components']} components: "
             f"{t['triangles']:,} triangles")
     section("warnings", info["warnings"], str)
-    return "\n".join(lines)
+    return "\n".join(printable(line) for line in lines)
 
 
 def _fmt(v):

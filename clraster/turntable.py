@@ -3,6 +3,7 @@
 The scene is uploaded and the kernels are built for the first frame; every later frame only
 sends new camera uniforms.  Files are encoded and written on a second thread while the next
 frame renders (zlib and file writes release the GIL)."""
+import re
 import time
 from concurrent.futures import ThreadPoolExecutor
 
@@ -11,15 +12,18 @@ from .output import frame_files, write_files
 from .scene.cameras import orbit
 
 
+#: a printf conversion: '%%' (a literal percent sign) or one field, e.g. '%04d'
+_PRINTF_FIELD = re.compile(r"%(%|[-+ #0]*[0-9]*(?:\.[0-9]*)?[a-zA-Z]?)")
+#: the one field a frame pattern may hold: a whole number, at most 99 characters wide
+_FRAME_FIELD = re.compile(r"[-+ #0]*[0-9]{0,2}[diu]")
+
+
 def frame_path(pattern, index):
     """``pattern`` with its printf field filled: 'frames/f_%04d.png' % 7 -> f_0007.png."""
-    try:
-        first, second = pattern % 0, pattern % 1
-    except (TypeError, ValueError):
-        first = second = None
-    if first is None or first == second:
+    fields = [f for f in _PRINTF_FIELD.findall(pattern) if f != "%"]
+    if len(fields) != 1 or not _FRAME_FIELD.fullmatch(fields[0]):
         raise RenderOptionError(f"output {pattern!r}: name the frames with one printf "
-                                "field, e.g. 'frames/frame_%04d.png'")
+                                "field for the frame number, e.g. 'frames/frame_%04d.png'")
     return pattern % index
 
 

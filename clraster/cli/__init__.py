@@ -1,15 +1,33 @@
 """Command line: ``clraster render|info|turntable|batch|devices|bench``.
 
-Every command reports a bad input as one line on stderr and exits with status 2."""
+Every command ends in one of these exit statuses:
+
+- 0: done (warnings, one line each, may have been printed);
+- 1: ``batch`` only: some jobs failed (one line each, and the summary);
+- 2: a bad input or option: one line on stderr, ``clraster: ...``, never a traceback;
+- 130: interrupted (Ctrl-C);
+- 141: stdout was closed early (``clraster info --json x.wrl | head``): nothing more is
+  printed, which is what a shell reports for ``cat`` or ``grep`` ended by SIGPIPE (128 + 13).
+
+Every line written to stderr goes through :func:`clraster.errors.printable`: control
+characters from a file or a name are escaped and a line is capped, so a file can neither
+drive the terminal nor forge a ``clraster:`` line."""
+import os
 import sys
 
-from ..errors import ClrasterError
+from ..errors import ClrasterError, printable
 from . import batch, info, render, turntable
 from .options import Parser, _size
 
+#: exit status when the reader of stdout went away (128 + SIGPIPE, as a shell reports it)
+EXIT_STDOUT_CLOSED = 141
+EXIT_INTERRUPTED = 130
+
 
 def build_parser():
+    from .. import __version__
     p = Parser(prog="clraster", description="OpenCL tile rasterizer: VRML 1.0 worlds to images")
+    p.add_argument("--version", action="version", version=f"clraster {__version__}")
     sub = p.add_subparsers(dest="command", parser_class=Parser)
     render.add_parser(sub)
     info.add_parser(sub)
@@ -41,20 +59,72 @@ def _bench(args):
     return bench_main(args)
 
 
+def error_line(message):
+    """Write ``clraster: MESSAGE`` to stderr as one escaped, capped line."""
+    sys.stderr.write(f"clraster: {printable(message)}\n")
+
+
 def main(argv=None):
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not hasattr(args, "run"):
-        parser.print_help(sys.stderr)
-        return 2
+    from ..fileio import cleanup_on_sigterm
     try:
-        return args.run(args)
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not hasattr(args, "run"):
+            error_line("give a command: render, info, turntable, batch, devices or bench "
+                       "(clraster --help lists them)")
+            return 2
+        with cleanup_on_sigterm():        # a SIGTERM mid-write leaves no temporary file
+            status = args.run(args)
+        sys.stdout.flush()                # a closed stdout is found here, not at exit
+        return status
+    except BrokenPipeError as exc:
+        if _stdout_closed():
+            return EXIT_STDOUT_CLOSED
+        error_line(_os_message(exc))
+        return 2
     except ClrasterError as exc:
-        sys.stderr.write(f"clraster: {exc}\n".replace("\n", " ").rstrip() + "\n")
+        error_line(str(exc))
         return 2
     except OSError as exc:
-        sys.stderr.write(f"clraster: {exc}\n")
+        error_line(_os_message(exc))
         return 2
     except KeyboardInterrupt:
-        sys.stderr.write("clraster: interrupted\n")
-        return 130
+        error_line("interrupted")
+        return EXIT_INTERRUPTED
+    # Last resort for inputs that outgrow the machine before a budget catches them (the
+    # loader's budgets are meant to); programming errors are not caught here.
+    except MemoryError:
+        error_line("out of memory: the input needs more than this machine has "
+                   "(a smaller --size, or --max-triangles, refuses it sooner)")
+        return 2
+    except RecursionError:
+        error_line("the input is nested too deeply to process")
+        return 2
+
+
+def _os_message(exc):
+    """An OSError as 'PATH: reason' (the path the user gave, the OS's reason)."""
+    if exc.filename is not None:
+        text = f"{os.fsdecode(exc.filename)}: {exc.strerror or exc}"
+        if exc.filename2 is not None:
+            text += f" ({os.fsdecode(exc.filename2)})"
+        return text
+    return str(exc)
+
+
+def _stdout_closed():
+    """True when stdout is a pipe whose reader went away; then stdout is pointed at
+    /dev/null so that the interpreter's last flush at exit does not fail again."""
+    import select
+    try:
+        fd = sys.stdout.fileno()
+        poller = select.poll()
+        poller.register(fd, select.POLLOUT)
+        gone = any(event & select.POLLERR for _, event in poller.poll(0))
+    except (AttributeError, OSError, ValueError):    # stdout replaced or already closed
+        return False
+    if gone:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, fd)
+        os.close(devnull)
+    return gone

@@ -2,14 +2,14 @@
 import argparse
 import sys
 
-from ..errors import RenderOptionError
+from ..errors import RenderOptionError, printable
 from ..parsing import parse_size, parse_vector
 from ..views import CameraSpec
 
 
 class Parser(argparse.ArgumentParser):
-    def error(self, message):            # one line on stderr, exit status 2
-        sys.stderr.write(f"clraster: {message}\n")
+    def error(self, message):            # one escaped line on stderr, exit status 2
+        sys.stderr.write(f"clraster: {printable(message)}\n")
         sys.exit(2)
 
 
@@ -110,5 +110,6 @@ def add_quiet(p):
 
 
 def warn(messages):
+    """Each warning as one escaped, capped line on stderr (a warning may quote a file)."""
     for w in messages:
-        sys.stderr.write(f"clraster: warning: {w}\n")
+        sys.stderr.write(f"clraster: warning: {printable(w)}\n")

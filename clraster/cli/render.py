@@ -1,4 +1,5 @@
 """``clraster render SCENE -o OUT``: one image (and optionally its depth and id maps)."""
+from .loading import add_load_options, load_kwargs
 from .options import add_camera_options, add_render_options, camera_spec, render_options, warn
 
 
@@ -14,6 +15,7 @@ def add_parser(sub):
                    help="triangle ids: .npy (int32, -1 where nothing was drawn)")
     add_render_options(r)
     add_camera_options(r)
+    add_load_options(r)
     r.set_defaults(run=run)
 
 
@@ -23,7 +25,7 @@ def run(args):
     from ..scene.vrml import load
     check_names(args.output, args.depth_out, args.id_out, args.ascii)
     spec = camera_spec(args)
-    scene = load(args.scene)
+    scene = load(args.scene, **load_kwargs(args))
     warn(scene.warnings)
     w, h = args.size
     frame = Renderer(args.device).render(scene, width=w, height=h,

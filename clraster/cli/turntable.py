@@ -1,6 +1,8 @@
 """``clraster turntable SCENE -o 'frames/frame_%04d.png' --frames N``: an orbit of frames."""
+import math
 import sys
 
+from .loading import add_load_options, load_kwargs
 from .options import (add_camera_options, add_quiet, add_render_options, camera_spec,
                       render_options, warn)
 
@@ -21,6 +23,7 @@ def add_parser(sub):
     t.add_argument("--ascii", action="store_true", help="write P3 instead of P6 (.ppm)")
     add_render_options(t)
     add_camera_options(t, position=False)
+    add_load_options(t)
     add_quiet(t)
     t.set_defaults(run=run)
 
@@ -34,9 +37,12 @@ def run(args):
     from ..turntable import frame_path, render_turntable
     if args.frames < 1:
         raise RenderOptionError(f"--frames {args.frames}: need at least 1")
+    for flag, value in (("--elevation", args.elevation), ("--degrees", args.degrees)):
+        if value is not None and not math.isfinite(value):
+            raise RenderOptionError(f"{flag} {value}: give a finite number of degrees")
     check_names(frame_path(args.output, 0),
                 frame_path(args.depth_out, 0) if args.depth_out else None, None, args.ascii)
-    scene = load(args.scene)
+    scene = load(args.scene, **load_kwargs(args))
     warn(scene.warnings)
     base = camera_spec(args).base_camera(scene)
     w, h = args.size
