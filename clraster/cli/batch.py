@@ -1,12 +1,16 @@
 """``clraster batch JOBS.json|JOBS.csv|SCENE... --out-dir DIR``: many images, one summary.
 
 Each input is a job file, a scene file (rendered from its own camera), or a folder of scene
-files.  A job that fails
-is reported on its own line and the others go on; the exit status is 1 when any failed."""
+files.  A job that fails is reported on its own line and the others go on; the exit status
+is 1 when any failed.
+With ``--jobs N`` a worker process that dies (the out-of-memory killer) is replaced and its
+job runs once more; ``--timeout S`` stops a job that takes longer and reports it failed."""
 import sys
 import time
 from pathlib import Path
 
+from ..errors import printable
+from .loading import add_load_options, load_limits, positive_seconds
 from .options import add_quiet, add_render_options, render_options
 
 #: the files a folder given to batch contributes: VRML worlds, plain or gzip-compressed
@@ -30,7 +34,12 @@ def add_parser(sub):
     b.add_argument("--write-on-workers", action="store_true",
                    help="with --scheduler: workers write the files themselves (needs a "
                         "filesystem shared with them); default: images come back here")
+    b.add_argument("--timeout", type=positive_seconds, default=None, metavar="SECONDS",
+                   help="a job taking longer (load, render, write) is stopped and reported "
+                        "failed; its worker process is replaced (default: no limit; runs "
+                        "jobs in a worker process even with --jobs 1; not with --scheduler)")
     add_render_options(b, as_defaults=True)
+    add_load_options(b)
     add_quiet(b)
     b.set_defaults(run=run)
 
@@ -62,6 +71,10 @@ def run(args):
     from ..workers import connect, local_pool, render_many
     if args.jobs < 1:
         raise RenderOptionError(f"--jobs {args.jobs}: need at least 1")
+    if args.timeout is not None and args.scheduler:
+        raise RenderOptionError("--timeout works with local workers (--jobs); a Dask "
+                                "cluster's tasks cannot be stopped from here")
+    limits = load_limits(args)
     check_names("x." + args.format)
     jobs = collect_jobs(args)
     progress = Progress(len(jobs), "jobs", "jobs/s", quiet=args.quiet)
@@ -72,8 +85,8 @@ def run(args):
             failures.append(result)
             if progress.enabled:
                 sys.stderr.write("\r\033[K")
-            sys.stderr.write(f"clraster: job {result.index + 1} ({result.name}) failed: "
-                             f"{result.error}\n")
+            sys.stderr.write("clraster: " + printable(
+                f"job {result.index + 1} ({result.name}) failed: {result.error}") + "\n")
         progress.update(failed=0 if result.ok else 1)
 
     start = time.perf_counter()
@@ -84,7 +97,8 @@ def run(args):
     elif args.jobs > 1:
         executor = local_pool(args.jobs)
     try:
-        results = render_many(jobs, executor, args.device, write, on_result=report)
+        results = render_many(jobs, executor, args.device, write, on_result=report,
+                              limits=limits, timeout=args.timeout)
     finally:
         progress.close()
         if executor is not None:
@@ -92,6 +106,6 @@ def run(args):
     seconds = time.perf_counter() - start
     done = sum(r.ok for r in results)
     if not args.quiet:
-        sys.stderr.write(f"batch: {done} done, {len(results) - done} failed, {seconds:.2f} s "
-                         f"({done / seconds:.2f} images/s)\n")
+        sys.stderr.write(printable(f"batch: {done} done, {len(results) - done} failed, "
+                                   f"{seconds:.2f} s ({done / seconds:.2f} images/s)") + "\n")
     return 1 if failures else 0
