@@ -9,6 +9,7 @@ depth:   .pgm: 16-bit, 0 at the nearest drawn pixel, 65534 at the farthest, 6553
          nothing was drawn (the distances are in a header comment); .npy: float32
          distances along the view axis, inf where nothing was drawn.
 ids:     .npy: int32 triangle index, -1 where nothing was drawn."""
+import errno
 import io
 import os
 
@@ -88,6 +89,7 @@ def encode_ids(path, triangle_id):
 
 def frame_files(frame, output=None, depth_out=None, id_out=None, ascii=False):
     """{path: bytes} of the files asked for a :class:`Frame` (paths left as given)."""
+    _distinct(output, depth_out, id_out)
     files = {}
     if output is not None:
         files[os.fspath(output)] = encode_image(output, frame.color, ascii)
@@ -98,6 +100,18 @@ def frame_files(frame, output=None, depth_out=None, id_out=None, ascii=False):
     return files
 
 
+def _distinct(*paths):
+    """Refuse one file named for two outputs (one would silently replace the other)."""
+    seen = set()
+    for path in paths:
+        if path is None:
+            continue
+        key = os.path.abspath(os.fspath(path))
+        if key in seen:
+            raise ImageFormatError(f"{path}: named for two outputs; give each its own file")
+        seen.add(key)
+
+
 def write_files(files, make_dirs=True):
     """Write {path: bytes}, all or none: each file goes to its temporary first and they are
     moved to their names only when every one is complete, so a failed second file (a
@@ -106,7 +120,13 @@ def write_files(files, make_dirs=True):
     if make_dirs:
         for path in files:
             check_file_name(path)
-            os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+            try:
+                os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+            except OSError as exc:      # a file where a folder should be, no permission
+                code = (errno.ENOTDIR if isinstance(exc, FileExistsError)
+                        else exc.errno or errno.EIO)
+                raise OSError(code, f"cannot make its folder ({os.strerror(code)})",
+                              os.fspath(path)) from None
     write_all(files)
 
 
@@ -119,6 +139,7 @@ def check_names(output=None, depth_out=None, id_out=None, ascii=False):
     """Raise ImageFormatError now, before any rendering, if a file could not be written in
     the format its name asks for (by encoding a 1x1 stand-in)."""
     probe = np.zeros((1, 1), np.float32)
+    _distinct(output, depth_out, id_out)
     for path in (output, depth_out, id_out):
         if path is not None:
             check_file_name(path)

@@ -173,10 +173,12 @@ def render_many(jobs, executor=None, device=None, write="worker", on_result=None
 
     executor: None (this process, one job after another), a :class:`WorkerPool` (see
     :func:`local_pool`), another ``concurrent.futures`` executor, or a
-    ``dask.distributed.Client``.  write: "worker" writes each job's files in the process
-    that rendered it (local pools; a cluster with a shared filesystem); "caller" sends the
-    encoded files back and writes them here.  on_result(result) is called as each job
-    finishes, in completion order (progress).
+    ``dask.distributed.Client`` (a ``ProcessPoolExecutor`` fails every pending job with
+    BrokenProcessPool once one of its workers dies; a WorkerPool replaces the worker).
+    write: "worker" writes each job's files in the process that rendered it (local pools;
+    a cluster with a shared filesystem); "caller" sends the encoded files back and writes
+    them here.  on_result(result) is called as each job finishes, in completion order
+    (progress).
 
     limits: the :class:`LoadLimits` every job's scene file is loaded under (default
     ``DEFAULT_LIMITS``).  timeout: seconds a job may take in its worker (loading,

@@ -114,9 +114,18 @@ def test_several_outputs_all_or_nothing(tmp_path, monkeypatch, unnamed):
     assert sorted(os.listdir(tmp_path)) == ["c.png", "d.pgm"]
     # the second one's folder is a file: nothing written either
     (tmp_path / "file").write_bytes(b"")
-    with pytest.raises(OSError):
+    with pytest.raises(NotADirectoryError, match="cannot make its folder") as info:
         write_files({color: b"new colour", tmp_path / "file" / "i.npy": b"ids"})
+    assert info.value.filename == str(tmp_path / "file" / "i.npy")
     assert color.read_bytes() == b"old colour"
+
+
+def test_one_file_named_for_two_outputs_is_refused(tmp_path):
+    from clraster.output import check_names
+    with pytest.raises(clraster.ImageFormatError, match="two outputs"):
+        check_names(tmp_path / "c.png", tmp_path / "x.npy", tmp_path / "x.npy")
+    with pytest.raises(clraster.ImageFormatError, match="two outputs"):
+        check_names(tmp_path / "c.npy", None, tmp_path / ".." / tmp_path.name / "c.npy")
 
 
 def test_errors_name_the_users_path(tmp_path):
@@ -149,23 +158,26 @@ def test_cli_output_errors_are_one_line_with_the_users_path(tmp_path):
 
 MODE_PROBE = textwrap.dedent("""
     import os, sys
-    os.umask(int(sys.argv[1], 8))
     from clraster import fileio
-    fileio._HAS_TMPFILE = fileio._HAS_TMPFILE and sys.argv[2] == "unnamed"
-    fileio.atomic_write(os.path.join(sys.argv[3], "new.ppm"), b"x")
-    with open(os.path.join(sys.argv[3], "plain"), "wb"):
-        pass
-    print(oct(os.stat(os.path.join(sys.argv[3], "new.ppm")).st_mode & 0o777),
-          oct(os.stat(os.path.join(sys.argv[3], "plain")).st_mode & 0o777))
+    unnamed = fileio._HAS_TMPFILE
+    for n, (umask, kind) in enumerate(arg.split(":") for arg in sys.argv[2:]):
+        os.umask(int(umask, 8))
+        fileio._HAS_TMPFILE = unnamed and kind == "unnamed"
+        ours, plain = (os.path.join(sys.argv[1], f"{name}{n}") for name in ("new", "plain"))
+        fileio.atomic_write(ours, b"x")
+        with open(plain, "wb"):
+            pass
+        print(oct(os.stat(ours).st_mode & 0o777), oct(os.stat(plain).st_mode & 0o777))
 """)
 
 
-@pytest.mark.parametrize("umask, mode", [("027", "0o640"), ("002", "0o664"), ("077", "0o600")])
-@pytest.mark.parametrize("kind", ["unnamed", "named"])
-def test_file_mode_follows_the_umask(tmp_path, umask, mode, kind):
-    r = run_limited(["-c", MODE_PROBE, umask, kind, tmp_path], timeout=20)
+def test_file_mode_follows_the_umask(tmp_path):
+    cases = [("027", "0o640"), ("002", "0o664"), ("077", "0o600"), ("000", "0o666")]
+    args = [f"{umask}:{kind}" for kind in ("unnamed", "named") for umask, _ in cases]
+    r = run_limited(["-c", MODE_PROBE, tmp_path, *args], timeout=20)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.split() == [mode, mode]
+    modes = [line.split() for line in r.stdout.splitlines()]
+    assert modes == [[mode, mode] for _ in ("unnamed", "named") for _, mode in cases]
 
 
 def test_import_does_not_touch_the_umask():
