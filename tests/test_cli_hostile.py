@@ -192,13 +192,15 @@ def test_last_resort_errors_are_one_line(monkeypatch, capsys, exc, status, words
     assert line.startswith("clraster: ") and words in line
 
 
-def test_turntable_patterns_and_angles_are_checked(tmp_path):
+def test_turntable_patterns_and_angles_are_checked(tmp_path, capsys):
     for pattern in ("f_%s.png", "f_%c.png", "f_%99999999999d.png", "f_%d_%d.png"):
-        r = cli("turntable", SAMPLE, "-o", tmp_path / pattern, "--frames", "2")
-        assert r.returncode == 2 and "printf field" in r.stderr, r.stderr
-        assert len(_lines(r.stderr)) == 1
-    r = cli("turntable", SAMPLE, "-o", tmp_path / "f_%d.png", "--degrees", "nan")
-    assert r.returncode == 2 and "--degrees" in r.stderr
+        assert cli_main.main(["turntable", str(SAMPLE), "-o", str(tmp_path / pattern),
+                              "--frames", "2"]) == 2
+        (line,) = _lines(capsys.readouterr().err)
+        assert "printf field" in line
+    assert cli_main.main(["turntable", str(SAMPLE), "-o", str(tmp_path / "f_%d.png"),
+                          "--degrees", "nan"]) == 2
+    assert "--degrees" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
 
 
