@@ -2,10 +2,12 @@
 old file, and an interrupted write leaves nothing behind.
 
 On Linux each file is written to an unnamed ``O_TMPFILE`` file in the target folder and
-linked into place only once complete, so even SIGKILL mid-write leaves no file.  Where the
-OS or the filesystem has no ``O_TMPFILE`` (other systems, some network filesystems), the
-data goes to a hidden ``.clraster-XXXXXXXX`` file beside the target, renamed into place;
-a SIGTERM that arrives while such a file exists removes it before the process ends.
+linked into place only once complete, so even SIGKILL mid-write leaves no file.  (A link
+cannot replace a name: over an existing file, the complete file is linked to a hidden name
+and renamed over it at once, two system calls apart.)  Where the OS or the filesystem has
+no ``O_TMPFILE`` (other systems, some network filesystems), the data goes to a hidden
+``.clraster-XXXXXXXX`` file beside the target, renamed into place; a SIGTERM that arrives
+while such a file exists removes it before the process ends.
 
 Files are created with mode 0o666 and the kernel applies the process's umask (and any
 default ACL of the folder), so they get the mode a plain ``open(path, "w")`` would give.

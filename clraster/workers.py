@@ -450,7 +450,8 @@ class _Worker:
 
     def __init__(self, context, threads):
         self.conn, child = context.Pipe()
-        self.process = context.Process(target=_worker_main, args=(child, threads),
+        self.process = context.Process(target=_worker_main,
+                                       args=(child, threads, os.getpid()),
                                        name="clraster-worker", daemon=True)
         self.process.start()
         child.close()
@@ -514,9 +515,10 @@ def _death(exitcode):
     return f"its worker process ended unexpectedly (exit status {exitcode})"
 
 
-def _worker_main(conn, threads):
+def _worker_main(conn, threads, parent_pid):
     """A WorkerPool worker: run the tasks that come down the pipe until told to stop."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)     # Ctrl-C is the parent's to handle
+    _end_with_parent(parent_pid)
     _limit_threads(threads)
     conn.send("ready")
     while True:
@@ -538,6 +540,21 @@ def _worker_main(conn, threads):
             return
         except Exception as exc:         # the result could not be pickled
             conn.send(("error", f"the result cannot come back: {_describe(exc)}"))
+
+
+def _end_with_parent(parent_pid):
+    """On Linux, have the kernel kill this worker when the process that started it ends (a
+    SIGKILL or SIGTERM there skips the pool's shutdown; a hung job would live on)."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        if libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0) != 0:
+            return
+    except (OSError, AttributeError):    # not Linux: the pipe's end stops an idle worker
+        return
+    if os.getppid() != parent_pid:       # the parent ended before the request was made
+        os._exit(1)
 
 
 def _limit_threads(threads):
