@@ -342,8 +342,8 @@ class WorkerPool:
     once one worker dies, a dead worker here costs only the job it was running: the worker
     is replaced and the job runs again (``retries`` times), then is reported failed.  A job
     past its ``timeout`` has its worker killed and replaced.  Workers start on first use and
-    are kept (with their renderer and cached scenes) until :meth:`shutdown`.  One thread
-    at a time runs jobs on a pool."""
+    are kept (with their renderer and cached scenes) until :meth:`shutdown`; on Linux they
+    also end with the thread that started them.  One thread at a time runs jobs on a pool."""
 
     def __init__(self, processes, threads_per_worker=None):
         if isinstance(processes, bool) or not isinstance(processes, int) or processes < 1:
