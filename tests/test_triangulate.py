@@ -1,5 +1,6 @@
 """Polygon triangulation: the vectorised paths decide exactly as the per-face path; folded,
 non-finite, huge, tiny and collinear faces."""
+import hashlib
 import warnings
 
 import numpy as np
@@ -54,6 +55,22 @@ def test_vectorised_path_equals_per_face_path(seed, monkeypatch):
     for a, b in zip(fast, slow):
         np.testing.assert_array_equal(a, b)
     assert len(fast[0]) > 400                                 # real triangles came out
+
+
+#: sha256 of the soups' triangles and faces (seeds 0-7): polygons of up to
+#: SMALL_MAX_CORNERS corners keep the triangles of the corner-order ear clipper, bit for
+#: bit; re-pin only for a change made on purpose, and say why
+SOUP_DIGEST = "c2c1e892c7943be25d4cf1b2bef1f9edd6717a5b668dd70c00c4b0bd4c0713fe"
+
+
+def test_small_polygons_keep_their_pinned_triangles():
+    digest = hashlib.sha256()
+    for seed in range(8):
+        positions, index = _polygon_soup(np.random.default_rng(seed), 400)
+        tris, faces, _ = tg.triangulate(index, positions)
+        digest.update(tris.tobytes())
+        digest.update(faces.tobytes())
+    assert digest.hexdigest() == SOUP_DIGEST
 
 
 def test_convex_quads_become_two_triangles_in_file_order():
@@ -168,7 +185,8 @@ def test_huge_and_tiny_coordinates_triangulate_as_at_unit_size(scale):
     same face at unit size is, without numpy warnings."""
     ell = np.array([[0, 0], [2, 0], [2, 1], [1, 1], [1, 2], [0, 2.]])
     ang = np.linspace(0, 2 * np.pi, 40, endpoint=False)
-    star = np.column_stack([np.cos(ang), np.sin(ang)]) * np.where(np.arange(40) % 2, 0.4, 1)[:, None]
+    radius = np.where(np.arange(40) % 2, 0.4, 1.0)
+    star = np.column_stack([radius * np.cos(ang), radius * np.sin(ang)])
     square = np.array([[0, 0], [1, 0], [1, 1], [0, 1.]])
     faces2 = [ell, star, square, square[:3]]
     positions = np.concatenate([np.c_[f, np.full(len(f), 0.5)] for f in faces2]) + 3.0
