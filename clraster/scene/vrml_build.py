@@ -282,11 +282,9 @@ class Builder:
             ci[bad] = -1
         world = math3d.transform_points(st.matrix, coords)
 
-        failed = []
-        tri_c, faces, n_faces = triangulate(ci, world, warn=failed.append)
-        if failed:
-            self.log.warn("triangulate", f"{where}: {sum(failed)} self-intersecting faces "
-                          "fan-triangulated")
+        tri_c, faces, n_faces = triangulate(
+            ci, world, warn=lambda message: self.log.warn(("triangulate", message.split(" ", 1)[1]),
+                                                          f"{where}: {message}"))
         if len(tri_c) == 0:
             return
         tris = ci[tri_c]                               # coordinate indices
