@@ -13,14 +13,18 @@ still resolve; the corpus itself is never written) and runs ``clraster.load`` on
 are imported, so a case costs milliseconds.  The child runs under
 ``RLIMIT_AS = --memory-gb`` and is killed past ``--timeout`` seconds.
 
-Outcomes: ok (a Scene whose arrays are finite with indices in range), project-error (a
-``clraster.ClrasterError``, counted by type), bad-scene (a Scene with non-finite numbers or
-indices out of range), foreign-exception (any other exception: type, the innermost frame,
-the input saved), timeout, memory (MemoryError, or killed by SIGKILL without this fuzzer
-asking: the kernel's OOM killer), crash (any other signal, or a child that died without a
-word).  Exit status 1 when any case was a foreign exception, bad scene, timeout, memory or
-crash.  Case ``i`` draws everything from ``random.Random(f"{seed}:{i}")``, so a run is the
-same for any --jobs, and one case replays with ``--first i --cases 1``."""
+Outcomes: ok (a sound Scene), project-error (a ``clraster.ClrasterError``, counted by
+type), bad-scene (a Scene with numbers beyond float32 or indices out of range:
+``vrml_fuzzing.scene_problems``), foreign-exception (any other exception: type, where it was
+raised, the input saved), timeout, memory (MemoryError, or killed by SIGKILL without this
+fuzzer asking: the kernel's OOM killer), crash (any other signal, or a child that died
+without a word).  Exit status 1 when any case was a foreign exception, bad scene, timeout,
+memory or crash.  Also reported, without failing the run: messages with control characters
+or over a length (``vrml_fuzzing.message_problems``), Python warnings and raw output that
+bypassed the loader's warnings, the slowest cases, the largest peak memory.
+
+Case ``i`` draws everything from ``random.Random(f"{seed}:{i}")``, so a run is the same for
+any --jobs, and one case replays with ``--first i --cases 1``."""
 import argparse
 import json
 import os
@@ -132,16 +136,34 @@ def make_case(index, seed, worlds, mirrors, context):
     return path, str(world.relative_to(corpus)), ops
 
 
-def innermost_frame(exc):
+def type_name(exc):
+    """``zlib.error``, ``numpy.linalg.LinAlgError``; builtins by their bare name."""
+    kind = type(exc)
+    module = kind.__module__
+    if module == "builtins":
+        return kind.__qualname__
+    public = module.split("._")[0] if "._" in module else module
+    return f"{public}.{kind.__qualname__}"
+
+
+def where_raised(exc):
+    """``file:line in function`` of the innermost frame inside this repository, then of the
+    innermost frame of all when that one lies outside (numpy, the standard library)."""
+    def show(f, inside):
+        name = str(Path(f.filename).resolve().relative_to(ROOT)) if inside else \
+            Path(f.filename).name
+        return f"{name}:{f.lineno} in {f.name}"
+
+    def inside(f):
+        return Path(f.filename).resolve().is_relative_to(ROOT / "clraster")
     frames = traceback.extract_tb(exc.__traceback__)
     if not frames:
         return ""
-    f = frames[-1]
-    try:
-        where = str(Path(f.filename).resolve().relative_to(ROOT))
-    except ValueError:
-        where = f.filename
-    return f"{where}:{f.lineno} in {f.name}"
+    ours = [f for f in frames if inside(f)]
+    parts = [show(ours[-1], True)] if ours else []
+    if not inside(frames[-1]):
+        parts.append(show(frames[-1], False))
+    return " -> ".join(parts)
 
 
 def run_case(path, render):
@@ -166,15 +188,15 @@ def run_case(path, render):
             else:
                 result["outcome"] = "ok"
         except MemoryError as exc:
-            result.update(outcome="memory", type="MemoryError", frame=innermost_frame(exc),
+            result.update(outcome="memory", type="MemoryError", frame=where_raised(exc),
                           message=printable(exc, 200))
         except clraster.ClrasterError as exc:
             result.update(outcome="project-error", type=type(exc).__name__,
                           message=printable(exc, 200))
             messages = [str(exc)]
         except Exception as exc:                            # noqa: BLE001: what we hunt
-            result.update(outcome="foreign-exception", type=type(exc).__name__,
-                          frame=innermost_frame(exc), message=printable(exc, 200))
+            result.update(outcome="foreign-exception", type=type_name(exc),
+                          frame=where_raised(exc), message=printable(exc, 200))
         result.setdefault("load_s", time.perf_counter() - t0)
     bad = [p for m in messages for p in vrml_fuzzing.message_problems(m)]
     if bad:
@@ -247,8 +269,9 @@ def finish(run, space):
     elif not result:
         result = {"outcome": "crash", "type": "no-result",
                   "message": f"exit status {os.WEXITSTATUS(status)} without a result"}
-    if "message" in result:
-        result["message"] = result["message"].replace(str(space), "<cases>")
+    for key in ("message", "unsafe_message"):
+        if key in result:
+            result[key] = result[key].replace(str(space), "<cases>")
     record.update(result)
     try:
         stray = Path(run.stray_path).read_bytes()[:STRAY_OUTPUT_BYTES]
@@ -319,9 +342,12 @@ def keep_or_drop(record, folder):
 
 
 def write_failure_index(records, folder):
-    """index.json in ``folder``: the record of every failing case (input file, world,
-    operators, outcome, type, innermost frame, seconds, peak memory)."""
-    index = [r for r in records if r["outcome"] in FAILURES]
+    """index.json in ``folder``: the record of every failing case (saved input, the world it
+    was made from, operators, outcome, type, where raised, seconds, peak memory).  A saved
+    input names inlines and textures relative to its world: copy it next to that world (or
+    replay it with --first CASE --cases 1) to reproduce it."""
+    index = [{k: v for k, v in r.items() if k != "file"} for r in records
+             if r["outcome"] in FAILURES]
     (Path(folder) / "index.json").write_text(json.dumps(index, indent=1) + "\n")
     return len(index)
 
@@ -363,7 +389,8 @@ def summary(records, args, seconds, corpus):
             key = (r["outcome"], r.get("type", ""), r.get("frame", ""))
             failures.setdefault(key, []).append(r)
     if failures:
-        lines += ["", "Failures by class (outcome, type, innermost frame):", "",
+        lines += ["", "Failures by class (outcome, type, where: the innermost frame in clraster/, "
+                  "then the innermost of all when outside):", "",
                   _table(["outcome", "type", "where", "cases", "message", "example"],
                          [(o, t, f, len(rs), rs[0].get("message", "")[:100], _example(rs[0]))
                           for (o, t, f), rs in sorted(failures.items(),
@@ -395,7 +422,9 @@ def summary(records, args, seconds, corpus):
     if unsafe:
         kinds = {}
         for r in unsafe:
-            kinds.setdefault(r["unsafe_message"].split(" ")[0], []).append(r)
+            kind = ("control characters" if r["unsafe_message"].startswith("control")
+                    else "too long")
+            kinds.setdefault(kind, []).append(r)
         lines += ["", "Messages (errors, warnings) with control characters or over "
                   f"{vrml_fuzzing.MESSAGE_CHARS} characters:", "",
                   _table(["problem", "cases", "example"],

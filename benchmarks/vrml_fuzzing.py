@@ -380,8 +380,13 @@ def _insert_hostile(data, rng, context, in_process):
     if callable(snippet):
         snippet = snippet()
     i = _group_position(data, rng) if rng.random() < 0.9 else rng.randrange(len(data) + 1)
+    shown = snippet
+    for key in ("fifo", "symlink_loop", "directory", "gzip_bomb"):
+        path = getattr(context, key)
+        if path:
+            shown = shown.replace(path.encode(), b"<" + key.encode() + b">")
     return (data[:i] + b" " + snippet + b" " + data[i:],
-            f"insert_hostile {_show(snippet, 48)} at {i}")
+            f"insert_hostile {_show(shown, 48)} at {i}")
 
 
 def insert_hostile_in_process(data, rng, context):
