@@ -3,6 +3,7 @@
     scene = clraster.load("scenes/course_sample.wrl")
     camera = clraster.PerspectiveCamera(position=(4, 3, 8)).look_at(scene.origin).fit(scene)
     frame = clraster.Renderer().render(scene, width=640, height=480, camera=camera)
+    frame = clraster.Renderer().render(scene, 640, 480, options=clraster.RenderOptions(samples=4))
     frame.save("out.png")                   # or write_ppm("out.ppm", frame.color)
 
     results = clraster.render_many([clraster.Job("a.wrl", "a.png"), ...], executor=None)
@@ -13,6 +14,7 @@ from .errors import (BudgetError, CapacityError, ClrasterError, DeviceError, Ima
                      SceneError)
 from .jobs import Job, load_jobs
 from .limits import LoadLimits
+from .options import RenderOptions
 from .output import write_image
 from .ppm import read_pgm, read_ppm, write_ppm
 from .renderer import Frame, Renderer
@@ -29,5 +31,5 @@ __all__ = ["load", "devices", "DeviceInfo", "Renderer", "Frame", "Scene", "Mater
            "OrthographicCamera", "CameraSpec", "orbit", "Job", "JobResult", "load_jobs",
            "render_many", "write_image", "write_ppm", "read_ppm", "read_pgm", "ClrasterError", "DeviceError", "KernelBuildError",
            "LayoutMismatchError", "CapacityError", "BudgetError", "LoadLimits", "SceneError", "ParseError",
-           "RenderOptionError",
+           "RenderOptionError", "RenderOptions",
            "ImageFormatError"]

@@ -19,30 +19,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .options import RenderOptions, bench_settings
 from .reference import render_reference
 from .renderer import Renderer
 from .scene import primitives
 from .scene.cameras import PerspectiveCamera
 from .scene.model import DirectionalLight, Material, PointLight, Scene, Texture
 
-#: name -> render() keyword arguments
-SETTINGS = {
-    "default": {},
-    "flat": {"shading": "flat"},
-    "gouraud": {"shading": "gouraud"},
-    "affine": {"interpolation": "affine"},
-    "depth-zw": {"depth_format": "zw"},
-    "depth-int24": {"depth_format": "int24"},
-    "depth-int16": {"depth_format": "int16"},
-    "depth-viewz": {"depth_format": "view_z"},
-    "subpixel-4": {"subpixel_bits": 4},
-    "fast-math": {"fast_math": True},
-    "generic-kernel": {"generic": True},
-    "aa-4": {"samples": 4},
-    "aa-16": {"samples": 16},
-}
-TEXTURE_SETTINGS = {"tex-nearest": {"texture_filter": "nearest"},
-                    "tex-bilinear": {"texture_filter": "bilinear"}}
+#: name -> RenderOptions fields of each setting: every bench field's other choices
+#: (RenderOptions metadata "bench"); texture filters are benched on textured scenes only
+SETTINGS = {k: v for k, v in bench_settings().items() if "texture_filter" not in v}
+TEXTURE_SETTINGS = {k: v for k, v in bench_settings().items() if "texture_filter" in v}
 QUICK_SETTINGS = ("default", "flat", "gouraud", "affine", "depth-zw", "depth-int16",
                   "fast-math", "generic-kernel")
 
@@ -162,11 +149,12 @@ def run(size=(320, 240), quick=False, device=None, scenes=None, progress=None):
         scene_rows = []
         for setting, kw in settings.items():
             kw = dict(extra, **kw)
-            # the default model's reference, sampled as the setting samples (1, 4, 16 rays)
-            ref_kw = {k: v for k, v in kw.items() if k in ("near", "far", "samples")}
-            key = kw.get("samples", 1)
+            # the exact model's reference with the setting's view and sampling (1, 4 or 16
+            # rays a pixel): the approximations (model and quality fields) show their error
+            ref_opts = RenderOptions(**kw).of_roles("view", "sampling")
+            key = tuple(sorted(ref_opts.items()))
             if key not in refs:
-                refs[key] = render_reference(scene, w, h, **ref_kw)
+                refs[key] = render_reference(scene, w, h, **ref_opts)
             ref = refs[key]
             ms, frame = _time(renderer, scene, w, h, kw, runs)
             err = np.abs(frame.color.astype(int) - ref.color.astype(int)).max(axis=2)
@@ -217,6 +205,11 @@ def write_csv(path, rows):
                          r.max_err, f"{r.bad_frac:.6f}", f"{r.depth_err:.6e}", int(r.pareto)])
 
 
+def _have_matplotlib():
+    import importlib.util
+    return importlib.util.find_spec("matplotlib") is not None
+
+
 def plot(path, rows):
     """Time against error per scene (needs matplotlib); returns False when it is missing."""
     try:
@@ -248,6 +241,9 @@ def main(args):
     def progress(r):
         if not quiet:
             sys.stderr.write(f"  {r.scene:8s} {r.setting:14s} {r.ms:8.2f} ms\n")
+    if args.plot and not _have_matplotlib():
+        sys.stderr.write("clraster: --plot needs matplotlib (pip install matplotlib)\n")
+        return 2
     t0 = time.perf_counter()
     rows, device = run(size, args.quick, args.device, progress=progress)
     header = (f"clraster bench, {time.strftime('%Y-%m-%d')}, {size[0]}x{size[1]}, device "

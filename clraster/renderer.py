@@ -1,16 +1,18 @@
 """The public renderer: device selection, cached programs and scene buffers, one render call."""
 import weakref
 from dataclasses import dataclass
+from typing import Any, Optional
 
 import numpy as np
 
 from .device import select_device
 from .errors import DeviceError, RenderOptionError
+from .options import RenderOptions
 from .pipeline import layout
-from .pipeline.bin import BinStage
+from .pipeline.bin import Bins, BinStage
 from .pipeline.buffers import upload
 from .pipeline.device_scene import DeviceScene
-from .pipeline.frame_setup import frame_params
+from .pipeline.frame_setup import FramePlan, SceneFeatures, plan_frame
 from .pipeline.program import ProgramCache
 from .pipeline.raster import RasterStage
 from .pipeline.resolve import ResolveStage
@@ -18,12 +20,10 @@ from .pipeline.scan import ScanStage
 from .pipeline.setup import SetupStage
 from .pipeline.shade import ShadeStage
 from .pipeline.transform import TransformStage
-from .pipeline.variants import (CULL, DEPTH_FORMAT, INTERPOLATION, SAMPLES, SHADING,
-                                 TEXTURE_FILTER, Variant)
 
-
-#: light slots of the generic kernel: directional, point, spot
-GENERIC_LIGHTS = (4, 4, 4)
+#: the statistics a Frame carries (``Frame.stats``), read from the stage buffers
+FRAME_STATS = ("n_triangles", "n_setup", "n_bin_entries", "n_batches", "near", "far",
+               "variant")
 
 
 @dataclass
@@ -89,98 +89,52 @@ class Renderer:
             self.uploads += 1
         return ds
 
-    def variant(self, scene, shading, projection, cull, params, attenuation,
-                texture_filter="mipmap", quality=None):
-        if shading not in SHADING:
-            raise RenderOptionError(f"shading {shading!r}: use flat, gouraud or phong")
-        if cull not in CULL:
-            raise RenderOptionError(f"cull {cull!r}: use auto, back or none")
-        if texture_filter not in TEXTURE_FILTER:
-            raise RenderOptionError(f"texture_filter {texture_filter!r}: use nearest, bilinear or mipmap")
-        q = dict(quality or {})
-        bits = int(q.get("subpixel_bits", layout.SUBPIXEL_BITS))
-        if bits not in layout.SUBPIXEL_BITS_CHOICES:
-            raise RenderOptionError(f"subpixel_bits {bits}: use one of {layout.SUBPIXEL_BITS_CHOICES}")
-        if q.get("interpolation", "perspective") not in INTERPOLATION:
-            raise RenderOptionError(f"interpolation {q['interpolation']!r}: use perspective or affine")
-        if q.get("depth_format", "reversed") not in DEPTH_FORMAT:
-            raise RenderOptionError(f"depth_format {q['depth_format']!r}: use one of "
-                                    + ", ".join(DEPTH_FORMAT))
+    def features(self, scene) -> SceneFeatures:
+        """What ``scene`` uses that the kernels specialise on (from its device buffers)."""
         ds = self.device_scene(scene)
-        two_sided = cull == "none" or (cull == "auto" and ds.any_two_sided)
-        features = dict(light_masks=ds.light_masks, textures=ds.textures,
-                        vertex_materials=ds.vertex_materials, two_sided=two_sided,
-                        interpolation=q.get("interpolation", "perspective"),
-                        depth_format=q.get("depth_format", "reversed"),
-                        fast_math=bool(q.get("fast_math", False)))
-        if q.get("generic"):         # every feature on, decided at run time
-            features = dict(light_masks=True, textures=True, vertex_materials=True,
-                            two_sided=True)
-        return Variant(shading=shading, projection=params.projection, cull=cull,
-                       num_dir_lights=params.n_dir, num_point_lights=params.n_point,
-                       num_spot_lights=params.n_spot, texture_filter=texture_filter,
-                       attenuation=bool(attenuation), subpixel_bits=bits,
-                       samples=int(q.get("samples", 1)), setup_fp64=self.fp64, **features)
+        return SceneFeatures(light_masks=ds.light_masks, textures=ds.textures,
+                             vertex_materials=ds.vertex_materials,
+                             any_two_sided=ds.any_two_sided)
 
-    def render(self, scene, width=640, height=480, shading="phong", near=None, far=None,
-               ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
-               headlight=True, texture_filter="mipmap", subpixel_bits=8,
-               interpolation="perspective", depth_format="reversed", fast_math=False,
-               generic=False, samples=1):
+    def plan(self, scene, width, height, camera=None, options=None,
+             **overrides) -> FramePlan:
+        """The kernel variant and uniforms a render of ``scene`` would run (see
+        :func:`clraster.pipeline.frame_setup.plan_frame`)."""
+        opts = _options(options, overrides)
+        return plan_frame(opts, scene, self.features(scene), _size(width, "width"),
+                          _size(height, "height"), camera, self.fp64)
+
+    def render(self, scene, width: int = 640, height: int = 480, *, camera=None,
+               options: Optional[RenderOptions] = None, **overrides: Any) -> "Frame":
         """Render ``scene`` to a :class:`Frame` of ``width`` x ``height`` pixels.
 
-        shading: flat | gouraud | phong; projection: None (the camera's), perspective or
-        parallel; cull: auto (back faces of solid shapes with known ordering), back (every
-        back face) or none; near/far: clip distances (default: from the scene's bounds);
-        ambient: I_a of eq. 18; attenuation: point lights fall off as 1/d^2 (course text);
-        headlight: add a light along the view when the scene has none; texture_filter:
-        nearest, bilinear or mipmap (trilinear).  Quality settings, each a compiled kernel
-        variant: subpixel_bits 8 or 4; interpolation perspective or affine (the course
-        text's); depth_format reversed (float32 near/w), zw (float32 z/w), int24, int16 or
-        view_z (the course text's naive Z-buffer); fast_math (-cl-fast-relaxed-math and an
-        approximate specular power); samples: 1, 4 or 16 per pixel (supersampling, then a
-        box filter; depth and triangle id of the nearest sample).  generic: use a kernel that handles every feature at
-        run time instead of the one specialised to this scene (for measuring what
-        specialisation saves)."""
+        camera: a PerspectiveCamera or OrthographicCamera (default: the scene's first, else
+        one framing its bounds).  options: a :class:`clraster.RenderOptions`; ``overrides``
+        are its field names (shading="flat", samples=4, ...) and change single fields of
+        ``options`` (or of the defaults).  Every setting, its choices and its default:
+        ``clraster.RenderOptions`` and ``clraster render --help``."""
         import pyopencl as cl
-        width, height = int(width), int(height)
-        st = self.run_stages(scene, width, height, shading, near, far, ambient, cull, camera,
-                             projection, attenuation, headlight, texture_filter,
-                             dict(subpixel_bits=subpixel_bits, interpolation=interpolation,
-                                  depth_format=depth_format, fast_math=fast_math,
-                                  generic=generic, samples=samples))
+        st = self.run_stages(scene, width, height, camera=camera, options=options,
+                             **overrides)
+        height, width = st.plan.out_height, st.plan.out_width
         rgba = np.empty((height, width, 4), np.uint8)
         depth = np.empty((height, width), np.float32)
         tri_id = np.empty((height, width), np.int32)
-        cl.enqueue_copy(self.queue, rgba, st["color"])
-        cl.enqueue_copy(self.queue, depth, st["depth"])
-        cl.enqueue_copy(self.queue, tri_id, st["tri_id"])
+        cl.enqueue_copy(self.queue, rgba, st.color)
+        cl.enqueue_copy(self.queue, depth, st.depth)
+        cl.enqueue_copy(self.queue, tri_id, st.tri_id)
         self.queue.finish()
-        stats = {k: st[k] for k in ("n_triangles", "n_setup", "n_bin_entries", "n_batches",
-                                    "near", "far", "variant")}
+        stats = {k: getattr(st, k) for k in FRAME_STATS}
         return Frame(np.ascontiguousarray(rgba[:, :, :3]), depth, tri_id, stats)
 
-    def run_stages(self, scene, width, height, shading="phong", near=None, far=None,
-                   ambient=0.2, cull="auto", camera=None, projection=None, attenuation=False,
-                   headlight=True, texture_filter="mipmap", quality=None):
+    def run_stages(self, scene, width, height, *, camera=None, options=None,
+                   **overrides) -> "StageBuffers":
         """Run every stage and return its device buffers and counts without reading them
         back (the kernel tests compare each buffer with the numpy twin of its stage)."""
-        quality = quality or {}
-        samples = int(quality.get("samples", 1))
-        if samples not in SAMPLES:
-            raise RenderOptionError(f"samples {samples}: use 1, 4 or 16")
-        factor = {1: 1, 4: 2, 16: 4}[samples]
-        out_width, out_height = width, height
-        width, height = width * factor, height * factor
-        if max(width, height) > layout.MAX_VIEWPORT_PX:
-            raise RenderOptionError(f"{out_width}x{out_height} with {samples} samples renders "
-                                    f"{width}x{height}, past {layout.MAX_VIEWPORT_PX} px")
-        params = frame_params(scene, width, height, camera, projection, near, far, ambient,
-                              headlight, quality.get("depth_format", "reversed"),
-                              GENERIC_LIGHTS if quality.get("generic") else None)
+        plan = self.plan(scene, width, height, camera, options, **overrides)
+        variant, params = plan.variant, plan.params
+        width, height = plan.width, plan.height
         ds = self.device_scene(scene)
-        variant = self.variant(scene, shading, projection, cull, params, attenuation,
-                               texture_filter, quality)
         q = self.queue
         uniforms = upload(self.context, params.uniforms)
         lights = upload(self.context, params.lights)
@@ -194,15 +148,11 @@ class Renderer:
                                              width, height, uniforms)
         color_b, depth_b, id_b = self.shade.run(q, variant, ds, tris, verts, uniforms, lights,
                                                 depth_key, vis_tri, width, height)
-        if samples > 1:
+        if plan.out_width != width or plan.out_height != height:
             color_b, depth_b, id_b = self.resolve.run(q, variant, color_b, depth_b, id_b,
-                                                      out_width, out_height)
-        return {"params": params, "variant": variant, "scene_buffers": ds,
-                "uniforms": uniforms, "lights": lights, "verts": verts, "tris": tris,
-                "bins": bins, "depth_key": depth_key, "vis_tri": vis_tri, "color": color_b,
-                "depth": depth_b, "tri_id": id_b, "tiles": (tiles_x, tiles_y),
-                "n_triangles": ds.n_triangles, "n_setup": n_setup, "n_bin_entries": bins[3],
-                "n_batches": bins[2], "near": params.near, "far": params.far}
+                                                      plan.out_width, plan.out_height)
+        return StageBuffers(plan, ds, uniforms, lights, verts, tris, n_setup, bins, depth_key,
+                            vis_tri, color_b, depth_b, id_b, tiles_x, tiles_y)
 
     def read(self, buf, dtype, count):
         """Copy ``count`` elements of ``dtype`` from a device buffer (tests, debugging)."""
@@ -211,3 +161,75 @@ class Renderer:
         if out.size:
             cl.enqueue_copy(self.queue, out, buf)
         return out
+
+
+@dataclass
+class StageBuffers:
+    """What :meth:`Renderer.run_stages` leaves on the device, stage by stage.
+
+    plan: the FramePlan (options, variant, uniforms); scene_buffers: the DeviceScene;
+    uniforms, lights: the per-frame buffers; verts: VertexOut per vertex (transform); tris,
+    n_setup: TriSetup records (setup); bins: :class:`Bins` (bin); depth_key, vis_tri: float32
+    key and int32 setup index per rendered pixel (raster); color, depth, tri_id: RGBA8, view
+    depth and source triangle per output pixel (shade, then resolve when supersampled);
+    tiles_x, tiles_y: the tile grid of the rendered (supersampled) size."""
+    plan: FramePlan
+    scene_buffers: DeviceScene
+    uniforms: Any
+    lights: Any
+    verts: Any
+    tris: Any
+    n_setup: int
+    bins: Bins
+    depth_key: Any
+    vis_tri: Any
+    color: Any
+    depth: Any
+    tri_id: Any
+    tiles_x: int
+    tiles_y: int
+
+    @property
+    def params(self):
+        return self.plan.params
+
+    @property
+    def variant(self):
+        return self.plan.variant
+
+    @property
+    def n_triangles(self) -> int:
+        return self.scene_buffers.n_triangles
+
+    @property
+    def n_bin_entries(self) -> int:
+        return self.bins.n_entries
+
+    @property
+    def n_batches(self) -> int:
+        return self.bins.n_batches
+
+    @property
+    def near(self) -> float:
+        return self.plan.params.near
+
+    @property
+    def far(self) -> float:
+        return self.plan.params.far
+
+
+def _options(options, overrides) -> RenderOptions:
+    """``options`` (a RenderOptions, or None for the defaults) with ``overrides`` applied."""
+    if options is not None and not isinstance(options, RenderOptions):
+        raise RenderOptionError(f"options {type(options).__name__}: give a "
+                                "clraster.RenderOptions (or keyword arguments)")
+    return RenderOptions.from_mapping(overrides, base=options)
+
+
+def _size(value, name) -> int:
+    """An image side as an int, or a RenderOptionError."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        if isinstance(value, (float, np.floating)) and np.isfinite(value) and value == int(value):
+            return int(value)
+        raise RenderOptionError(f"{name} {value!r}: give a whole number of pixels")
+    return int(value)

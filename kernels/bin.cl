@@ -17,6 +17,7 @@
    negative at the tile corner (clamped to the box) where that edge is largest: exact integers,
    conservative (never misses a covered pixel). */
 #include "common.h"
+#include "fixed_point.h"
 
 inline bool tile_overlaps(__global const TriSetup* t, int tx, int ty)
 {

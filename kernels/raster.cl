@@ -16,13 +16,14 @@
    of equal depths the first submitted triangle wins.  Keys below the far key are clipped.
 
    DEPTH_FORMAT (the key, larger is nearer, always interpolated affinely in screen space):
-     0  float32 reversed-Z, near / w: exact interpolation, relative precision everywhere
-     1  float32 2 - z01, z01 the standard [0,1] depth z/w (stored so that it keeps z01's
+     reversed  float32 reversed-Z, near / w: exact interpolation, relative precision everywhere
+     zw     float32 2 - z01, z01 the standard [0,1] depth z/w (stored so that it keeps z01's
         absolute precision, as a float32 z/w buffer does): precision crowds at the near plane
-     2  as 1, quantised to 24-bit integers, 3 to 16-bit (hardware Z-buffers of the course text)
-     4  1 - distance / far interpolated affinely: the course text's naive view-space Z-buffer,
+     int24, int16  as zw, quantised to 24- or 16-bit integers (hardware Z-buffers of the course text)
+     view_z  1 - distance / far interpolated affinely: the course text's naive view-space Z-buffer,
         wrong under perspective                                                           */
 #include "common.h"
+#include "fixed_point.h"
 
 __kernel void raster(__global const TriSetup* tris,
                      __global const uint* bin_offsets,   /* n_tiles * n_batches + 1 */
@@ -63,7 +64,7 @@ __kernel void raster(__global const TriSetup* tris,
         if (!any(covered)) continue;
         row_float d = t->plane_c.w + t->plane_dx.w * (center_x - t->ref_px.x)
                     + t->plane_dy.w * (center_y - t->ref_px.y);
-#if DEPTH_FORMAT == 2 || DEPTH_FORMAT == 3
+#if DEPTH_FORMAT == DEPTH_FORMAT_INT24 || DEPTH_FORMAT == DEPTH_FORMAT_INT16
         float steps = u->depth_format.y;
         d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);
 #endif

@@ -17,7 +17,8 @@
         interpolation planes for l_i/w (perspective-correct barycentrics of the *source*
         triangle) and the depth key z/w, which are affine in screen space.
    Plane and area arithmetic is in double where the device has it (SETUP_FP64).           */
-#include "common.h"
+#include "lighting.h"
+#include "fixed_point.h"
 
 #if SETUP_FP64
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
@@ -70,7 +71,7 @@ inline int2 snap_to_subpixel(float4 c, float width_px, float height_px)
 inline long floor_div_subpx(long v) { return v >> SUBPIXEL_BITS; }   /* arithmetic shift */
 
 /* The depth key of a vertex in the variant's DEPTH_FORMAT (larger is nearer, see raster.cl).
-   Formats 0 to 3 are affine in screen space; 4 (the course text's naive Z-buffer) is
+   Every format but view_z is affine in screen space; view_z (the course text's naive Z-buffer) is
    view distance interpolated as if it were. */
 inline real depth_key_at_vertex(float4 c, __constant const FrameUniforms* u)
 {
@@ -80,9 +81,9 @@ inline real depth_key_at_vertex(float4 c, __constant const FrameUniforms* u)
 #else
     real dist = near + ((real)1.0 - (real)c.z) * (far - near);
 #endif
-#if DEPTH_FORMAT == 0
+#if DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
     return (real)c.z / (real)c.w;                      /* near / w (perspective) */
-#elif DEPTH_FORMAT == 4
+#elif DEPTH_FORMAT == DEPTH_FORMAT_VIEW_Z
     return (real)1.0 - dist / far;
 #else            /* 2 - z01, z01 the standard [0,1] depth: keeps z01's absolute precision */
 #if PROJECTION == PROJECTION_PERSPECTIVE
@@ -148,7 +149,7 @@ inline int setup_subtriangle(ClipVertex a, ClipVertex b, ClipVertex c, int src_t
         px[k] = (real)s[k].x * inv_scale;
         py[k] = (real)s[k].y * inv_scale;
         real inv_w = (real)1.0 / (real)v[k].clip.w;
-#if INTERPOLATION == 0      /* l_i / w: affine in screen space, so l_i comes out exact */
+#if INTERPOLATION == INTERPOLATION_PERSPECTIVE      /* l_i / w: affine in screen space, so l_i comes out exact */
         f[k][0] = (real)v[k].bary.x * inv_w;
         f[k][1] = (real)v[k].bary.y * inv_w;
         f[k][2] = (real)v[k].bary.z * inv_w;

@@ -10,12 +10,12 @@
      TEXTURES          1: textured triangles modulate their lit colour by a texel (course
                        text 8.4; VRML 1.0 modulates); the texture coordinates interpolate
                        perspective-correctly; 0: no texture code at all
-     TEXTURE_FILTER    0 nearest, 1 bilinear, 2 mipmap (trilinear: the level of detail is
+     TEXTURE_FILTER    nearest, bilinear or mipmap (trilinear: the level of detail is
                        log2 of the larger screen-space derivative of the texel position,
                        taken analytically from the interpolation planes); wrap REPEAT or
                        CLAMP per axis
      VERTEX_MATERIALS  1: the diffuse colour interpolates between the vertices' materials */
-#include "common.h"
+#include "lighting.h"
 
 #if TEXTURES
 CLR_INLINE int wrap_texel(int i, int size, bool clamp_mode)
@@ -63,10 +63,10 @@ CLR_INLINE float4 sample_bilinear(__global const uchar4* texels, TextureInfo ti,
 CLR_INLINE float4 sample_texture(__global const uchar4* texels, TextureInfo ti, float2 st,
                              float2 d_dx, float2 d_dy)
 {
-#if TEXTURE_FILTER == 0
+#if TEXTURE_FILTER == TEXTURE_FILTER_NEAREST
     return fetch_texel(texels, ti, (int)floor(st.x * (float)ti.width),
                        (int)floor(st.y * (float)ti.height));
-#elif TEXTURE_FILTER == 1
+#elif TEXTURE_FILTER == TEXTURE_FILTER_BILINEAR
     return sample_bilinear(texels, ti, st);
 #else
     float2 size = (float2)((float)ti.width, (float)ti.height);
@@ -105,11 +105,11 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
     float key = depth_key[i];
     float near = u->depth.x, far = u->depth.y;
     /* the distance the depth buffer holds, decoded from the variant's DEPTH_FORMAT */
-#if DEPTH_FORMAT == 4
+#if DEPTH_FORMAT == DEPTH_FORMAT_VIEW_Z
     depth_view[i] = (1.0f - key) * far;
-#elif PROJECTION == PROJECTION_PERSPECTIVE && DEPTH_FORMAT == 0
+#elif PROJECTION == PROJECTION_PERSPECTIVE && DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
     depth_view[i] = near / key;
-#elif DEPTH_FORMAT == 0
+#elif DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
     depth_view[i] = near + (1.0f - key) * (far - near);
 #elif PROJECTION == PROJECTION_PERSPECTIVE
     depth_view[i] = far * near / (far - (2.0f - key) * (far - near));
@@ -157,7 +157,7 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
         TextureInfo ti = texture_info[src.texture];
         float2 uv0 = vert_uv[src.v[0]], uv1 = vert_uv[src.v[1]], uv2 = vert_uv[src.v[2]];
         float2 st = l0 * uv0 + l1 * uv1 + l2 * uv2;
-#if TEXTURE_FILTER == 2
+#if TEXTURE_FILTER == TEXTURE_FILTER_MIPMAP
         /* d l_i / dx = (dq_i/dx - l_i dS/dx) / S with S = q0 + q1 + q2 */
         float sdx = t->plane_dx.x + t->plane_dx.y + t->plane_dx.z;
         float sdy = t->plane_dy.x + t->plane_dy.y + t->plane_dy.z;

@@ -1,7 +1,7 @@
 /* Vertex transform stage (course text eq. 1-8, composed on the host in float64).
    One work-item per vertex: local (scene-origin-relative) position -> clip and camera space;
    normal -> camera space; Gouraud: the vertex is lit here (front and, two-sided, back). */
-#include "common.h"
+#include "lighting.h"
 
 __kernel void transform(__global const float4* pos_local,      /* n_vertices */
                         __global const float4* normal_local,   /* n_vertices, any length */

@@ -54,8 +54,8 @@ def save_failure(name, *images):
 
 def compare_to_reference(name, frame, ref, interior_tol=4, bad_level=8, max_bad_frac=1e-3,
                          max_cov_frac=3e-3):
-    """The acceptance rule of issue 2: interior pixels (both hit the same triangle, and the
-    pixel and its 4 neighbours do so, away from silhouettes and colour edges) within
+    """The acceptance rule against the reference: interior pixels (both hit the same
+    triangle, and the pixel and its 4 neighbours do so, away from silhouettes and colour edges) within
     ``interior_tol`` levels, at most ``max_bad_frac`` of them more than ``bad_level`` off,
     coverage (hit / miss) differing on at most ``max_cov_frac`` of the pixels."""
     ids, rids = frame.triangle_id, ref.triangle_id

@@ -31,13 +31,13 @@ def make_scene():
 @pytest.mark.parametrize("q", SETTINGS, ids=lambda q: "-".join(f"{k}={v}" for k, v in q.items()))
 def test_variant_buffers_match_twins(renderer, q):
     s = make_scene()
-    st = renderer.run_stages(s, W, H, quality=q)
-    assert st["variant"].subpixel_bits == q.get("subpixel_bits", 8)
-    v = renderer.read(st["verts"], layout.VERTEX_OUT, s.n_vertices)
-    got = renderer.read(st["tris"], layout.TRI_SETUP, st["n_setup"])
+    st = renderer.run_stages(s, W, H, **q)
+    assert st.variant.subpixel_bits == q.get("subpixel_bits", 8)
+    v = renderer.read(st.verts, layout.VERTEX_OUT, s.n_vertices)
+    got = renderer.read(st.tris, layout.TRI_SETUP, st.n_setup)
     bits = q.get("subpixel_bits", 8)
     fmt = q.get("depth_format", "reversed")
-    _, ref = twin.setup_np(host_arrays(s), v["clip_pos"], v["view_pos"], st["params"].uniforms,
+    _, ref = twin.setup_np(host_arrays(s), v["clip_pos"], v["view_pos"], st.params.uniforms,
                            subpixel_bits=bits, depth_format=fmt,
                            interpolation=q.get("interpolation", "perspective"))
     assert len(got) == len(ref)
@@ -45,15 +45,16 @@ def test_variant_buffers_match_twins(renderer, q):
         assert np.array_equal(got[f], ref[f]), f
     for f in ("plane_dx", "plane_dy", "plane_c"):
         assert np.allclose(got[f], ref[f], rtol=1e-5, atol=1e-6), f
-    tx, ty = st["tiles"]
-    offsets, bin_tris, n_batches, n_entries = st["bins"]
-    bins = twin.bins_from_device(renderer.read(offsets, np.uint32, tx * ty * n_batches + 1),
-                                 renderer.read(bin_tris, np.uint32, n_entries), tx * ty, n_batches)
+    tx, ty = st.tiles_x, st.tiles_y
+    b = st.bins
+    bins = twin.bins_from_device(renderer.read(b.offsets, np.uint32, tx * ty * b.n_batches + 1),
+                                 renderer.read(b.tris, np.uint32, b.n_entries), tx * ty,
+                                 b.n_batches)
     assert bins == twin.bin_np(got, tx, ty, bits)
     steps = float(2 ** DEPTH_BITS[fmt] - 1) if fmt in DEPTH_BITS else 0.0
-    depth, vis = twin.raster_np(got, W, H, st["params"].uniforms[0]["depth_format"][0], bits, steps)
-    assert np.array_equal(renderer.read(st["vis_tri"], np.int32, W * H).reshape(H, W), vis)
-    assert np.array_equal(renderer.read(st["depth_key"], np.float32, W * H).reshape(H, W), depth)
+    depth, vis = twin.raster_np(got, W, H, st.params.uniforms[0]["depth_format"][0], bits, steps)
+    assert np.array_equal(renderer.read(st.vis_tri, np.int32, W * H).reshape(H, W), vis)
+    assert np.array_equal(renderer.read(st.depth_key, np.float32, W * H).reshape(H, W), depth)
 
 
 @pytest.mark.parametrize("q", [dict(subpixel_bits=4), dict(depth_format="int24"),

@@ -1,4 +1,6 @@
 """Each kernel alone against the numpy twin of its stage, buffer by buffer."""
+from dataclasses import dataclass
+
 import numpy as np
 import pytest
 
@@ -9,19 +11,28 @@ from clraster.reference import stages as twin
 from clraster.scene import primitives
 
 
+@dataclass
+class HostStages:
+    """Every stage's device buffers of one frame read back (and the StageBuffers)."""
+    st: object
+    verts: np.ndarray
+    tris: np.ndarray
+    offsets: np.ndarray
+    bin_tris: np.ndarray
+    depth_key: np.ndarray
+    vis: np.ndarray
+
+
 def run(renderer, scene, w, h, **kw):
     st = renderer.run_stages(scene, w, h, **kw)
     rd = renderer.read
-    n_v = scene.n_vertices
-    st["verts_host"] = rd(st["verts"], layout.VERTEX_OUT, n_v)
-    st["tris_host"] = rd(st["tris"], layout.TRI_SETUP, st["n_setup"])
-    offsets, bin_tris, n_batches, n_entries = st["bins"]
-    tx, ty = st["tiles"]
-    st["offsets_host"] = rd(offsets, np.uint32, tx * ty * n_batches + 1)
-    st["bin_host"] = rd(bin_tris, np.uint32, n_entries)
-    st["depth_key_host"] = rd(st["depth_key"], np.float32, w * h).reshape(h, w)
-    st["vis_host"] = rd(st["vis_tri"], np.int32, w * h).reshape(h, w)
-    return st
+    b = st.bins
+    return HostStages(st, rd(st.verts, layout.VERTEX_OUT, scene.n_vertices),
+                      rd(st.tris, layout.TRI_SETUP, st.n_setup),
+                      rd(b.offsets, np.uint32, st.tiles_x * st.tiles_y * b.n_batches + 1),
+                      rd(b.tris, np.uint32, b.n_entries),
+                      rd(st.depth_key, np.float32, w * h).reshape(h, w),
+                      rd(st.vis_tri, np.int32, w * h).reshape(h, w))
 
 
 def scene_with_camera(mesh, cam, **kw):
@@ -45,8 +56,8 @@ def test_transform_matches_twin(renderer):
     s = primitives.sphere_scene(500, center=(3.0, -1.0, 2.0))
     s.cameras = [clraster.PerspectiveCamera(position=(4, 0, 6)).look_at((3, -1, 2))]
     st = run(renderer, s, 64, 48)
-    clip, view, normal = twin.transform_np(host_arrays(s), st["params"].uniforms)
-    v = st["verts_host"]
+    clip, view, normal = twin.transform_np(host_arrays(s), st.st.params.uniforms)
+    v = st.verts
     assert np.allclose(v["clip_pos"], clip, rtol=1e-5, atol=1e-5)
     assert np.allclose(v["view_pos"], view, rtol=1e-5, atol=1e-5)
     assert np.allclose(v["view_normal"], normal, atol=1e-5)
@@ -73,10 +84,10 @@ def test_setup_matches_twin(renderer, case):
                               clraster.PerspectiveCamera(position=(0, 0, 0)))
         kw = dict(near=0.1, far=100.0)
     st = run(renderer, s, 80, 60, **kw)
-    v = st["verts_host"]
+    v = st.verts
     counts, ref = twin.setup_np(host_arrays(s), v["clip_pos"], v["view_pos"],
-                                st["params"].uniforms, projection=st["params"].projection)
-    got = st["tris_host"]
+                                st.st.params.uniforms, projection=st.st.params.projection)
+    got = st.tris
     assert len(got) == len(ref) == counts.sum()
     for f in ("src_tri", "flags", "edge_a", "edge_b", "bbox_px"):
         assert np.array_equal(got[f], ref[f]), f
@@ -86,7 +97,7 @@ def test_setup_matches_twin(renderer, case):
     if case == "huge":
         assert (np.bincount(got["src_tri"]) > 1).any(), "no triangle was clipped"
     if case == "room":   # some drawn triangles cross the near plane (vertices behind it)
-        behind = v["clip_pos"][:, 3] < st["near"]
+        behind = v["clip_pos"][:, 3] < st.st.near
         src = host_arrays(s)["tri_in"]["v"][got["src_tri"]]
         assert behind[src].any(axis=1).any(), "no drawn triangle crosses the near plane"
 
@@ -106,10 +117,10 @@ def test_snapping_at_rounding_boundaries(renderer):
     s = scene_with_camera((np.array(pos), np.tile([0, 0, 1.0], (len(pos), 1)), np.array(tris)),
                           clraster.OrthographicCamera(position=(0, 0, 5), height=64.0))
     st = run(renderer, s, w, h, cull="none")
-    v = st["verts_host"]
-    _, ref = twin.setup_np(host_arrays(s), v["clip_pos"], v["view_pos"], st["params"].uniforms,
+    v = st.verts
+    _, ref = twin.setup_np(host_arrays(s), v["clip_pos"], v["view_pos"], st.st.params.uniforms,
                            projection="parallel")
-    got = st["tris_host"]
+    got = st.tris
     assert np.array_equal(got["edge_a"], ref["edge_a"])
     assert np.array_equal(got["edge_c"][:, :3], ref["edge_c"][:, :3])
 
@@ -121,9 +132,9 @@ def test_bin_matches_brute_force(renderer):
     s = scene_with_camera((p, n, t), s.cameras[0])
     w, h = 100, 70
     st = run(renderer, s, w, h)
-    tx, ty = st["tiles"]
-    tris = st["tris_host"]
-    got = twin.bins_from_device(st["offsets_host"], st["bin_host"], tx * ty, st["n_batches"])
+    tx, ty = st.st.tiles_x, st.st.tiles_y
+    tris = st.tris
+    got = twin.bins_from_device(st.offsets, st.bin_tris, tx * ty, st.st.n_batches)
     assert got == twin.bin_np(tris, tx, ty)
     big_ids = [i for i, r in enumerate(tris) if r["src_tri"] >= s.n_triangles - 2]
     assert all(any(i in b for i in big_ids) for b in got), "a tile misses the big triangles"
@@ -146,13 +157,13 @@ def test_bin_tile_beyond_any_fixed_capacity(renderer):
     s = scene_with_camera((pos, np.tile([0, 0, 1.0], (3 * n, 1)), tri),
                           clraster.PerspectiveCamera(position=(0, 0, 3)))
     st = run(renderer, s, 64, 64)
-    tx, ty = st["tiles"]
-    got = twin.bins_from_device(st["offsets_host"], st["bin_host"], tx * ty, st["n_batches"])
+    tx, ty = st.st.tiles_x, st.st.tiles_y
+    got = twin.bins_from_device(st.offsets, st.bin_tris, tx * ty, st.st.n_batches)
     assert max(len(b) for b in got) >= n
-    assert st["n_batches"] > 1
+    assert st.st.n_batches > 1
     for b in got:
         assert b == sorted(b)
-    assert got == twin.bin_np(st["tris_host"], tx, ty)
+    assert got == twin.bin_np(st.tris, tx, ty)
 
 
 def test_raster_matches_twin(renderer):
@@ -163,9 +174,9 @@ def test_raster_matches_twin(renderer):
     s = scene_with_camera((p, n, t), s.cameras[0])
     w, h = 90, 67
     st = run(renderer, s, w, h)
-    depth, vis = twin.raster_np(st["tris_host"], w, h, st["params"].uniforms[0]["depth"][2])
-    assert np.array_equal(st["vis_host"], vis)
-    assert np.array_equal(st["depth_key_host"], depth)
+    depth, vis = twin.raster_np(st.tris, w, h, st.st.params.uniforms[0]["depth"][2])
+    assert np.array_equal(st.vis, vis)
+    assert np.array_equal(st.depth_key, depth)
 
 
 @pytest.mark.parametrize("mesh", ["fan256", "jittered_grid"])
@@ -180,7 +191,7 @@ def test_watertight_each_pixel_covered_once(renderer, mesh):
     w, h = 120, 96
     st = run(renderer, s, w, h)
     count = np.zeros((h, w), int)
-    for r in st["tris_host"]:
+    for r in st.tris:
         count += twin.coverage_np(r, w, h)
     assert count.max() == 1, "a pixel is covered twice"
     ref = clraster.reference.render_reference(s, w, h)
@@ -189,4 +200,4 @@ def test_watertight_each_pixel_covered_once(renderer, mesh):
     for dy, dx in ((1, 0), (-1, 0), (0, 1), (0, -1)):
         core &= np.roll(np.roll(inside, dy, 0), dx, 1)
     assert (count[core] == 1).all(), "a hole inside the mesh"
-    assert ((st["vis_host"] >= 0) == (count == 1)).all()
+    assert ((st.vis >= 0) == (count == 1)).all()

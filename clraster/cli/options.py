@@ -1,8 +1,10 @@
 """Option groups shared by the commands, and their translation into API arguments."""
 import argparse
 import sys
+from dataclasses import fields
 
 from ..errors import RenderOptionError
+from ..options import RenderOptions, convert_text
 from ..parsing import parse_size, parse_vector
 from ..views import CameraSpec
 
@@ -27,31 +29,45 @@ def _vector(text):
         raise argparse.ArgumentTypeError(str(exc)) from None
 
 
-#: (flags, Renderer.render keyword, argparse settings); one table for every command
-RENDER_FLAGS = [
-    (("--shading",), "shading", dict(choices=("flat", "gouraud", "phong"), default="phong")),
-    (("--projection",), "projection", dict(choices=("perspective", "parallel"), default=None)),
-    (("--near",), "near", dict(type=float, default=None)),
-    (("--far",), "far", dict(type=float, default=None)),
-    (("--ambient",), "ambient", dict(type=float, default=0.2,
-                                     help="I_a of the course text's eq. 18 (default 0.2)")),
-    (("--cull",), "cull", dict(choices=("auto", "back", "none"), default="auto")),
-    (("--attenuation",), "attenuation", dict(action="store_true", default=False,
-                                             help="point lights fall off as 1/d^2")),
-    (("--texture-filter",), "texture_filter", dict(choices=("nearest", "bilinear", "mipmap"),
-                                                   default="mipmap")),
-]
-QUALITY_FLAGS = [
-    (("--samples",), "samples", dict(type=int, choices=(1, 4, 16), default=1,
-                                     help="antialiasing samples per pixel")),
-    (("--interpolation",), "interpolation", dict(choices=("perspective", "affine"),
-                                                 default="perspective")),
-    (("--depth-format",), "depth_format", dict(
-        choices=("reversed", "zw", "int24", "int16", "view_z"), default="reversed")),
-    (("--subpixel-bits",), "subpixel_bits", dict(type=int, choices=(4, 8), default=8)),
-    (("--fast-math",), "fast_math", dict(action="store_true", default=False,
-                                         help="-cl-fast-relaxed-math, approximate specular")),
-]
+def _flag(f):
+    """(flags, dest, argparse settings) of the command-line flag of RenderOptions field
+    ``f``: its choices, type, default and help text come from the field."""
+    meta = f.metadata
+    flag = "--" + f.name.replace("_", "-")
+    settings = dict(default=f.default, help=RenderOptions.describe(f.name))
+    if meta["kind"] is bool:
+        settings["action"] = "store_true" if not f.default else argparse.BooleanOptionalAction
+    else:
+        settings["type"] = _text_of(f.name)
+        if meta["choices"] is not None:
+            settings["choices"] = meta["choices"]
+        if meta["unit"] and meta["kind"] is float:
+            settings["metavar"] = meta["kind"].__name__.upper()
+    return (flag,), f.name, settings
+
+
+def _text_of(name):
+    """An argparse type converting text to option ``name``'s kind, with its message."""
+    kind = RenderOptions.__dataclass_fields__[name].metadata["kind"]
+
+    def convert(text):
+        try:
+            value = convert_text(name, text)
+            if kind is not str:
+                RenderOptions(**{name: value})         # range and finiteness, here
+            return int(value) if kind is int else value
+        except RenderOptionError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+    convert.__name__ = kind.__name__
+    return convert
+
+
+#: (flags, Renderer.render keyword, argparse settings) of every RenderOptions field, the
+#: lighting and view settings, then the quality settings (each a compiled kernel variant)
+RENDER_FLAGS = [_flag(f) for f in fields(RenderOptions)
+                if f.metadata["role"] in ("view", "model")]
+QUALITY_FLAGS = [_flag(f) for f in fields(RenderOptions)
+                 if f.metadata["role"] in ("sampling", "quality")]
 
 
 def add_render_options(p, size=(640, 480), as_defaults=False):

@@ -1,20 +1,12 @@
 """A scene's arrays on the device, uploaded once and reused by every render of that scene."""
 import numpy as np
 
-from ..scene.model import DirectionalLight, PointLight, SpotLight
+from ..scene.view import light_table_order
 from . import layout
 from .buffers import upload
 
 MAX_MASKED_LIGHTS = 32          # bits of TriIn.light_mask
 ALL_LIGHTS = 0xFFFFFFFF         # the mask of a triangle every light reaches
-
-
-def light_table_order(scene):
-    """Indices of the scene's lights that are on, in the kernels' table order: directional,
-    then point, then spot lights (each in file order)."""
-    kinds = (DirectionalLight, PointLight, SpotLight)
-    on = [i for i, li in enumerate(scene.lights) if li.on]
-    return [i for k in kinds for i in on if isinstance(scene.lights[i], k)]
 
 
 def light_masks(scene):

@@ -1,4 +1,5 @@
-"""Per-frame parameters: the camera, near/far, matrices, lights in camera space (float64)."""
+"""One frame's plan: the compiled kernel variant and the per-frame uniforms, decided together
+from the render options and the scene's features, so the two cannot disagree."""
 import copy
 from dataclasses import dataclass
 
@@ -6,10 +7,25 @@ import numpy as np
 
 from .. import math3d
 from ..errors import RenderOptionError
-from ..scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera
-from ..scene.model import DirectionalLight, PointLight, SpotLight
+from ..options import RenderOptions
+from ..scene.model import DirectionalLight, SpotLight
+from ..scene.view import count_kinds, padded_lights, resolve_view, view_lights
 from . import layout
-from .device_scene import light_table_order
+from .variants import DEPTH_BITS, SSAA_FACTOR, Variant
+
+#: light slots of the generic kernel: directional, point, spot
+GENERIC_LIGHTS = (4, 4, 4)
+#: the scene features the generic kernel handles at run time, whatever the scene uses
+GENERIC_FEATURES = dict(light_masks=True, textures=True, vertex_materials=True, two_sided=True)
+
+
+@dataclass(frozen=True)
+class SceneFeatures:
+    """What a scene uses, as far as the kernels specialise on it (see DeviceScene)."""
+    light_masks: bool           # lights scoped by Separators: per-triangle masks
+    textures: bool
+    vertex_materials: bool      # diffuse colour varies per vertex
+    any_two_sided: bool         # some triangle may be seen from its back
 
 
 @dataclass
@@ -25,64 +41,73 @@ class FrameParams:
     camera: object
 
 
-def _view_depth_range(view_from_world, scene):
-    b = scene.bounds()
-    if b is None:
-        return None
-    corners = np.array([[x, y, z] for x in (b[0][0], b[1][0]) for y in (b[0][1], b[1][1])
-                        for z in (b[0][2], b[1][2])])
-    dist = -math3d.transform_points(view_from_world, corners)[:, 2]
-    return dist.min(), dist.max()
+@dataclass(frozen=True)
+class FramePlan:
+    """What one render runs: the options, the kernel variant, the uniforms and light table,
+    and the image sizes (``width`` x ``height`` are rendered, supersampled when
+    options.samples > 1, and resolved to ``out_width`` x ``out_height``)."""
+    options: RenderOptions
+    variant: Variant
+    params: FrameParams
+    width: int
+    height: int
+    out_width: int
+    out_height: int
 
 
-def frame_params(scene, width, height, camera=None, projection=None, near=None, far=None,
-                 ambient=0.2, headlight=True, depth_format="reversed", pad_lights=None):
-    if width < 1 or height < 1 or width > layout.MAX_VIEWPORT_PX or height > layout.MAX_VIEWPORT_PX:
-        raise RenderOptionError(f"image size {width}x{height}: each side must be 1.."
-                                f"{layout.MAX_VIEWPORT_PX} pixels")
-    cam = camera if camera is not None else scene_camera(scene)
-    if projection is None:
-        projection = "parallel" if isinstance(cam, OrthographicCamera) else "perspective"
-    if projection not in ("perspective", "parallel"):
-        raise RenderOptionError(f"projection {projection!r}: use 'perspective' or 'parallel'")
-    world_from_cam = cam.world_from_camera()
-    view_from_world = np.linalg.inv(world_from_cam)
-    rng = _view_depth_range(view_from_world, scene)
+def kernel_features(options, features):
+    """The scene features the variant is compiled for: the scene's own, or all of them for
+    the generic kernel."""
+    if options.generic:
+        return dict(GENERIC_FEATURES)
+    two_sided = options.cull == "none" or (options.cull == "auto" and features.any_two_sided)
+    return dict(light_masks=features.light_masks, textures=features.textures,
+                vertex_materials=features.vertex_materials, two_sided=two_sided)
+
+
+def plan_frame(options, scene, features, width, height, camera=None, setup_fp64=True):
+    """The :class:`FramePlan` of one render of ``scene`` at ``width`` x ``height`` output
+    pixels with :class:`RenderOptions` ``options``."""
+    factor = SSAA_FACTOR[options.samples]
+    for side in (width, height):
+        if side < 1 or side > layout.MAX_VIEWPORT_PX:
+            raise RenderOptionError(f"image size {width}x{height}: each side must be 1.."
+                                    f"{layout.MAX_VIEWPORT_PX} pixels")
+    w, h = width * factor, height * factor
+    if max(w, h) > layout.MAX_VIEWPORT_PX:
+        raise RenderOptionError(f"{width}x{height} with {options.samples} samples renders "
+                                f"{w}x{h}, past {layout.MAX_VIEWPORT_PX} px")
+    view = resolve_view(scene, camera, options.projection, options.near, options.far)
+    lights, _ = view_lights(scene, view, options.headlight)
+    if options.generic:          # the generic kernel: fixed light slots, the unused ones dark
+        lights = padded_lights(lights, GENERIC_LIGHTS)
+    n_dir, n_point, n_spot = count_kinds(lights)
+    variant = Variant(shading=options.shading, projection=view.projection, cull=options.cull,
+                      num_dir_lights=n_dir, num_point_lights=n_point, num_spot_lights=n_spot,
+                      texture_filter=options.texture_filter, attenuation=options.attenuation,
+                      subpixel_bits=options.subpixel_bits, interpolation=options.interpolation,
+                      depth_format=options.depth_format, fast_math=options.fast_math,
+                      samples=options.samples, setup_fp64=setup_fp64,
+                      **kernel_features(options, features))
+    params = FrameParams(_uniforms(variant, view, scene, w, h, options.ambient),
+                         _light_table(lights, view.view_from_world), n_dir, n_point, n_spot,
+                         view.projection, view.near, view.far, copy.copy(view.camera))
+    return FramePlan(options, variant, params, w, h, width, height)
+
+
+def _uniforms(variant, view, scene, width, height, ambient):
+    """FRAME_UNIFORMS of a frame of ``width`` x ``height`` pixels (supersampled size) in the
+    projection and depth format of ``variant``."""
+    n, f = view.near, view.far
     aspect = width / height
-
-    # near and far: from the scene's bounds unless given
-    if projection == "perspective":
-        auto_far = rng[1] * 1.01 if rng is not None and rng[1] > 0 else 100.0
-        f = float(far) if far is not None else auto_far
-        auto_near = max(rng[0] * 0.99, f * 1e-5) if rng is not None else f * 1e-4
-        n = float(near) if near is not None else auto_near
-        if not 0 < n < f:
-            raise RenderOptionError(f"near {n} / far {f}: need 0 < near < far for perspective")
-    else:
-        span = (rng[1] - rng[0]) if rng is not None else 1.0
-        margin = 0.01 * span + 1e-6
-        n = float(near) if near is not None else (rng[0] - margin if rng is not None else -1.0)
-        f = float(far) if far is not None else (rng[1] + margin if rng is not None else 100.0)
-        if not n < f:
-            raise RenderOptionError(f"near {n} / far {f}: need near < far")
-
-    # projection override: keep the apparent size at the focal distance
-    if projection == "perspective":
-        if isinstance(cam, PerspectiveCamera):
-            angle = cam.height_angle
-        else:
-            angle = 2 * np.arctan(cam.height / 2 / max(cam.focal_distance, 1e-9))
-        proj = math3d.perspective(angle, aspect, n)
+    # a projection other than the camera's keeps the apparent size at the focal distance
+    if variant.projection == "perspective":
+        proj = math3d.perspective(view.height_angle, aspect, n)
         far_key = n / f
     else:
-        if isinstance(cam, OrthographicCamera):
-            view_h = cam.height
-        else:
-            view_h = 2 * max(cam.focal_distance, 1e-9) * np.tan(cam.height_angle / 2)
-        proj = math3d.parallel(view_h, aspect, n, f)
+        proj = math3d.parallel(view.view_height, aspect, n, f)
         far_key = 0.0
-
-    view_from_local = view_from_world @ math3d.translate(scene.origin)
+    view_from_local = view.view_from_world @ math3d.translate(scene.origin)
     clip_from_local = proj @ view_from_local
     u = np.zeros(1, layout.FRAME_UNIFORMS)
     u["clip_from_local"] = clip_from_local.astype(np.float32)
@@ -91,19 +116,15 @@ def frame_params(scene, width, height, camera=None, projection=None, near=None, 
                      layout.GUARD_BAND_PX / (height / 2.0))
     u["depth"] = (n, f, far_key, ambient)
     # the far plane in the variant's depth format (raster.cl), and integer quantisation
-    from .variants import DEPTH_BITS
-    fmt_far = {"reversed": far_key, "view_z": 0.0}.get(depth_format, 1.0)
-    u["depth_format"] = (fmt_far, float(2 ** DEPTH_BITS.get(depth_format, 0) - 1), 0.0, 0.0)
+    fmt = variant.depth_format
+    fmt_far = {"reversed": far_key, "view_z": 0.0}.get(fmt, 1.0)
+    u["depth_format"] = (fmt_far, float(2 ** DEPTH_BITS.get(fmt, 0) - 1), 0.0, 0.0)
+    return u
 
-    lights = [scene.lights[i] for i in light_table_order(scene)]
-    if not lights and headlight:
-        lights = [DirectionalLight(direction=tuple(world_from_cam[:3, :3] @ (0.0, 0.0, -1.0)))]
-    if pad_lights is not None:
-        # the generic kernel: up to (dir, point, spot) lights, the unused ones dark
-        kinds = (DirectionalLight, PointLight, SpotLight)
-        lights = [li for k, n_max in zip(kinds, pad_lights)
-                  for li in ([li for li in lights if isinstance(li, k)]
-                             + [k(intensity=0.0)] * n_max)[:max(n_max, 1)]]
+
+def _light_table(lights, view_from_world):
+    """LIGHT records of ``lights`` in camera space (at least one record, all zero when there
+    is no light)."""
     table = np.zeros(max(len(lights), 1), layout.LIGHT)
     rot = view_from_world[:3, :3]
     for i, li in enumerate(lights):
@@ -121,7 +142,4 @@ def frame_params(scene, width, height, camera=None, projection=None, near=None, 
             table[i]["spot"][:3] = d / norm if norm > 0 else (0.0, 0.0, -1.0)
             table[i]["spot"][3] = np.cos(min(max(li.cut_off_angle, 0.0), np.pi))
             table[i]["color"][3] = 128.0 * min(max(li.drop_off_rate, 0.0), 1.0)
-    n_dir = sum(isinstance(li, DirectionalLight) for li in lights)
-    n_point = sum(isinstance(li, PointLight) for li in lights)
-    n_spot = sum(isinstance(li, SpotLight) for li in lights)
-    return FrameParams(u, table, n_dir, n_point, n_spot, projection, n, f, copy.copy(cam))
+    return table

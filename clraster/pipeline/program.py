@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import KernelBuildError, LayoutMismatchError
 from . import layout
-from .variants import defines
+from .variants import defines, enum_defines
 
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$', re.M)
 
@@ -89,6 +89,7 @@ class ProgramCache:
     def _build(self, filename, opts):
         import pyopencl as cl
         header = layout.c_header()
+        header += "".join(f"#define {k} {v}\n" for k, v in enum_defines().items())
         header += "".join(f"#define {k} {v}\n" for k, v in opts.items())
         if filename == "layout.cl":
             header += f"#define LAYOUT_CHECK_BODY {_layout_check_body()}\n"

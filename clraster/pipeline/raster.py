@@ -15,13 +15,12 @@ class RasterStage:
 
     def run(self, queue, variant, tris, bins, tiles_x, tiles_y, width, height, uniforms):
         """Returns (depth key buffer W*H float32, visible setup index buffer W*H int32)."""
-        offsets, bin_tris, n_batches, _ = bins
         n_px = width * height
         depth_key = self.pool.get("depth_key", n_px * 4)
         vis_tri = self.pool.get("vis_tri", n_px * 4)
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
         n_tiles = tiles_x * tiles_y
-        prog.raster(queue, (n_tiles * layout.TILE_PX,), (layout.TILE_PX,), tris, offsets,
-                    np.uint32(n_batches), bin_tris, np.int32(tiles_x), uniforms, depth_key,
+        prog.raster(queue, (n_tiles * layout.TILE_PX,), (layout.TILE_PX,), tris, bins.offsets,
+                    np.uint32(bins.n_batches), bins.tris, np.int32(tiles_x), uniforms, depth_key,
                     vis_tri)
         return depth_key, vis_tri

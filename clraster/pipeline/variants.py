@@ -6,14 +6,28 @@ binning nor the raster kernel.  Builds are cached per context (and across proces
 """
 from dataclasses import dataclass
 
-SHADING = {"flat": 0, "gouraud": 1, "phong": 2}
-PROJECTION = {"perspective": 0, "parallel": 1}
-CULL = {"none": 0, "auto": 1, "back": 2}
-TEXTURE_FILTER = {"nearest": 0, "bilinear": 1, "mipmap": 2}   # mipmap: trilinear
-INTERPOLATION = {"perspective": 0, "affine": 1}
-DEPTH_FORMAT = {"reversed": 0, "zw": 1, "int24": 2, "int16": 3, "view_z": 4}
+from .. import options as _opt
+from ..errors import KernelBuildError
+
+
+def _codes(choices):
+    """{choice: its C code}: the position in the option's choices."""
+    return {name: code for code, name in enumerate(choices)}
+
+
+#: the C code of each choice; the kernels see them as named #defines (see :func:`enum_defines`)
+SHADING = _codes(_opt.SHADING_CHOICES)
+PROJECTION = _codes(_opt.PROJECTION_CHOICES)
+CULL = _codes(_opt.CULL_CHOICES)
+TEXTURE_FILTER = _codes(_opt.TEXTURE_FILTER_CHOICES)
+INTERPOLATION = _codes(_opt.INTERPOLATION_CHOICES)
+DEPTH_FORMAT = _codes(_opt.DEPTH_FORMAT_CHOICES)
 DEPTH_BITS = {"int24": 24, "int16": 16}
-SAMPLES = (1, 4, 16)
+SSAA_FACTOR = {1: 1, 4: 2, 16: 4}          # samples per pixel -> supersampling per axis
+#: option name in the kernels -> its table of codes, for the #defines NAME_CHOICE
+ENUMS = {"SHADING": SHADING, "PROJECTION": PROJECTION, "CULL": CULL,
+         "TEXTURE_FILTER": TEXTURE_FILTER, "INTERPOLATION": INTERPOLATION,
+         "DEPTH_FORMAT": DEPTH_FORMAT}
 
 
 @dataclass(frozen=True)
@@ -57,17 +71,21 @@ OPTIONS = {
     "INTERPOLATION": lambda v: INTERPOLATION[v.interpolation],
     "DEPTH_FORMAT": lambda v: DEPTH_FORMAT[v.depth_format],
     "FAST_MATH": lambda v: int(bool(v.fast_math)),
-    "SSAA_FACTOR": lambda v: {1: 1, 4: 2, 16: 4}[v.samples],
+    "SSAA_FACTOR": lambda v: SSAA_FACTOR[v.samples],
 }
 
-#: what common.h needs defined when a stage does not use an option
-NEUTRAL = {"SHADING": 0, "PROJECTION": 0, "CULL": 0, "NUM_DIR_LIGHTS": 0,
-           "NUM_POINT_LIGHTS": 0, "NUM_SPOT_LIGHTS": 0, "LIGHT_MASKS": 0, "TEXTURES": 0,
-           "TEXTURE_FILTER": 0, "VERTEX_MATERIALS": 0, "ATTENUATION": 0, "TWO_SIDED": 0,
-           "SETUP_FP64": 0, "SUBPIXEL_BITS": 8, "INTERPOLATION": 0, "DEPTH_FORMAT": 0,
-           "FAST_MATH": 0, "SSAA_FACTOR": 1}
-
-
 def defines(variant, used):
-    """{name: int} for every option; those not in ``used`` get a neutral value."""
-    return {name: (OPTIONS[name](variant) if name in used else NEUTRAL[name]) for name in OPTIONS}
+    """{name: int} of the options in ``used`` (a stage's OPTIONS) for ``variant``; a stage's
+    kernels see only those (tests/test_options.py checks each stage reads exactly them)."""
+    unknown = set(used) - set(OPTIONS)
+    if unknown:
+        raise KernelBuildError(f"no kernel option {sorted(unknown)}; the options are "
+                               + ", ".join(OPTIONS))
+    return {name: OPTIONS[name](variant) for name in OPTIONS if name in used}
+
+
+def enum_defines():
+    """{NAME_CHOICE: code} for the choices of every enumerated option (DEPTH_FORMAT_INT16,
+    SHADING_PHONG, ...): the kernels compare options with these names, never with numbers."""
+    return {f"{name}_{choice.upper()}": code for name, table in ENUMS.items()
+            for choice, code in table.items()}

@@ -1,7 +1,9 @@
 """An independent float64 renderer: one ray per pixel centre, exact barycentrics.
 
-It shares only conventions with the kernels (camera model, near/far defaults, lighting
-equations); no fixed point, no clipping, no interpolation planes.  Where it may legally differ
+It shares only conventions with the kernels: the view policy of :mod:`clraster.scene.view`
+(camera, near/far defaults, light order), the options of :class:`clraster.RenderOptions` and
+the lighting equations; it imports nothing of the device pipeline.  No fixed point, no
+clipping, no interpolation planes.  Where it may legally differ
 from the rasterizer: pixels whose centre lies on (or within float error of) a triangle edge —
 the rasterizer decides those by the top-left rule on snapped vertices — and silhouettes moved
 by the subpixel snap (at most 1/512 px per vertex)."""
@@ -9,10 +11,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..pipeline.device_scene import light_table_order, mip_levels
-from ..pipeline.frame_setup import frame_params
-from ..scene.cameras import OrthographicCamera, PerspectiveCamera
+from ..errors import RenderOptionError
+from ..options import RenderOptions
 from ..scene.model import DirectionalLight, SpotLight
+from ..scene.view import resolve_view, view_lights
 
 _BLOCK = 1 << 22          # pixel x triangle pairs per vectorised block
 
@@ -30,12 +32,19 @@ def _unit(v):
     return np.divide(v, n, out=np.zeros_like(v), where=n > 0)
 
 
-def _lights_world(scene, world_from_cam, headlight):
-    """(lights, their scene indices or None for the headlight)."""
-    order = light_table_order(scene)
-    if not order and headlight:
-        return [DirectionalLight(direction=tuple(world_from_cam[:3, :3] @ (0, 0, -1.0)))], [None]
-    return [scene.lights[i] for i in order], order
+def mip_chain(image):
+    """[level 0, 1, ...] of an (H, W, 4) uint8 image down to 1x1, as the texture model
+    defines them: level k + 1 averages 2x2 texels of level k (1x2 or 2x1 once a side is 1),
+    each side halving, rounded down, to at least 1 (an odd last row or column is dropped);
+    the averages are exact and only the stored texels round to nearest."""
+    levels = [image]
+    cur = image.astype(np.float64)
+    while cur.shape[0] > 1 or cur.shape[1] > 1:
+        h, w = max(cur.shape[0] // 2, 1), max(cur.shape[1] // 2, 1)
+        fy, fx = (2 if cur.shape[0] > 1 else 1), (2 if cur.shape[1] > 1 else 1)
+        cur = cur[:h * fy, :w * fx].reshape(h, fy, w, fx, -1).mean(axis=(1, 3))
+        levels.append(np.floor(cur + 0.5).astype(np.uint8))
+    return levels
 
 
 def _power(x, m):
@@ -104,7 +113,7 @@ def sample_texture(tex, st, filter_mode, st_dx=None, st_dy=None):
         return img[iy, ix]
     if filter_mode == "bilinear":
         return _bilinear(img, st, tex)
-    levels = [lv.astype(np.float64) / 255.0 for lv in mip_levels(tex.image)]
+    levels = [lv.astype(np.float64) / 255.0 for lv in mip_chain(tex.image)]
     size = np.array([w, h], float)
     rho = np.maximum(np.linalg.norm(st_dx * size, axis=1), np.linalg.norm(st_dy * size, axis=1))
     lod = np.minimum(np.where(rho > 1, np.log2(np.maximum(rho, 1)), 0.0), len(levels) - 1)
@@ -119,15 +128,24 @@ def sample_texture(tex, st, filter_mode, st_dx=None, st_dy=None):
     return out
 
 
-def render_reference(scene, width, height, shading="phong", near=None, far=None, ambient=0.2,
-                     cull="auto", camera=None, projection=None, attenuation=False,
-                     headlight=True, texture_filter="mipmap", samples=1):
-    """Float64 ray-cast image of ``scene`` with the same options as ``Renderer.render``;
-    samples 4 or 16: a regular grid of 2x2 or 4x4 rays per pixel, box filtered."""
+def render_reference(scene, width, height, options=None, **overrides):
+    """Float64 ray-cast image of ``scene``: ``options`` (a :class:`clraster.RenderOptions`)
+    and ``overrides`` (its field names) as for ``Renderer.render``.  The view, model and
+    sampling fields are honoured (samples 4 or 16: a regular grid of 2x2 or 4x4 rays per
+    pixel, box filtered); the quality fields choose how the rasterizer approximates and
+    change nothing here.  camera: a camera object (default: the scene's)."""
+    camera = overrides.pop("camera", None)
+    if options is not None and not isinstance(options, RenderOptions):
+        raise RenderOptionError("options: give a clraster.RenderOptions")
+    opts = RenderOptions.from_mapping(overrides, base=options)
+    return _render(scene, int(width), int(height), camera, opts)
+
+
+def _render(scene, width, height, camera, opts):
+    samples = opts.samples
     if samples != 1:
         k = {4: 2, 16: 4}[samples]
-        big = render_reference(scene, width * k, height * k, shading, near, far, ambient, cull,
-                               camera, projection, attenuation, headlight, texture_filter)
+        big = _render(scene, width * k, height * k, camera, opts.with_(samples=1))
         col = big.color_float.reshape(height, k, width, k, 3).mean(axis=(1, 3))
         byte = big.color.astype(np.int64).reshape(height, k, width, k, 3).sum(axis=(1, 3))
         dep = big.depth.reshape(height, k, width, k).transpose(0, 2, 1, 3).reshape(height, width, -1)
@@ -136,9 +154,11 @@ def render_reference(scene, width, height, shading="phong", near=None, far=None,
         pick = lambda a: np.take_along_axis(a, nearest[..., None], 2)[..., 0]
         return ReferenceFrame(((byte + k * k // 2) // (k * k)).astype(np.uint8), col,
                               pick(dep), np.where(np.isfinite(pick(dep)), pick(ids), -1))
-    fp = frame_params(scene, width, height, camera, projection, near, far, ambient, headlight)
+    shading, cull, ambient = opts.shading, opts.cull, opts.ambient
+    attenuation, texture_filter = opts.attenuation, opts.texture_filter
+    fp = resolve_view(scene, camera, opts.projection, opts.near, opts.far)
     cam = fp.camera
-    w2c = cam.world_from_camera()
+    w2c = fp.world_from_camera
     rot, cam_pos = w2c[:3, :3], w2c[:3, 3]
     aspect = width / height
 
@@ -148,14 +168,11 @@ def render_reference(scene, width, height, shading="phong", near=None, far=None,
         gy = 1 - (py / height) * 2
         n = len(px)
         if fp.projection == "perspective":
-            angle = (cam.height_angle if isinstance(cam, PerspectiveCamera)
-                     else 2 * np.arctan(cam.height / 2 / max(cam.focal_distance, 1e-9)))
-            th = np.tan(angle / 2)
+            th = np.tan(fp.height_angle / 2)
             d_cam = np.column_stack([gx * th * aspect, gy * th, -np.ones(n)])
             o = np.broadcast_to(cam_pos, (n, 3))
         else:
-            vh = (cam.height if isinstance(cam, OrthographicCamera)
-                  else 2 * max(cam.focal_distance, 1e-9) * np.tan(cam.height_angle / 2))
+            vh = fp.view_height
             o = np.column_stack([gx * vh / 2 * aspect, gy * vh / 2, np.zeros(n)]) @ rot.T + cam_pos
             d_cam = np.tile([0.0, 0.0, -1.0], (n, 1))
         return o, d_cam @ rot.T     # |d_cam.z| = 1: the ray parameter is the view depth
@@ -223,7 +240,7 @@ def render_reference(scene, width, height, shading="phong", near=None, far=None,
                    else -(f_n * dirs[hit]).sum(1))
         back = n_dot_e < 0
         sign = np.where(back, -1.0, 1.0)[:, None]
-        lights, light_ids = _lights_world(scene, w2c, headlight)
+        lights, light_ids = view_lights(scene, fp, opts.headlight)
         if scene.triangle_lights is not None and light_ids != [None]:
             masks = scene.triangle_lights[ids].astype(np.uint64)
             reach = np.stack([((masks >> np.uint64(i)) & np.uint64(1)).astype(bool) if i < 32

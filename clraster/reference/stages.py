@@ -4,7 +4,6 @@ uses double).  Slow (Python loops over triangles); for small test inputs."""
 import numpy as np
 
 from ..pipeline import layout
-from ..pipeline.bin import batch_layout
 
 f32 = np.float32
 
@@ -221,4 +220,4 @@ def bins_from_device(offsets, bin_tris, n_tiles, n_batches):
 
 
 __all__ = ["transform_np", "setup_np", "coverage_np", "tile_overlap_np", "bin_np",
-           "raster_np", "bins_from_device", "batch_layout"]
+           "raster_np", "bins_from_device"]
