@@ -20,7 +20,6 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import clraster  # noqa: E402
-from clraster.pipeline.frame_setup import frame_params  # noqa: E402
 from clraster.scene import primitives  # noqa: E402
 
 VERTEX_SHADER = """
@@ -188,7 +187,7 @@ def measure(names, width, height, pairs, device=None):
     for name in names:
         label, make = SCENES[name]
         scene = make()
-        params = frame_params(scene, width, height)
+        params = cr.plan(scene, width, height, shading="phong").params
         gl.upload(scene)
         gl.set_frame(scene, params)
         for _ in range(2):                        # warm-up: builds, uploads, JIT

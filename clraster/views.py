@@ -76,7 +76,7 @@ class CameraSpec:
         if target is None and self.up is not None:       # only a new up: keep the direction
             target = tuple(np.asarray(cam.position) + cam.basis()[2] * cam.focal_distance)
         if target is not None:
-            cam.look_at(target, self.up if self.up is not None else world_up(scene))
+            cam = cam.look_at(target, self.up if self.up is not None else world_up(scene))
         if self.fit:
-            cam.fit(scene, aspect)
+            cam = cam.fit(scene, aspect)
         return cam

@@ -33,9 +33,9 @@ def test_fit_holds_every_corner_tightly(kind, aspect, direction):
     scene = _box_scene(np.array([-3.0, 10.0, 5.0]), np.array([1.0, 10.5, 9.0]))
     cam = (clraster.PerspectiveCamera(position=(0, 0, 0)) if kind == "perspective"
            else clraster.OrthographicCamera(position=(0, 0, 0)))
-    cam.look_at(direction, up=(0, 1, 0))
+    cam = cam.look_at(direction, up=(0, 1, 0))
     before = cam.basis()[2]
-    cam.fit(scene, aspect)
+    cam = cam.fit(scene, aspect)
     np.testing.assert_allclose(cam.basis()[2], before, atol=1e-12)   # same direction
     ndc = np.abs(_ndc(cam, _corners(scene.bounds()), aspect))
     assert ndc.max() <= 1 / 1.05 + 1e-9                 # inside, with the margin

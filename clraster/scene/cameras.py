@@ -31,8 +31,9 @@ class _Camera:
         return rot[:, 0].copy(), rot[:, 1].copy(), -rot[:, 2]
 
     def look_at(self, target, up=(0.0, 1.0, 0.0)):
-        """Point the camera at ``target`` (world space) keeping ``up`` up; returns self.
-        Looking along ``up`` itself, the camera keeps world X (or Z) to its right."""
+        """A copy of this camera pointed at ``target`` (world space), keeping ``up`` up and
+        the distance to ``target`` as its focal distance.  Looking along ``up`` itself, the
+        camera keeps world X (or Z) to its right.  This camera is not changed."""
         pos = np.asarray(self.position, float)
         fwd = np.asarray(target, float) - pos
         if np.linalg.norm(fwd) == 0:
@@ -44,23 +45,25 @@ class _Camera:
         right /= np.linalg.norm(right)
         true_up = np.cross(right, fwd)
         rot = np.column_stack([right, true_up, -fwd])
-        self.orientation = axis_angle_from_matrix(rot)
-        self.focal_distance = float(np.linalg.norm(np.asarray(target, float) - pos))
-        return self
+        out = copy.deepcopy(self)
+        out.orientation = axis_angle_from_matrix(rot)
+        out.focal_distance = float(np.linalg.norm(np.asarray(target, float) - pos))
+        return out
 
     def fit(self, scene, aspect=1.0, margin=FIT_MARGIN):
-        """Frame ``scene``'s bounding box from the current view direction, for an image of
-        ``aspect`` = width / height: the camera is centred on the bounds and moved along
-        its view axis (perspective) or its view height is set (orthographic) so that all
-        eight corners are inside the view with ``margin`` to spare.  The default aspect,
-        1, also fits every wider image.  An empty scene leaves the camera as it is.
-        Returns self."""
+        """A copy of this camera framing ``scene``'s bounding box from the same view
+        direction, for an image of ``aspect`` = width / height: centred on the bounds and
+        moved along its view axis (perspective) or given a view height (orthographic) so
+        that all eight corners are inside the view with ``margin`` to spare.  The default
+        aspect, 1, also fits every wider image.  For an empty scene the copy is unchanged.
+        This camera is not changed."""
+        out = copy.deepcopy(self)
         bounds = scene.bounds()
         if bounds is None:
-            return self
+            return out
         corners, center = _corners(bounds), (bounds[0] + bounds[1]) / 2
-        self._apply_fit(center, corners, self._fit_value(corners, center, aspect, margin))
-        return self
+        out._apply_fit(center, corners, out._fit_value(corners, center, aspect, margin))
+        return out
 
     def _place(self, center, fwd, distance):
         self.position = tuple(float(v) for v in np.asarray(center) - fwd * distance)
@@ -179,7 +182,7 @@ def orbit(scene, frames, elevation_deg=None, camera=None, up=None, aspect=1.0,
                      + np.sin(elevation) * up)
         cam = copy.deepcopy(base)
         cam.position = tuple(center + direction)
-        cams.append(cam.look_at(center, up))
+        cams.append(cam.look_at(center, up))       # a new camera; ``cam`` is dropped
     shared = max(c._fit_value(corners, center, aspect, margin) for c in cams)
     for c in cams:
         c._apply_fit(center, corners, shared)

@@ -60,6 +60,12 @@ class Texture:
     name: str = ""
 
 
+#: the Scene fields that hold arrays (read-only once assigned)
+ARRAY_FIELDS = frozenset(("positions", "normals", "triangles", "triangle_material",
+                          "vertex_material", "triangle_cull", "uv", "triangle_texture",
+                          "triangle_lights"))
+
+
 @dataclass(eq=False)
 class Scene:
     """Triangles in world space.
@@ -70,7 +76,12 @@ class Scene:
     materials, lights, cameras (the first is used), warnings from the loader.
     Optional: uv (V, 2) texture coordinates, triangle_texture (T,) int32 index into textures
     or -1, triangle_lights (T,) uint32 bit mask of the lights (bit i: scene.lights[i]) that
-    reach the triangle (None: every light reaches every triangle; at most 32 lights then)."""
+    reach the triangle (None: every light reaches every triangle; at most 32 lights then).
+
+    The arrays are read-only (``flags.writeable`` is False; arrays assigned later are made
+    read-only too): renderers cache a scene's bounds and device buffers per Scene object.
+    A Scene holds read-only views of arrays given to it without a copy; change such an
+    array through your own reference only before the Scene is built."""
     positions: np.ndarray
     normals: np.ndarray
     triangles: np.ndarray
@@ -133,6 +144,16 @@ class Scene:
                 raise SceneError(f"{name}: wrong length or index past the {len(self.materials)}"
                                  " materials")
 
+    def __setattr__(self, name, value):
+        if name in ARRAY_FIELDS and isinstance(value, np.ndarray):
+            value = value.view()
+            value.flags.writeable = False
+        object.__setattr__(self, name, value)
+
+    def __setstate__(self, state):      # unpickled (worker processes): read-only again
+        for name, value in state.items():
+            setattr(self, name, value)
+
     def _split_vertices_by_material(self):
         """Give each vertex one material: vertices shared by triangles of different
         materials are duplicated (per-vertex lighting needs one material per vertex)."""
@@ -164,7 +185,7 @@ class Scene:
 
     def bounds(self):
         """(min xyz, max xyz) of the vertices used by triangles, float64; None if empty.
-        Computed once: a Scene's arrays are treated as read-only after construction."""
+        Computed once per positions and triangles array (they are read-only)."""
         cached = self.__dict__.get("_bounds_cache")
         if cached is not None and cached[0] is self.positions and cached[1] is self.triangles:
             return cached[2]
@@ -189,6 +210,8 @@ class Scene:
         import copy
         off = np.asarray(offset, dtype=np.float64)
         out = copy.deepcopy(self)
+        for name in ARRAY_FIELDS:          # deep copies are writeable: read-only again
+            setattr(out, name, getattr(out, name))
         out.positions = self.positions + off
         for obj in out.lights + out.cameras:
             attr = "location" if isinstance(obj, (PointLight, SpotLight)) else "position"
