@@ -6,22 +6,19 @@ A :class:`Job` is plain, picklable data (a scene file path or a :class:`Scene`'s
 Python, from a JSON or CSV file (:func:`load_jobs`), or from a list of scene files."""
 import csv
 import json
+import numbers
 import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .errors import RenderOptionError
+from .errors import RenderOptionError, printable, quote
+from .options import RenderOptions, convert_text
 from .parsing import convert, parse_bool, parse_size
 from .scene.cameras import OrthographicCamera, PerspectiveCamera
 from .views import CameraSpec
 
-#: keyword arguments of Renderer.render a job may set, and how a file's text becomes one
-RENDER_OPTIONS = {
-    "shading": str, "projection": str, "near": float, "far": float, "ambient": float,
-    "cull": str, "attenuation": "bool", "headlight": "bool", "texture_filter": str,
-    "subpixel_bits": int, "interpolation": str, "depth_format": str, "fast_math": "bool",
-    "samples": int,
-}
+#: the render options a job may set: every RenderOptions field
+RENDER_OPTIONS = RenderOptions.names()
 #: camera keys of a job file, and the CameraSpec field each sets
 CAMERA_KEYS = {"camera_position": "position", "position": "position", "look_at": "look_at",
                "up": "up", "fov": "fov_deg", "view_height": "view_height", "fit": "fit"}
@@ -50,10 +47,26 @@ class Job:
     name: str = None
 
     def __post_init__(self):
-        unknown = set(self.options) - set(RENDER_OPTIONS)
-        if unknown:
-            raise RenderOptionError(f"unknown render option(s) {sorted(unknown)}; use "
-                                    + ", ".join(RENDER_OPTIONS))
+        if isinstance(self.options, RenderOptions):
+            self.options = self.options.changed()
+        if not isinstance(self.options, dict):
+            raise RenderOptionError("job options: give a dict of render options or a "
+                                    "RenderOptions")
+        # every value is checked now, so that a bad one fails this job before any renders
+        self.options = RenderOptions.from_mapping(self.options).changed()
+        for key in ("output", "depth_out", "id_out"):
+            value = getattr(self, key)
+            if value is not None and not isinstance(value, (str, os.PathLike)):
+                raise RenderOptionError(f"{key} {_shown(value)}: give a file path")
+        if self.name is not None and not isinstance(self.name, str):
+            raise RenderOptionError(f"name {_shown(self.name)}: give a text label")
+        for key in ("width", "height"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+                raise RenderOptionError(f"{key} {_shown(value)}: give a whole number of "
+                                        "pixels, at least 1")
+            setattr(self, key, int(value))
+        self.ascii = parse_bool(self.ascii)
         if self.name is None:
             self.name = (Path(self.scene).name if isinstance(self.scene, (str, os.PathLike))
                          else getattr(self.scene, "name", "") or "scene")
@@ -77,7 +90,7 @@ class Job:
             for key in ("size", "width", "height"):
                 defaults.pop(key, None)
         merged = {**{k: v for k, v in defaults.items() if v is not None and v != ""}, **given}
-        camera = dict(merged.pop("camera", None) or {})
+        camera = merged.pop("camera", None) or {}
         if not isinstance(camera, dict):
             raise RenderOptionError("camera: give an object of position, look_at, up, fov, "
                                     "view_height, fit")
@@ -86,12 +99,12 @@ class Job:
             if key in CAMERA_KEYS:
                 spec[CAMERA_KEYS[key]] = value
             elif key in RENDER_OPTIONS:
-                options[key] = convert(key, RENDER_OPTIONS[key], value)
+                options[key] = convert_text(key, value)
             elif key in JOB_KEYS:
                 job[key] = value
             else:
                 raise RenderOptionError(
-                    f"unknown job key {key!r}; use " + ", ".join(
+                    f"unknown job key {_shown(key)}; use " + ", ".join(
                         JOB_KEYS + tuple(CAMERA_KEYS) + tuple(RENDER_OPTIONS)))
         if "scene" not in job:
             raise RenderOptionError("a job needs a 'scene' (a VRML file path)")
@@ -99,9 +112,16 @@ class Job:
                          else (convert("width", int, job.pop("width", 640)),
                                convert("height", int, job.pop("height", 480))))
         job.pop("width", None), job.pop("height", None)
-        scene = Path(str(job.pop("scene"))).expanduser()
+        scene = job.pop("scene")
+        if not isinstance(scene, str) or not scene:
+            raise RenderOptionError(f"scene {_shown(scene)}: give a VRML file path")
+        scene = Path(scene).expanduser()
         if base_dir is not None and not scene.is_absolute():
             scene = Path(base_dir) / scene
+        for key in ("output", "depth_out", "id_out", "name"):
+            if key in job and not isinstance(job[key], str):
+                raise RenderOptionError(f"{key} {_shown(job[key])}: give "
+                                        + ("a text label" if key == "name" else "a file path"))
         for key in ("output", "depth_out", "id_out"):
             if key in job and out_dir is not None and not Path(job[key]).is_absolute():
                 job[key] = str(Path(out_dir) / job[key])
@@ -109,6 +129,11 @@ class Job:
             job["ascii"] = parse_bool(job["ascii"])
         return cls(scene=str(scene), width=width, height=height,
                    camera=CameraSpec(**spec) if spec else None, options=options, **job)
+
+
+def _shown(value):
+    """A value from a job file, short and escaped, for a message."""
+    return quote(value) if isinstance(value, str) else printable(repr(value), 60)
 
 
 def load_jobs(path, defaults=None, out_dir=None):
