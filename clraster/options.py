@@ -28,14 +28,16 @@ SUBPIXEL_BITS_CHOICES = (4, 8)          # 8: the most the fixed-point range proo
 
 
 def _option(default, help, *, kind, role, choices=None, unit=None, minimum=None,
-            bench=None):
+            bench=None, compiled=False):
     """A field of RenderOptions.  kind: str, int, float or bool (what a text value from a
     command line or a CSV cell converts to); minimum: an exclusive lower bound ("> 0") or,
     as ("min", x), an inclusive one; bench: the prefix of this field's rows in
-    ``clraster bench`` (a bool field: the row's name), None: not a bench setting."""
+    ``clraster bench`` (a bool field: the row's name), None: not a bench setting;
+    compiled: a field of the kernel Variant (clraster.pipeline.variants), rather than a
+    uniform value or a choice of kernel features."""
     return field(default=default, metadata=dict(kind=kind, role=role, choices=choices,
                                                 unit=unit, minimum=minimum, help=help,
-                                                bench=bench))
+                                                bench=bench, compiled=compiled))
 
 
 @dataclass(frozen=True)
@@ -44,10 +46,10 @@ class RenderOptions:
     ``RenderOptions.describe()``).  Invalid values raise :class:`RenderOptionError`."""
     shading: str = _option(
         "phong", "lighting per triangle (flat), per vertex (gouraud) or per pixel (phong)",
-        kind=str, role="model", choices=SHADING_CHOICES, bench="")
+        kind=str, role="model", choices=SHADING_CHOICES, bench="", compiled=True)
     projection: Optional[str] = _option(
         None, "perspective or parallel; unset: the camera's own kind",
-        kind=str, role="view", choices=PROJECTION_CHOICES)
+        kind=str, role="view", choices=PROJECTION_CHOICES, compiled=True)
     near: Optional[float] = _option(
         None, "near clip distance along the view axis; unset: from the scene's bounds",
         kind=float, role="view", unit="world units", minimum=0.0)
@@ -59,32 +61,33 @@ class RenderOptions:
         kind=float, role="view", minimum=("min", 0.0))
     cull: str = _option(
         "auto", "drop back faces: auto (of solid shapes with known ordering), back (every "
-        "back face) or none", kind=str, role="view", choices=CULL_CHOICES)
+        "back face) or none", kind=str, role="view", choices=CULL_CHOICES, compiled=True)
     attenuation: bool = _option(
-        False, "point and spot lights fall off as 1/d^2", kind=bool, role="view")
+        False, "point and spot lights fall off as 1/d^2", kind=bool, role="view",
+        compiled=True)
     headlight: bool = _option(
         True, "add a light along the view when the scene has none", kind=bool, role="view")
     texture_filter: str = _option(
         "mipmap", "texture filtering: nearest, bilinear or mipmap (trilinear)",
-        kind=str, role="model", choices=TEXTURE_FILTER_CHOICES, bench="tex-")
+        kind=str, role="model", choices=TEXTURE_FILTER_CHOICES, bench="tex-", compiled=True)
     samples: int = _option(
         1, "antialiasing samples per pixel (supersampling, then a box filter)",
         kind=int, role="sampling", choices=SAMPLES_CHOICES, unit="samples per pixel",
-        bench="aa-")
+        bench="aa-", compiled=True)
     interpolation: str = _option(
         "perspective", "attribute interpolation: perspective-correct, or affine in screen "
         "space (the course text's)", kind=str, role="quality", choices=INTERPOLATION_CHOICES,
-        bench="")
+        bench="", compiled=True)
     depth_format: str = _option(
         "reversed", "depth buffer: reversed (float32 near/w), zw (float32 z/w), int24, int16 "
         "or view_z (the course text's naive Z-buffer)", kind=str, role="quality",
-        choices=DEPTH_FORMAT_CHOICES, bench="depth-")
+        choices=DEPTH_FORMAT_CHOICES, bench="depth-", compiled=True)
     subpixel_bits: int = _option(
         8, "fixed-point precision of snapped vertices", kind=int, role="quality",
-        choices=SUBPIXEL_BITS_CHOICES, unit="bits", bench="subpixel-")
+        choices=SUBPIXEL_BITS_CHOICES, unit="bits", bench="subpixel-", compiled=True)
     fast_math: bool = _option(
         False, "-cl-fast-relaxed-math and an approximate specular power",
-        kind=bool, role="quality", bench="fast-math")
+        kind=bool, role="quality", bench="fast-math", compiled=True)
     generic: bool = _option(
         False, "one kernel that handles every scene feature at run time instead of one "
         "specialised to the scene (measures what specialisation saves)",

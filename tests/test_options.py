@@ -75,14 +75,21 @@ def test_cli_help_job_keys_and_bench_settings_agree_with_the_fields():
 
 
 def test_option_names_are_listed_in_one_module_only():
-    """Outside clraster/options.py no module spells out the list of setting names."""
-    pattern = re.compile("|".join(NAMES))
+    """Outside clraster/options.py no module spells out the list of setting names: no line
+    names four of them, and no module defines more than three (as fields or keys
+    at the start of a line)."""
+    names = "|".join(NAMES)
     for path in (ROOT / "clraster").rglob("*.py"):
-        if path.name == "options.py" and path.parent.name == "clraster":
+        if path.relative_to(ROOT).as_posix() == "clraster/options.py":
             continue
+        defined = set()
         for line_no, line in enumerate(path.read_text().splitlines(), 1):
-            found = set(re.findall(r"\b(" + pattern.pattern + r")\b", line))
+            found = set(re.findall(r"\b(" + names + r")\b", line))
             assert len(found) < 4, f"{path}:{line_no} lists options {sorted(found)}"
+            m = re.match(r'\s*"?(' + names + r')"?\s*[:=]', line)
+            if m and not re.match(r"\s*(" + names + r")\s*=[^=]", line):
+                defined.add(m.group(1))       # a field or a key (not an assignment)
+        assert len(defined) <= 3, f"{path} defines options {sorted(defined)}"
 
 
 @pytest.mark.parametrize("bad, fragment", [
@@ -213,8 +220,9 @@ def test_mixed_good_and_bad_jobs_fail_one_by_one(tmp_path):
            {"scene": scene, "camera": {"position": [[1], 2, 3]}},
            {"scene": scene, "camera": {"fov": [1]}}, {"scene": scene, "ascii": {}},
            {"scene": scene, "ambient": "nan"}, {"scene": scene, "near": -1}]
-    good = [{"scene": scene, "output": "a.png"},
-            {"scene": scene, "output": "b.png", "samples": "4", "fast_math": "yes"}]
+    good = [{"scene": scene, "output": str(tmp_path / "a.png"), "size": "32x24"},
+            {"scene": scene, "output": str(tmp_path / "b.png"), "size": "32x24",
+             "samples": "4", "fast_math": "yes"}]
     entries = good[:1] + bad + good[1:]
     # 1e400 is not JSON's; Python's encoder writes it as Infinity, which json.loads reads
     path = tmp_path / "jobs.json"
@@ -228,3 +236,4 @@ def test_mixed_good_and_bad_jobs_fail_one_by_one(tmp_path):
         assert "\n" not in job and len(job) < 300
     results = clraster.render_many([j for j in loaded if not isinstance(j, str)] + loaded[1:3])
     assert [r.ok for r in results] == [True, True, False, False]
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == ["a.png", "b.png"]

@@ -1,7 +1,7 @@
 """One frame's plan: the compiled kernel variant and the per-frame uniforms, decided together
 from the render options and the scene's features, so the two cannot disagree."""
 import copy
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -82,12 +82,11 @@ def plan_frame(options, scene, features, width, height, camera=None, setup_fp64=
     if options.generic:          # the generic kernel: fixed light slots, the unused ones dark
         lights = padded_lights(lights, GENERIC_LIGHTS)
     n_dir, n_point, n_spot = count_kinds(lights)
-    variant = Variant(shading=options.shading, projection=view.projection, cull=options.cull,
-                      num_dir_lights=n_dir, num_point_lights=n_point, num_spot_lights=n_spot,
-                      texture_filter=options.texture_filter, attenuation=options.attenuation,
-                      subpixel_bits=options.subpixel_bits, interpolation=options.interpolation,
-                      depth_format=options.depth_format, fast_math=options.fast_math,
-                      samples=options.samples, setup_fp64=setup_fp64,
+    compiled = {f.name: getattr(options, f.name) for f in fields(options)
+                if f.metadata["compiled"]}
+    compiled["projection"] = view.projection            # resolved: the camera's when unset
+    variant = Variant(**compiled, num_dir_lights=n_dir, num_point_lights=n_point,
+                      num_spot_lights=n_spot, setup_fp64=setup_fp64,
                       **kernel_features(options, features))
     params = FrameParams(_uniforms(variant, view, scene, w, h, options.ambient),
                          _light_table(lights, view.view_from_world), n_dir, n_point, n_spot,

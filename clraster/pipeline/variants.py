@@ -4,7 +4,7 @@ A render picks a :class:`Variant` (what the scene and the options use); each sta
 with the options it reads (``Stage.OPTIONS``), so a change of shading mode rebuilds neither the
 binning nor the raster kernel.  Builds are cached per context (and across processes by PoCL).
 """
-from dataclasses import dataclass
+from dataclasses import field, fields, make_dataclass
 
 from .. import options as _opt
 from ..errors import KernelBuildError
@@ -30,26 +30,38 @@ ENUMS = {"SHADING": SHADING, "PROJECTION": PROJECTION, "CULL": CULL,
          "DEPTH_FORMAT": DEPTH_FORMAT}
 
 
-@dataclass(frozen=True)
-class Variant:
-    shading: str = "phong"
-    projection: str = "perspective"
-    cull: str = "auto"
-    num_dir_lights: int = 1
-    num_point_lights: int = 0
-    num_spot_lights: int = 0
-    light_masks: bool = False          # lights scoped by Separator: per-triangle masks
-    textures: bool = False
-    texture_filter: str = "mipmap"
-    vertex_materials: bool = False     # diffuse colour varies per vertex (PER_VERTEX binding)
-    attenuation: bool = False
-    subpixel_bits: int = 8
-    interpolation: str = "perspective"
-    depth_format: str = "reversed"
-    fast_math: bool = False
-    samples: int = 1                   # antialiasing: 1, 4 or 16 samples per pixel (SSAA)
-    two_sided: bool = True
-    setup_fp64: bool = True
+#: what the kernels are specialised on beyond the compiled RenderOptions fields
+#: (name, type, default, meaning)
+KERNEL_FEATURES = (
+    ("num_dir_lights", int, 1, "directional lights in the light table"),
+    ("num_point_lights", int, 0, "point lights, after the directional ones"),
+    ("num_spot_lights", int, 0, "spot lights, after the point lights"),
+    ("light_masks", bool, False, "lights scoped by Separators: per-triangle masks"),
+    ("textures", bool, False, "some triangle is textured"),
+    ("vertex_materials", bool, False, "the diffuse colour varies per vertex (PER_VERTEX)"),
+    ("two_sided", bool, True, "back faces survive culling, lit with the flipped normal"),
+    ("setup_fp64", bool, True, "setup's plane arithmetic in double (cl_khr_fp64)"),
+)
+
+
+def _variant_fields():
+    """The RenderOptions fields marked compiled (projection resolved: never None), then the
+    kernel features."""
+    out = []
+    for f in fields(_opt.RenderOptions):
+        if f.metadata["compiled"]:
+            default = f.default if f.default is not None else f.metadata["choices"][0]
+            out.append((f.name, f.metadata["kind"], field(default=default)))
+    return out + [(name, kind, field(default=default)) for name, kind, default, _ in
+                  KERNEL_FEATURES]
+
+
+#: One compiled kernel variant: every RenderOptions field marked compiled, and the
+#: KERNEL_FEATURES, as a frozen dataclass (made from those tables, so no name is restated)
+Variant = make_dataclass("Variant", _variant_fields(), frozen=True, namespace={
+    "__doc__": "The compile-time settings of one kernel build: the compiled RenderOptions "
+               "fields (the projection resolved) and the scene features of KERNEL_FEATURES.",
+    "__module__": __name__})
 
 
 #: option name -> (value as a C integer, from a Variant)
