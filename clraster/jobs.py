@@ -48,12 +48,14 @@ class Job:
 
     def __post_init__(self):
         if isinstance(self.options, RenderOptions):
-            self.options = self.options.changed()
+            self.options = self.options.as_dict()
         if not isinstance(self.options, dict):
             raise RenderOptionError("job options: give a dict of render options or a "
                                     "RenderOptions")
-        # every value is checked now, so that a bad one fails this job before any renders
-        self.options = RenderOptions.from_mapping(self.options).changed()
+        unknown = [k for k in self.options if k not in RENDER_OPTIONS]
+        if unknown:         # values are checked when the job runs (or by from_dict)
+            raise RenderOptionError(f"unknown render option(s) {', '.join(map(_shown, unknown))}"
+                                    "; use " + ", ".join(RENDER_OPTIONS))
         for key in ("output", "depth_out", "id_out"):
             value = getattr(self, key)
             if value is not None and not isinstance(value, (str, os.PathLike)):
@@ -127,6 +129,9 @@ class Job:
                 job[key] = str(Path(out_dir) / job[key])
         if "ascii" in job:
             job["ascii"] = parse_bool(job["ascii"])
+        # every value is checked here, so that a bad one fails this job before any renders
+        checked = RenderOptions.from_mapping(options)
+        options = {k: getattr(checked, k) for k in options}
         return cls(scene=str(scene), width=width, height=height,
                    camera=CameraSpec(**spec) if spec else None, options=options, **job)
 
