@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import RenderOptionError
 from .options import RenderOptions, bench_settings
 from .reference import render_reference
 from .renderer import Renderer
@@ -206,6 +207,7 @@ def write_csv(path, rows):
 
 
 def _have_matplotlib():
+    """Whether matplotlib can be imported (found without importing it)."""
     import importlib.util
     return importlib.util.find_spec("matplotlib") is not None
 
@@ -241,9 +243,8 @@ def main(args):
     def progress(r):
         if not quiet:
             sys.stderr.write(f"  {r.scene:8s} {r.setting:14s} {r.ms:8.2f} ms\n")
-    if args.plot and not _have_matplotlib():
-        sys.stderr.write("clraster: --plot needs matplotlib (pip install matplotlib)\n")
-        return 2
+    if args.plot and not _have_matplotlib():        # before the bench, not after it
+        raise RenderOptionError("--plot needs matplotlib (pip install matplotlib)")
     t0 = time.perf_counter()
     rows, device = run(size, args.quick, args.device, progress=progress)
     header = (f"clraster bench, {time.strftime('%Y-%m-%d')}, {size[0]}x{size[1]}, device "

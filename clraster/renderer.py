@@ -1,7 +1,7 @@
 """The public renderer: device selection, cached programs and scene buffers, one render call."""
 import weakref
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any, Dict, Optional
 
 import numpy as np
 
@@ -36,9 +36,10 @@ class Frame:
     color: np.ndarray
     depth: np.ndarray
     triangle_id: np.ndarray
-    stats: dict
+    stats: Dict[str, Any]
 
-    def save(self, path, depth_out=None, id_out=None, ascii=False):
+    def save(self, path: str, depth_out: Optional[str] = None, id_out: Optional[str] = None,
+             ascii: bool = False) -> None:
         """Write the image (format by extension: .ppm, .png; .jpg etc. with Pillow) and, when
         given, the depth map (.pgm or .npy) and triangle ids (.npy); see clraster.output."""
         from .output import frame_files, write_files
@@ -57,7 +58,7 @@ class Renderer:
     PYOPENCL_CTX, or a substring of the device name.  Programs are built once per variant;
     each scene's buffers are uploaded once and reused while the scene object lives."""
 
-    def __init__(self, device=None):
+    def __init__(self, device: Optional[str] = None):
         import pyopencl as cl
         dev = select_device(device)
         try:

@@ -1,6 +1,11 @@
 """clraster bench: rows, Pareto marking, CSV columns (a small run, not a timing test)."""
+import argparse
 import csv
+import sys
 
+import pytest
+
+import clraster
 from clraster import bench
 
 
@@ -23,3 +28,12 @@ def test_bench_rows_pareto_and_csv(tmp_path):
     md = bench.markdown(rows, "title")
     assert md.count("\n| planes |") == len(rows)
     assert "\n| all | default |" in md
+
+
+def test_plot_without_matplotlib_fails_before_the_bench(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    monkeypatch.setattr(bench, "run", lambda *a, **k: pytest.fail("the bench ran"))
+    args = argparse.Namespace(size=None, quick=True, device=None, quiet=True, csv=None,
+                              markdown=None, plot=str(tmp_path / "p.png"))
+    with pytest.raises(clraster.RenderOptionError, match="matplotlib"):
+        bench.main(args)
