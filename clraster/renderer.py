@@ -136,6 +136,8 @@ class Renderer:
         variant, params = plan.variant, plan.params
         width, height = plan.width, plan.height
         ds = self.device_scene(scene)
+        if plan.light_slots is not None:        # the generic kernel's padded light table
+            ds = ds.with_light_slots(plan.light_slots)
         q = self.queue
         uniforms = upload(self.context, params.uniforms)
         lights = upload(self.context, params.lights)

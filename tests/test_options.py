@@ -152,6 +152,18 @@ def test_generic_kernel_draws_what_the_specialised_one_draws(renderer, fmt, inte
     assert np.array_equal(generic.depth, special.depth)
 
 
+@pytest.mark.parametrize("shading", ("flat", "gouraud", "phong"))
+def test_generic_kernel_keeps_scoped_lights_scoped(renderer, shading):
+    """Lights scoped by Separators: the masks address the generic kernel's padded table."""
+    scene = clraster.load(SCENES / "primitives_and_lights.wrl")
+    assert renderer.plan(scene, 96, 72).variant.light_masks
+    plan = renderer.plan(scene, 96, 72, generic=True)
+    assert plan.light_slots == (0, 4, 8)            # one light of each kind
+    special = renderer.render(scene, 96, 72, shading=shading)
+    generic = renderer.render(scene, 96, 72, shading=shading, generic=True)
+    assert np.array_equal(generic.color, special.color)
+
+
 def test_options_object_and_keywords_render_the_same(renderer):
     scene = clraster.load(SCENES / "course_sample.wrl")
     opts = RenderOptions(shading="gouraud", samples=4)

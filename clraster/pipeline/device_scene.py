@@ -1,4 +1,6 @@
 """A scene's arrays on the device, uploaded once and reused by every render of that scene."""
+import copy
+
 import numpy as np
 
 from ..scene.view import light_table_order
@@ -118,3 +120,34 @@ class DeviceScene:
             scene.vertex_material[scene.triangles] != scene.triangle_material[:, None]).any())
         for name, arr in arrays.items():
             setattr(self, name, upload(context, arr))
+        self._context = context
+        # the masks by light-table index, kept to address another table layout (generic)
+        self._host_masks = ((arrays["tri_in"], arrays["vert_light_mask"]) if self.light_masks
+                            else None)
+        self._slot_views = {}
+
+    def with_light_slots(self, slots):
+        """These buffers with light masks that address a light table in which table light j
+        sits at slot ``slots[j]`` (the generic kernel's fixed slots per kind); ``self`` when
+        no triangle's mask excludes a light.  Uploaded once per layout."""
+        if self._host_masks is None:
+            return self
+        view = self._slot_views.get(slots)
+        if view is None:
+            tri_in, vert_mask = self._host_masks
+            tri_in = tri_in.copy()
+            tri_in["light_mask"] = _remap_bits(tri_in["light_mask"], slots)
+            view = copy.copy(self)
+            view._slot_views = {}
+            view.tri_in = upload(self._context, tri_in)
+            view.vert_light_mask = upload(self._context, _remap_bits(vert_mask, slots))
+            self._slot_views[slots] = view
+        return view
+
+
+def _remap_bits(masks, slots):
+    """(n,) uint32 masks with bit j moved to bit slots[j] (slots < 32)."""
+    out = np.zeros(len(masks), np.uint32)
+    for j, slot in enumerate(slots):
+        out |= ((masks >> np.uint32(j)) & np.uint32(1)) << np.uint32(slot)
+    return out

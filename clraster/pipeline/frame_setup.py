@@ -2,6 +2,7 @@
 from the render options and the scene's features, so the two cannot disagree."""
 import copy
 from dataclasses import dataclass, fields
+from typing import Optional, Tuple
 
 import numpy as np
 
@@ -9,11 +10,12 @@ from .. import math3d
 from ..errors import RenderOptionError
 from ..options import RenderOptions
 from ..scene.model import DirectionalLight, SpotLight
-from ..scene.view import count_kinds, padded_lights, resolve_view, view_lights
+from ..scene.view import LIGHT_KINDS, count_kinds, resolve_view, view_lights
 from . import layout
+from .device_scene import MAX_MASKED_LIGHTS
 from .variants import DEPTH_BITS, SSAA_FACTOR, Variant
 
-#: light slots of the generic kernel: directional, point, spot
+#: light slots of the generic kernel: directional, point, spot (more for a scene with more)
 GENERIC_LIGHTS = (4, 4, 4)
 #: the scene features the generic kernel handles at run time, whatever the scene uses
 GENERIC_FEATURES = dict(light_masks=True, textures=True, vertex_materials=True, two_sided=True)
@@ -44,8 +46,10 @@ class FrameParams:
 @dataclass(frozen=True)
 class FramePlan:
     """What one render runs: the options, the kernel variant, the uniforms and light table,
-    and the image sizes (``width`` x ``height`` are rendered, supersampled when
-    options.samples > 1, and resolved to ``out_width`` x ``out_height``)."""
+    the image sizes (``width`` x ``height`` are rendered, supersampled when
+    options.samples > 1, and resolved to ``out_width`` x ``out_height``), and for the
+    generic kernel the slot each light of the scene's table takes in the padded table (the
+    scene's light masks are remapped to it: DeviceScene.with_light_slots)."""
     options: RenderOptions
     variant: Variant
     params: FrameParams
@@ -53,6 +57,7 @@ class FramePlan:
     height: int
     out_width: int
     out_height: int
+    light_slots: Optional[Tuple[int, ...]] = None   # generic: slot of each table light
 
 
 def kernel_features(options, features):
@@ -79,8 +84,19 @@ def plan_frame(options, scene, features, width, height, camera=None, setup_fp64=
                                 f"{w}x{h}, past {layout.MAX_VIEWPORT_PX} px")
     view = resolve_view(scene, camera, options.projection, options.near, options.far)
     lights, _ = view_lights(scene, view, options.headlight)
+    light_slots = None
     if options.generic:          # the generic kernel: fixed light slots, the unused ones dark
-        lights = padded_lights(lights, GENERIC_LIGHTS)
+        counts = count_kinds(lights)
+        slots = tuple(max(n_max, n) for n_max, n in zip(GENERIC_LIGHTS, counts))
+        if sum(slots) > MAX_MASKED_LIGHTS:
+            raise RenderOptionError(
+                f"generic: the scene's {len(lights)} lights need {sum(slots)} light slots, "
+                f"past the {MAX_MASKED_LIGHTS} a light mask addresses; render without generic")
+        # table light j (kinds in order) moves to the first slot of its kind plus its rank
+        starts = (0, slots[0], slots[0] + slots[1])
+        light_slots = tuple(starts[k] + rank for k, n in enumerate(counts)
+                            for rank in range(n))
+        lights = padded_lights(lights, slots)
     n_dir, n_point, n_spot = count_kinds(lights)
     compiled = {f.name: getattr(options, f.name) for f in fields(options)
                 if f.metadata["compiled"]}
@@ -91,7 +107,17 @@ def plan_frame(options, scene, features, width, height, camera=None, setup_fp64=
     params = FrameParams(_uniforms(variant, view, scene, w, h, options.ambient),
                          _light_table(lights, view.view_from_world), n_dir, n_point, n_spot,
                          view.projection, view.near, view.far, copy.copy(view.camera))
-    return FramePlan(options, variant, params, w, h, width, height)
+    return FramePlan(options, variant, params, w, h, width, height, light_slots)
+
+
+def padded_lights(lights, slots):
+    """The lights by kind, each kind padded with dark lights (intensity 0) to its number of
+    ``slots`` (directional, point, spot; each at least the lights of that kind)."""
+    out = []
+    for kind, n_slots in zip(LIGHT_KINDS, slots):
+        own = [li for li in lights if isinstance(li, kind)]
+        out += own + [kind(intensity=0.0)] * (n_slots - len(own))
+    return out
 
 
 def _uniforms(variant, view, scene, width, height, ambient):

@@ -118,14 +118,6 @@ def view_lights(scene, view: View, headlight=True):
     return [scene.lights[i] for i in order], order
 
 
-def padded_lights(lights, slots) -> list:
-    """The lights by kind, each kind padded with dark lights (intensity 0) or cut to its
-    number of ``slots`` (directional, point, spot), at least one slot a kind."""
-    return [li for k, n_max in zip(LIGHT_KINDS, slots)
-            for li in ([li for li in lights if isinstance(li, k)]
-                       + [k(intensity=0.0)] * n_max)[:max(n_max, 1)]]
-
-
 def count_kinds(lights):
     """(directional, point, spot) counts of ``lights``."""
     return tuple(sum(isinstance(li, k) for li in lights) for k in LIGHT_KINDS)
