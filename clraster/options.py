@@ -12,6 +12,7 @@ Roles of the fields (``metadata["role"]``, see :meth:`RenderOptions.of_roles`):
   quality   a compiled kernel variant that trades accuracy for speed (rasterizer only)
 """
 import math
+import numbers
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, Dict, Mapping, Optional, Tuple
 
@@ -105,14 +106,14 @@ class RenderOptions:
         return tuple(f.name for f in fields(cls))
 
     @classmethod
-    def from_mapping(cls, values: Mapping[str, Any], base: "RenderOptions" = None,
+    def from_mapping(cls, values: Mapping[str, Any], base: Optional["RenderOptions"] = None,
                      text: bool = False) -> "RenderOptions":
         """Options from a mapping of field names (unknown names are a RenderOptionError);
         ``base`` (default: the defaults) supplies the rest.  text: values may be text, as
         a CSV cell or a command line gives them, and are converted by each field's kind."""
         unknown = [k for k in values if k not in FIELDS]
         if unknown:
-            raise RenderOptionError(f"unknown render option(s) {', '.join(map(repr, unknown))}"
+            raise RenderOptionError(f"unknown render option(s) {', '.join(map(_shown, unknown))}"
                                     "; use " + ", ".join(FIELDS))
         if text:
             values = {k: convert_text(k, v) for k, v in values.items()}
@@ -132,7 +133,7 @@ class RenderOptions:
 
     @classmethod
     def describe(cls, name) -> str:
-        """Help text of a field with its choices, unit and default, for --help and docs."""
+        """Help text of a field with its unit and default, for --help and docs."""
         f = FIELDS[name]
         meta = f.metadata
         text = meta["help"]
@@ -156,9 +157,13 @@ class RenderOptions:
 FIELDS = {f.name: f for f in fields(RenderOptions)}
 
 
+def _shown(value):
+    """A value given by a user or a file, short and escaped, for a message."""
+    return quote(value) if isinstance(value, str) else printable(repr(value), 60)
+
+
 def _fail(name, value, need):
-    shown = quote(value) if isinstance(value, str) else printable(repr(value), 60)
-    raise RenderOptionError(f"{name} {shown}: {need}")
+    raise RenderOptionError(f"{name} {_shown(value)}: {need}")
 
 
 def _checked(f, value):
@@ -205,7 +210,6 @@ def _number(value):
     if isinstance(value, bool) or type(value).__name__ == "bool_":
         return None
     try:
-        import numbers
         if isinstance(value, numbers.Real):
             return float(value)
     except (OverflowError, TypeError, ValueError):
@@ -217,7 +221,8 @@ def convert_text(name, value):
     """``value`` for option ``name`` from text (a command line, a CSV cell, a JSON string);
     values that are not text pass through to the field's own check."""
     if name not in FIELDS:
-        raise RenderOptionError(f"unknown render option {name!r}; use " + ", ".join(FIELDS))
+        raise RenderOptionError(f"unknown render option {_shown(name)}; use "
+                                + ", ".join(FIELDS))
     if not isinstance(value, str):
         return value
     kind = FIELDS[name].metadata["kind"]
@@ -233,7 +238,7 @@ def convert_text(name, value):
         try:
             return float(text) if kind is float else _int_text(text)
         except (ValueError, OverflowError):
-            _fail(name, value, f"give a number" + (", one of " + ", ".join(
+            _fail(name, value, "give a number" + (", one of " + ", ".join(
                 map(str, FIELDS[name].metadata["choices"]))
                 if FIELDS[name].metadata["choices"] else ""))
     return text

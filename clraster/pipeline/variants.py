@@ -1,8 +1,12 @@
 """The one table of compile-time kernel options.
 
-A render picks a :class:`Variant` (what the scene and the options use); each stage compiles only
-with the options it reads (``Stage.OPTIONS``), so a change of shading mode rebuilds neither the
-binning nor the raster kernel.  Builds are cached per context (and across processes by PoCL).
+A render picks a :class:`Variant` (what the scene and the options use; made by
+``clraster.pipeline.frame_setup.plan_frame`` together with the uniforms); each stage compiles
+only with the options it reads (``Stage.OPTIONS``, checked against its kernel source by the
+tests), so a change of shading mode rebuilds neither the binning nor the raster kernel.  The
+codes of enumerated options come from the choices of :class:`clraster.RenderOptions` and reach
+the kernels as named #defines (:func:`enum_defines`).  Builds are cached per context (and
+across processes by PoCL).
 """
 from dataclasses import field, fields, make_dataclass
 
