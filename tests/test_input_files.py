@@ -121,7 +121,7 @@ def test_gzip_bomb_ends_quickly_with_a_budget_error(tmp_path):
     code = ("import sys, resource, clraster\n"
             "try:\n    clraster.load(sys.argv[1])\n"
             "except clraster.BudgetError as e:\n    print('BUDGET', e)\n"
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n")
+            "print(next(l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM:')))\n")
     proc = run_limited(["-c", code, p], timeout=10, memory_bytes=2 << 30)
     assert proc.returncode == 0, proc.stderr[-2000:]
     first, peak_kib = proc.stdout.strip().splitlines()

@@ -34,7 +34,7 @@ def peak_load_code(texture):
             "s = loads('#VRML V1.0 ascii\\nSeparator { Texture2 { filename \"%s\" } Cube {} }',"
             " sys.argv[1])\n"
             "print(s.n_triangles, len(s.textures))\nprint('\\n'.join(s.warnings))\n"
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n" % texture)
+            "print(next(l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM:')))\n" % texture)
 
 
 # -- decoded-size budget -----------------------------------------------------------------
