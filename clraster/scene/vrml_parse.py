@@ -1,18 +1,31 @@
 """VRML 1.0 syntax: text -> tree of :class:`Node`.
 
-An iterative recursive-descent parser (an explicit stack, so tens of thousands of nested
-Separators cannot overflow Python's stack).  Large numeric lists are parsed in bulk by numpy.
-Errors are :class:`ParseError` with file, line and column; what can be skipped is skipped with
-a warning (unknown nodes without a description, unknown fields)."""
+An iterative parser (an explicit stack, so hundreds of thousands of nested Separators cannot
+overflow Python's stack) whose cost is linear in the text: tokens are found by regular
+expressions, numeric lists go to numpy in blocks of at most :data:`NUMBER_BLOCK_CHARS`
+characters, unknown nodes are skipped brace to brace, and line and column numbers are worked
+out only when a message or a node's ``line`` asks for them (the line starts of a file are
+indexed once, on the first such question, then bisected).
+
+Errors are :class:`ParseError` with file, line and column; every token a message quotes goes
+through :func:`clraster.errors.quote`.  What can be skipped is skipped with a warning (unknown
+nodes without a description, unknown fields).
+
+Numbers: SFFloat and the MF float types take decimal numbers with optional sign, fraction and
+exponent, ``nan`` and ``inf`` (the builder drops the triangles they touch) and integers in any
+SFLong notation; SFLong takes decimal, hex (``0x1F``) and octal (``017``) integers below 2^31
+in magnitude, and whole numbers written as floats in integer lists.  Anything else in a list
+(``1..2``, ``--1``, ``1e``, a stray word) is an error naming the token.  SFImage pixels are
+32-bit integers (``-2^31`` to ``2^32 - 1``, hex or decimal, at most 10 digits); the texture
+takes from each pixel the bytes its component count uses."""
+import gc
+import itertools
 import re
-import warnings
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ParseError
+from ..errors import ParseError, printable, quote
 
-# field type of every field of every standard node
 NODE_FIELDS = {
     "AsciiText": {"string": "MFString", "spacing": "SFFloat", "justification": "SFEnum",
                   "width": "MFFloat"},
@@ -70,77 +83,175 @@ NODE_FIELDS = {
 
 _SF_COUNT = {"SFFloat": 1, "SFLong": 1, "SFVec2f": 2, "SFVec3f": 3, "SFColor": 3,
              "SFRotation": 4, "SFMatrix": 16}
+_SF_VECTOR = {"SFVec2f", "SFVec3f", "SFColor", "SFRotation", "SFMatrix"}
 _MF_WIDTH = {"MFFloat": 1, "MFLong": 1, "MFVec2f": 2, "MFVec3f": 3, "MFColor": 3,
              "MFRotation": 4}
 _ALL_TYPES = set(_SF_COUNT) | set(_MF_WIDTH) | {"SFBool", "SFEnum", "SFBitMask", "SFString",
                                                 "MFString", "SFImage", "MFEnum", "MFBitMask",
                                                 "SFNode", "MFNode"}
-_WORD = re.compile(r'[^\s,{}\[\]"#()|]+')
-_SKIP = re.compile(r'(?:[\s,]+|#[^\n\r]*)*')
-_OCTAL = re.compile(r'[+-]?0[0-7]+$')
-_IMAGE_INT = re.compile(r'(?:[\s,]+|#[^\n\r]*)*(0[xX][0-9a-fA-F]+|[+-]?\d+)')
+INT_RANGE = 2**31           # SFLong is 32-bit
+#: characters of a numeric list handed to numpy at once: bounds the temporary copies
+NUMBER_BLOCK_CHARS = 1 << 20
+#: numeric lists up to this many characters are read in batches, many per numpy call
+SMALL_LIST_CHARS = 4096
+
+# whitespace, commas and comments between tokens; a word (a name or a number)
+_SKIP_RE = r'(?:[\s,]++|#[^\n\r]*+)*+'
+_WORD_RE = r'[^\s,{}\[\]"#()|]++'
+_SKIP = re.compile(_SKIP_RE)
+_WORD = re.compile(_WORD_RE)
+# the next token: a word and, when a '{' follows it, that brace (the match then ends after
+# the brace, else at the next token); or one other character; or the end of the text
+_TOKEN = re.compile(_SKIP_RE + r'(?:(' + _WORD_RE + r')' + _SKIP_RE + r'(\{)?|(.)|\Z)', re.S)
+# n words in a row, for the fixed-size numeric fields
+_WORDS = {n: re.compile(_SKIP_RE.join(["(" + _WORD_RE + ")"] * n)) for n in (2, 3, 4, 16)}
+_STRING = re.compile(r'"((?:[^"\\]++|\\.)*+)"', re.S)
+_ESCAPE = re.compile(r'\\(.)', re.S)
+_COMMENT = re.compile(r'#[^\n\r]*+')
+# the inside of a '[' list, comments (which may hold ']') and strings skipped whole
+_BRACKET_BODY = re.compile(r'(?:[^\]"#]++|"(?:[^"\\]++|\\.)*+"|#[^\n\r]*+)*+', re.S)
+_PAREN_BODY = re.compile(r'(?:[^)"#]++|"(?:[^"\\]++|\\.)*+"|#[^\n\r]*+)*+', re.S)
+# the text of a skipped node up to its next brace, strings and comments skipped whole
+_TO_BRACE = re.compile(r'(?:[^{}"#]++|"(?:[^"\\]++|\\.)*+"|#[^\n\r]*+)*+', re.S)
+_LIST_ITEM = re.compile(r'[^\s,]+')
+_SEPARATOR = re.compile(r'[\s,]')
+_OCTAL = re.compile(r'[+-]?0[0-7]+')
+_INT_TOKEN = re.compile(r'[+-]?\d+')
+_FLOAT_TOKEN = re.compile(r'[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|nan|inf(?:inity)?)',
+                          re.I)
+_HEX_TOKEN = re.compile(r'[+-]?0[xX][0-9a-fA-F]+')
+_NUMBERS_AFTER = re.compile(r'(?:' + _SKIP_RE + r'(?:[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?'
+                            r'|0[xX][0-9a-fA-F]+|nan|inf(?:inity)?))(?![^\s,{}\[\]"#()|]))*+',
+                            re.I)
+# an SFImage pixel: hex or decimal, short enough to be a 32-bit value or close to one
+_PIXEL_RE = r'(?:0[xX][0-9a-fA-F]{1,8}|[+-]?\d{1,10})(?![^\s,{}\[\]"#()|])'
+_PIXELS = re.compile(_SKIP_RE + "(" + _PIXEL_RE + ")")
+_PIXEL_RUN = re.compile("(?:" + _SKIP_RE + _PIXEL_RE + ")*+")
+_HEADER_INDENT = re.compile(r'[ \t]*')
+_HEADER_VERSION = re.compile(r'[ \t]*#VRML[ \t]+(V?\d[\w.]{0,15})')
+# numeric lists for numpy: separators become spaces; the class string marks token characters
+_SEPARATORS = " \t\n\r\v\f\x1c\x1d\x1e\x1f,"
+_TO_SPACES_BYTES = bytes(32 if chr(i) in _SEPARATORS else i for i in range(256))
+_IS_TOKEN_CHAR = bytes(0 if chr(i) in _SEPARATORS else 1 for i in range(256))
+_INT_BYTES = re.compile(_INT_TOKEN.pattern.encode())
+_FLOAT_BYTES = re.compile(_FLOAT_TOKEN.pattern.encode(), re.I)
 
 
-@dataclass(eq=False)
+def _count_tokens(flat):
+    """Tokens in the bytes ``flat`` of a numeric list: starts of runs of non-separators."""
+    if not flat:
+        return 0
+    is_token = np.frombuffer(flat.translate(_IS_TOKEN_CHAR), np.bool_)
+    return int(np.count_nonzero(is_token[1:] > is_token[:-1])) + int(is_token[0])
+
+
+class Source:
+    """One file's text and name; the offsets of its line starts are indexed on the first
+    question for a line, so parsing costs nothing per node for positions."""
+    __slots__ = ("text", "filename", "_line_starts")
+
+    def __init__(self, text, filename):
+        self.text, self.filename, self._line_starts = text, filename, None
+
+    def line_col(self, offset):
+        """(line, column), both from 1, of the character at ``offset``."""
+        starts = self._line_starts
+        if starts is None:
+            starts = self._line_starts = _line_starts(self.text)
+        i = int(np.searchsorted(starts, offset, side="right")) - 1
+        return i + 1, offset - int(starts[i]) + 1
+
+
+def _line_starts(text):
+    """Offsets of the first character of every line of ``text`` (lines end at '\\n'), found
+    by numpy over the text in blocks of NUMBER_BLOCK_CHARS characters."""
+    parts = [np.zeros(1, np.int64)]
+    for begin in range(0, len(text), NUMBER_BLOCK_CHARS):
+        codes = np.frombuffer(text[begin:begin + NUMBER_BLOCK_CHARS]
+                              .encode("utf-32-le", "surrogatepass"), np.uint32)
+        parts.append(np.flatnonzero(codes == 10) + (begin + 1))
+    return np.concatenate(parts)
+
+
 class Node:
-    type: str
-    fields: dict = field(default_factory=dict)
-    children: list = field(default_factory=list)
-    line: int = 0
-    filename: str = ""
-    is_a: str = ""          # a standard node type this extension node stands for
+    """A node of the file: ``type`` (as written), ``fields`` (name -> value), ``children``,
+    ``is_a`` (the standard type a self-described extension node stands for), and where it
+    starts: ``filename`` and ``line`` (computed when asked, from the file's line index)."""
+    __slots__ = ("type", "fields", "children", "is_a", "_source", "_offset", "_line",
+                 "_filename")
+
+    def __init__(self, type, fields=None, children=None, line=0, filename="", is_a="",
+                 source=None, offset=0):
+        self.type = type
+        self.fields = {} if fields is None else fields
+        self.children = [] if children is None else children
+        self.is_a = is_a
+        self._source, self._offset, self._line, self._filename = source, offset, line, filename
+
+    @property
+    def line(self):
+        if self._source is None:
+            return self._line
+        return self._source.line_col(self._offset)[0]
+
+    @property
+    def filename(self):
+        return self._filename if self._source is None else self._source.filename
 
     @property
     def kind(self):
         return self.is_a or self.type
 
+    def __repr__(self):
+        return (f"Node({self.type!r}, fields={sorted(self.fields)}, "
+                f"children={len(self.children)}, at {self.filename}:{self.line})")
+
 
 def parse_int(tok):
-    if _OCTAL.match(tok):
+    """An SFLong token: decimal, hex (0x..) or octal (leading 0); ValueError if none."""
+    if _OCTAL.fullmatch(tok):
         return int(tok, 8)
-    return int(tok, 0)
+    if _INT_TOKEN.fullmatch(tok):
+        return int(tok, 10)
+    if _HEX_TOKEN.fullmatch(tok):
+        return int(tok, 16)
+    raise ValueError(tok)
 
 
-INT_RANGE = 2**31           # SFLong is 32-bit
-
-
-def _is_int(tok):
+def _to_float(tok):
+    """A float token of a numeric list (strict grammar, or an SFLong integer), or None."""
+    if _FLOAT_TOKEN.fullmatch(tok):
+        return float(tok)
     try:
-        return abs(parse_int(tok)) < INT_RANGE
-    except ValueError:
-        return False
+        return float(parse_int(tok))
+    except (ValueError, OverflowError):
+        return None
 
 
-def _is_float(tok):
+def _to_list_int(tok):
+    """An integer token of an integer list (an SFLong, or a whole float in range), or None."""
     try:
-        float(tok)
-        return True
+        v = parse_int(tok)
     except ValueError:
-        return False
-
-
-def _is_number(tok):
-    try:
-        float(tok)
-        return True
-    except ValueError:
-        try:
-            parse_int(tok)
-            return True
-        except ValueError:
-            return False
+        f = float(tok) if _FLOAT_TOKEN.fullmatch(tok) else None
+        if f is None or not (f == f and abs(f) < INT_RANGE and f == round(f)):
+            return None
+        v = int(f)
+    return v if abs(v) < INT_RANGE else None
 
 
 class Parser:
     def __init__(self, text, filename, log):
         self.text, self.filename, self.pos = text, filename, 0
+        self.source = Source(text, filename)
         self.defs = {}
         self.log = log
+        self.self_described = []      # extension nodes with a `fields [...]` list, in order
+        self.pending, self.pending_chars = [], 0   # small numeric lists not read yet
 
     # -- positions and messages ----------------------------------------------------------
     def line_col(self, pos):
-        line = self.text.count("\n", 0, pos) + 1
-        return line, pos - (self.text.rfind("\n", 0, pos) + 1) + 1
+        return self.source.line_col(pos)
 
     def where(self, pos=None):
         line, col = self.line_col(self.pos if pos is None else pos)
@@ -150,354 +261,618 @@ class Parser:
         line, col = self.line_col(self.pos if pos is None else pos)
         raise ParseError(self.filename, line, col, msg)
 
-    def found(self):
-        if self.pos >= len(self.text):
-            return "end of file"
-        m = _WORD.match(self.text, self.pos)
-        return repr(m.group(0) if m else self.text[self.pos])
+    def found(self, pos=None):
+        """The token at ``pos`` (after any separators), quoted, for a message."""
+        m = _TOKEN.match(self.text, self.pos if pos is None else pos)
+        if m.group(1) is not None:
+            return quote(m.group(1))
+        return "end of file" if m.group(3) is None else quote(m.group(3))
 
-    # -- tokens --------------------------------------------------------------------------
-    def skip(self):
-        self.pos = _SKIP.match(self.text, self.pos).end()
+    # -- single values -------------------------------------------------------------------
+    def word(self, pos, what):
+        """(word, position after it) at ``pos`` (after any separators)."""
+        pos = _SKIP.match(self.text, pos).end()
+        m = _WORD.match(self.text, pos)
+        if m is None:
+            self.error(f"expected {what}, found {self.found(pos)}", pos)
+        return m.group(), m.end()
 
-    def peek(self):
-        self.skip()
-        return self.text[self.pos] if self.pos < len(self.text) else ""
+    def before_separators(self, pos):
+        """The offset where the separators before ``pos`` begin (at most 4096 back): where
+        a message about a single value points, just after the token before it."""
+        seg = self.text[max(0, pos - 4096):pos]
+        return pos - (len(seg) - len(seg.rstrip(_SEPARATORS)))
 
-    def word(self, what):
-        self.skip()
-        m = _WORD.match(self.text, self.pos)
-        if not m:
-            self.error(f"expected {what}, found {self.found()}")
-        self.pos = m.end()
-        return m.group(0)
-
-    def expect(self, ch, what):
-        if self.peek() != ch:
-            self.error(f"expected '{ch}' {what}, found {self.found()}")
-        self.pos += 1
-
-    def number(self, what, integer=False):
-        start = self.pos
-        tok = self.word(f"a number for {what}")
+    def number_token(self, tok, pos, what, integer):
+        """The value of the number ``tok`` found at ``pos``."""
         if integer:
-            if not _is_int(tok):
-                self.error(f"expected an integer for {what}, found {tok!r}", start)
-            return parse_int(tok)
+            try:
+                v = parse_int(tok)
+            except ValueError:
+                v = None
+            if v is None or abs(v) >= INT_RANGE:
+                self.error(f"expected an integer for {what}, found {quote(tok)}",
+                           self.before_separators(pos))
+            return v
         try:
             return float(tok)
         except ValueError:
             try:
                 return float(parse_int(tok))
-            except ValueError:
-                self.error(f"expected a number for {what}, found {tok!r}", start)
+            except (ValueError, OverflowError):
+                self.error(f"expected a number for {what}, found {quote(tok)}",
+                           self.before_separators(pos))
 
-    def string(self, what):
-        if self.peek() == '"':
-            start = self.pos
-            out, i, text = [], self.pos + 1, self.text
-            while i < len(text):
-                j = text.find('"', i)
-                k = text.find("\\", i)
-                if j < 0:
-                    break
-                if 0 <= k < j:
-                    out.append(text[i:k])
-                    out.append(text[k + 1:k + 2])
-                    i = k + 2
-                    continue
-                out.append(text[i:j])
-                self.pos = j + 1
-                return "".join(out)
-            self.error(f"unterminated string in {what}", start)
-        return self.word(f"a string for {what}")
+    def numbers(self, pos, count, what, integer=False):
+        """(list of ``count`` numbers, position after them) at ``pos``."""
+        text = self.text
+        m = _WORD.match(text, pos) if count == 1 else _WORDS[count].match(text, pos)
+        if m is not None:
+            if count == 1:
+                return [self.number_token(m.group(), pos, what, integer)], m.end()
+            return ([self.number_token(m.group(i), m.start(i), what, integer)
+                     for i in range(1, count + 1)], m.end())
+        vals = []                             # fewer words than needed: find the culprit
+        for _ in range(count):
+            pos = _SKIP.match(text, pos).end()
+            m = _WORD.match(text, pos)
+            if m is None:
+                kind = "an integer" if integer else "a number"
+                self.error(f"expected {kind} for {what}, found {self.found(pos)}", pos)
+            vals.append(self.number_token(m.group(), pos, what, integer))
+            pos = m.end()
+        return vals, pos
 
-    # -- values --------------------------------------------------------------------------
-    def value(self, ftype, what):
+    def string(self, pos, what):
+        """(string, position after it): quoted with \\ escapes, or a bare word."""
+        text = self.text
+        pos = _SKIP.match(text, pos).end()
+        if text.startswith('"', pos):
+            m = _STRING.match(text, pos)
+            if m is None:
+                self.error(f"unterminated string in {what}", pos)
+            s = m.group(1)
+            return (_ESCAPE.sub(r"\1", s) if "\\" in s else s), m.end()
+        return self.word(pos, f"a string for {what}")
+
+    def value(self, ftype, pos, what):
+        """(value of a field of type ``ftype``, position after it); ``pos`` is at the
+        value's first character.  (Numeric lists go through :meth:`mf_numbers`.)"""
+        text = self.text
         if ftype in _SF_COUNT:
-            vals = [self.number(what, ftype == "SFLong") for _ in range(_SF_COUNT[ftype])]
-            return vals[0] if len(vals) == 1 else np.array(vals, dtype=np.float64)
-        if ftype in _MF_WIDTH:
-            return self.mf_numbers(ftype, what)
+            vals, pos = self.numbers(pos, _SF_COUNT[ftype], what, ftype == "SFLong")
+            return (vals[0] if len(vals) == 1 else np.array(vals, dtype=np.float64)), pos
+        if ftype in ("SFEnum", "MFEnum") and not text.startswith("[", pos):
+            return self.word(pos, f"a value for {what}")
         if ftype == "SFBool":
-            start = self.pos
-            tok = self.word(f"TRUE or FALSE for {what}")
+            tok, end = self.word(pos, f"TRUE or FALSE for {what}")
             if tok in ("TRUE", "1"):
-                return True
+                return True, end
             if tok in ("FALSE", "0"):
-                return False
-            self.error(f"expected TRUE or FALSE for {what}, found {tok!r}", start)
-        if ftype in ("SFEnum", "MFEnum") and self.peek() != "[":
-            return self.word(f"a value for {what}")
+                return False, end
+            self.error(f"expected TRUE or FALSE for {what}, found {quote(tok)}", pos)
         if ftype in ("SFBitMask", "MFBitMask"):
-            return self.bitmask(what)
+            if not text.startswith("(", pos):
+                tok, pos = self.word(pos, f"a value for {what}")
+                return {tok}, pos
+            flags, pos = self.delimited(pos, what,
+                                        lambda p: self.word(p, f"a flag name in {what}"), "|")
+            return set(flags), pos
         if ftype == "SFString":
-            return self.string(what)
+            return self.string(pos, what)
         if ftype in ("MFString", "MFEnum"):
-            return self.mf_list(lambda: self.string(what), what)
+            if not text.startswith("[", pos):
+                s, pos = self.string(pos, what)
+                return [s], pos
+            return self.delimited(pos, what, lambda p: self.string(p, what))
         if ftype == "SFImage":
-            return self.image(what)
-        self.error(f"{what}: field type {ftype} is not supported")
+            return self.image(pos, what)
+        self.error(f"{what}: field type {ftype} is not supported", pos)
 
-    def delimited(self, opening, what, read_item, separator=None):
-        """Items read by ``read_item`` after the ``opening`` character (consumed here) up to
-        its closing one; ``separator`` characters between items are skipped."""
-        close = {"[": "]", "(": ")"}[opening]
-        start = self.pos
-        self.expect(opening, f"in {what}")
+    def delimited(self, pos, what, read_item, separator=None):
+        """(items read by ``read_item`` after the '[' or '(' at ``pos`` up to its closing
+        one, position after that); ``separator`` characters between items are skipped."""
+        text = self.text
+        opening = text[pos]
+        close = "]" if opening == "[" else ")"
+        start, pos = pos, pos + 1
         out = []
         while True:
-            c = self.peek()
+            pos = _SKIP.match(text, pos).end()
+            c = text[pos:pos + 1]
             if c == close:
-                self.pos += 1
-                return out
+                return out, pos + 1
             if c == "":
                 self.error(f"unterminated '{opening}' in {what}", start)
             if separator is not None and c == separator:
-                self.pos += 1
+                pos += 1
                 continue
-            out.append(read_item())
+            item, pos = read_item(pos)
+            out.append(item)
 
-    def bitmask(self, what):
-        if self.peek() != "(":
-            return {self.word(f"a value for {what}")}
-        return set(self.delimited("(", what, lambda: self.word(f"a flag name in {what}"), "|"))
-
-    def mf_list(self, one, what):
-        if self.peek() != "[":
-            return [one()]
-        return self.delimited("[", what, one)
-
-    def mf_numbers(self, ftype, what):
+    # -- numeric lists -------------------------------------------------------------------
+    def mf_numbers(self, ftype, pos, node_type, fields, name):
+        """Position after the numeric list at ``pos``, stored as ``fields[name]``: an int64
+        (MFLong) or float64 array, shaped (n, width) for vectors.  Lists of up to
+        SMALL_LIST_CHARS characters are read later, many in one numpy call (see
+        :meth:`flush_numbers`); ``fields[name]`` holds their pending record until then."""
         width = _MF_WIDTH[ftype]
         integer = ftype == "MFLong"
-        dtype = np.int64 if integer else np.float64
-        if self.peek() != "[":
-            vals = [self.number(what, integer) for _ in range(width)]
-            arr = np.array(vals, dtype=dtype)
-            return arr.reshape(-1, width) if width > 1 else arr
-        start = self.pos
-        end = self.text.find("]", start)
+        text = self.text
+        if not text.startswith("[", pos):     # a single value without brackets
+            m = _WORD.match(text, pos) if width == 1 else _WORDS[width].match(text, pos)
+            if m is None or text.find("#", pos, m.end()) >= 0:
+                vals, pos = self.numbers(pos, width, f"{node_type}.{name}", integer)
+                arr = np.array(vals, dtype=np.int64 if integer else np.float64)
+                fields[name] = arr.reshape(-1, width) if width > 1 else arr
+                return pos
+            self.defer((fields, name, pos, m.end(), width, integer, False, pos, node_type,
+                        False, False))
+            return m.end()
+        start = pos
+        end = text.find("]", pos + 1)
+        has_comments = text.find("#", pos + 1, len(text) if end < 0 else end) >= 0
+        if has_comments:                      # a comment may hold ']': skip comments whole
+            end = _BRACKET_BODY.match(text, pos + 1).end()
+            if not text.startswith("]", end):
+                end = -1
         if end < 0:
-            self.error(f"unterminated '[' in {what}", start)
-        body = self.text[start + 1:end]
-        if "#" in body:
-            body = re.sub(r"#[^\n\r]*", " ", body)
-        arr = None
-        if "x" not in body and "X" not in body:
-            flat = body.replace(",", " ")
-            # integer lists parse as integers (faster); a '.' or exponent needs floats
-            as_int = integer and "." not in flat and "e" not in flat and "E" not in flat
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("error")
-                    arr = np.fromstring(flat, dtype=np.int64 if as_int else np.float64, sep=" ")
-            except (ValueError, DeprecationWarning):
-                arr = None
-        if integer and arr is not None and arr.dtype != np.int64:
-            # floats in an integer list: only whole numbers in range pass
-            if not (np.isfinite(arr).all() and (arr == np.round(arr)).all()
-                    and (np.abs(arr) < INT_RANGE).all()):
-                arr = None                    # locate the bad value below
+            self.error(f"unterminated '[' in {node_type}.{name}", start)
+        if end - pos - 1 <= SMALL_LIST_CHARS:
+            self.defer((fields, name, pos + 1, end, width, integer, True, start, node_type,
+                        has_comments, False))
+            return end + 1
+        what = f"{node_type}.{name}"
+        if end - pos - 1 <= NUMBER_BLOCK_CHARS:
+            arr = self.number_block(pos + 1, end, integer, what, has_comments)
+        else:
+            arr = self.large_number_list(pos + 1, end, integer, what, has_comments)
+        fields[name] = self.shaped(arr, width, what, start)
+        return end + 1
+
+    def sf_vector(self, ftype, pos, node_type, fields, name):
+        """Position after the fixed-size float field (SFVec3f, SFColor, SFRotation, ...) at
+        ``pos``, stored as ``fields[name]``: a float64 array; read later with the small
+        lists when it is plain numbers without comments."""
+        count = _SF_COUNT[ftype]
+        m = _WORDS[count].match(self.text, pos)
+        if m is None or self.text.find("#", pos, m.end()) >= 0:
+            vals, pos = self.numbers(pos, count, f"{node_type}.{name}")
+            fields[name] = np.array(vals, dtype=np.float64)
+            return pos
+        self.defer((fields, name, pos, m.end(), count, False, False, pos, node_type, False,
+                    True))
+        return m.end()
+
+    def shaped(self, arr, width, what, start):
+        if width == 1:
+            return arr
+        if arr.size % width:
+            self.error(f"{what}: {arr.size} numbers is not a multiple of {width}", start)
+        return arr.reshape(-1, width)
+
+    def defer(self, record):
+        """Keep a small list for :meth:`flush_numbers`.  A record is (fields, name, begin,
+        end, width, integer, bracketed, offset of '[', node type, has comments, is a
+        single-valued field)."""
+        record[0][record[1]] = record
+        self.pending.append(record)
+        self.pending_chars += record[3] - record[2] + 1
+        if self.pending_chars > NUMBER_BLOCK_CHARS:
+            self.flush_numbers()
+
+    def flush_numbers(self):
+        """Read the pending small numeric lists: those of each number type joined into one
+        text that numpy reads at once, then cut at the lists' token counts.  If that fails
+        (hex or octal values, an error), each list is read on its own, in file order, so
+        that the first bad token is the one reported."""
+        pending, self.pending, self.pending_chars = self.pending, [], 0
+        if not pending:
+            return
+        values = {}
+        for integer in (False, True):
+            group = [r for r in pending if r[5] == integer]
+            if group and not self.read_joined(group, integer, values):
+                values = None
+                break
+        for r in pending:
+            fields, name, begin, end, width, integer, bracketed, start, node_type, comments, \
+                single = r
+            if values is None:
+                what = f"{node_type}.{name}"
+                if single:
+                    value = np.array(self.numbers(begin, width, what)[0], dtype=np.float64)
+                elif bracketed:
+                    arr = self.number_block(begin, end, integer, what, comments)
+                else:
+                    vals, _ = self.numbers(begin, width, what, integer)
+                    arr = np.array(vals, dtype=np.int64 if integer else np.float64)
+                if not single:
+                    value = self.shaped(arr, width, what, start)
             else:
-                arr = arr.astype(np.int64)
-        if arr is None:                       # hex/octal values, or an error to locate
-            toks = body.replace(",", " ").split()
-            valid = _is_int if integer else _is_number
-            bad = next((t for t in toks if not valid(t)), None)
-            if bad is not None:
-                off = self.text.find(bad, start)
+                value = values[id(r)]
+            if fields.get(name) is r:         # not overwritten by a later value
+                fields[name] = value
+
+    def read_joined(self, group, integer, values):
+        """Read the lists of ``group`` in one numpy call into ``values`` (id -> array);
+        False if numpy cannot read them all or a list has a wrong length."""
+        pieces = [self.block_text(r[2], r[3], r[9]) for r in group]
+        joined = " ".join(pieces)
+        if not joined.isascii():
+            return False
+        flat = joined.encode("ascii").translate(_TO_SPACES_BYTES)
+        is_token = np.frombuffer(flat.translate(_IS_TOKEN_CHAR), np.bool_)
+        starts = np.flatnonzero(is_token[1:] > is_token[:-1]) + 1
+        if is_token.size and is_token[0]:
+            starts = np.concatenate([np.zeros(1, np.int64), starts])
+        piece_at = np.zeros(len(pieces) + 1, np.int64)
+        np.cumsum([len(p) + 1 for p in pieces], out=piece_at[1:])
+        cuts = np.searchsorted(starts, piece_at).tolist()
+        dtype = np.int64 if integer else np.float64
+        if starts.size:
+            stripped = flat.rstrip(b" ")
+            last = stripped[stripped.rfind(b" ") + 1:]
+            if not (_INT_BYTES if integer else _FLOAT_BYTES).fullmatch(last):
+                return False
+            try:
+                arr = np.fromstring(flat, dtype, count=starts.size, sep=" ")
+            except ValueError:
+                return False
+            if integer and not (arr.max() < INT_RANGE and arr.min() > -INT_RANGE):
+                return False
+        else:
+            arr = np.zeros(0, dtype)
+        for r, a, b in zip(group, cuts, cuts[1:]):
+            width = r[4]
+            if (b - a) % width:
+                return False
+            values[id(r)] = arr[a:b] if width == 1 or r[10] else arr[a:b].reshape(-1, width)
+        return True
+
+    def large_number_list(self, begin, end, integer, what, has_comments):
+        """The numbers of text[begin:end], cut into blocks at line ends (or, in a list on
+        one line without comments, at separators); counted first, so that the result is
+        allocated once and only one block's copies exist besides it."""
+        text = self.text
+        blocks, b = [], begin
+        while b < end:
+            e = b + NUMBER_BLOCK_CHARS
+            if e >= end:
+                e = end
+            else:
+                nl = text.find("\n", e, end)
+                if nl >= 0:
+                    e = nl
+                elif has_comments:
+                    e = end
+                else:
+                    m = _SEPARATOR.search(text, e, end)
+                    e = end if m is None else m.start()
+            blocks.append((b, e))
+            b = e
+        counts = []
+        for b, e in blocks:
+            s = self.block_text(b, e, has_comments)
+            if not s.isascii():               # a character numpy cannot read: an error
+                self.number_block(b, e, integer, what, has_comments)
+            counts.append(_count_tokens(s.encode("ascii")))
+        out = np.empty(sum(counts), np.int64 if integer else np.float64)
+        at = 0
+        for (b, e), n in zip(blocks, counts):
+            out[at:at + n] = self.number_block(b, e, integer, what, has_comments, n)
+            at += n
+        return out
+
+    def block_text(self, begin, end, has_comments):
+        s = self.text[begin:end]
+        if has_comments and "#" in s:         # blanked, so that offsets stay right
+            s = _COMMENT.sub(lambda m: " " * len(m.group()), s)
+        return s
+
+    def number_block(self, begin, end, integer, what, has_comments, count=None):
+        """The numbers of text[begin:end] (at most NUMBER_BLOCK_CHARS characters; ``count``
+        tokens if known) as an int64 or float64 array.  numpy reads them, told how many, so
+        that it raises at a bad token, except at the last one, checked here; lists numpy
+        cannot read (hex, octal, errors) are read token by token."""
+        s = self.block_text(begin, end, has_comments)
+        if s.isascii():
+            flat = s.encode("ascii").translate(_TO_SPACES_BYTES)
+            if count is None and len(flat) < 4096:
+                tokens = flat.split()
+                count, last = len(tokens), (tokens[-1] if tokens else b"")
+            else:
+                if count is None:
+                    count = _count_tokens(flat)
+                stripped = flat.rstrip(b" ")
+                last = stripped[stripped.rfind(b" ") + 1:]
+            if count == 0:
+                return np.zeros(0, np.int64 if integer else np.float64)
+            if integer and _INT_BYTES.fullmatch(last):
+                try:
+                    arr = np.fromstring(flat, np.int64, count=count, sep=" ")
+                except ValueError:
+                    arr = None
+                if arr is not None and arr.max() < INT_RANGE and arr.min() > -INT_RANGE:
+                    return arr
+            if _FLOAT_BYTES.fullmatch(last):
+                try:
+                    arr = np.fromstring(flat, np.float64, count=count, sep=" ")
+                except ValueError:
+                    arr = None
+                if arr is not None and not integer:
+                    return arr
+                # floats in an integer list: only whole numbers in range pass
+                if arr is not None and np.isfinite(arr).all() and (arr == np.round(arr)).all() \
+                        and (np.abs(arr) < INT_RANGE).all():
+                    return arr.astype(np.int64)
+        convert = _to_list_int if integer else _to_float
+        vals = []
+        for m in _LIST_ITEM.finditer(s):
+            v = convert(m.group())
+            if v is None:
                 kind = "an integer" if integer else "a number"
-                self.error(f"expected {kind} for {what}, found {bad!r}", off)
-            arr = (np.array([parse_int(t) for t in toks], np.int64) if integer
-                   else np.array([float(t) if _is_float(t) else float(parse_int(t))
-                                  for t in toks], np.float64))
-        self.pos = end + 1
-        if width > 1:
-            if arr.size % width:
-                self.error(f"{what}: {arr.size} numbers is not a multiple of {width}", start)
-            arr = arr.reshape(-1, width)
-        return arr
+                self.error(f"expected {kind} for {what}, found {quote(m.group())}",
+                           begin + m.start())
+            vals.append(v)
+        return np.array(vals, np.int64 if integer else np.float64)
 
-    def image(self, what):
-        w = self.number(what, True)
-        h = self.number(what, True)
-        nc = self.number(what, True)
-        n = w * h
+    # -- images --------------------------------------------------------------------------
+    def image(self, pos, what):
+        """SFImage: width, height, components, then width x height pixels, checked against
+        the pixels the text really holds before anything is allocated."""
+        (w, h, nc), pos = self.numbers(pos, 3, what, True)
         if w < 0 or h < 0 or not (0 <= nc <= 4):
-            self.error(f"{what}: bad image size {w} {h} {nc}")
-        vals = np.empty(n, np.int64)
-        pos = self.pos
-        for i in range(n):
-            m = _IMAGE_INT.match(self.text, pos)
-            if not m:
-                self.pos = _SKIP.match(self.text, pos).end()
-                self.error(f"{what}: expected pixel {i + 1} of {n}, found {self.found()}")
-            vals[i] = parse_int(m.group(1))
-            pos = m.end()
-        self.pos = pos
-        return (w, h, nc, vals)
+            self.error(f"{what}: bad image size {w} {h} {nc}", pos)
+        n = w * h
+        text = self.text
+        if n > (len(text) - pos) // 2 + 1:    # each pixel needs a digit and a separator
+            self.error(f"{what}: the image declares {w} x {h} pixels, more than the rest of "
+                       "the file can hold", pos)
+        run_end = _PIXEL_RUN.match(text, pos).end()
+        if run_end - pos <= 64 * n + 4096:    # the run of integers is about the image
+            tokens = _PIXELS.findall(text, pos, run_end)
+        else:
+            tokens = None
+        if tokens is None or len(tokens) > n:  # more integers follow: take the first n
+            tokens, limit, run_end = [], run_end, pos
+            for m in itertools.islice(_PIXELS.finditer(text, pos, limit), n):
+                tokens.append(m.group(1))
+                run_end = m.end()
+        if len(tokens) < n:
+            at = _SKIP.match(text, run_end).end()
+            self.error(f"{what}: expected pixel {len(tokens) + 1} of {n} (an integer of at "
+                       f"most 32 bits), found {self.found(at)}", at)
+        try:
+            vals = np.fromiter(map(int, tokens, itertools.repeat(0)), np.int64, count=n)
+        except ValueError:                    # octal pixels (a leading 0)
+            vals = np.array([parse_int(t) for t in tokens], np.int64)
+        bad = np.flatnonzero((vals < -INT_RANGE) | (vals >= 2 * INT_RANGE))
+        if bad.size:
+            at = pos
+            for _ in range(int(bad[0]) + 1):
+                at = _PIXELS.match(text, at).end()
+            self.error(f"{what}: pixel {int(bad[0]) + 1} is {quote(tokens[bad[0]])}, beyond "
+                       "32 bits", at - len(tokens[bad[0]]))
+        return (w, h, nc, vals), run_end
 
-    def skip_value(self):
-        """Skip the value of an unknown field: a bracketed list, a string, a parenthesised
-        mask, or a word followed by any further numbers."""
-        c = self.peek()
-        if c in "[(":
-            close = "]" if c == "[" else ")"
-            end = self.text.find(close, self.pos)
-            if end < 0:
-                self.error(f"unterminated '{c}'")
-            self.pos = end + 1
-            return
+    # -- skipping ------------------------------------------------------------------------
+    def skip_value(self, pos):
+        """Position after the value of an unknown field at ``pos``: a bracketed list, a
+        string, a parenthesised mask, or a word followed by any further numbers."""
+        text = self.text
+        c = text[pos:pos + 1]
+        if c in ("[", "("):
+            end = (_BRACKET_BODY if c == "[" else _PAREN_BODY).match(text, pos + 1).end()
+            if not text.startswith("]" if c == "[" else ")", end):
+                self.error(f"unterminated '{c}'", pos)
+            return end + 1
         if c == '"':
-            self.string("a value")
-            return
-        tok = self.word("a value")
-        if not _is_number(tok):
-            return
-        while True:
-            save = self.pos
-            c = self.peek()
-            if c in ("}", "", "{", "[", '"'):
-                self.pos = save
-                return
-            m = _WORD.match(self.text, self.pos)
-            if not m or not _is_number(m.group(0)):
-                self.pos = save
-                return
-            self.pos = m.end()
+            return self.string(pos, "a value")[1]
+        tok, end = self.word(pos, "a value")
+        if _to_float(tok) is None:
+            return end
+        return _NUMBERS_AFTER.match(text, end).end()
 
-    def skip_node_body(self, open_pos, type_name):
-        depth, i, text = 1, self.pos, self.text
-        n = len(text)
-        while i < n:
-            c = text[i]
-            if c == '"':
-                j = i + 1
-                while j < n and text[j] != '"':
-                    j += 2 if text[j] == "\\" else 1
-                i = j + 1
-                continue
-            if c == "#":
-                j = text.find("\n", i)
-                i = n if j < 0 else j
-                continue
+    def skip_node_body(self, pos, open_pos, type_name):
+        """Position after the '}' closing the node whose '{' is at ``open_pos``."""
+        text, depth = self.text, 1
+        while True:
+            pos = _TO_BRACE.match(text, pos).end()
+            c = text[pos:pos + 1]
             if c == "{":
                 depth += 1
             elif c == "}":
                 depth -= 1
                 if depth == 0:
-                    self.pos = i + 1
-                    return
-            i += 1
-        self.error(f"unexpected end of file in {type_name}: its '{{' here is never closed",
-                   open_pos)
+                    return pos + 1
+            else:                             # the end, or a string never closed
+                self.error(f"unexpected end of file in {quote(type_name)}: its '{{' here is "
+                           "never closed", open_pos)
+            pos += 1
 
-    def field_declarations(self):
-        """``fields [ SFFloat width, MFColor c ]`` of a self-describing node."""
-        pairs = self.delimited("[", "field declarations",
-                               lambda: (self.word("a field type"), self.word("a field name")))
-        return {name: (ftype if ftype in _ALL_TYPES else "unknown") for ftype, name in pairs}
+    def field_declarations(self, pos):
+        """({name: type}, position after) of ``fields [ SFFloat width, MFColor c ]``."""
+        pos = _SKIP.match(self.text, pos).end()
+        if not self.text.startswith("[", pos):
+            self.error(f"expected '[' after fields, found {self.found(pos)}", pos)
+
+        def pair(p):
+            ftype, p = self.word(p, "a field type")
+            name, p = self.word(p, "a field name")
+            return (name, ftype if ftype in _ALL_TYPES else "unknown"), p
+        pairs, pos = self.delimited(pos, "field declarations", pair)
+        return dict(pairs), pos
 
     # -- the tree ------------------------------------------------------------------------
     def parse(self):
-        root = Node("Separator", line=1, filename=self.filename)
-        # stack entries: (node, field table, position of its '{', DEF name)
-        stack = [(root, None, 0, None)]
-        while True:
-            node, table, open_pos, def_name = stack[-1]
-            c = self.peek()
-            if c == "}":
-                if len(stack) == 1:
-                    self.error("unexpected '}' outside any node")
-                self.pos += 1
-                stack.pop()
-                if def_name is not None:
-                    self.defs[def_name] = node
-                continue
-            if c == "":
-                if len(stack) > 1:
-                    self.error(f"unexpected end of file in {node.type}: its '{{' is here",
-                               open_pos)
-                return root
-            start = self.pos
-            tok = self.word(f"a field or child of {node.type}" if len(stack) > 1 else "a node")
-            if table is not None and tok in table and self.peek() != "{":
-                ftype = table[tok]
-                if ftype == "unknown":
-                    self.skip_value()
-                else:
-                    node.fields[tok] = self.value(ftype, f"{node.type}.{tok}")
-                continue
-            if tok == "USE":
-                ref = self.word("a name after USE")
-                if ref not in self.defs:
-                    self.error(f"USE of unknown name {ref!r}", start)
-                node.children.append(self.defs[ref])
-                continue
-            name = None
-            if tok == "DEF":
-                name = self.word("a name after DEF")
-                tok = self.word("a node type after DEF")
-            if self.peek() != "{":
-                if len(stack) == 1 or name is not None:
-                    self.error(f"expected '{{' after {tok}, found {self.found()}")
-                self.log.warn(("field", node.type, tok),
-                              f"{self.where(start)}: unknown field {node.type}.{tok} skipped")
-                self.skip_value()
-                continue
-            brace = self.pos
-            self.pos += 1
-            line, _ = self.line_col(start)
-            child = Node(tok, line=line, filename=self.filename)
-            child_table = NODE_FIELDS.get(tok)
-            save = self.pos
-            if self.peek() and _WORD.match(self.text, self.pos) and \
-                    _WORD.match(self.text, self.pos).group(0) == "fields":
-                self.word("fields")
-                declared = self.field_declarations()
-                child_table = dict(child_table or {}, **declared)
-                child_table.setdefault("isA", "MFString")
-            else:
-                self.pos = save
-            if child_table is None:
-                self.log.warn(("node", tok), f"{self.where(start)}: unknown node {tok} skipped")
-                self.skip_node_body(brace, tok)
-                if name is not None:
-                    self.defs[name] = child
-                continue
-            node.children.append(child)
-            stack.append((child, child_table, brace, name))
+        try:
+            root = self.parse_tree()
+            self.flush_numbers()
+        except ParseError:
+            self.flush_numbers()              # an error in an earlier list comes first
+            raise
+        return root
 
-    def resolve_is_a(self, root):
-        """Extension nodes naming a standard type in ``isA`` act as that type."""
-        seen, todo = set(), [root]
-        while todo:
-            n = todo.pop()
-            if id(n) in seen:
-                continue
-            seen.add(id(n))
-            if n.type not in NODE_FIELDS:
-                for t in n.fields.get("isA", []):
-                    if t in NODE_FIELDS:
-                        n.is_a = t
-                        break
+    def parse_tree(self):
+        text, src, log, defs = self.text, self.source, self.log, self.defs
+        token, word_at = _TOKEN.match, _WORD.match
+        root = Node("Separator", source=src, offset=0)
+        # the open nodes below the current one: (node, field table, offset of its '{',
+        # DEF name, offset of its body)
+        stack = []
+        node, table, open_pos, def_name, body_at = root, None, 0, None, -1
+        pos = self.pos
+        while True:
+            m = token(text, pos)
+            tok, brace, c = m.groups()
+            if tok is None:
+                if c == "}":
+                    if not stack:
+                        self.error("unexpected '}' outside any node", m.start(3))
+                    if def_name is not None:
+                        defs[def_name] = node
+                    node, table, open_pos, def_name, body_at = stack.pop()
+                    pos = m.end()
+                    continue
+                if c is None:
+                    if stack:
+                        self.error(f"unexpected end of file in {quote(node.type)}: its '{{' "
+                                   "is here", open_pos)
+                    return root
+                what = f"a field or child of {quote(node.type)}" if stack else "a node"
+                self.error(f"expected {what}, found {quote(c)}", m.start(3))
+            pos = m.end()
+            name = None
+            if brace is None:
+                if table is not None:
+                    ftype = table.get(tok)
+                    if ftype is not None:
+                        if ftype in _MF_WIDTH:
+                            pos = self.mf_numbers(ftype, pos, node.type, node.fields, tok)
+                            continue
+                        if ftype in _SF_VECTOR:
+                            pos = self.sf_vector(ftype, pos, node.type, node.fields, tok)
+                            continue
+                        if ftype == "SFEnum" or ftype == "SFFloat":
+                            w = word_at(text, pos)
+                            if w is not None:   # the common case, read here
+                                try:
+                                    node.fields[tok] = (w.group() if ftype == "SFEnum"
+                                                        else float(w.group()))
+                                    pos = w.end()
+                                    continue
+                                except ValueError:
+                                    pass        # not a plain float: read below
+                        if ftype == "unknown":
+                            pos = self.skip_value(pos)
+                        else:
+                            node.fields[tok], pos = self.value(ftype, pos,
+                                                               f"{node.type}.{tok}")
+                        continue
+                if tok == "USE":
+                    ref, pos = self.word(pos, "a name after USE")
+                    target = defs.get(ref)
+                    if target is None:
+                        self.error(f"USE of unknown name {quote(ref)}", m.start(1))
+                    node.children.append(target)
+                    continue
+                if tok == "DEF":
+                    def_at = m.start(1)
+                    name, pos = self.word(pos, "a name after DEF")
+                    m = token(text, pos)
+                    tok = m.group(1)
+                    if tok is None:
+                        self.error(f"expected a node type after DEF {quote(name)}, found "
+                                   f"{self.found(pos)}", m.end())
+                    pos = m.end()
+                    if m.group(2) is None:
+                        self.error(f"expected '{{' after {quote(tok)}, found "
+                                   f"{self.found(pos)}", pos)
+                    start = def_at
+                elif not stack:
+                    self.error(f"expected '{{' after {quote(tok)}, found {self.found(pos)}", pos)
+                elif tok == "fields" and m.start() == body_at:
+                    declared, pos = self.field_declarations(pos)
+                    table = self.declared_table(node, table, declared)
+                    continue
                 else:
-                    self.log.warn(("node", n.type), f"{n.filename}:{n.line}: node {n.type} "
-                                  "(self-described) has no known isA type; ignored")
-            todo.extend(n.children)
+                    log.warn(("field", node.type, tok), f"{self.where(m.start(1))}: unknown field "
+                             f"{quote(node.type + '.' + tok)} skipped")
+                    pos = self.skip_value(pos)
+                    continue
+            else:
+                start = m.start(1)
+            brace_at = pos - 1
+            child = Node(tok, None, None, 0, "", "", src, start)
+            child_table = NODE_FIELDS.get(tok)
+            if child_table is None:
+                # an extension node: self-described by a `fields [...]` list, or skipped
+                after = _SKIP.match(text, pos).end()
+                w = _WORD.match(text, after)
+                if w is not None and w.group() == "fields":
+                    declared, pos = self.field_declarations(w.end())
+                    child_table = self.declared_table(child, None, declared)
+                else:
+                    log.warn(("node", tok), f"{self.where(start)}: unknown node {quote(tok)} "
+                             "skipped")
+                    pos = self.skip_node_body(pos, brace_at, tok)
+                    if name is not None:
+                        defs[name] = child
+                    continue
+            node.children.append(child)
+            stack.append((node, table, open_pos, def_name, body_at))
+            node, table, open_pos, def_name, body_at = child, child_table, brace_at, name, pos
+
+    def declared_table(self, node, table, declared):
+        """The field table of ``node`` given its declarations: a standard node's fields keep
+        their standard types; ``isA`` is a list of type names unless declared otherwise."""
+        if node.type not in NODE_FIELDS:
+            self.self_described.append(node)
+        merged = dict(declared)
+        merged.update(NODE_FIELDS.get(node.type, table) or {})
+        merged.setdefault("isA", "MFString")
+        return merged
+
+    def resolve_is_a(self):
+        """Extension nodes naming a standard type in ``isA`` act as that type."""
+        for n in self.self_described:
+            names = n.fields.get("isA", [])
+            if isinstance(names, str):
+                names = [names]
+            elif not isinstance(names, list):
+                names = []
+            known = [t for t in names if t in NODE_FIELDS]
+            if known:
+                n.is_a = known[0]
+            else:
+                self.log.warn(("node", n.type), f"{n.filename}:{n.line}: node {quote(n.type)} "
+                              "(self-described) has no known isA type; ignored")
 
 
 def parse_text(text, filename, log):
-    """Parse VRML 1.0 text (header included): the root Node (a Separator of the roots)."""
-    first = text.split("\n", 1)[0].strip()
-    if not first.startswith("#VRML V1.0"):
-        m = re.match(r"#VRML\s+(V?\S+)", first)
-        found = f"version {m.group(1)}" if m else repr(first[:40])
-        raise ParseError(filename, 1, 1, "not a VRML 1.0 file (header '#VRML V1.0 ascii' "
-                         f"expected, found {found})")
+    """Parse VRML 1.0 text (header included): the root Node (a Separator of the roots).
+
+    A UTF-8 byte order mark before the header is allowed.  Lines end at '\\n' (the loaders
+    turn CR LF and lone CR into it); other control characters are whitespace where Python's
+    ``str.isspace`` says so, else part of a word."""
+    begin = 1 if text.startswith("\ufeff") else 0
+    if not text.startswith("#VRML V1.0", _HEADER_INDENT.match(text, begin).end()):
+        m = _HEADER_VERSION.match(text, begin)
+        found = (f"header '#VRML V1.0 ascii' expected, found version {printable(m.group(1), 20)}"
+                 if m else "it lacks the '#VRML V1.0 ascii' header")
+        raise ParseError(filename, 1, 1, f"not a VRML 1.0 file ({found})")
     p = Parser(text, filename, log)
-    p.pos = len(text.split("\n", 1)[0])
-    root = p.parse()
-    p.resolve_is_a(root)
+    nl = text.find("\n")
+    p.pos = len(text) if nl < 0 else nl
+    # The tree holds no reference cycles, and the cyclic collector's passes over a growing
+    # tree of small objects would cost as much as the parse itself: paused meanwhile.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        root = p.parse()
+        p.resolve_is_a()
+    finally:
+        if collecting:
+            gc.enable()
     return root
