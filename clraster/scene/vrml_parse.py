@@ -469,34 +469,30 @@ class Parser:
         pending, self.pending, self.pending_chars = self.pending, [], 0
         if not pending:
             return
-        values = {}
-        for integer in (False, True):
-            group = [r for r in pending if r[5] == integer]
-            if group and not self.read_joined(group, integer, values):
-                values = None
-                break
+        floats = [r for r in pending if not r[5]]
+        integers = [r for r in pending if r[5]]
+        if (not floats or self.read_joined(floats, False)) and \
+                (not integers or self.read_joined(integers, True)):
+            return
         for r in pending:
             fields, name, begin, end, width, integer, bracketed, start, node_type, comments, \
                 single = r
-            if values is None:
-                what = f"{node_type}.{name}"
-                if single:
-                    value = np.array(self.numbers(begin, width, what)[0], dtype=np.float64)
-                elif bracketed:
+            what = f"{node_type}.{name}"
+            if single:
+                value = np.array(self.numbers(begin, width, what)[0], dtype=np.float64)
+            else:
+                if bracketed:
                     arr = self.number_block(begin, end, integer, what, comments)
                 else:
                     vals, _ = self.numbers(begin, width, what, integer)
                     arr = np.array(vals, dtype=np.int64 if integer else np.float64)
-                if not single:
-                    value = self.shaped(arr, width, what, start)
-            else:
-                value = values[id(r)]
+                value = self.shaped(arr, width, what, start)
             if fields.get(name) is r:         # not overwritten by a later value
                 fields[name] = value
 
-    def read_joined(self, group, integer, values):
-        """Read the lists of ``group`` in one numpy call into ``values`` (id -> array);
-        False if numpy cannot read them all or a list has a wrong length."""
+    def read_joined(self, group, integer):
+        """Read the lists of ``group`` in one numpy call and store them; False, with none
+        stored, if numpy cannot read them all or a list has a wrong length."""
         pieces = [self.block_text(r[2], r[3], r[9]) for r in group]
         joined = " ".join(pieces)
         if not joined.isascii():
@@ -523,11 +519,14 @@ class Parser:
                 return False
         else:
             arr = np.zeros(0, dtype)
+        counts = np.diff(cuts)
+        widths = np.array([r[4] for r in group])
+        if (counts % widths).any():
+            return False
         for r, a, b in zip(group, cuts, cuts[1:]):
-            width = r[4]
-            if (b - a) % width:
-                return False
-            values[id(r)] = arr[a:b] if width == 1 or r[10] else arr[a:b].reshape(-1, width)
+            fields, name, width = r[0], r[1], r[4]
+            if fields.get(name) is r:         # not overwritten by a later value
+                fields[name] = arr[a:b] if width == 1 or r[10] else arr[a:b].reshape(-1, width)
         return True
 
     def large_number_list(self, begin, end, integer, what, has_comments):
