@@ -8,7 +8,7 @@ import textwrap
 import numpy as np
 import pytest
 
-from clraster.errors import ClrasterError, ParseError, QUOTE_CHARS
+from clraster.errors import QUOTE_CHARS, ClrasterError, ParseError, quote
 from clraster.scene import vrml_parse
 from clraster.scene.vrml_parse import Node, parse_text
 from clraster.scene.warnings_log import WarningLog
@@ -50,7 +50,7 @@ def test_line_index_counts_only_newlines():
     src = vrml_parse.Source(text, "s.wrl")
     assert src.line_col(0) == (1, 1)
     assert src.line_col(text.index("bb")) == (2, 1)
-    assert src.line_col(text.index("é") + 0) == (4, 2)
+    assert src.line_col(text.index("é")) == (4, 2)
     assert src.line_col(len(text)) == (13, 1)
 
 
@@ -126,7 +126,6 @@ def test_bad_number_in_a_list_names_the_token(bad, where):
     items = ["1 2 3", bad, "4 5"] if where == "middle" else ["1 2 3 4 5", bad]
     err = parse_error("Coordinate3 {\n point [ " + " ".join(items) + " ] }")
     assert "Coordinate3.point" in str(err) and err.line == 3
-    from clraster.errors import quote
     assert quote(bad) in str(err)
 
 

@@ -241,6 +241,8 @@ def _to_list_int(tok):
 
 
 class Parser:
+    """Reads one file's text into a Node tree; ``log`` takes the warnings."""
+
     def __init__(self, text, filename, log):
         self.text, self.filename, self.pos = text, filename, 0
         self.source = Source(text, filename)
@@ -852,9 +854,10 @@ class Parser:
 def parse_text(text, filename, log):
     """Parse VRML 1.0 text (header included): the root Node (a Separator of the roots).
 
-    A UTF-8 byte order mark before the header is allowed.  Lines end at '\\n' (the loaders
-    turn CR LF and lone CR into it); other control characters are whitespace where Python's
-    ``str.isspace`` says so, else part of a word."""
+    A byte order mark before the header is allowed.  Lines end at '\\n' (the loaders turn
+    CR LF and lone CR into it; a lone CR left in the text is whitespace).  Characters that
+    are not whitespace or punctuation, NUL and U+FFFD (an undecodable byte) included, are
+    parts of words: an unknown node or field, or an error naming the token, escaped."""
     begin = 1 if text.startswith("\ufeff") else 0
     if not text.startswith("#VRML V1.0", _HEADER_INDENT.match(text, begin).end()):
         m = _HEADER_VERSION.match(text, begin)
