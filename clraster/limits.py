@@ -21,6 +21,9 @@ class LoadLimits:
     #: triangles a scene may expand to, counted while building (DEF/USE and inlines
     #: included), before the arrays that would hold them are made
     max_triangles: int = 50_000_000
+    #: nodes a scene's traversal may visit, counted like triangles on the expanded tree: it
+    #: bounds the work of files that repeat nodes without geometry (2**40 Translations)
+    max_nodes: int = 20_000_000
     #: bytes of VRML text read from one file, after decompression (scene file or inline)
     max_file_bytes: int = 1 << 30
     #: bytes read from one texture file before it is decoded
@@ -35,7 +38,7 @@ class LoadLimits:
     confine: Optional[Path] = None
 
     def __post_init__(self):
-        for name in ("max_triangles", "max_file_bytes", "max_texture_file_bytes",
+        for name in ("max_triangles", "max_nodes", "max_file_bytes", "max_texture_file_bytes",
                      "max_texture_pixels", "max_texture_edge_px", "max_inline_files"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:

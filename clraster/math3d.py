@@ -1,6 +1,12 @@
 """4x4 homogeneous matrices in float64 (course text eq. 1-8), column-vector convention."""
 import numpy as np
 
+#: largest world coordinate a scene may hold.  The device works in float32 (largest finite
+#: 3.4e38): a vertex past this bound turns into infinity there once it is moved relative to
+#: the scene's origin or multiplied by the view matrix, and one infinite vertex blacks out
+#: the image.  Loaders treat such coordinates as they treat NaN.
+MAX_COORDINATE = 1e38
+
 
 def translate(t):
     """Eq. 4: translation by (tx, ty, tz)."""
@@ -73,7 +79,29 @@ def transform_points(m, pts):
         return pts @ m[:3, :3].T + m[:3, 3]
 
 
+def cofactor(a):
+    """The cofactor matrix of a 3x3 ``a`` (det(a) inv(a).T where a is invertible): it maps
+    normals like the inverse transpose, up to the factor det(a), and needs no inverse, so a
+    singular ``a`` (a scale by 0) still gives an answer: the normals of a shape flattened
+    onto a plane turn to the plane's normal, those of one squashed further turn to zero."""
+    c0, c1, c2 = a[:, 0], a[:, 1], a[:, 2]
+    return np.column_stack([np.cross(c1, c2), np.cross(c2, c0), np.cross(c0, c1)])
+
+
+def normal_matrix(m):
+    """The 3x3 that maps normals under m: the inverse transpose of m's 3x3 (non-uniform
+    scales), or where that does not exist or overflows, the cofactor matrix."""
+    a = m[:3, :3]
+    with np.errstate(all="ignore"):
+        det = np.linalg.det(a)
+        if det != 0 and np.isfinite(det):
+            inv_t = np.linalg.inv(a).T
+            if np.isfinite(inv_t).all():
+                return inv_t
+        return cofactor(a)
+
+
 def transform_normals(m, normals):
-    """Normals under the inverse transpose of m's 3x3 (non-uniform scales)."""
-    inv_t = np.linalg.inv(m[:3, :3]).T
-    return np.asarray(normals, dtype=np.float64) @ inv_t.T
+    """Normals under :func:`normal_matrix` of m."""
+    with np.errstate(all="ignore"):
+        return np.asarray(normals, dtype=np.float64) @ normal_matrix(m).T

@@ -26,8 +26,9 @@ def face_normals(positions, triangles, faces_of_tri=None):
 def _pairwise(own, own_face, first, starts, lengths, cos_crease):
     """Per corner (sorted by vertex, groups given by starts/lengths), the sum of the unit
     normals of the faces at its vertex within the crease angle (its own face always; each
-    face once).  Every corner sums its vertex's faces in the same (group) order, so corners
-    taking the same faces get bit-identical normals and merge into one vertex later.
+    face once); ``cos_crease`` is one cosine or one per corner.  Every corner sums its
+    vertex's faces in the same (group) order, so corners taking the same faces get
+    bit-identical normals and merge into one vertex later.
 
     Pass k adds the k-th corner of each vertex to the corners of vertices of degree > k;
     corners are kept ordered by degree (descending) so each pass reads a prefix.  Work is
@@ -37,13 +38,15 @@ def _pairwise(own, own_face, first, starts, lengths, cos_crease):
     by_len = np.argsort(-group_len, kind="stable")
     neg_len = -group_len[by_len]                       # ascending
     own_d, face_d, start_d = own[by_len], own_face[by_len], group_start[by_len]
+    cos_d = cos_crease[by_len] if np.ndim(cos_crease) else None   # one per corner: a batch
     acc_d = np.zeros_like(own_d)
     for k in range(int(lengths.max()) if len(lengths) else 0):
         cnt = int(np.searchsorted(neg_len, -k, side="left"))   # corners with degree > k
         other = start_d[:cnt] + k                      # k-th corner of the same vertex
         other_n = own[other]
         take = first[other] & ((own_face[other] == face_d[:cnt])
-                               | (np.einsum("ij,ij->i", own_d[:cnt], other_n) > cos_crease))
+                               | (np.einsum("ij,ij->i", own_d[:cnt], other_n)
+                                  > (cos_crease if cos_d is None else cos_d[:cnt])))
         acc_d[:cnt] += np.where(take[:, None], other_n, 0.0)
     acc = np.empty_like(acc_d)
     acc[by_len] = acc_d
@@ -85,21 +88,26 @@ def _normalized(v):
     return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
 
 
-def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_vertex=False):
-    """(T, 3, 3) normal per triangle corner: the normalized mean of the unit normals of the
-    faces around that vertex whose angle to this face's normal is below ``crease_angle``
-    (this face always counts).  ``faces_of_tri`` maps triangles to their polygon: a
-    polygon counts once, with its own normal (see face_normals); default: each triangle is
-    its own face.
+def _per_triangle_cos(crease_angle, n_t, half):
+    """cos(angle / 2) (half) or cos(angle) per triangle, for one angle or one per triangle.
+    Each distinct angle's cosine is taken once, as a scalar, so a batch of shapes compares
+    against bit-for-bit the thresholds each shape alone would use."""
+    if np.ndim(crease_angle) == 0:
+        return np.cos(crease_angle / 2) if half else np.cos(crease_angle)
+    angles = np.asarray(crease_angle, np.float64)
+    uniq, inverse = np.unique(angles, return_inverse=True)
+    cos = np.array([np.cos(float(a) / 2) if half else np.cos(float(a)) for a in uniq])
+    return cos[inverse.reshape(-1)] if n_t else np.zeros(0)
 
-    Fast path: where every face at a vertex is within crease_angle / 2 of the vertex's mean
-    normal, every pair is within crease_angle (triangle inequality), so all its corners get
-    the vertex's whole sum.  It sums by position with bincount, one triangle corner column
-    at a time; only the corners of the other vertices are sorted by vertex for the pairwise
-    passes.
 
-    per_vertex=True: returns (vertex normals, None) when every vertex took the fast path --
-    (V, 3) indexed by position, unused positions zero -- else (None, corner normals)."""
+def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
+    """The first half of :func:`crease_normals`: (vertex normals (V, 3), creased (V,) bool,
+    corner normals function).  ``crease_angle`` is one angle or one per triangle (a batch of
+    shapes, each with its own ShapeHints; shapes must not share positions).  A vertex is
+    creased when one of its faces is more than half the crease angle from its mean normal;
+    the corner normals function returns the (T, 3, 3) corner normals, computed pairwise only
+    at creased vertices.  Every number is the one :func:`crease_normals` gives each shape
+    alone: sums run per vertex in triangle order, thresholds are the same scalars."""
     tri = np.asarray(triangles)
     n_t, n_p = len(tri), len(positions)
     face_id = np.arange(n_t) if faces_of_tri is None else np.asarray(faces_of_tri)
@@ -115,23 +123,53 @@ def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_ve
     for k in range(3):
         total += _sum_rows_by(tri[:, k], fn, first[:, k] if shared else None, n_p)
     mean = _normalized(total)
-    cos_half = np.cos(crease_angle / 2)
+    cos_half = _per_triangle_cos(crease_angle, n_t, True)
     flat_face = ~fn.any(axis=1)
     creased = np.zeros(n_p, bool)
     for k in range(3):
         ok = (np.einsum("ij,ij->i", fn, mean[tri[:, k]]) > cos_half) | flat_face
         creased[tri[~ok, k]] = True
+
+    def corner_normals(subset=None):
+        """(S, 3, 3) normals of the corners of triangles ``subset`` (default: all); a
+        creased vertex's triangles must all be in it."""
+        sub = np.arange(n_t) if subset is None else np.asarray(subset)
+        corner_vertex = tri[sub].reshape(-1).astype(np.intp)
+        acc = total[corner_vertex]
+        slow = np.flatnonzero(creased[corner_vertex])
+        if len(slow):
+            order = slow[np.argsort(corner_vertex[slow], kind="stable")]
+            sorted_v = corner_vertex[order]
+            starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
+            lengths = np.diff(np.r_[starts, len(sorted_v)])
+            tri_of = sub[order // 3]
+            cos_full = _per_triangle_cos(crease_angle, n_t, False)
+            if np.ndim(cos_full):
+                cos_full = cos_full[tri_of]
+            acc[order] = _pairwise(fn[tri_of], face_id[tri_of],
+                                   first[sub].reshape(-1)[order], starts, lengths, cos_full)
+        return _normalized(acc).reshape(len(sub), 3, 3)
+    return mean, creased, corner_normals
+
+
+def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_vertex=False):
+    """(T, 3, 3) normal per triangle corner: the normalized mean of the unit normals of the
+    faces around that vertex whose angle to this face's normal is below ``crease_angle``
+    (this face always counts).  ``faces_of_tri`` maps triangles to their polygon: a
+    polygon counts once, with its own normal (see face_normals); default: each triangle is
+    its own face.
+
+    Fast path: where every face at a vertex is within crease_angle / 2 of the vertex's mean
+    normal, every pair is within crease_angle (triangle inequality), so all its corners get
+    the vertex's whole sum.  It sums by position with bincount, one triangle corner column
+    at a time; only the corners of the other vertices are sorted by vertex for the pairwise
+    passes.
+
+    per_vertex=True: returns (vertex normals, None) when every vertex took the fast path --
+    (V, 3) indexed by position, unused positions zero -- else (None, corner normals)."""
+    mean, creased, corner_normals = crease_vertices(positions, triangles, crease_angle,
+                                                    faces_of_tri)
     if per_vertex and not creased.any():
         return mean, None
-    corner_vertex = tri.reshape(-1).astype(np.intp)
-    acc = total[corner_vertex]
-    slow = np.flatnonzero(creased[corner_vertex])
-    if len(slow):
-        order = slow[np.argsort(corner_vertex[slow], kind="stable")]
-        sorted_v = corner_vertex[order]
-        starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
-        lengths = np.diff(np.r_[starts, len(sorted_v)])
-        acc[order] = _pairwise(fn[order // 3], face_id[order // 3], first.reshape(-1)[order],
-                               starts, lengths, np.cos(crease_angle))
-    out = _normalized(acc)
-    return (None, out.reshape(n_t, 3, 3)) if per_vertex else out.reshape(n_t, 3, 3)
+    out = corner_normals()
+    return (None, out) if per_vertex else out

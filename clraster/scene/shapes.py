@@ -10,6 +10,11 @@ SEGMENTS = 48          # around the axis; looks round at 1080p for a shape filli
 RINGS = 24             # sphere latitude bands
 
 
+def max_triangles(kind):
+    """Triangles a Cube, Sphere, Cone or Cylinder can have, whatever its fields."""
+    return {"Cube": 12, "Sphere": 2 * RINGS * SEGMENTS}.get(kind, 4 * SEGMENTS)
+
+
 def _quad_faces(pos, nrm, uv, quads, part):
     tris = []
     for q in quads:

@@ -5,23 +5,63 @@ State slots (Coordinate3, Normal, TextureCoordinate2, Material, bindings, ShapeH
 Texture2) are replaced by each node of their kind; the transformation and texture matrices
 and the active lights accumulate.  Separator (and WWWAnchor, WWWInline) saves and restores all
 of it, lights included, so a light lights only what follows it inside its Separator.  The
-traversal is iterative: deep files cannot overflow the stack."""
+traversal is iterative: deep files cannot overflow the stack.
+
+Cost.  The traversal only records each shape with a snapshot of its state (a shallow copy:
+matrices are replaced, never changed in place, so snapshots share them).  :meth:`Builder.scene`
+then does the numeric work in batches: the face sets without textures or given normals --
+the small shapes exporters write by the thousand -- are concatenated and triangulated in one
+call, crease normals are computed once over every shape whose normals are generated, and
+vertices are shared in one pass.  Shapes never share positions, and every sum and threshold
+runs per vertex in the same order as for a shape alone, so the arrays are bit for bit those
+of building shape by shape.  Per shape the Python work is a few dictionary lookups.
+
+Instancing.  A face set of at least ``INSTANCE_MIN_CORNERS`` coordIndex entries reached more
+than once (DEF/USE) under the same state is built once, in object space, and each use
+transforms the result (positions by the matrix, normals by its inverse transpose).  This
+holds only where the use's linear part is a similarity (rotation, mirror, uniform scale):
+there the triangulation and the crease decisions are the same in object and world space.
+Under a non-uniform scale, and for smaller shapes (where a rebuild in the batch costs less
+than the transform), each use is built in its world space as any other shape.
+
+Budgets (:class:`clraster.limits.LoadLimits`).  Before traversing, one memoised pass over
+the node graph (every distinct node once, inline files once) bounds the expanded tree's
+triangles and nodes, so files that double a DEF/USE or an inline forty times are refused at
+once with a :class:`BudgetError`; the traversal also counts as it goes.
+
+Values.  Numbers a node gives are checked before use: a camera or light with a value that
+is not finite (NaN, or infinite after the transforms above it) is dropped with a warning,
+colours and factors outside the spec's range are clamped, a primitive with a size that is
+not positive draws nothing, and coordinates that are not finite or past
+:data:`clraster.math3d.MAX_COORDINATE` drop their triangles, each with a warning naming file
+and line.  numpy's floating-point warnings are silenced here: the conditions are tested."""
+import copy
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from .. import math3d
+from ..errors import BudgetError, ClrasterError, quote
 from ..limits import DEFAULT_LIMITS
 from .files import FileRefused, is_url, resolve_reference
 from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
-from .normals import crease_normals
-from .shapes import cone, cube, cylinder, sphere
+from .normals import crease_vertices
+from .shapes import cone, cube, cylinder, max_triangles, sphere
 from .textures import TextureLoadError, load_image, sfimage_to_rgba
 from .triangulate import triangulate
 
 MAX_SCOPED_LIGHTS = 32          # bits of Scene.triangle_lights
+#: coordIndex entries from which a face set USE'd under the same state is built once and
+#: transformed per use (see the module docstring)
+INSTANCE_MIN_CORNERS = 10_000
+
+_GROUPS = frozenset(("Separator", "WWWAnchor", "Group", "TransformSeparator"))
+_TRANSFORMS = frozenset(("Transform", "Translation", "Rotation", "Scale", "MatrixTransform"))
+_PRIMITIVES = frozenset(("Cube", "Sphere", "Cone", "Cylinder"))
+_DEFAULT_COORD_INDEX = np.array([0], np.int64)
+_NO_INDEX = np.array([-1], np.int64)
 
 
 @dataclass
@@ -39,25 +79,25 @@ class _State:
     tex_coords: np.ndarray = None
     tex_matrix: np.ndarray = None
     lights: tuple = ()
+    identity: bool = True                    # matrix is the identity (no transform above)
 
     def copy(self):
-        return replace(self, matrix=self.matrix.copy(), tex_matrix=self.tex_matrix.copy())
+        """A snapshot: matrices are replaced by the traversal, never changed in place, so
+        a shallow copy keeps this state as it is."""
+        return copy.copy(self)
 
 
-@dataclass
-class _Chunk:
-    """One shape's triangles before vertices are shared."""
-    positions: np.ndarray          # (P, 3) world
-    tris: np.ndarray               # (T, 3) into positions, CCW = front
-    corner_normals: np.ndarray     # (T, 3, 3) world, or None: generate with crease_angle
-    corner_uv: np.ndarray          # (T, 3, 2) or None
-    corner_material: np.ndarray    # (T, 3) scene material ids
-    tri_material: np.ndarray       # (T,)
-    texture: int
-    light_mask: int
-    cull: bool
-    crease_angle: float
-    faces: np.ndarray              # (T,) polygon number (normal generation counts it once)
+class _Block:
+    """Triangles of one or more shapes (chunks) before vertices are shared.  Positions of
+    different chunks never coincide in index; faces are numbered per block, increasing
+    within each chunk."""
+    __slots__ = ("positions", "pos_chunk", "tris", "tri_chunk", "faces", "normals", "uv",
+                 "corner_material", "tri_material", "tri_texture", "tri_mask", "tri_cull",
+                 "tri_crease")
+
+    def __init__(self, **kw):
+        for k in self.__slots__:
+            setattr(self, k, kw.get(k))
 
 
 def _pick(values, i, default):
@@ -103,32 +143,157 @@ def transform_matrix(node):
             @ math3d.scale(f.get("scaleFactor", (1, 1, 1))) @ sr.T @ math3d.translate(-c))
 
 
+def _finite(*values):
+    """True when every number in ``values`` (scalars or arrays) is finite."""
+    return all(np.isfinite(np.asarray(v, np.float64)).all() for v in values)
+
+
+def _coords_ok(world):
+    """(P,) bool: the positions the device can hold (finite, within MAX_COORDINATE)."""
+    return (np.abs(world) <= math3d.MAX_COORDINATE).all(axis=1)
+
+
 class Builder:
     def __init__(self, log, load_inline, limits=DEFAULT_LIMITS):
         self.log = log
         self.limits = limits                  # clraster.limits.LoadLimits
-        self.load_inline = load_inline        # path -> root Node (raises SceneError)
-        self.chunks = []
+        self.load_inline = load_inline        # path -> root Node (raises ClrasterError)
+        self.records = []                     # (node, state snapshot) of every shape, in order
         self.materials = []
         self._material_ids = {}
+        self._material_of = {}                # (id(Material node), index) -> scene material
         self.lights, self.cameras = [], []
         self.textures = []
         self._texture_ids = {}
+        self._inlines = {}                    # id(WWWInline node) -> (root, path)
+        self._own_triangles = {}              # id(shape node) -> upper bound of its triangles
+        self._visits = 0
+        self._triangles = 0                   # upper bound of the triangles recorded so far
+        self._det_negative = {}               # id(matrix) -> mirrors (det < 0)
+        self._masks = {}                      # lights tuple -> bit mask
+
+    # -- budgets -------------------------------------------------------------------------
+    def _children(self, node, active=None):
+        """The nodes the traversal enters below ``node`` (one inline root for a WWWInline)."""
+        k = node.kind
+        if k in _GROUPS:
+            return node.children
+        if k == "Switch":
+            which = node.fields.get("whichChild", -1)
+            which = int(which) if _finite(which) else -1
+            if which == -3:
+                return node.children
+            return [node.children[which]] if 0 <= which < len(node.children) else []
+        if k == "LOD":
+            return node.children[:1]
+        if k == "WWWInline":
+            root, path = self.inline(node)
+            if root is None or (active is not None and path in active):
+                return []
+            return [root]
+        return []
+
+    def _own_bound(self, node):
+        """Upper bound of the triangles ``node`` itself adds (0 but for shapes)."""
+        k = node.kind
+        if k == "IndexedFaceSet":
+            ci = np.asarray(node.fields.get("coordIndex", _DEFAULT_COORD_INDEX))
+            n = len(ci)
+            if n < 3:
+                bound = 0
+            else:
+                # a face of c corners gives at most c - 2 triangles
+                seps = int(np.count_nonzero(ci < 0))
+                faces = seps + (1 if ci[-1] >= 0 else 0)
+                bound = max(n - seps - 2 * faces, 0) if seps < n // 2 else n - seps
+        elif k in _PRIMITIVES:
+            bound = max_triangles(k)
+        else:
+            return 0
+        self._own_triangles[id(node)] = bound
+        return bound
+
+    def _check_budgets(self, root, root_path):
+        """Bound the expanded tree's triangles and nodes by one memoised pass over the
+        distinct nodes (iterative: deep files are fine), and raise BudgetError past a
+        budget, before anything is built."""
+        memo = {}                                  # id(node) -> (triangles, nodes)
+        active = [root_path]                       # inline files being read, for cycles
+        on_stack = set()
+        stack = [(root, None, False)]              # (node, its children once entered, file)
+        while stack:
+            node, kids, pushed = stack.pop()
+            key = id(node)
+            if kids is not None:                   # leaving: its children are done
+                tris, nodes = self._own_bound(node), 1
+                for c in kids:
+                    sub = memo.get(id(c))
+                    if sub is not None:
+                        tris += sub[0]
+                        nodes += sub[1]
+                memo[key] = (tris, nodes)
+                on_stack.discard(key)
+                if pushed:
+                    active.pop()
+                continue
+            if key in memo or key in on_stack:
+                continue
+            on_stack.add(key)
+            kids = self._children(node, active)
+            pushed = node.kind == "WWWInline" and bool(kids)
+            if pushed:
+                active.append(self._inlines[key][1])
+            stack.append((node, kids, pushed))
+            stack.extend((c, None, False) for c in reversed(kids)
+                         if id(c) not in memo and id(c) not in on_stack)
+        tris, nodes = memo[id(root)]
+        self._budget("max_triangles", tris, "triangles")
+        self._budget("max_nodes", nodes, "nodes")
+
+    def _budget(self, name, needed, what):
+        limit = getattr(self.limits, name)
+        if needed > limit:
+            how = ("--max-triangles N on the command line, max_triangles=N in clraster.load"
+                   if name == "max_triangles" else
+                   "limits=clraster.LoadLimits(max_nodes=N) in clraster.load")
+            raise BudgetError(f"the scene expands to up to {needed} {what} (DEF/USE and "
+                              f"inlines repeated), over the budget of {limit} ({name}); "
+                              f"raise it with {how}")
 
     # -- state nodes ---------------------------------------------------------------------
+    def _checked(self, node, name, value, default, lo=None, hi=None):
+        """``value`` of field ``name`` as float64 array: not finite -> ``default``, outside
+        [lo, hi] -> clamped, each with a warning naming file and line."""
+        arr = np.asarray(value, np.float64)
+        if not np.isfinite(arr).all():
+            self.log.warn(("value", node.kind, name), f"{node.filename}:{node.line}: "
+                          f"{node.kind}.{name} is not finite; the default is used")
+            return np.asarray(default, np.float64)
+        if (lo is not None and (arr < lo).any()) or (hi is not None and (arr > hi).any()):
+            self.log.warn(("range", node.kind, name), f"{node.filename}:{node.line}: "
+                          f"{node.kind}.{name} outside [{lo}, {hi}]; clamped")
+            arr = np.clip(arr, lo, np.inf if hi is None else hi)
+        return arr
+
     def material_id(self, node, i):
         f = node.fields if node is not None else {}
         empty = [k for k in ("ambientColor", "diffuseColor", "specularColor")
                  if k in f and len(f[k]) == 0]
         unlit = len(empty) == 3                       # "pre-lit": emissive colour only
         zero = (0.0, 0.0, 0.0)
+
+        def value(name, default):
+            # shininess past [0, 1] is clamped where it is used (Material.exponent)
+            v = _pick(f.get(name), i, default)
+            hi = None if name == "shininess" else 1.0
+            return v if node is None else self._checked(node, name, v, default, 0.0, hi)
         m = Material(
-            ambient=zero if unlit else tuple(_pick(f.get("ambientColor"), i, (0.2, 0.2, 0.2))),
-            diffuse=zero if unlit else tuple(_pick(f.get("diffuseColor"), i, (0.8, 0.8, 0.8))),
-            specular=zero if unlit else tuple(_pick(f.get("specularColor"), i, zero)),
-            emissive=tuple(_pick(f.get("emissiveColor"), i, zero)),
-            shininess=float(_pick(f.get("shininess"), i, 0.2)),
-            transparency=float(_pick(f.get("transparency"), i, 0.0)))
+            ambient=zero if unlit else tuple(value("ambientColor", (0.2, 0.2, 0.2))),
+            diffuse=zero if unlit else tuple(value("diffuseColor", (0.8, 0.8, 0.8))),
+            specular=zero if unlit else tuple(value("specularColor", zero)),
+            emissive=tuple(value("emissiveColor", zero)),
+            shininess=float(value("shininess", 0.2)),
+            transparency=float(value("transparency", 0.0)))
         m = replace(m, ambient=tuple(map(float, m.ambient)), diffuse=tuple(map(float, m.diffuse)),
                     specular=tuple(map(float, m.specular)), emissive=tuple(map(float, m.emissive)))
         key = (m.ambient, m.diffuse, m.specular, m.emissive, m.shininess, m.transparency)
@@ -139,6 +304,14 @@ class Builder:
                 self.log.warn("transparency", f"{node.filename}:{node.line}: Material "
                               "transparency is drawn opaque")
         return self._material_ids[key]
+
+    def _material(self, node, i):
+        """Scene material of entry ``i`` of a Material node, made once per (node, entry)."""
+        key = (id(node), i)
+        mid = self._material_of.get(key)
+        if mid is None:
+            mid = self._material_of[key] = self.material_id(node, i)
+        return mid
 
     def material_count(self, node):
         if node is None:
@@ -183,50 +356,234 @@ class Builder:
             self._texture_ids[key] = len(self.textures) - 1
         return len(self.textures) - 1
 
+    def _drop(self, node, what):
+        self.log.warn(("dropped", node.kind), f"{node.filename}:{node.line}: {node.kind} "
+                      f"dropped: {what}")
+
     def camera(self, node, st):
         f = node.fields
-        pos = math3d.transform_points(st.matrix, [f.get("position", (0, 0, 1))])[0]
         ori = f.get("orientation", np.array([0, 0, 1, 0.0]))
+        position = f.get("position", (0, 0, 1))
+        focal = f.get("focalDistance", 5.0)
+        if not _finite(ori, position, focal, st.matrix):
+            return self._drop(node, "a value that is not finite (the default camera is used)")
+        pos = math3d.transform_points(st.matrix, [position])[0]
         rot = st.matrix[:3, :3] @ math3d.rotate_axis_angle(ori[:3], ori[3])[:3, :3]
+        if not (_finite(pos, rot) and (np.abs(pos) <= math3d.MAX_COORDINATE).all()):
+            return self._drop(node, "its position is not finite after the transforms above it")
         u, _, vt = np.linalg.svd(rot)          # drop any scale of the current transform
         r = u @ vt
         if np.linalg.det(r) < 0:
             r = u @ np.diag([1, 1, -1]) @ vt
+        if float(focal) <= 0:
+            self.log.warn(("range", node.kind, "focalDistance"), f"{node.filename}:"
+                          f"{node.line}: {node.kind}.focalDistance {float(focal)} is not "
+                          "positive; 5 is used")
+            focal = 5.0
         common = dict(position=tuple(pos), orientation=axis_angle_from_matrix(r),
-                      focal_distance=float(f.get("focalDistance", 5.0)))
+                      focal_distance=float(focal))
         if node.kind == "PerspectiveCamera":
-            cam = PerspectiveCamera(height_angle=float(f.get("heightAngle", 0.785398)), **common)
+            angle = float(f.get("heightAngle", 0.785398))
+            if not (0 < angle < np.pi):
+                return self._drop(node, f"heightAngle {angle} is not between 0 and pi "
+                                  "(the default camera is used)")
+            cam = PerspectiveCamera(height_angle=angle, **common)
         else:
-            cam = OrthographicCamera(height=float(f.get("height", 2.0)), **common)
+            height = float(f.get("height", 2.0))
+            if not (0 < height <= math3d.MAX_COORDINATE):
+                return self._drop(node, f"height {height} is not positive "
+                                  "(the default camera is used)")
+            cam = OrthographicCamera(height=height, **common)
         self.cameras.append(cam)
 
     def light(self, node, st):
         f = node.fields
-        common = dict(color=tuple(map(float, f.get("color", (1.0, 1.0, 1.0)))),
-                      intensity=float(f.get("intensity", 1.0)), on=bool(f.get("on", True)))
+        color = f.get("color", (1.0, 1.0, 1.0))
+        intensity = f.get("intensity", 1.0)
+        if not _finite(color, intensity, st.matrix):
+            return self._drop(node, "a value that is not finite")
+        common = dict(color=tuple(map(float, self._checked(node, "color", color, (1, 1, 1),
+                                                            0.0, 1.0))),
+                      intensity=float(self._checked(node, "intensity", intensity, 1.0, 0.0,
+                                                    1.0)),
+                      on=bool(f.get("on", True)))
         rot = st.matrix[:3, :3]
-        if node.kind == "DirectionalLight":
+        if node.kind in ("DirectionalLight", "SpotLight"):
             d = rot @ np.asarray(f.get("direction", (0, 0, -1.0)), float)
+            if not _finite(d) or not d.any():
+                return self._drop(node, "its direction is zero or not finite (after the "
+                                  "transforms above it)")
+        if node.kind == "DirectionalLight":
             li = DirectionalLight(direction=tuple(d), **common)
         else:
-            loc = tuple(math3d.transform_points(st.matrix, [f.get("location", (0, 0, 1.0))])[0])
+            loc = math3d.transform_points(st.matrix, [f.get("location", (0, 0, 1.0))])[0]
+            if not _coords_ok(loc[None])[0]:
+                return self._drop(node, "its location is not finite (after the transforms "
+                                  "above it)")
+            loc = tuple(loc)
             if node.kind == "PointLight":
                 li = PointLight(location=loc, **common)
             else:
-                d = rot @ np.asarray(f.get("direction", (0, 0, -1.0)), float)
+                drop = f.get("dropOffRate", 0.0)
+                cut = f.get("cutOffAngle", 0.785398)
+                if not _finite(drop, cut):
+                    return self._drop(node, "a value that is not finite")
                 li = SpotLight(location=loc, direction=tuple(d),
-                               drop_off_rate=float(f.get("dropOffRate", 0.0)),
-                               cut_off_angle=float(f.get("cutOffAngle", 0.785398)), **common)
+                               drop_off_rate=float(self._checked(node, "dropOffRate", drop,
+                                                                 0.0, 0.0, 1.0)),
+                               cut_off_angle=float(self._checked(node, "cutOffAngle", cut,
+                                                                 0.785398, 0.0, np.pi)),
+                               **common)
         self.lights.append(li)
         st.lights = st.lights + (len(self.lights) - 1,)
 
+    # -- traversal -----------------------------------------------------------------------
+    def traverse(self, root):
+        with np.errstate(all="ignore"):
+            try:
+                root_path = str(Path(root.filename).resolve())
+            except (OSError, RuntimeError, ValueError):
+                root_path = root.filename
+            self._check_budgets(root, root_path)
+            self._walk(root, root_path)
+
+    def _walk(self, root, root_path):
+        st = _State(np.eye(4), np.zeros((1, 3)), tex_matrix=np.eye(3))
+        stack = [("node", root)]
+        active_inlines = [root_path]           # the files being read, outermost first
+        max_nodes, max_tris = self.limits.max_nodes, self.limits.max_triangles
+        records = self.records
+        while stack:
+            op, arg = stack.pop()
+            if op == "restore":
+                st = arg
+                continue
+            if op == "restore_matrix":
+                st.matrix, st.identity = arg
+                continue
+            if op == "end_inline":
+                active_inlines.pop()
+                continue
+            node = arg
+            self._visits += 1
+            if self._visits > max_nodes:
+                self._budget("max_nodes", self._visits, "nodes")
+            k, f = node.kind, node.fields
+            if k in ("Separator", "WWWAnchor"):
+                stack.append(("restore", st))
+                st = st.copy()
+                stack.extend(("node", c) for c in reversed(node.children))
+            elif k == "Group":
+                stack.extend(("node", c) for c in reversed(node.children))
+            elif k == "TransformSeparator":
+                stack.append(("restore_matrix", (st.matrix, st.identity)))
+                stack.extend(("node", c) for c in reversed(node.children))
+            elif k in ("Switch", "LOD"):
+                stack.extend(("node", c) for c in reversed(self._children(node)))
+            elif k == "WWWInline":          # read as if it were a Separator here
+                root, path = self.inline(node)
+                if root is not None:
+                    if path in active_inlines:
+                        chain = " -> ".join(Path(p).name for p in active_inlines
+                                            [active_inlines.index(path):] + [path])
+                        self.log.warn(("inline-cycle", path), f"{node.filename}:{node.line}: "
+                                      f"WWWInline {quote(node.fields.get('name', ''))} would "
+                                      f"read {path} again ({chain}); cycle cut")
+                        continue
+                    active_inlines.append(path)
+                    stack.append(("restore", st))
+                    st = st.copy()
+                    stack.append(("end_inline", path))
+                    stack.append(("node", root))
+            elif k == "Material":
+                st.material = node
+            elif k == "MaterialBinding":
+                st.material_binding = f.get("value", "OVERALL")
+            elif k == "NormalBinding":
+                st.normal_binding = f.get("value", "DEFAULT")
+            elif k == "Normal":
+                st.normals = np.asarray(f.get("vector", np.zeros((0, 3))), float).reshape(-1, 3)
+            elif k == "Coordinate3":
+                st.coords = np.asarray(f.get("point", np.zeros((1, 3))), float).reshape(-1, 3)
+            elif k == "TextureCoordinate2":
+                st.tex_coords = np.asarray(f.get("point", np.zeros((1, 2))), float).reshape(-1, 2)
+            elif k == "Texture2":
+                st.texture = self.texture(node)
+            elif k == "Texture2Transform":
+                m = _texture_matrix(f)
+                if _finite(m):
+                    st.tex_matrix = st.tex_matrix @ m
+                else:
+                    self._drop(node, "a value that is not finite")
+            elif k == "ShapeHints":
+                st.vertex_ordering = f.get("vertexOrdering", "UNKNOWN_ORDERING")
+                st.shape_type = f.get("shapeType", "UNKNOWN_SHAPE_TYPE")
+                st.crease_angle = float(self._checked(node, "creaseAngle",
+                                                      f.get("creaseAngle", 0.5), 0.5,
+                                                      0.0, np.pi))
+            elif k in _TRANSFORMS:
+                st.matrix = st.matrix @ transform_matrix(node)
+                st.identity = False
+            elif k == "IndexedFaceSet" or k in _PRIMITIVES:
+                bound = self._own_triangles.get(id(node))
+                self._triangles += self._own_bound(node) if bound is None else bound
+                if self._triangles > max_tris:
+                    self._budget("max_triangles", self._triangles, "triangles")
+                records.append((node, st.copy()))
+            elif k in ("PerspectiveCamera", "OrthographicCamera"):
+                self.camera(node, st)
+            elif k in ("DirectionalLight", "PointLight", "SpotLight"):
+                self.light(node, st)
+            elif k in ("IndexedLineSet", "PointSet", "AsciiText"):
+                self.log.warn(("skipped", k), f"{node.filename}:{node.line}: {k} is not drawn "
+                              "(clraster draws faces only)")
+
+    def inline(self, node, active=None):
+        """(root Node, resolved path) of a WWWInline's local file, or (None, None); each
+        WWWInline node is resolved and read once (its warnings too)."""
+        known = self._inlines.get(id(node))
+        if known is None:
+            known = self._inlines[id(node)] = self._read_inline(node)
+        return known
+
+    def _read_inline(self, node):
+        name = node.fields.get("name", "")
+        where = f"{node.filename}:{node.line}"
+        if not name:
+            return None, None
+        try:
+            path = str(resolve_reference(node.filename, name, self.limits))
+        except FileRefused as exc:
+            self.log.warn("inline-url" if is_url(name) else ("inline", name),
+                          f"{where}: WWWInline {exc}")
+            return None, None
+        try:
+            return self.load_inline(path), path
+        except BudgetError:
+            raise
+        except ClrasterError as exc:   # a broken inline is a warning; the rest renders
+            self.log.warn(("inline", path), f"{where}: WWWInline {quote(name)} skipped: {exc}")
+            return None, None
+
     # -- shapes --------------------------------------------------------------------------
     def _light_mask(self, st):
-        mask = 0
-        for i in st.lights:
-            if i < MAX_SCOPED_LIGHTS:
-                mask |= 1 << i
+        mask = self._masks.get(st.lights)
+        if mask is None:
+            mask = 0
+            for i in st.lights:
+                if i < MAX_SCOPED_LIGHTS:
+                    mask |= 1 << i
+            self._masks[st.lights] = mask
         return mask
+
+    def _mirrors(self, st):
+        """True when the state's transform mirrors (its 3x3 has a negative determinant)."""
+        if st.identity:
+            return False
+        neg = self._det_negative.get(id(st.matrix))
+        if neg is None:
+            neg = self._det_negative[id(st.matrix)] = bool(np.linalg.det(st.matrix[:3, :3]) < 0)
+        return neg
 
     def _uv_transform(self, st, uv):
         if uv is None or np.allclose(st.tex_matrix, np.eye(3)):
@@ -234,22 +591,22 @@ class Builder:
         h = np.concatenate([uv, np.ones(uv.shape[:-1] + (1,))], axis=-1)
         return (h @ st.tex_matrix.T)[..., :2]
 
-    def _add_chunk(self, st, world, tris, corner_normals, corner_uv, corner_mat, tri_mat,
-                   cull, faces, where):
-        finite = np.isfinite(world).all(axis=1)
+    def _chunk(self, chunk, st, world, tris, corner_normals, corner_uv, corner_mat, tri_mat,
+               cull, faces, where, ordering=None):
+        """One shape's triangles as a _Block (None when none are left)."""
+        finite = _coords_ok(world)
         if not finite.all():
             ok = finite[tris].all(axis=1)
-            self.log.warn("nonfinite", f"{where}: coordinates that are NaN or infinite; "
-                          f"{int((~ok).sum())} triangles dropped")
+            self._warn_coords(where, int((~ok).sum()))
             keep = np.flatnonzero(ok)
             tris, faces, tri_mat, corner_mat = tris[keep], faces[keep], tri_mat[keep], corner_mat[keep]
             corner_normals = None if corner_normals is None else corner_normals[keep]
             corner_uv = None if corner_uv is None else corner_uv[keep]
             world = np.where(finite[:, None], world, 0.0)
         if len(tris) == 0:
-            return
-        flip = (st.vertex_ordering == "CLOCKWISE") != (np.linalg.det(st.matrix[:3, :3]) < 0)
-        if flip:
+            return None
+        ordering = st.vertex_ordering if ordering is None else ordering
+        if (ordering == "CLOCKWISE") != self._mirrors(st):
             perm = [0, 2, 1]
             tris = tris[:, perm]
             corner_mat = corner_mat[:, perm]
@@ -257,17 +614,34 @@ class Builder:
             corner_uv = None if corner_uv is None else corner_uv[:, perm]
         if st.texture >= 0 and corner_uv is None:
             corner_uv = np.zeros(tris.shape + (2,))
-        self.chunks.append(_Chunk(world, tris, corner_normals,
-                                  self._uv_transform(st, corner_uv) if st.texture >= 0 else None,
-                                  corner_mat, tri_mat, st.texture, self._light_mask(st), cull,
-                                  st.crease_angle, faces))
+        t = len(tris)
+        return _Block(positions=world, pos_chunk=np.full(len(world), chunk), tris=tris,
+                      tri_chunk=np.full(t, chunk), faces=faces, normals=corner_normals,
+                      uv=self._uv_transform(st, corner_uv) if st.texture >= 0 else None,
+                      corner_material=corner_mat, tri_material=tri_mat,
+                      tri_texture=np.full(t, st.texture),
+                      tri_mask=np.full(t, self._light_mask(st), np.uint64),
+                      tri_cull=np.full(t, cull), tri_crease=np.full(t, st.crease_angle))
 
-    def face_set(self, node, st):
-        where = f"{node.filename}:{node.line}"
-        f = node.fields
-        ci = np.asarray(f.get("coordIndex", np.array([0])), dtype=np.int64)
-        coords = st.coords
-        n_coords = len(coords)
+    def _warn_coords(self, where, dropped):
+        self.log.warn("nonfinite", f"{where}: coordinates that are NaN, infinite or beyond "
+                      f"{math3d.MAX_COORDINATE:g}; {dropped} triangles dropped")
+
+    def _warn_triangulate(self, where):
+        """The warn callback of triangulate for one shape: a message fragment (or, from an
+        older triangulate, a count of self-intersecting faces)."""
+        def warn(message):
+            if isinstance(message, (int, np.integer)):
+                message = f"{int(message)} self-intersecting faces fan-triangulated"
+            words = str(message).split()
+            self.log.warn(("triangulate",) + tuple(w for w in words if not w.isdigit()),
+                          f"{where}: {message}")
+        return warn
+
+    def _valid_coord_index(self, node, st, where):
+        """coordIndex with the faces holding a bad index dropped (with a warning)."""
+        ci = np.asarray(node.fields.get("coordIndex", _DEFAULT_COORD_INDEX), dtype=np.int64)
+        n_coords = len(st.coords)
         bad = (ci >= n_coords) | (ci < -1)
         if bad.any():
             # drop every face holding a bad index
@@ -280,21 +654,17 @@ class Builder:
             drop = np.isin(face_of, bad_faces) & (ci >= 0)
             ci[drop] = -1
             ci[bad] = -1
-        world = math3d.transform_points(st.matrix, coords)
+        return ci
 
-        failed = []
-        tri_c, faces, n_faces = triangulate(ci, world, warn=failed.append)
-        if failed:
-            self.log.warn("triangulate", f"{where}: {sum(failed)} self-intersecting faces "
-                          "fan-triangulated")
-        if len(tri_c) == 0:
-            return
-        tris = ci[tri_c]                               # coordinate indices
-
-        # materials
+    def _corner_materials(self, node, st, tris, tri_c, faces):
+        """(T, 3) scene material of each corner, by the state's MaterialBinding."""
         n_mat = self.material_count(st.material)
         binding = st.material_binding
-        mi = np.asarray(f.get("materialIndex", np.array([-1])), np.int64)
+        if n_mat == 1 or binding not in ("PER_FACE", "PER_PART", "PER_FACE_INDEXED",
+                                         "PER_PART_INDEXED", "PER_VERTEX",
+                                         "PER_VERTEX_INDEXED"):
+            return np.full(tris.shape, self._material(st.material, 0), np.int64)
+        mi = np.asarray(node.fields.get("materialIndex", _NO_INDEX), np.int64)
         mi_default = len(mi) == 0 or (len(mi) == 1 and mi[0] < 0)
         if binding in ("PER_FACE", "PER_PART"):
             corner_m = np.repeat(faces[:, None], 3, axis=1)
@@ -307,16 +677,29 @@ class Builder:
         else:
             corner_m = np.zeros_like(tris)
         corner_m = np.clip(corner_m, 0, n_mat - 1)
-        ids = {int(m): self.material_id(st.material, int(m)) for m in np.unique(corner_m)}
+        ids = {int(m): self._material(st.material, int(m)) for m in np.unique(corner_m)}
         lut = np.zeros(int(corner_m.max()) + 1, np.int64)
         for k, v in ids.items():
             lut[k] = v
-        corner_mat = lut[corner_m]
+        return lut[corner_m]
+
+    def face_set(self, chunk, node, st):
+        """One IndexedFaceSet built alone (textures, given normals): a _Block or None."""
+        where = f"{node.filename}:{node.line}"
+        f = node.fields
+        ci = self._valid_coord_index(node, st, where)
+        coords = st.coords
+        world = math3d.transform_points(st.matrix, coords)
+        tri_c, faces, n_faces = triangulate(ci, world, warn=self._warn_triangulate(where))
+        if len(tri_c) == 0:
+            return None
+        tris = ci[tri_c]                               # coordinate indices
+        corner_mat = self._corner_materials(node, st, tris, tri_c, faces)
 
         # normals: given (Normal + NormalBinding) or generated from the crease angle
         corner_n = None
         if st.normals is not None and len(st.normals):
-            ni = np.asarray(f.get("normalIndex", np.array([-1])), np.int64)
+            ni = np.asarray(f.get("normalIndex", _NO_INDEX), np.int64)
             ni_default = len(ni) == 0 or (len(ni) == 1 and ni[0] < 0)
             nb = st.normal_binding
             if nb in ("DEFAULT", "PER_VERTEX_INDEXED"):
@@ -340,7 +723,7 @@ class Builder:
         # texture coordinates: given, or the spec's default from the bounding box
         corner_uv = None
         if st.texture >= 0:
-            tci = np.asarray(f.get("textureCoordIndex", np.array([-1])), np.int64)
+            tci = np.asarray(f.get("textureCoordIndex", _NO_INDEX), np.int64)
             tci_default = len(tci) == 0 or (len(tci) == 1 and tci[0] < 0)
             tc = st.tex_coords
             if tc is not None and len(tc):
@@ -349,213 +732,292 @@ class Builder:
                 corner_uv = tc[sel]
             else:
                 corner_uv = _default_uv(coords, tris)
-        self._add_chunk(st, world, tris, corner_n, corner_uv, corner_mat, corner_mat[:, 0],
-                        st.vertex_ordering in ("CLOCKWISE", "COUNTERCLOCKWISE")
-                        and st.shape_type == "SOLID", faces, where)
+        return self._chunk(chunk, st, world, tris, corner_n, corner_uv, corner_mat,
+                           corner_mat[:, 0], _culls(st), faces, where)
 
-    def primitive(self, node, st):
+    def primitive(self, chunk, node, st):
         f = node.fields
         k = node.kind
+        sizes = {"Cube": ("width", "height", "depth"), "Sphere": ("radius",),
+                 "Cone": ("bottomRadius", "height"), "Cylinder": ("radius", "height")}[k]
+        default = {"radius": 1.0, "bottomRadius": 1.0}
+        dims = [f.get(name, default.get(name, 2.0)) for name in sizes]
+        if not all(np.ndim(d) == 0 and np.isfinite(d) and 0 < d <= math3d.MAX_COORDINATE
+                   for d in dims):
+            self.log.warn(("size", k), f"{node.filename}:{node.line}: {k} with a size that "
+                          "is not positive and finite draws nothing")
+            return None
+        dims = [float(d) for d in dims]
         if k == "Cube":
-            mesh = cube(float(f.get("width", 2)), float(f.get("height", 2)),
-                        float(f.get("depth", 2)))
+            mesh = cube(*dims)
         elif k == "Sphere":
-            mesh = sphere(float(f.get("radius", 1)))
+            mesh = sphere(*dims)
         elif k == "Cone":
-            mesh = cone(float(f.get("bottomRadius", 1)), float(f.get("height", 2)),
-                        tuple(f.get("parts", {"ALL"})))
+            mesh = cone(*dims, tuple(f.get("parts", {"ALL"})))
         else:
-            mesh = cylinder(float(f.get("radius", 1)), float(f.get("height", 2)),
-                            tuple(f.get("parts", {"ALL"})))
+            mesh = cylinder(*dims, tuple(f.get("parts", {"ALL"})))
         pos, nrm, uv, tris, part = mesh
         if len(tris) == 0:
-            return
+            return None
         world = math3d.transform_points(st.matrix, pos)
         wn = math3d.transform_normals(st.matrix, nrm)
         n_mat = self.material_count(st.material)
         per_part = st.material_binding in ("PER_PART", "PER_FACE", "PER_PART_INDEXED",
                                            "PER_FACE_INDEXED")
         m = np.clip(part, 0, n_mat - 1) if per_part else np.zeros_like(part)
-        ids = {int(v): self.material_id(st.material, int(v)) for v in np.unique(m)}
+        ids = {int(v): self._material(st.material, int(v)) for v in np.unique(m)}
         tri_mat = np.array([ids[int(v)] for v in m], np.int64)
         # primitives are solid and counter-clockwise whatever ShapeHints say
-        prim_state = replace(st, vertex_ordering="COUNTERCLOCKWISE")
-        self._add_chunk(prim_state, world, tris, wn[tris], uv[tris] if st.texture >= 0 else None,
-                        np.repeat(tri_mat[:, None], 3, axis=1), tri_mat, True,
-                        np.arange(len(tris)), f"{node.filename}:{node.line}")
+        return self._chunk(chunk, st, world, tris, wn[tris],
+                           uv[tris] if st.texture >= 0 else None,
+                           np.repeat(tri_mat[:, None], 3, axis=1), tri_mat, True,
+                           np.arange(len(tris)), f"{node.filename}:{node.line}",
+                           ordering="COUNTERCLOCKWISE")
 
-    # -- traversal -----------------------------------------------------------------------
-    def traverse(self, root):
-        st = _State(np.eye(4), np.zeros((1, 3)), tex_matrix=np.eye(3))
-        stack = [("node", root)]
-        active_inlines = set()
-        while stack:
-            op, arg = stack.pop()
-            if op == "restore":
-                st = arg
+    # -- many small face sets at once ----------------------------------------------------
+    def _batch_face_sets(self, batch):
+        """Face sets (chunk, node, state) without textures or given normals, triangulated
+        together; returns {chunk: (world, tris, tri_c, faces)} with positions, triangles
+        (indices into world) and local corner and face numbers -- what face_set computes
+        for each alone -- and the list of those that must be built alone."""
+        alone = []
+        cis, good = [], []
+        for item in batch:
+            ci = item[1].fields.get("coordIndex", _DEFAULT_COORD_INDEX)
+            if not isinstance(ci, np.ndarray) or ci.dtype != np.int64:
+                ci = np.asarray(ci, np.int64)
+            cis.append(ci)
+        n_ci = np.array([len(c) for c in cis], np.int64)
+        n_co = np.array([len(item[2].coords) for item in batch], np.int64)
+        ci_all = np.concatenate(cis) if cis else np.zeros(0, np.int64)
+        limit = np.repeat(n_co, n_ci)
+        bad = (ci_all >= limit) | (ci_all < -1)
+        if bad.any():                       # built alone, which drops the bad faces
+            bad_rec = np.zeros(len(batch), bool)
+            bad_rec[np.repeat(np.arange(len(batch)), n_ci)[bad]] = True
+            alone = [b for b, x in zip(batch, bad_rec) if x]
+            keep = ~bad_rec
+            batch = [b for b, x in zip(batch, keep) if x]
+            cis = [c for c, x in zip(cis, keep) if x]
+            n_ci, n_co = n_ci[keep], n_co[keep]
+            ci_all = np.concatenate(cis) if cis else np.zeros(0, np.int64)
+        if not batch:
+            return {}, alone
+        # positions: the identity transform leaves a point as it is but for -0.0, which
+        # transform_points' added zero translation turns to 0.0
+        ident = np.array([item[2].identity for item in batch])
+        worlds = [item[2].coords if i else math3d.transform_points(item[2].matrix,
+                                                                    item[2].coords)
+                  for item, i in zip(batch, ident)]
+        world = np.concatenate(worlds)
+        if ident.any():
+            np.add(world, 0.0, out=world, where=np.repeat(ident, n_co)[:, None])
+        co_off = np.r_[0, np.cumsum(n_co)[:-1]]
+        # one coordIndex: each shape's indices moved past the points before it, each shape
+        # closed by a -1
+        n = len(ci_all)
+        rec_of = np.repeat(np.arange(len(batch)), n_ci)
+        ci_full = np.full(n + len(batch), -1, np.int64)
+        ci_full[np.arange(n) + rec_of] = np.where(ci_all >= 0, ci_all + co_off[rec_of], -1)
+        ci_start = np.r_[0, np.cumsum(n_ci + 1)[:-1]]
+        warned = []
+        tri_c, faces, _ = triangulate(ci_full, world, warn=warned.append)
+        if warned:                          # say which shapes: triangulate them one by one
+            for item, ci, w in zip(batch, cis, worlds):
+                where = f"{item[1].filename}:{item[1].line}"
+                triangulate(ci, w if item[2].identity is False else w + 0.0,
+                            warn=self._warn_triangulate(where))
+        # face numbers -> shapes: faces are numbered over the non-empty ones in order
+        nonneg = ci_full >= 0
+        face_start = np.flatnonzero(nonneg & ~np.r_[False, nonneg[:-1]])
+        face_base = np.searchsorted(face_start, ci_start)
+        tri_rec = np.searchsorted(ci_start, face_start[faces], side="right") - 1
+        counts = np.bincount(tri_rec, minlength=len(batch))
+        bounds = np.r_[0, np.cumsum(counts)]
+        tris_all = ci_full[tri_c]
+        out = {}
+        for r, item in enumerate(batch):
+            lo, hi = bounds[r], bounds[r + 1]
+            if lo == hi:
                 continue
-            if op == "restore_matrix":
-                st.matrix = arg
-                continue
-            if op == "end_inline":
-                active_inlines.discard(arg)
-                continue
-            node = arg
-            k, f = node.kind, node.fields
-            if k in ("Separator", "WWWAnchor"):
-                stack.append(("restore", st))
-                st = st.copy()
-                stack.extend(("node", c) for c in reversed(node.children))
-            elif k == "Group":
-                stack.extend(("node", c) for c in reversed(node.children))
-            elif k == "TransformSeparator":
-                stack.append(("restore_matrix", st.matrix.copy()))
-                stack.extend(("node", c) for c in reversed(node.children))
-            elif k == "Switch":
-                which = int(f.get("whichChild", -1))
-                kids = node.children if which == -3 else (
-                    [node.children[which]] if 0 <= which < len(node.children) else [])
-                stack.extend(("node", c) for c in reversed(kids))
-            elif k == "LOD":
-                if node.children:                  # the most detailed level
-                    stack.append(("node", node.children[0]))
-            elif k == "WWWInline":          # read as if it were a Separator here
-                root, path = self.inline(node, active_inlines)
-                if root is not None:
-                    active_inlines.add(path)
-                    stack.append(("restore", st))
-                    st = st.copy()
-                    stack.append(("end_inline", path))
-                    stack.append(("node", root))
-            elif k == "Material":
-                st.material = node
-            elif k == "MaterialBinding":
-                st.material_binding = f.get("value", "OVERALL")
-            elif k == "NormalBinding":
-                st.normal_binding = f.get("value", "DEFAULT")
-            elif k == "Normal":
-                st.normals = np.asarray(f.get("vector", np.zeros((0, 3))), float).reshape(-1, 3)
-            elif k == "Coordinate3":
-                st.coords = np.asarray(f.get("point", np.zeros((1, 3))), float).reshape(-1, 3)
-            elif k == "TextureCoordinate2":
-                st.tex_coords = np.asarray(f.get("point", np.zeros((1, 2))), float).reshape(-1, 2)
-            elif k == "Texture2":
-                st.texture = self.texture(node)
-            elif k == "Texture2Transform":
-                st.tex_matrix = st.tex_matrix @ _texture_matrix(f)
-            elif k == "ShapeHints":
-                st.vertex_ordering = f.get("vertexOrdering", "UNKNOWN_ORDERING")
-                st.shape_type = f.get("shapeType", "UNKNOWN_SHAPE_TYPE")
-                st.crease_angle = float(f.get("creaseAngle", 0.5))
-            elif k in ("Transform", "Translation", "Rotation", "Scale", "MatrixTransform"):
-                st.matrix = st.matrix @ transform_matrix(node)
-            elif k == "IndexedFaceSet":
-                self.face_set(node, st)
-            elif k in ("Cube", "Sphere", "Cone", "Cylinder"):
-                self.primitive(node, st)
-            elif k in ("PerspectiveCamera", "OrthographicCamera"):
-                self.camera(node, st)
-            elif k in ("DirectionalLight", "PointLight", "SpotLight"):
-                self.light(node, st)
-            elif k in ("IndexedLineSet", "PointSet", "AsciiText"):
-                self.log.warn(("skipped", k), f"{node.filename}:{node.line}: {k} is not drawn "
-                              "(clraster draws faces only)")
-
-    def inline(self, node, active):
-        """(root Node, resolved path) of a WWWInline's local file, or (None, None)."""
-        name = node.fields.get("name", "")
-        where = f"{node.filename}:{node.line}"
-        if not name:
-            return None, None
-        try:
-            path = str(resolve_reference(node.filename, name, self.limits))
-        except FileRefused as exc:
-            self.log.warn("inline-url" if is_url(name) else ("inline", name),
-                          f"{where}: WWWInline {exc}")
-            return None, None
-        if path in active:
-            self.log.warn(("inline-cycle", path), f"{where}: WWWInline {name} includes "
-                          "itself; cycle cut")
-            return None, None
-        try:
-            return self.load_inline(path), path
-        except Exception as exc:   # a broken inline is a warning; the rest renders
-            self.log.warn(("inline", path), f"{where}: WWWInline {name} skipped: {exc}")
-            return None, None
+            out[item[0]] = (worlds[r] if not ident[r] else world[co_off[r]:co_off[r] + n_co[r]],
+                            tris_all[lo:hi] - co_off[r], tri_c[lo:hi] - ci_start[r],
+                            faces[lo:hi] - face_base[r])
+        return out, alone
 
     # -- the flattened scene -------------------------------------------------------------
     def scene(self, name):
-        textured = any(c.texture >= 0 for c in self.chunks)
-        scoped = len({c.light_mask for c in self.chunks}) > 1 or any(
-            c.light_mask != (1 << min(len(self.lights), MAX_SCOPED_LIGHTS)) - 1
-            for c in self.chunks)
+        with np.errstate(all="ignore"):
+            return self._scene(name)
+
+    def _blocks(self):
+        """Every shape as _Blocks, chunk number = record number (the traversal's order)."""
+        batch, alone = [], []
+        for chunk, (node, st) in enumerate(self.records):
+            if node.kind == "IndexedFaceSet":
+                if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
+                    batch.append((chunk, node, st))
+                else:
+                    alone.append(chunk)
+        done, rebuilt = self._batch_face_sets(batch)
+        alone = set(alone) | {item[0] for item in rebuilt}
+        blocks = []
+        # materials are numbered in the traversal's order, shape by shape
+        for chunk, (node, st) in enumerate(self.records):
+            if node.kind != "IndexedFaceSet":
+                block = self.primitive(chunk, node, st)
+            elif chunk in alone:
+                block = self.face_set(chunk, node, st)
+            elif chunk in done:
+                world, tris, tri_c, faces = done[chunk]
+                corner_mat = self._corner_materials(node, st, tris, tri_c, faces)
+                block = self._chunk(chunk, st, world, tris, None, None, corner_mat,
+                                    corner_mat[:, 0], _culls(st), faces,
+                                    f"{node.filename}:{node.line}")
+            else:
+                continue
+            if block is not None:
+                blocks.append(block)
+        return blocks
+
+    def _scene(self, name):
+        blocks = self._blocks()
+        common = dict(materials=self.materials or [Material()], lights=self.lights,
+                      cameras=self.cameras, textures=self.textures, name=name)
+        if not blocks:
+            return Scene(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3), np.int32),
+                         warnings=self.log.messages(), **common)
+        n_tris = sum(len(b.tris) for b in blocks)
+        self._budget("max_triangles", n_tris, "triangles")
+        masks = {int(b.tri_mask[0]) for b in blocks}
+        scoped = len(masks) > 1 or any(
+            m != (1 << min(len(self.lights), MAX_SCOPED_LIGHTS)) - 1 for m in masks)
         if len(self.lights) > MAX_SCOPED_LIGHTS and scoped:
             self.log.warn("lights", f"{len(self.lights)} lights: those past the "
                           f"{MAX_SCOPED_LIGHTS}th light every shape")
-        pos_l, nrm_l, uv_l, vmat_l, tri_l, tmat_l, tex_l, mask_l, cull_l = ([] for _ in range(9))
-        base = 0
-        for c in self.chunks:
-            t = len(c.tris)
-            cn = c.corner_normals
-            if cn is None and not textured and (c.corner_material == c.corner_material[:, :1]).all():
+        textured = any(b.uv is not None for b in blocks)
+
+        # one set of arrays, triangles in chunk order
+        pos_off = np.cumsum([0] + [len(b.positions) for b in blocks])
+        face_off = np.cumsum([0] + [int(b.faces.max()) + 1 if len(b.faces) else 0
+                                    for b in blocks])
+        positions = np.concatenate([b.positions for b in blocks])
+        pos_chunk = np.concatenate([b.pos_chunk for b in blocks])
+        tris = np.concatenate([b.tris + o for b, o in zip(blocks, pos_off)])
+        cat = {k: np.concatenate([getattr(b, k) for b in blocks])
+               for k in ("tri_chunk", "corner_material", "tri_material", "tri_texture",
+                         "tri_mask", "tri_cull", "tri_crease")}
+        faces = np.concatenate([b.faces + o for b, o in zip(blocks, face_off)])
+        given = np.concatenate([np.full(len(b.tris), b.normals is not None) for b in blocks])
+        tri_chunk = cat["tri_chunk"]
+        order = None
+        if (np.diff(tri_chunk) < 0).any():
+            order = np.argsort(tri_chunk, kind="stable")
+            tris, faces, given = tris[order], faces[order], given[order]
+            cat = {k: v[order] for k, v in cat.items()}
+            tri_chunk = cat["tri_chunk"]
+        corner_mat, tri_mat = cat["corner_material"], cat["tri_material"]
+        # each face's triangles are adjacent: number them 0, 1, ... in order
+        faces = np.r_[0, np.cumsum(np.diff(faces) != 0)] if len(faces) else faces
+        chunk_ids, chunk_of_tri = np.unique(tri_chunk, return_inverse=True)
+        chunk_of_tri = chunk_of_tri.reshape(-1)
+        n_chunks = len(chunk_ids)
+
+        def per_chunk_all(flags):
+            return np.bincount(chunk_of_tri, weights=~flags, minlength=n_chunks) == 0
+
+        # generated normals: crease analysis of every such shape at once
+        gen = np.flatnonzero(~given)
+        smooth_tri = np.zeros(len(tris), bool)
+        mean = corner_normals = None
+        if len(gen):
+            mean, creased, corner_normals = crease_vertices(
+                positions, tris[gen], cat["tri_crease"][gen], faces[gen])
+            flags = np.ones(len(tris), bool)
+            flags[gen] = ~creased[tris[gen]].any(axis=1)
+            ok = per_chunk_all(flags) & per_chunk_all(~given)
+            if not textured:
                 # smooth-mesh shortcut: one normal and one material per position means the
                 # vertices are the used positions themselves, no corner dedupe needed
-                vn, cn = crease_normals(c.positions, c.tris, c.crease_angle, c.faces,
-                                        per_vertex=True)
-                vmat = np.zeros(len(c.positions), np.int64)
-                vmat[c.tris.reshape(-1)] = np.repeat(c.tri_material, 3)
-                pos_mat_ok = vn is not None and (vmat[c.tris] == c.corner_material).all()
-                if pos_mat_ok:
-                    used = np.zeros(len(c.positions), bool)
-                    used[c.tris.reshape(-1)] = True
-                    remap = np.cumsum(used) - 1
-                    pos_l.append(c.positions[used])
-                    nrm_l.append(vn[used])
-                    vmat_l.append(vmat[used].astype(np.int32))
-                    tri_l.append(remap[c.tris] + base)
-                    tmat_l.append(c.tri_material)
-                    tex_l.append(np.full(t, c.texture))
-                    mask_l.append(np.full(t, c.light_mask, np.uint64))
-                    cull_l.append(np.full(t, c.cull))
-                    base += int(used.sum())
-                    continue
-                if vn is not None:      # smooth, but materials differ at some position:
-                    cn = vn[c.tris]     # the corner normals are the vertex normals
-            if cn is None:
-                cn = crease_normals(c.positions, c.tris, c.crease_angle, c.faces)
-            cols = [c.tris.reshape(-1, 1).astype(np.float64), cn.reshape(-1, 3),
-                    c.corner_material.reshape(-1, 1).astype(np.float64)]
+                ok &= per_chunk_all((corner_mat == corner_mat[:, :1]).all(axis=1))
+                vmat = np.zeros(len(positions), np.int64)
+                g_tris = tris[gen]
+                vmat[g_tris.reshape(-1)] = np.repeat(tri_mat[gen], 3)
+                flags = np.ones(len(tris), bool)
+                flags[gen] = (vmat[g_tris] == corner_mat[gen]).all(axis=1)
+                ok &= per_chunk_all(flags)
+                smooth_tri = ok[chunk_of_tri]
+            else:
+                ok[:] = False
+        dedupe = np.flatnonzero(~smooth_tri)
+        smooth = np.flatnonzero(smooth_tri)
+
+        v_pos, v_nrm, v_mat, v_chunk, v_uv = [], [], [], [], []
+        out_tris = np.empty((len(tris), 3), np.int64)
+        n_s = 0
+        if len(smooth):
+            used = np.zeros(len(positions), bool)
+            used[tris[smooth].reshape(-1)] = True
+            remap = np.cumsum(used) - 1
+            v_pos.append(positions[used])
+            v_nrm.append(mean[used])
+            v_mat.append(vmat[used])
+            v_chunk.append(pos_chunk[used])
+            out_tris[smooth] = remap[tris[smooth]]
+            n_s = int(used.sum())
+        if len(dedupe):
+            t_d = tris[dedupe]
+            cn = np.empty((len(dedupe), 3, 3))
+            is_given = given[dedupe]
+            if is_given.any():
+                rows = np.flatnonzero(is_given)
+                src = dedupe[rows] if order is None else order[dedupe[rows]]
+                cn[rows] = np.concatenate([b.normals if b.normals is not None else
+                                           np.zeros((len(b.tris), 3, 3)) for b in blocks])[src]
+            if not is_given.all():
+                rows = np.flatnonzero(~is_given)
+                # dedupe rows of generated normals, as positions in the gen list
+                gen_pos = np.searchsorted(gen, dedupe[rows])
+                cn[rows] = corner_normals(gen_pos)
+            cols = [t_d.reshape(-1, 1).astype(np.float64), cn.reshape(-1, 3),
+                    corner_mat[dedupe].reshape(-1, 1).astype(np.float64)]
             if textured:
-                cuv = c.corner_uv if c.corner_uv is not None else np.zeros((t, 3, 2))
-                cols.append(cuv.reshape(-1, 2))
+                uv_all = np.concatenate([b.uv if b.uv is not None else
+                                         np.zeros((len(b.tris), 3, 2)) for b in blocks])
+                uv_sel = uv_all[dedupe if order is None else order[dedupe]]
+                cols.append(uv_sel.reshape(-1, 2))
             key = np.ascontiguousarray(np.hstack(cols))
             uniq, inverse = _unique_rows(key)
-            pos_l.append(c.positions[uniq[:, 0].astype(np.int64)])
-            nrm_l.append(uniq[:, 1:4])
-            vmat_l.append(uniq[:, 4].astype(np.int32))
+            src = uniq[:, 0].astype(np.int64)
+            v_pos.append(positions[src])
+            v_nrm.append(uniq[:, 1:4])
+            v_mat.append(uniq[:, 4].astype(np.int64))
+            v_chunk.append(pos_chunk[src])
             if textured:
-                uv_l.append(uniq[:, 5:7])
-            tri_l.append(inverse.reshape(-1, 3) + base)
-            tmat_l.append(c.tri_material)
-            tex_l.append(np.full(t, c.texture))
-            mask_l.append(np.full(t, c.light_mask, np.uint64))
-            cull_l.append(np.full(t, c.cull))
-            base += len(uniq)
-        warnings = self.log.messages()
-        common = dict(materials=self.materials or [Material()], lights=self.lights,
-                      cameras=self.cameras, warnings=warnings, name=name,
-                      textures=self.textures)
-        if not self.chunks:
-            return Scene(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3), np.int32), **common)
-        return Scene(np.concatenate(pos_l), np.concatenate(nrm_l), np.concatenate(tri_l),
-                     triangle_material=np.concatenate(tmat_l),
-                     vertex_material=np.concatenate(vmat_l),
-                     triangle_cull=np.concatenate(cull_l),
-                     uv=np.concatenate(uv_l) if textured else None,
-                     triangle_texture=np.concatenate(tex_l),
-                     triangle_lights=(np.concatenate(mask_l).astype(np.uint32) if scoped
-                                      else None),
-                     **common)
+                v_uv.append(uniq[:, 5:7])
+            out_tris[dedupe] = inverse.reshape(-1, 3) + n_s
+        v_chunk = np.concatenate(v_chunk)
+        pos_out, nrm_out, mat_out = (np.concatenate(v) for v in (v_pos, v_nrm, v_mat))
+        uv_out = np.concatenate(v_uv) if textured else None
+        if len(smooth) and len(dedupe) or (np.diff(v_chunk) < 0).any():
+            perm = np.argsort(v_chunk, kind="stable")
+            new_index = np.empty_like(perm)
+            new_index[perm] = np.arange(len(perm))
+            pos_out, nrm_out, mat_out = pos_out[perm], nrm_out[perm], mat_out[perm]
+            uv_out = uv_out[perm] if textured else None
+            out_tris = new_index[out_tris]
+        return Scene(pos_out, nrm_out, out_tris, triangle_material=tri_mat,
+                     vertex_material=mat_out.astype(np.int32),
+                     triangle_cull=cat["tri_cull"], uv=uv_out,
+                     triangle_texture=cat["tri_texture"],
+                     triangle_lights=(cat["tri_mask"].astype(np.uint32) if scoped else None),
+                     warnings=self.log.messages(), **common)
+
+
+def _culls(st):
+    """Back faces of a face set may be culled: a solid shape of known vertex ordering."""
+    return (st.vertex_ordering in ("CLOCKWISE", "COUNTERCLOCKWISE")
+            and st.shape_type == "SOLID")
 
 
 def _unique_rows(key):
