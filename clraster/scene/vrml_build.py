@@ -35,8 +35,7 @@ colours and factors outside the spec's range are clamped, a primitive with a siz
 not positive draws nothing, and coordinates that are not finite or past
 :data:`clraster.math3d.MAX_COORDINATE` drop their triangles, each with a warning naming file
 and line.  numpy's floating-point warnings are silenced here: the conditions are tested."""
-import copy
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -84,7 +83,20 @@ class _State:
     def copy(self):
         """A snapshot: matrices are replaced by the traversal, never changed in place, so
         a shallow copy keeps this state as it is."""
-        return copy.copy(self)
+        new = _State.__new__(_State)
+        new.__dict__.update(self.__dict__)
+        return new
+
+
+class _Batch:
+    """Face sets triangulated together: shapes ``batch`` ((chunk, node, state) each), their
+    positions ``world`` (n_co per shape from co_off), triangles ``tris`` (indices into
+    world) with the corner ``tri_c`` (into the joined coordIndex, shape s from ci_start[s])
+    and face (numbered over the batch, shape s from face_base[s]) of each; the triangles of
+    shape s are bounds[s]:bounds[s + 1]."""
+
+    def __init__(self, **kw):
+        self.__dict__.update(kw)
 
 
 class _Block:
@@ -167,7 +179,6 @@ class Builder:
         self._texture_ids = {}
         self._inlines = {}                    # id(WWWInline node) -> (root, path)
         self._own_triangles = {}              # id(shape node) -> upper bound of its triangles
-        self._visits = 0
         self._triangles = 0                   # upper bound of the triangles recorded so far
         self._det_negative = {}               # id(matrix) -> mirrors (det < 0)
         self._masks = {}                      # lights tuple -> bit mask
@@ -175,7 +186,7 @@ class Builder:
     # -- budgets -------------------------------------------------------------------------
     def _children(self, node, active=None):
         """The nodes the traversal enters below ``node`` (one inline root for a WWWInline)."""
-        k = node.kind
+        k = node.is_a or node.type
         if k in _GROUPS:
             return node.children
         if k == "Switch":
@@ -195,7 +206,7 @@ class Builder:
 
     def _own_bound(self, node):
         """Upper bound of the triangles ``node`` itself adds (0 but for shapes)."""
-        k = node.kind
+        k = node.is_a or node.type
         if k == "IndexedFaceSet":
             ci = np.asarray(node.fields.get("coordIndex", _DEFAULT_COORD_INDEX))
             n = len(ci)
@@ -220,12 +231,13 @@ class Builder:
         memo = {}                                  # id(node) -> (triangles, nodes)
         active = [root_path]                       # inline files being read, for cycles
         on_stack = set()
+        own_bound = self._own_bound
         stack = [(root, None, False)]              # (node, its children once entered, file)
         while stack:
             node, kids, pushed = stack.pop()
             key = id(node)
             if kids is not None:                   # leaving: its children are done
-                tris, nodes = self._own_bound(node), 1
+                tris, nodes = own_bound(node), 1
                 for c in kids:
                     sub = memo.get(id(c))
                     if sub is not None:
@@ -240,12 +252,18 @@ class Builder:
                 continue
             on_stack.add(key)
             kids = self._children(node, active)
-            pushed = node.kind == "WWWInline" and bool(kids)
+            pushed = (node.is_a or node.type) == "WWWInline" and bool(kids)
             if pushed:
                 active.append(self._inlines[key][1])
             stack.append((node, kids, pushed))
-            stack.extend((c, None, False) for c in reversed(kids)
-                         if id(c) not in memo and id(c) not in on_stack)
+            for c in reversed(kids):
+                ck = id(c)
+                if ck in memo or ck in on_stack:
+                    continue
+                if not c.children and (c.is_a or c.type) != "WWWInline":
+                    memo[ck] = (own_bound(c), 1)      # a leaf: no need to enter it
+                else:
+                    stack.append((c, None, False))
         tris, nodes = memo[id(root)]
         self._budget("max_triangles", tris, "triangles")
         self._budget("max_nodes", nodes, "nodes")
@@ -282,20 +300,33 @@ class Builder:
         unlit = len(empty) == 3                       # "pre-lit": emissive colour only
         zero = (0.0, 0.0, 0.0)
 
-        def value(name, default):
+        def color(name, default):
+            if unlit and name != "emissiveColor":
+                return zero
+            v = f.get(name)
+            if v is None or len(v) == 0:
+                v = default
+            else:
+                v = v[min(int(i), len(v) - 1)]
+                v = tuple(v.tolist() if isinstance(v, np.ndarray) else map(float, v))
+            r, g, b = v
+            if not (0.0 <= r <= 1.0 and 0.0 <= g <= 1.0 and 0.0 <= b <= 1.0):   # NaN too
+                v = tuple(map(float, self._checked(node, name, v, default, 0.0, 1.0)))
+            return v
+
+        def factor(name, default, hi):
             # shininess past [0, 1] is clamped where it is used (Material.exponent)
-            v = _pick(f.get(name), i, default)
-            hi = None if name == "shininess" else 1.0
-            return v if node is None else self._checked(node, name, v, default, 0.0, hi)
-        m = Material(
-            ambient=zero if unlit else tuple(value("ambientColor", (0.2, 0.2, 0.2))),
-            diffuse=zero if unlit else tuple(value("diffuseColor", (0.8, 0.8, 0.8))),
-            specular=zero if unlit else tuple(value("specularColor", zero)),
-            emissive=tuple(value("emissiveColor", zero)),
-            shininess=float(value("shininess", 0.2)),
-            transparency=float(value("transparency", 0.0)))
-        m = replace(m, ambient=tuple(map(float, m.ambient)), diffuse=tuple(map(float, m.diffuse)),
-                    specular=tuple(map(float, m.specular)), emissive=tuple(map(float, m.emissive)))
+            v = float(_pick(f.get(name), i, default))
+            if not (0.0 <= v <= hi):
+                v = float(self._checked(node, name, v, default, 0.0,
+                                        None if hi == np.inf else hi))
+            return v
+        m = Material(ambient=color("ambientColor", (0.2, 0.2, 0.2)),
+                     diffuse=color("diffuseColor", (0.8, 0.8, 0.8)),
+                     specular=color("specularColor", zero),
+                     emissive=color("emissiveColor", zero),
+                     shininess=factor("shininess", 0.2, np.inf),
+                     transparency=factor("transparency", 0.0, 1.0))
         key = (m.ambient, m.diffuse, m.specular, m.emissive, m.shininess, m.transparency)
         if key not in self._material_ids:
             self._material_ids[key] = len(self.materials)
@@ -453,6 +484,7 @@ class Builder:
         active_inlines = [root_path]           # the files being read, outermost first
         max_nodes, max_tris = self.limits.max_nodes, self.limits.max_triangles
         records = self.records
+        visits = 0
         while stack:
             op, arg = stack.pop()
             if op == "restore":
@@ -465,10 +497,10 @@ class Builder:
                 active_inlines.pop()
                 continue
             node = arg
-            self._visits += 1
-            if self._visits > max_nodes:
-                self._budget("max_nodes", self._visits, "nodes")
-            k, f = node.kind, node.fields
+            visits += 1
+            if visits > max_nodes:
+                self._budget("max_nodes", visits, "nodes")
+            k, f = node.is_a or node.type, node.fields
             if k in ("Separator", "WWWAnchor"):
                 stack.append(("restore", st))
                 st = st.copy()
@@ -802,7 +834,7 @@ class Builder:
             n_ci, n_co = n_ci[keep], n_co[keep]
             ci_all = np.concatenate(cis) if cis else np.zeros(0, np.int64)
         if not batch:
-            return {}, alone
+            return None, alone
         # positions: the identity transform leaves a point as it is but for -0.0, which
         # transform_points' added zero translation turns to 0.0
         ident = np.array([item[2].identity for item in batch])
@@ -830,20 +862,48 @@ class Builder:
         # face numbers -> shapes: faces are numbered over the non-empty ones in order
         nonneg = ci_full >= 0
         face_start = np.flatnonzero(nonneg & ~np.r_[False, nonneg[:-1]])
-        face_base = np.searchsorted(face_start, ci_start)
         tri_rec = np.searchsorted(ci_start, face_start[faces], side="right") - 1
-        counts = np.bincount(tri_rec, minlength=len(batch))
-        bounds = np.r_[0, np.cumsum(counts)]
-        tris_all = ci_full[tri_c]
-        out = {}
-        for r, item in enumerate(batch):
-            lo, hi = bounds[r], bounds[r + 1]
-            if lo == hi:
-                continue
-            out[item[0]] = (worlds[r] if not ident[r] else world[co_off[r]:co_off[r] + n_co[r]],
-                            tris_all[lo:hi] - co_off[r], tri_c[lo:hi] - ci_start[r],
-                            faces[lo:hi] - face_base[r])
-        return out, alone
+        return _Batch(batch=batch, world=world, n_co=n_co, co_off=co_off, ci_start=ci_start,
+                      face_base=np.searchsorted(face_start, ci_start), tris=ci_full[tri_c],
+                      tri_c=tri_c, faces=faces, tri_rec=tri_rec,
+                      bounds=np.r_[0, np.cumsum(np.bincount(tri_rec, minlength=len(batch)))]), \
+            alone
+
+    def _batch_block(self, b, mats, special, flip, cull, mask, crease):
+        """The _Block of a triangulated batch, given per shape its scene material (or
+        its (T, 3) corner materials in ``special``), mirroring, culling, light mask and
+        crease angle."""
+        counts = np.diff(b.bounds)
+        tris, faces, tri_rec = b.tris, b.faces, b.tri_rec
+        corner_mat = np.repeat(np.repeat(mats, counts)[:, None], 3, axis=1)
+        for r, cm in special.items():
+            corner_mat[b.bounds[r]:b.bounds[r + 1]] = cm
+        world = b.world
+        finite = _coords_ok(world)
+        if not finite.all():
+            ok = finite[tris].all(axis=1)
+            dropped = np.bincount(tri_rec[~ok], minlength=len(counts))
+            for r in np.flatnonzero(dropped):
+                node = b.batch[r][1]
+                self._warn_coords(f"{node.filename}:{node.line}", int(dropped[r]))
+            keep = np.flatnonzero(ok)
+            tris, faces, tri_rec, corner_mat = tris[keep], faces[keep], tri_rec[keep], \
+                corner_mat[keep]
+            world = np.where(finite[:, None], world, 0.0)
+        flip_t = np.asarray(flip)[tri_rec]
+        if flip_t.any():
+            rows = np.flatnonzero(flip_t)
+            tris = tris.copy()
+            tris[rows] = tris[rows][:, [0, 2, 1]]
+            corner_mat[rows] = corner_mat[rows][:, [0, 2, 1]]
+        chunk_ids = np.array([item[0] for item in b.batch])
+        return _Block(positions=world, pos_chunk=np.repeat(chunk_ids, b.n_co), tris=tris,
+                      tri_chunk=chunk_ids[tri_rec], faces=faces, normals=None, uv=None,
+                      corner_material=corner_mat, tri_material=corner_mat[:, 0],
+                      tri_texture=np.full(len(tris), -1),
+                      tri_mask=np.asarray(mask, np.uint64)[tri_rec],
+                      tri_cull=np.asarray(cull, bool)[tri_rec],
+                      tri_crease=np.asarray(crease, np.float64)[tri_rec])
 
     # -- the flattened scene -------------------------------------------------------------
     def scene(self, name):
@@ -861,6 +921,10 @@ class Builder:
                     alone.append(chunk)
         done, rebuilt = self._batch_face_sets(batch)
         alone = set(alone) | {item[0] for item in rebuilt}
+        row_of = {} if done is None else {item[0]: r for r, item in enumerate(done.batch)}
+        n_batch = len(row_of)
+        mats, flip, cull = np.zeros(n_batch, np.int64), [False] * n_batch, [False] * n_batch
+        mask, crease, special = [0] * n_batch, [0.5] * n_batch, {}
         blocks = []
         # materials are numbered in the traversal's order, shape by shape
         for chunk, (node, st) in enumerate(self.records):
@@ -868,15 +932,29 @@ class Builder:
                 block = self.primitive(chunk, node, st)
             elif chunk in alone:
                 block = self.face_set(chunk, node, st)
-            elif chunk in done:
-                world, tris, tri_c, faces = done[chunk]
-                corner_mat = self._corner_materials(node, st, tris, tri_c, faces)
-                block = self._chunk(chunk, st, world, tris, None, None, corner_mat,
-                                    corner_mat[:, 0], _culls(st), faces,
-                                    f"{node.filename}:{node.line}")
             else:
+                r = row_of[chunk]
+                lo, hi = done.bounds[r], done.bounds[r + 1]
+                if lo == hi:
+                    continue
+                if (st.material_binding in ("OVERALL", "DEFAULT")
+                        or self.material_count(st.material) == 1):
+                    mats[r] = self._material(st.material, 0)
+                else:
+                    special[r] = self._corner_materials(
+                        node, st, done.tris[lo:hi] - done.co_off[r],
+                        done.tri_c[lo:hi] - done.ci_start[r],
+                        done.faces[lo:hi] - done.face_base[r])
+                flip[r] = (st.vertex_ordering == "CLOCKWISE") != self._mirrors(st)
+                cull[r] = _culls(st)
+                mask[r] = self._light_mask(st)
+                crease[r] = st.crease_angle
                 continue
             if block is not None:
+                blocks.append(block)
+        if n_batch:
+            block = self._batch_block(done, mats, special, flip, cull, mask, crease)
+            if len(block.tris):
                 blocks.append(block)
         return blocks
 
