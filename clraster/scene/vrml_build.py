@@ -534,11 +534,11 @@ class Builder:
             elif k == "NormalBinding":
                 st.normal_binding = f.get("value", "DEFAULT")
             elif k == "Normal":
-                st.normals = np.asarray(f.get("vector", np.zeros((0, 3))), float).reshape(-1, 3)
+                st.normals = _points(f.get("vector"), 3, 0)
             elif k == "Coordinate3":
-                st.coords = np.asarray(f.get("point", np.zeros((1, 3))), float).reshape(-1, 3)
+                st.coords = _points(f.get("point"), 3, 1)
             elif k == "TextureCoordinate2":
-                st.tex_coords = np.asarray(f.get("point", np.zeros((1, 2))), float).reshape(-1, 2)
+                st.tex_coords = _points(f.get("point"), 2, 1)
             elif k == "Texture2":
                 st.texture = self.texture(node)
             elif k == "Texture2Transform":
@@ -913,8 +913,9 @@ class Builder:
     def _blocks(self):
         """Every shape as _Blocks, chunk number = record number (the traversal's order)."""
         batch, alone = [], []
+        instanced = self._instanced()
         for chunk, (node, st) in enumerate(self.records):
-            if node.kind == "IndexedFaceSet":
+            if node.kind == "IndexedFaceSet" and chunk not in instanced:
                 if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
                     batch.append((chunk, node, st))
                 else:
@@ -927,7 +928,16 @@ class Builder:
         mask, crease, special = [0] * n_batch, [0.5] * n_batch, {}
         blocks = []
         # materials are numbered in the traversal's order, shape by shape
+        instances, templates = [], {}
         for chunk, (node, st) in enumerate(self.records):
+            if chunk in instanced:
+                key = instanced[chunk]
+                if key not in templates:           # built once, in object space
+                    obj = st.copy()
+                    obj.matrix, obj.identity = np.eye(4), True
+                    templates[key] = self.face_set(chunk, node, obj)
+                instances.append((chunk, key, st))
+                continue
             if node.kind != "IndexedFaceSet":
                 block = self.primitive(chunk, node, st)
             elif chunk in alone:
@@ -956,25 +966,101 @@ class Builder:
             block = self._batch_block(done, mats, special, flip, cull, mask, crease)
             if len(block.tris):
                 blocks.append(block)
-        return blocks
+        return blocks, instances, templates
+
+    def _instanced(self):
+        """{chunk: cache key} of the face sets built once and transformed per use: at least
+        INSTANCE_MIN_CORNERS coordIndex entries, reached more than once under the same
+        state, each use's transform a similarity (see the module docstring)."""
+        keys, count = {}, {}
+        for chunk, (node, st) in enumerate(self.records):
+            if node.kind != "IndexedFaceSet" or len(node.fields.get(
+                    "coordIndex", _DEFAULT_COORD_INDEX)) < INSTANCE_MIN_CORNERS:
+                continue
+            if not _similarity(st.matrix):
+                continue
+            key = (id(node), id(st.coords), id(st.normals), id(st.tex_coords),
+                   st.normal_binding, id(st.material), st.material_binding,
+                   st.vertex_ordering, st.shape_type, st.crease_angle, st.texture,
+                   st.tex_matrix.tobytes())
+            keys[chunk] = key
+            count[key] = count.get(key, 0) + 1
+        return {chunk: key for chunk, key in keys.items() if count[key] > 1}
 
     def _scene(self, name):
-        blocks = self._blocks()
+        blocks, instances, templates = self._blocks()
         common = dict(materials=self.materials or [Material()], lights=self.lights,
                       cameras=self.cameras, textures=self.textures, name=name)
-        if not blocks:
+        uses = [(chunk, st, templates[key]) for chunk, key, st in instances
+                if templates[key] is not None]
+        if not blocks and not uses:
             return Scene(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3), np.int32),
                          warnings=self.log.messages(), **common)
-        n_tris = sum(len(b.tris) for b in blocks)
+        n_tris = sum(len(b.tris) for b in blocks) + sum(len(t.tris) for _, _, t in uses)
         self._budget("max_triangles", n_tris, "triangles")
-        masks = {int(b.tri_mask[0]) for b in blocks}
+        masks = {int(b.tri_mask[0]) for b in blocks} | {self._light_mask(st)
+                                                         for _, st, _ in uses}
         scoped = len(masks) > 1 or any(
             m != (1 << min(len(self.lights), MAX_SCOPED_LIGHTS)) - 1 for m in masks)
         if len(self.lights) > MAX_SCOPED_LIGHTS and scoped:
             self.log.warn("lights", f"{len(self.lights)} lights: those past the "
                           f"{MAX_SCOPED_LIGHTS}th light every shape")
-        textured = any(b.uv is not None for b in blocks)
+        textured = any(b.uv is not None for b in blocks + list(templates.values())
+                       if b is not None)
+        parts = [self._finish(blocks, textured)] if blocks else []
+        finished = {}
+        for chunk, st, tmpl in uses:
+            done = finished.get(id(tmpl))
+            if done is None:
+                done = finished[id(tmpl)] = self._finish([tmpl], textured)
+            parts.append(self._instance(chunk, st, done))
+        if len(parts) == 1:
+            out = parts[0]
+        else:
+            # shapes in the traversal's order: triangles and vertices sorted by chunk
+            v_off = np.cumsum([0] + [len(p["positions"]) for p in parts])
+            out = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]
+                   if k != "uv" and k != "triangles"}
+            out["uv"] = np.concatenate([p["uv"] for p in parts]) if textured else None
+            tris = np.concatenate([p["triangles"] + o for p, o in zip(parts, v_off)])
+            t_perm = np.argsort(out["tri_chunk"], kind="stable")
+            v_perm = np.argsort(out["v_chunk"], kind="stable")
+            new_index = np.empty_like(v_perm)
+            new_index[v_perm] = np.arange(len(v_perm))
+            for k in ("positions", "normals", "vertex_material"):
+                out[k] = out[k][v_perm]
+            if textured:
+                out["uv"] = out["uv"][v_perm]
+            for k in ("tri_material", "tri_texture", "tri_mask", "tri_cull"):
+                out[k] = out[k][t_perm]
+            out["triangles"] = new_index[tris[t_perm]]
+        return Scene(out["positions"], out["normals"], out["triangles"],
+                     triangle_material=out["tri_material"],
+                     vertex_material=out["vertex_material"].astype(np.int32),
+                     triangle_cull=out["tri_cull"], uv=out["uv"] if textured else None,
+                     triangle_texture=out["tri_texture"],
+                     triangle_lights=(out["tri_mask"].astype(np.uint32) if scoped else None),
+                     warnings=self.log.messages(), **common)
 
+    def _instance(self, chunk, st, done):
+        """One use of an instanced face set: its finished object-space arrays moved by the
+        use's transform (normals by the inverse transpose), wound for a mirror."""
+        t = len(done["triangles"])
+        tris = done["triangles"]
+        if self._mirrors(st):
+            tris = tris[:, [0, 2, 1]]
+        positions = math3d.transform_points(st.matrix, done["positions"])
+        return dict(positions=positions,
+                    normals=math3d.transform_normals(st.matrix, done["normals"]),
+                    vertex_material=done["vertex_material"], uv=done["uv"], triangles=tris,
+                    v_chunk=np.full(len(positions), chunk), tri_chunk=np.full(t, chunk),
+                    tri_material=done["tri_material"], tri_texture=done["tri_texture"],
+                    tri_mask=np.full(t, self._light_mask(st), np.uint64),
+                    tri_cull=done["tri_cull"])
+
+    def _finish(self, blocks, textured):
+        """Vertices shared and normals generated for ``blocks``: the arrays of a Scene, with
+        each vertex's and triangle's chunk (v_chunk, tri_chunk)."""
         # one set of arrays, triangles in chunk order
         pos_off = np.cumsum([0] + [len(b.positions) for b in blocks])
         face_off = np.cumsum([0] + [int(b.faces.max()) + 1 if len(b.faces) else 0
@@ -1077,6 +1163,7 @@ class Builder:
         v_chunk = np.concatenate(v_chunk)
         pos_out, nrm_out, mat_out = (np.concatenate(v) for v in (v_pos, v_nrm, v_mat))
         uv_out = np.concatenate(v_uv) if textured else None
+        perm = None
         if len(smooth) and len(dedupe) or (np.diff(v_chunk) < 0).any():
             perm = np.argsort(v_chunk, kind="stable")
             new_index = np.empty_like(perm)
@@ -1084,12 +1171,32 @@ class Builder:
             pos_out, nrm_out, mat_out = pos_out[perm], nrm_out[perm], mat_out[perm]
             uv_out = uv_out[perm] if textured else None
             out_tris = new_index[out_tris]
-        return Scene(pos_out, nrm_out, out_tris, triangle_material=tri_mat,
-                     vertex_material=mat_out.astype(np.int32),
-                     triangle_cull=cat["tri_cull"], uv=uv_out,
-                     triangle_texture=cat["tri_texture"],
-                     triangle_lights=(cat["tri_mask"].astype(np.uint32) if scoped else None),
-                     warnings=self.log.messages(), **common)
+        return dict(positions=pos_out, normals=nrm_out, vertex_material=mat_out, uv=uv_out,
+                    triangles=out_tris, v_chunk=v_chunk[perm] if perm is not None else v_chunk,
+                    tri_chunk=tri_chunk, tri_material=tri_mat, tri_texture=cat["tri_texture"],
+                    tri_mask=cat["tri_mask"], tri_cull=cat["tri_cull"])
+
+
+def _points(value, width, default_rows):
+    """A field's (N, width) float64 array: the field's own array where it already is one,
+    so that every use of a node sees the same array object (the instancing key)."""
+    if value is None:
+        return np.zeros((default_rows, width))
+    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 2 \
+            and value.shape[1] == width:
+        return value
+    return np.asarray(value, np.float64).reshape(-1, width)
+
+
+def _similarity(matrix):
+    """True when the linear part of ``matrix`` is a rotation (or mirror) times a uniform
+    scale: A^T A = s^2 I, to rounding."""
+    a = matrix[:3, :3]
+    if not np.isfinite(a).all():
+        return False
+    g = a.T @ a
+    s2 = np.trace(g) / 3
+    return bool(s2 > 0 and np.abs(g - s2 * np.eye(3)).max() <= 1e-9 * s2)
 
 
 def _culls(st):
