@@ -295,9 +295,8 @@ class Builder:
 
     def material_id(self, node, i):
         f = node.fields if node is not None else {}
-        empty = [k for k in ("ambientColor", "diffuseColor", "specularColor")
-                 if k in f and len(f[k]) == 0]
-        unlit = len(empty) == 3                       # "pre-lit": emissive colour only
+        unlit = all(k in f and len(f[k]) == 0          # "pre-lit": emissive colour only
+                    for k in ("ambientColor", "diffuseColor", "specularColor"))
         zero = (0.0, 0.0, 0.0)
 
         def color(name, default):
@@ -316,22 +315,21 @@ class Builder:
 
         def factor(name, default, hi):
             # shininess past [0, 1] is clamped where it is used (Material.exponent)
-            v = float(_pick(f.get(name), i, default))
+            v = f.get(name)
+            v = default if v is None or len(v) == 0 else float(v[min(int(i), len(v) - 1)])
             if not (0.0 <= v <= hi):
                 v = float(self._checked(node, name, v, default, 0.0,
                                         None if hi == np.inf else hi))
             return v
-        m = Material(ambient=color("ambientColor", (0.2, 0.2, 0.2)),
-                     diffuse=color("diffuseColor", (0.8, 0.8, 0.8)),
-                     specular=color("specularColor", zero),
-                     emissive=color("emissiveColor", zero),
-                     shininess=factor("shininess", 0.2, np.inf),
-                     transparency=factor("transparency", 0.0, 1.0))
-        key = (m.ambient, m.diffuse, m.specular, m.emissive, m.shininess, m.transparency)
+        key = (color("ambientColor", (0.2, 0.2, 0.2)), color("diffuseColor", (0.8, 0.8, 0.8)),
+               color("specularColor", zero), color("emissiveColor", zero),
+               factor("shininess", 0.2, np.inf), factor("transparency", 0.0, 1.0))
         if key not in self._material_ids:
             self._material_ids[key] = len(self.materials)
-            self.materials.append(m)
-            if m.transparency > 0:
+            self.materials.append(Material(ambient=key[0], diffuse=key[1], specular=key[2],
+                                           emissive=key[3], shininess=key[4],
+                                           transparency=key[5]))
+            if key[5] > 0:
                 self.log.warn("transparency", f"{node.filename}:{node.line}: Material "
                               "transparency is drawn opaque")
         return self._material_ids[key]
@@ -1083,9 +1081,9 @@ class Builder:
         corner_mat, tri_mat = cat["corner_material"], cat["tri_material"]
         # each face's triangles are adjacent: number them 0, 1, ... in order
         faces = np.r_[0, np.cumsum(np.diff(faces) != 0)] if len(faces) else faces
-        chunk_ids, chunk_of_tri = np.unique(tri_chunk, return_inverse=True)
-        chunk_of_tri = chunk_of_tri.reshape(-1)
-        n_chunks = len(chunk_ids)
+        # tri_chunk is sorted: dense chunk numbers by counting its steps
+        chunk_of_tri = np.r_[0, np.cumsum(np.diff(tri_chunk) != 0)]
+        n_chunks = int(chunk_of_tri[-1]) + 1
 
         def per_chunk_all(flags):
             return np.bincount(chunk_of_tri, weights=~flags, minlength=n_chunks) == 0
