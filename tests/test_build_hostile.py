@@ -220,3 +220,14 @@ def test_inline_cycle_is_cut_where_it_closes(tmp_path):
     (w,) = s.warnings
     assert w.startswith(f"{tmp_path / 'b.wrl'}:4: ")
     assert "a.wrl -> b.wrl -> a.wrl" in w
+
+
+def test_given_normals_and_texture_coordinates_that_are_not_finite():
+    s = load_quietly(HEADER + "Normal { vector [ nan 0 1 ] } NormalBinding { value OVERALL }\n"
+                     "Texture2 { image 1 1 3 0xff0000 }\n"
+                     "TextureCoordinate2 { point [ 0 0, inf 1, 1 0 ] }\n" + TRIANGLE)
+    assert s.n_triangles == 1
+    assert np.isfinite(s.normals).all() and np.isfinite(s.uv).all()
+    assert any("normals that are NaN" in w and w.startswith("/tmp/hostile.wrl:6: ")
+               for w in s.warnings), s.warnings
+    assert any("texture coordinates that are NaN" in w for w in s.warnings), s.warnings

@@ -749,6 +749,10 @@ class Builder:
             else:
                 corner_n = math3d.transform_normals(st.matrix, st.normals[sel.reshape(-1)]) \
                     .reshape(-1, 3, 3)
+                if not np.isfinite(corner_n).all():
+                    self.log.warn("normal-values", f"{where}: normals that are NaN or "
+                                  "infinite; normals generated")
+                    corner_n = None
 
         # texture coordinates: given, or the spec's default from the bounding box
         corner_uv = None
@@ -760,6 +764,10 @@ class Builder:
                 sel = tris if tci_default else tci[np.minimum(tri_c, len(tci) - 1)]
                 sel = np.clip(sel, 0, len(tc) - 1)
                 corner_uv = tc[sel]
+                if not np.isfinite(corner_uv).all():
+                    self.log.warn("texcoord-values", f"{where}: texture coordinates that "
+                                  "are NaN or infinite; those corners take (0, 0)")
+                    corner_uv = np.where(np.isfinite(corner_uv), corner_uv, 0.0)
             else:
                 corner_uv = _default_uv(coords, tris)
         return self._chunk(chunk, st, world, tris, corner_n, corner_uv, corner_mat,
