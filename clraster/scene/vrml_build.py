@@ -1094,24 +1094,30 @@ class Builder:
         n_chunks = int(chunk_of_tri[-1]) + 1
 
         def per_chunk_all(flags):
+            if n_chunks == 1:
+                return np.array([flags.all()])
             return np.bincount(chunk_of_tri, weights=~flags, minlength=n_chunks) == 0
 
         # generated normals: crease analysis of every such shape at once
-        gen = np.flatnonzero(~given)
+        every = slice(None)
+        gen = every if not given.any() else np.flatnonzero(~given)     # a slice: no copies
+        n_gen = len(tris) if gen is every else len(gen)
         smooth_tri = np.zeros(len(tris), bool)
         mean = corner_normals = None
-        if len(gen):
-            mean, creased, corner_normals = crease_vertices(
-                positions, tris[gen], cat["tri_crease"][gen], faces[gen])
+        if n_gen:
+            g_tris, crease = tris[gen], cat["tri_crease"][gen]
+            if (crease == crease[0]).all():
+                crease = float(crease[0])
+            mean, creased, corner_normals = crease_vertices(positions, g_tris, crease,
+                                                            faces[gen])
             flags = np.ones(len(tris), bool)
-            flags[gen] = ~creased[tris[gen]].any(axis=1)
+            flags[gen] = ~creased[g_tris].any(axis=1)
             ok = per_chunk_all(flags) & per_chunk_all(~given)
             if not textured:
                 # smooth-mesh shortcut: one normal and one material per position means the
                 # vertices are the used positions themselves, no corner dedupe needed
                 ok &= per_chunk_all((corner_mat == corner_mat[:, :1]).all(axis=1))
                 vmat = np.zeros(len(positions), np.int64)
-                g_tris = tris[gen]
                 vmat[g_tris.reshape(-1)] = np.repeat(tri_mat[gen], 3)
                 flags = np.ones(len(tris), bool)
                 flags[gen] = (vmat[g_tris] == corner_mat[gen]).all(axis=1)
@@ -1126,14 +1132,20 @@ class Builder:
         out_tris = np.empty((len(tris), 3), np.int64)
         n_s = 0
         if len(smooth):
+            if len(smooth) == len(tris):
+                smooth = every
+            t_s = tris[smooth]
             used = np.zeros(len(positions), bool)
-            used[tris[smooth].reshape(-1)] = True
+            used[t_s.reshape(-1)] = True
             remap = np.cumsum(used) - 1
             v_pos.append(positions[used])
             v_nrm.append(mean[used])
             v_mat.append(vmat[used])
             v_chunk.append(pos_chunk[used])
-            out_tris[smooth] = remap[tris[smooth]]
+            if smooth is every:
+                out_tris = remap[t_s]
+            else:
+                out_tris[smooth] = remap[t_s]
             n_s = int(used.sum())
         if len(dedupe):
             t_d = tris[dedupe]
@@ -1147,7 +1159,7 @@ class Builder:
             if not is_given.all():
                 rows = np.flatnonzero(~is_given)
                 # dedupe rows of generated normals, as positions in the gen list
-                gen_pos = np.searchsorted(gen, dedupe[rows])
+                gen_pos = dedupe[rows] if gen is every else np.searchsorted(gen, dedupe[rows])
                 cn[rows] = corner_normals(gen_pos)
             cols = [t_d.reshape(-1, 1).astype(np.float64), cn.reshape(-1, 3),
                     corner_mat[dedupe].reshape(-1, 1).astype(np.float64)]
@@ -1170,7 +1182,7 @@ class Builder:
         pos_out, nrm_out, mat_out = (np.concatenate(v) for v in (v_pos, v_nrm, v_mat))
         uv_out = np.concatenate(v_uv) if textured else None
         perm = None
-        if len(smooth) and len(dedupe) or (np.diff(v_chunk) < 0).any():
+        if (smooth is every or len(smooth)) and len(dedupe) or (np.diff(v_chunk) < 0).any():
             perm = np.argsort(v_chunk, kind="stable")
             new_index = np.empty_like(perm)
             new_index[perm] = np.arange(len(perm))
