@@ -60,6 +60,7 @@ _GROUPS = frozenset(("Separator", "WWWAnchor", "Group", "TransformSeparator"))
 _TRANSFORMS = frozenset(("Transform", "Translation", "Rotation", "Scale", "MatrixTransform"))
 _PRIMITIVES = frozenset(("Cube", "Sphere", "Cone", "Cylinder"))
 _DEFAULT_COORD_INDEX = np.array([0], np.int64)
+_ZERO_RGB = (0.0, 0.0, 0.0)
 _NO_INDEX = np.array([-1], np.int64)
 
 
@@ -110,14 +111,6 @@ class _Block:
     def __init__(self, **kw):
         for k in self.__slots__:
             setattr(self, k, kw.get(k))
-
-
-def _pick(values, i, default):
-    if values is None:
-        return default
-    if len(values) == 0:
-        return default
-    return values[min(int(i), len(values) - 1)]
 
 
 def _texture_matrix(f):
@@ -289,41 +282,28 @@ class Builder:
             return np.asarray(default, np.float64)
         if (lo is not None and (arr < lo).any()) or (hi is not None and (arr > hi).any()):
             self.log.warn(("range", node.kind, name), f"{node.filename}:{node.line}: "
-                          f"{node.kind}.{name} outside [{lo}, {hi}]; clamped")
+                          f"{node.kind}.{name} outside "
+                          + (f"[{lo}, {hi}]" if hi is not None else f"[{lo}, ...]")
+                          + "; clamped")
             arr = np.clip(arr, lo, np.inf if hi is None else hi)
         return arr
 
     def material_id(self, node, i):
         f = node.fields if node is not None else {}
-        unlit = all(k in f and len(f[k]) == 0          # "pre-lit": emissive colour only
-                    for k in ("ambientColor", "diffuseColor", "specularColor"))
-        zero = (0.0, 0.0, 0.0)
-
-        def color(name, default):
-            if unlit and name != "emissiveColor":
-                return zero
-            v = f.get(name)
-            if v is None or len(v) == 0:
-                v = default
-            else:
-                v = v[min(int(i), len(v) - 1)]
-                v = tuple(v.tolist() if isinstance(v, np.ndarray) else map(float, v))
-            r, g, b = v
-            if not (0.0 <= r <= 1.0 and 0.0 <= g <= 1.0 and 0.0 <= b <= 1.0):   # NaN too
-                v = tuple(map(float, self._checked(node, name, v, default, 0.0, 1.0)))
-            return v
-
-        def factor(name, default, hi):
-            # shininess past [0, 1] is clamped where it is used (Material.exponent)
-            v = f.get(name)
-            v = default if v is None or len(v) == 0 else float(v[min(int(i), len(v) - 1)])
-            if not (0.0 <= v <= hi):
-                v = float(self._checked(node, name, v, default, 0.0,
-                                        None if hi == np.inf else hi))
-            return v
-        key = (color("ambientColor", (0.2, 0.2, 0.2)), color("diffuseColor", (0.8, 0.8, 0.8)),
-               color("specularColor", zero), color("emissiveColor", zero),
-               factor("shininess", 0.2, np.inf), factor("transparency", 0.0, 1.0))
+        get = f.get
+        amb, dif, spe = get("ambientColor"), get("diffuseColor"), get("specularColor")
+        if (amb is not None and dif is not None and spe is not None
+                and len(amb) == 0 and len(dif) == 0 and len(spe) == 0):
+            amb = dif = spe = _ZERO_RGB               # "pre-lit": emissive colour only
+        else:
+            amb = self._color(node, "ambientColor", amb, i, (0.2, 0.2, 0.2))
+            dif = self._color(node, "diffuseColor", dif, i, (0.8, 0.8, 0.8))
+            spe = self._color(node, "specularColor", spe, i, _ZERO_RGB)
+        key = (amb, dif, spe, self._color(node, "emissiveColor", get("emissiveColor"), i,
+                                          _ZERO_RGB),
+               # shininess past [0, 1] is clamped where it is used (Material.exponent)
+               self._factor(node, "shininess", get("shininess"), i, 0.2, None),
+               self._factor(node, "transparency", get("transparency"), i, 0.0, 1.0))
         if key not in self._material_ids:
             self._material_ids[key] = len(self.materials)
             self.materials.append(Material(ambient=key[0], diffuse=key[1], specular=key[2],
@@ -333,6 +313,24 @@ class Builder:
                 self.log.warn("transparency", f"{node.filename}:{node.line}: Material "
                               "transparency is drawn opaque")
         return self._material_ids[key]
+
+    def _color(self, node, name, v, i, default):
+        """Entry ``i`` of colour field ``name`` (value ``v``) as floats in [0, 1]."""
+        if v is None or len(v) == 0:
+            return default
+        v = v[min(int(i), len(v) - 1)]
+        v = tuple(v.tolist() if isinstance(v, np.ndarray) else map(float, v))
+        r, g, b = v
+        if not (0.0 <= r <= 1.0 and 0.0 <= g <= 1.0 and 0.0 <= b <= 1.0):   # NaN too
+            v = tuple(map(float, self._checked(node, name, v, default, 0.0, 1.0)))
+        return v
+
+    def _factor(self, node, name, v, i, default, hi):
+        """Entry ``i`` of float field ``name`` (value ``v``), at least 0 (and at most hi)."""
+        v = default if v is None or len(v) == 0 else float(v[min(int(i), len(v) - 1)])
+        if not (0.0 <= v <= (np.inf if hi is None else hi)):
+            v = float(self._checked(node, name, v, default, 0.0, hi))
+        return v
 
     def _material(self, node, i):
         """Scene material of entry ``i`` of a Material node, made once per (node, entry)."""
@@ -629,7 +627,8 @@ class Builder:
             ok = finite[tris].all(axis=1)
             self._warn_coords(where, int((~ok).sum()))
             keep = np.flatnonzero(ok)
-            tris, faces, tri_mat, corner_mat = tris[keep], faces[keep], tri_mat[keep], corner_mat[keep]
+            tris, faces = tris[keep], faces[keep]
+            tri_mat, corner_mat = tri_mat[keep], corner_mat[keep]
             corner_normals = None if corner_normals is None else corner_normals[keep]
             corner_uv = None if corner_uv is None else corner_uv[keep]
             world = np.where(finite[:, None], world, 0.0)
