@@ -65,8 +65,8 @@ def test_flattening_scale_keeps_normals_of_the_plane():
     "OrthographicCamera { height 0 }",
     "OrthographicCamera { height -2 }",
     "Separator { Rotation { rotation 0 1 0 nan } PerspectiveCamera { } }",
-    "Separator { Scale { scaleFactor 1e300 1e300 1e300 }\n"
-    "  PerspectiveCamera { position 1e300 0 0 } }",
+    "Separator { Scale { scaleFactor 1e300 1e300 1e300 } "
+    "PerspectiveCamera { position 1e300 0 0 } }",
 ])
 def test_bad_camera_is_dropped_with_a_warning(node):
     s = load_quietly(HEADER + node + "\nCube {}\n")
