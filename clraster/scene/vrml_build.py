@@ -1028,17 +1028,21 @@ class Builder:
                    if k != "uv" and k != "triangles"}
             out["uv"] = np.concatenate([p["uv"] for p in parts]) if textured else None
             tris = np.concatenate([p["triangles"] + o for p, o in zip(parts, v_off)])
-            t_perm = np.argsort(out["tri_chunk"], kind="stable")
-            v_perm = np.argsort(out["v_chunk"], kind="stable")
-            new_index = np.empty_like(v_perm)
-            new_index[v_perm] = np.arange(len(v_perm))
-            for k in ("positions", "normals", "vertex_material"):
-                out[k] = out[k][v_perm]
-            if textured:
-                out["uv"] = out["uv"][v_perm]
-            for k in ("tri_material", "tri_texture", "tri_mask", "tri_cull"):
-                out[k] = out[k][t_perm]
-            out["triangles"] = new_index[tris[t_perm]]
+            if (np.diff(out["v_chunk"]) < 0).any():
+                v_perm = np.argsort(out["v_chunk"], kind="stable")
+                new_index = np.empty_like(v_perm)
+                new_index[v_perm] = np.arange(len(v_perm))
+                for k in ("positions", "normals", "vertex_material"):
+                    out[k] = out[k][v_perm]
+                if textured:
+                    out["uv"] = out["uv"][v_perm]
+                tris = new_index[tris]
+            if (np.diff(out["tri_chunk"]) < 0).any():
+                t_perm = np.argsort(out["tri_chunk"], kind="stable")
+                for k in ("tri_material", "tri_texture", "tri_mask", "tri_cull"):
+                    out[k] = out[k][t_perm]
+                tris = tris[t_perm]
+            out["triangles"] = tris
         return Scene(out["positions"], out["normals"], out["triangles"],
                      triangle_material=out["tri_material"],
                      vertex_material=out["vertex_material"].astype(np.int32),
