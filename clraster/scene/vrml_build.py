@@ -14,15 +14,21 @@ the small shapes exporters write by the thousand -- are concatenated and triangu
 call, crease normals are computed once over every shape whose normals are generated, and
 vertices are shared in one pass.  Shapes never share positions, and every sum and threshold
 runs per vertex in the same order as for a shape alone, so the arrays are bit for bit those
-of building shape by shape.  Per shape the Python work is a few dictionary lookups.
+of building shape by shape.  Per shape the Python work is a state snapshot, its material and
+a few lookups.
 
 Instancing.  A face set of at least ``INSTANCE_MIN_CORNERS`` coordIndex entries reached more
-than once (DEF/USE) under the same state is built once, in object space, and each use
-transforms the result (positions by the matrix, normals by its inverse transpose).  This
-holds only where the use's linear part is a similarity (rotation, mirror, uniform scale):
-there the triangulation and the crease decisions are the same in object and world space.
-Under a non-uniform scale, and for smaller shapes (where a rebuild in the batch costs less
-than the transform), each use is built in its world space as any other shape.
+than once (DEF/USE) under the same state (the cache key: the node, its Coordinate3, Normal
+and TextureCoordinate2 arrays, bindings, ShapeHints, Material node, texture and texture
+matrix; never the transform) is triangulated and normalled once, in object space, and each
+use transforms the result: positions by the matrix, normals by its inverse transpose, the
+winding reversed for a mirror.  This is done only where the use's linear part is a
+similarity (rotation, mirror, uniform scale), which keeps angles and convexity, so the
+triangles and crease decisions are those of a world-space build and positions and normals
+differ from it in rounding only.  Under a non-uniform scale a use is built in its world
+space like any other shape (creases could differ there), and so are smaller shapes: in the
+batch their rebuild is cheap, and it gives them bit for bit the arrays of a shape written
+out in place.
 
 Budgets (:class:`clraster.limits.LoadLimits`).  Before traversing, one memoised pass over
 the node graph (every distinct node once, inline files once) bounds the expanded tree's
