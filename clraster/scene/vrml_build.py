@@ -572,7 +572,7 @@ class Builder:
                 self.log.warn(("skipped", k), f"{node.filename}:{node.line}: {k} is not drawn "
                               "(clraster draws faces only)")
 
-    def inline(self, node, active=None):
+    def inline(self, node):
         """(root Node, resolved path) of a WWWInline's local file, or (None, None); each
         WWWInline node is resolved and read once (its warnings too)."""
         known = self._inlines.get(id(node))
