@@ -95,6 +95,20 @@ class _State:
         return new
 
 
+class _At:
+    """A node's "file:line" for messages, made only when a message is formatted (reading
+    a node's line costs a search in its file's line index)."""
+    __slots__ = ("node",)
+
+    def __init__(self, node):
+        self.node = node
+
+    def __format__(self, spec):
+        return f"{self.node.filename}:{self.node.line}"
+
+    __str__ = __repr__ = lambda self: format(self)
+
+
 class _Batch:
     """Face sets triangulated together: shapes ``batch`` ((chunk, node, state) each), their
     positions ``world`` (n_co per shape from co_off), triangles ``tris`` (indices into
@@ -354,7 +368,7 @@ class Builder:
 
     def texture(self, node):
         f = node.fields
-        where = f"{node.filename}:{node.line}"
+        where = _At(node)
         filename = f.get("filename", "")
         image = f.get("image")
         wrap = (f.get("wrapS", "REPEAT"), f.get("wrapT", "REPEAT"))
@@ -582,7 +596,7 @@ class Builder:
 
     def _read_inline(self, node):
         name = node.fields.get("name", "")
-        where = f"{node.filename}:{node.line}"
+        where = _At(node)
         if not name:
             return None, None
         try:
@@ -720,7 +734,7 @@ class Builder:
 
     def face_set(self, chunk, node, st):
         """One IndexedFaceSet built alone (textures, given normals): a _Block or None."""
-        where = f"{node.filename}:{node.line}"
+        where = _At(node)
         f = node.fields
         ci = self._valid_coord_index(node, st, where)
         coords = st.coords
@@ -814,7 +828,7 @@ class Builder:
         return self._chunk(chunk, st, world, tris, wn[tris],
                            uv[tris] if st.texture >= 0 else None,
                            np.repeat(tri_mat[:, None], 3, axis=1), tri_mat, True,
-                           np.arange(len(tris)), f"{node.filename}:{node.line}",
+                           np.arange(len(tris)), _At(node),
                            ordering="COUNTERCLOCKWISE")
 
     # -- many small face sets at once ----------------------------------------------------
@@ -867,7 +881,7 @@ class Builder:
         tri_c, faces, _ = triangulate(ci_full, world, warn=warned.append)
         if warned:                          # say which shapes: triangulate them one by one
             for item, ci, w in zip(batch, cis, worlds):
-                where = f"{item[1].filename}:{item[1].line}"
+                where = _At(item[1])
                 triangulate(ci, w if item[2].identity is False else w + 0.0,
                             warn=self._warn_triangulate(where))
         # face numbers -> shapes: faces are numbered over the non-empty ones in order
