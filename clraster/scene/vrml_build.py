@@ -67,6 +67,8 @@ _TRANSFORMS = frozenset(("Transform", "Translation", "Rotation", "Scale", "Matri
 _PRIMITIVES = frozenset(("Cube", "Sphere", "Cone", "Cylinder"))
 _DEFAULT_COORD_INDEX = np.array([0], np.int64)
 _ZERO_RGB = (0.0, 0.0, 0.0)
+#: coordIndex length from which a face set's triangle bound counts every face exactly
+_EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
 
 
@@ -221,15 +223,18 @@ class Builder:
         """Upper bound of the triangles ``node`` itself adds (0 but for shapes)."""
         k = node.is_a or node.type
         if k == "IndexedFaceSet":
+            # a face of c corners gives at most c - 2 triangles
             ci = np.asarray(node.fields.get("coordIndex", _DEFAULT_COORD_INDEX))
-            n = len(ci)
-            if n < 3:
-                bound = 0
-            else:
-                # a face of c corners gives at most c - 2 triangles
+            if len(ci) >= _EXACT_BOUND_CORNERS:
+                lengths = np.diff(np.r_[-1, np.flatnonzero(ci < 0), len(ci)]) - 1
+                bound = int(np.maximum(lengths - 2, 0).sum())
+            elif len(ci) >= 3:
+                # small: corners - 2 per face (a face of one corner lowers this by one; the
+                # scene's final count is exact, and max_nodes bounds repeats of small shapes)
                 seps = int(np.count_nonzero(ci < 0))
-                faces = seps + (1 if ci[-1] >= 0 else 0)
-                bound = max(n - seps - 2 * faces, 0) if seps < n // 2 else n - seps
+                bound = max(len(ci) - 3 * seps - (2 if ci[-1] >= 0 else 0), 0)
+            else:
+                bound = 0
         elif k in _PRIMITIVES:
             bound = max_triangles(k)
         else:
