@@ -143,3 +143,16 @@ def test_cost_of_uses_grows_linearly():
         return best
     t10, t100 = seconds(10), seconds(100)
     assert t100 / t10 < 20, (t10, t100)
+
+
+def test_a_use_scaled_past_the_device_range_drops_its_triangles(monkeypatch):
+    # the grid spans 0..49: scaled by 1e37, the points past 10 leave the device's range
+    text = (HEADER + f"DEF M Separator {{ {MESH} }}\n"
+            "Separator { Scale { scaleFactor 1e37 1e37 1e37 } USE M }\n")
+    seen = counting(monkeypatch)
+    s = loads(text, "x.wrl")
+    assert seen["creased"] == 2 * 49 * 49                 # instanced
+    assert s.n_triangles == 2 * 49 * 49 + 2 * 10 * 10      # the first use, and a 10x10 corner
+    assert np.isfinite(s.positions).all() and np.isfinite(s.normals).all()
+    assert np.abs(s.positions).max() <= clraster.math3d.MAX_COORDINATE
+    assert any("triangles dropped" in w for w in s.warnings), s.warnings

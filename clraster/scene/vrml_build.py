@@ -839,11 +839,10 @@ class Builder:
     # -- many small face sets at once ----------------------------------------------------
     def _batch_face_sets(self, batch):
         """Face sets (chunk, node, state) without textures or given normals, triangulated
-        together; returns {chunk: (world, tris, tri_c, faces)} with positions, triangles
-        (indices into world) and local corner and face numbers -- what face_set computes
-        for each alone -- and the list of those that must be built alone."""
+        together: a _Batch (None for none) holding, per shape, what face_set computes for
+        it alone, and the list of the shapes that must be built alone (bad indices)."""
         alone = []
-        cis, good = [], []
+        cis = []
         for item in batch:
             ci = item[1].fields.get("coordIndex", _DEFAULT_COORD_INDEX)
             if not isinstance(ci, np.ndarray) or ci.dtype != np.int64:
@@ -887,7 +886,7 @@ class Builder:
         if warned:                          # say which shapes: triangulate them one by one
             for item, ci, w in zip(batch, cis, worlds):
                 where = _At(item[1])
-                triangulate(ci, w if item[2].identity is False else w + 0.0,
+                triangulate(ci, w + 0.0 if item[2].identity else w,
                             warn=self._warn_triangulate(where))
         # face numbers -> shapes: faces are numbered over the non-empty ones in order
         nonneg = ci_full >= 0
@@ -1079,18 +1078,28 @@ class Builder:
     def _instance(self, chunk, st, done):
         """One use of an instanced face set: its finished object-space arrays moved by the
         use's transform (normals by the inverse transpose), wound for a mirror."""
-        t = len(done["triangles"])
         tris = done["triangles"]
         if self._mirrors(st):
             tris = tris[:, [0, 2, 1]]
         positions = math3d.transform_points(st.matrix, done["positions"])
-        return dict(positions=positions,
-                    normals=math3d.transform_normals(st.matrix, done["normals"]),
+        normals = math3d.transform_normals(st.matrix, done["normals"])
+        keep = slice(None)
+        ok = _coords_ok(positions) & np.isfinite(normals).all(axis=1)
+        if not ok.all():                  # scaled past the device's range: as in world space
+            tri_ok = ok[tris].all(axis=1)
+            self._warn_coords(_At(self.records[chunk][0]), int((~tri_ok).sum()))
+            keep = np.flatnonzero(tri_ok)
+            tris = tris[keep]
+            positions = np.where(ok[:, None], positions, 0.0)
+            normals = np.where(ok[:, None], normals, 0.0)
+        t = len(tris)
+        return dict(positions=positions, normals=normals,
                     vertex_material=done["vertex_material"], uv=done["uv"], triangles=tris,
                     v_chunk=np.full(len(positions), chunk), tri_chunk=np.full(t, chunk),
-                    tri_material=done["tri_material"], tri_texture=done["tri_texture"],
+                    tri_material=done["tri_material"][keep],
+                    tri_texture=done["tri_texture"][keep],
                     tri_mask=np.full(t, self._light_mask(st), np.uint64),
-                    tri_cull=done["tri_cull"])
+                    tri_cull=done["tri_cull"][keep])
 
     def _finish(self, blocks, textured):
         """Vertices shared and normals generated for ``blocks``: the arrays of a Scene, with
