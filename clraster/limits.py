@@ -22,6 +22,9 @@ class LoadLimits:
     #: triangles a scene may expand to, counted while building (DEF/USE and inlines
     #: included), before the arrays that would hold them are made
     max_triangles: int = 50_000_000
+    #: nodes a scene's traversal may visit, counted like triangles on the expanded tree: it
+    #: bounds the work of files that repeat nodes without geometry (2**40 Translations)
+    max_nodes: int = 20_000_000
     #: bytes of VRML text read from one file, after decompression (scene file or inline);
     #: far above the text of real worlds; parsing holds several times the text in memory
     max_file_bytes: int = 256 << 20
@@ -42,7 +45,7 @@ class LoadLimits:
     confine: Optional[Path] = None
 
     def __post_init__(self):
-        for name in ("max_triangles", "max_file_bytes", "max_total_bytes",
+        for name in ("max_triangles", "max_nodes", "max_file_bytes", "max_total_bytes",
                      "max_texture_file_bytes", "max_texture_pixels", "max_texture_edge_px",
                      "max_inline_files"):
             value = getattr(self, name)

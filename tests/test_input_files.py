@@ -10,6 +10,7 @@ import threading
 import warnings
 import zlib
 
+import numpy as np
 import pytest
 
 import clraster
@@ -315,12 +316,18 @@ def test_resource_errors_become_project_errors(tmp_path, monkeypatch, error, kin
 
 OVERFLOWING = world_with("Coordinate3 { point [1e300 0 0, 0 1e300 0, 0 0 1] } "
                          "IndexedFaceSet { coordIndex [0, 1, 2, -1] }")
+#: the loader itself keeps numpy quiet; this makes a numpy warning on purpose while loading,
+#: as a library under it might (an overflow in float32)
+NOISY_PARSE = ("import numpy as np, clraster.scene.vrml as v\nreal = v.parse_text\n"
+               "def noisy(text, filename, log):\n"
+               "    with np.errstate(over='warn'):\n        np.float32(3e38) * np.float32(10)\n"
+               "    return real(text, filename, log)\nv.parse_text = noisy\n")
 
 
 def test_numpy_warnings_become_scene_warnings_not_stderr(tmp_path):
     p = tmp_path / "w.wrl"
     p.write_text(OVERFLOWING)
-    code = ("import sys, clraster\ns = clraster.load(sys.argv[1])\n"
+    code = (NOISY_PARSE + "import sys, clraster\ns = clraster.load(sys.argv[1])\n"
             "print('\\n'.join(s.warnings))\n")
     proc = run_limited(["-c", code, p], timeout=10)
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr[-2000:]
@@ -328,7 +335,15 @@ def test_numpy_warnings_become_scene_warnings_not_stderr(tmp_path):
     assert any(line.startswith("w.wrl: RuntimeWarning: ") for line in lines), lines
 
 
-def test_warning_routing_restores_python_state_and_is_per_thread(tmp_path):
+def test_warning_routing_restores_python_state_and_is_per_thread(tmp_path, monkeypatch):
+    real_parse = vrml.parse_text
+
+    def parse(text, filename, log):             # a numpy warning while loading noisy.wrl
+        if filename.endswith("noisy.wrl"):
+            with np.errstate(over="warn"):
+                np.float32(3e38) * np.float32(10)
+        return real_parse(text, filename, log)
+    monkeypatch.setattr(vrml, "parse_text", parse)
     before = (warnings.showwarning, list(warnings.filters))
     results, errors = {"noisy": [], "clean": []}, []
 

@@ -89,7 +89,7 @@ def test_nonfinite_coordinates_drop_their_triangles():
               "IndexedFaceSet { coordIndex [0 1 2 -1 0 3 2 -1 1 4 2 -1] }", "x.wrl")
     assert s.n_triangles == 1
     assert np.isfinite(s.positions).all()
-    assert any("NaN" in w for w in s.warnings)
+    assert any("non-finite" in w for w in s.warnings)
 
 
 # -- state and grouping ------------------------------------------------------------------
