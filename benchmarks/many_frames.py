@@ -21,15 +21,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 import clraster  # noqa: E402
-from clraster.parsing import parse_size  # noqa: E402
-from clraster.scene import primitives  # noqa: E402
-from clraster.workers import local_pool, render_many  # noqa: E402
+from clraster.cli.values import parse_size  # noqa: E402
+from clraster.scene import meshes  # noqa: E402
+from clraster.frames.workers import local_pool, render_many  # noqa: E402
 
 
 def workloads(frames, size, out_dir):
     w, h = size
     small = clraster.load(ROOT / "scenes" / "primitives_and_lights.wrl")
-    big = primitives.sphere_scene(300_000)
+    big = meshes.sphere_scene(300_000)
     big.lights = [clraster.DirectionalLight(direction=(-0.4, -0.5, -1.0))]
     return {
         "file, 2.5k triangles": [

@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import clraster  # noqa: E402
-from clraster.scene import primitives  # noqa: E402
+from clraster.scene import meshes  # noqa: E402
 
 VERTEX_SHADER = """
 #version 330
@@ -132,7 +132,7 @@ class GLRenderer:
 
 
 def scene_sphere(n_tris):
-    s = primitives.sphere_scene(n_tris)
+    s = meshes.sphere_scene(n_tris)
     s.cameras = [clraster.PerspectiveCamera(position=(0.0, 0.0, 2.6))]
     s.lights = [clraster.DirectionalLight(direction=(-0.4, -0.5, -1.0))]
     return s
@@ -142,7 +142,7 @@ def scene_spheres(n_spheres=1000, tris_each=360):
     """``n_spheres`` small spheres in one mesh, a directional and a point light."""
     n_lon = 15
     n_lat = tris_each // (2 * n_lon) + 1
-    p0, n0, t0 = primitives.uv_sphere(n_lat, n_lon, radius=0.045)
+    p0, n0, t0 = meshes.uv_sphere(n_lat, n_lon, radius=0.045)
     rng = np.random.default_rng(1)
     side = int(np.ceil(n_spheres ** (1 / 3)))
     centers = np.stack(np.meshgrid(*[np.linspace(-1, 1, side)] * 3), -1).reshape(-1, 3)
@@ -159,7 +159,7 @@ def scene_spheres(n_spheres=1000, tris_each=360):
 
 
 def scene_layers(n_layers):
-    p, n, t = primitives.quad_layers(n_layers)
+    p, n, t = meshes.quad_layers(n_layers)
     mat = clraster.Material(diffuse=(0.7, 0.6, 0.5), specular=(0.5, 0.5, 0.5), shininess=0.2)
     s = clraster.Scene(p, n, t, materials=[mat])
     s.cameras = [clraster.PerspectiveCamera(position=(0.0, 0.0, 0.0))]

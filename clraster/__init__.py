@@ -12,17 +12,17 @@ from .device import DeviceInfo, devices
 from .errors import (BudgetError, CapacityError, ClrasterError, DeviceError, ImageFormatError,
                      KernelBuildError, LayoutMismatchError, ParseError, RenderOptionError,
                      SceneError)
-from .jobs import Job, load_jobs
+from .frames.jobs import Job, load_jobs
 from .limits import LoadLimits
 from .options import RenderOptions
-from .output import write_image
-from .ppm import read_pgm, read_ppm, write_ppm
+from .images.output import write_image
+from .images.ppm import read_pgm, read_ppm, write_ppm
 from .renderer import Frame, Renderer
 from .scene.cameras import OrthographicCamera, PerspectiveCamera, orbit
 from .scene.model import DirectionalLight, Material, PointLight, Scene, SpotLight
 from .scene.vrml import load
-from .views import CameraSpec
-from .workers import JobResult, render_many
+from .frames.camera_spec import CameraSpec
+from .frames.workers import JobResult, render_many
 
 __version__ = "0.1.0"
 

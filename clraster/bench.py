@@ -23,7 +23,7 @@ from .errors import RenderOptionError
 from .options import RenderOptions, bench_settings
 from .reference import render_reference
 from .renderer import Renderer
-from .scene import primitives
+from .scene import meshes
 from .scene.cameras import PerspectiveCamera
 from .scene.model import DirectionalLight, Material, PointLight, Scene, Texture
 
@@ -36,7 +36,7 @@ QUICK_SETTINGS = ("default", "flat", "gouraud", "affine", "depth-zw", "depth-int
 
 
 def _sphere(quick=False):
-    s = primitives.sphere_scene(1500 if quick else 2000, material=Material(diffuse=(0.8, 0.35, 0.2),
+    s = meshes.sphere_scene(1500 if quick else 2000, material=Material(diffuse=(0.8, 0.35, 0.2),
                                                         specular=(0.7, 0.7, 0.7), shininess=0.4))
     s.cameras = [PerspectiveCamera(position=(0.4, 0.5, 2.8)).look_at((0, 0, 0))]
     s.lights = [DirectionalLight(direction=(-0.3, -0.5, -1.0)),
@@ -47,7 +47,7 @@ def _sphere(quick=False):
 def _floor(quick=False):
     """A floor to the horizon under a near point light, checker-textured: perspective
     interpolation, texture filtering and depth at a grazing angle."""
-    p, n, t = primitives.grid_mesh(8, 8, size=200.0)
+    p, n, t = meshes.grid_mesh(8, 8, size=200.0)
     p = p[:, [0, 2, 1]] * (1, 1, -1)
     yy, xx = np.mgrid[0:64, 0:64]
     img = np.zeros((64, 64, 4), np.uint8)

@@ -2,7 +2,7 @@
 
 Each field carries its default, its choices or range, its unit and its help text
 (``dataclasses.field(metadata=...)``).  The command-line flags (``clraster.cli.options``), the
-keys of job files (``clraster.jobs``), the settings of ``clraster bench`` and the options the
+keys of job files (``clraster.frames.jobs``), the settings of ``clraster bench`` and the options the
 reference ray caster honours are all generated from these fields, so a setting is named once.
 
 Roles of the fields (``metadata["role"]``, see :meth:`RenderOptions.of_roles`):

@@ -12,7 +12,7 @@ from .pipeline import layout
 from .pipeline.bin import Bins, BinStage
 from .pipeline.buffers import upload
 from .pipeline.device_scene import DeviceScene
-from .pipeline.frame_setup import FramePlan, SceneFeatures, plan_frame
+from .pipeline.frame_plan import FramePlan, SceneFeatures, plan_frame
 from .pipeline.program import ProgramCache
 from .pipeline.raster import RasterStage
 from .pipeline.resolve import ResolveStage
@@ -41,13 +41,13 @@ class Frame:
     def save(self, path: str, depth_out: Optional[str] = None, id_out: Optional[str] = None,
              ascii: bool = False) -> None:
         """Write the image (format by extension: .ppm, .png; .jpg etc. with Pillow) and, when
-        given, the depth map (.pgm or .npy) and triangle ids (.npy); see clraster.output."""
-        from .output import frame_files, write_files
+        given, the depth map (.pgm or .npy) and triangle ids (.npy); see clraster.images.output."""
+        from .images.output import frame_files, write_files
         write_files(frame_files(self, path, depth_out, id_out, ascii), make_dirs=False)
 
     def _repr_png_(self):
         """Notebooks (IPython, Jupyter) display a Frame as its image."""
-        from .png import encode_png
+        from .images.png import encode_png
         return encode_png(self.color)
 
 
@@ -100,7 +100,7 @@ class Renderer:
     def plan(self, scene, width, height, camera=None, options=None,
              **overrides) -> FramePlan:
         """The kernel variant and uniforms a render of ``scene`` would run (see
-        :func:`clraster.pipeline.frame_setup.plan_frame`)."""
+        :func:`clraster.pipeline.frame_plan.plan_frame`)."""
         opts = _options(options, overrides)
         return plan_frame(opts, scene, self.features(scene), _size(width, "width"),
                           _size(height, "height"), camera, self.fp64)

@@ -14,7 +14,7 @@ import pytest
 
 import clraster
 from clraster import cli as cli_main
-from clraster.workers import WorkerPool, local_pool, render_many
+from clraster.frames.workers import WorkerPool, local_pool, render_many
 from conftest import SCENES, cli
 
 SAMPLE = str(SCENES / "course_sample.wrl")

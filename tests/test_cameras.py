@@ -3,10 +3,10 @@ import numpy as np
 import pytest
 
 import clraster
-from clraster.scene import primitives
+from clraster.scene import meshes
 from clraster.scene.cameras import _corners, orbit, world_up
-from clraster.parsing import parse_vector
-from clraster.views import CameraSpec
+from clraster.cli.values import parse_vector
+from clraster.frames.camera_spec import CameraSpec
 
 
 def _ndc(cam, points, aspect):
@@ -20,7 +20,7 @@ def _ndc(cam, points, aspect):
 
 
 def _box_scene(lo, hi):
-    s = primitives.sphere_scene(200)
+    s = meshes.sphere_scene(200)
     s.positions = lo + (s.positions + 1) / 2 * (np.asarray(hi) - lo)
     s.__dict__.pop("_bounds_cache", None)
     return s
@@ -53,7 +53,7 @@ def test_fit_empty_scene_keeps_camera():
 
 
 def test_fit_renders_the_whole_object(renderer):
-    scene = primitives.sphere_scene(2000)
+    scene = meshes.sphere_scene(2000)
     cam = clraster.PerspectiveCamera(position=(0.3, 40, 0.2)).look_at((0, 0, 0))
     frame = renderer.render(scene, 160, 120, camera=cam.fit(scene, 160 / 120))
     hit = frame.triangle_id >= 0

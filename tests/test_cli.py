@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import clraster
-from clraster.png import encode_png
+from clraster.images.png import encode_png
 from conftest import SCENES, cli
 
 
@@ -14,7 +14,7 @@ def test_cli_renders_every_scene_same_bytes_as_api(renderer, tmp_path, path):
     r = cli("render", str(path), "-o", str(out), "--size", "120x90", "--shading", "gouraud")
     assert r.returncode == 0, r.stderr
     frame = renderer.render(clraster.load(path), 120, 90, shading="gouraud")
-    assert out.read_bytes() == clraster.ppm.encode_ppm(frame.color)
+    assert out.read_bytes() == clraster.images.ppm.encode_ppm(frame.color)
 
 
 def test_cli_ascii_option(tmp_path):

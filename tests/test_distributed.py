@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import clraster
-from clraster.workers import render_many, worker_stats
+from clraster.frames.workers import render_many, worker_stats
 from conftest import SCENES, cli
 
 distributed = pytest.importorskip("distributed")

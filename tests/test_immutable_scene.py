@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import clraster
-from clraster.scene import primitives
+from clraster.scene import meshes
 from clraster.scene.model import ARRAY_FIELDS
 
 from conftest import SCENES
@@ -16,7 +16,7 @@ def _arrays(scene):
     return {n: getattr(scene, n) for n in ARRAY_FIELDS if getattr(scene, n) is not None}
 
 
-@pytest.mark.parametrize("make", [lambda: primitives.sphere_scene(100),
+@pytest.mark.parametrize("make", [lambda: meshes.sphere_scene(100),
                                   lambda: clraster.load(SCENES / "course_sample.wrl"),
                                   lambda: clraster.load(SCENES / "primitives_and_lights.wrl")])
 def test_scene_arrays_are_read_only(make):
@@ -36,14 +36,14 @@ def test_scene_arrays_are_read_only(make):
 
 
 def test_scene_does_not_freeze_the_callers_arrays():
-    p, n, t = primitives.grid_mesh(2, 2)
+    p, n, t = meshes.grid_mesh(2, 2)
     p = np.ascontiguousarray(p, np.float64)
     clraster.Scene(p, n, t)
     assert p.flags.writeable
 
 
 def test_look_at_and_fit_return_new_cameras():
-    scene = primitives.sphere_scene(100)
+    scene = meshes.sphere_scene(100)
     for cam in (clraster.PerspectiveCamera(position=(0, 0, 5)),
                 clraster.OrthographicCamera(position=(0, 0, 5))):
         before = copy.deepcopy(cam)

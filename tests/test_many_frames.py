@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import clraster
-from clraster.png import encode_png
-from clraster.turntable import render_turntable
-from clraster.workers import render_many, worker_stats
+from clraster.images.png import encode_png
+from clraster.frames.turntable import render_turntable
+from clraster.frames.workers import render_many, worker_stats
 from conftest import ROOT, SCENES, cli, cli_env
 
 SAMPLE = SCENES / "primitives_and_lights.wrl"
@@ -104,7 +104,7 @@ def test_cli_batch_reports_failures_and_goes_on(renderer, tmp_path):
     assert sorted(p.name for p in out.iterdir()) == ["a.png", "b.ppm", "b_depth.pgm",
                                                      "b_id.npy", "course_sample.png"]
     scene = clraster.load(SAMPLE)
-    cam = clraster.views.CameraSpec(position=(6, 3, 6), fit=True).resolve(scene, 72 / 54)
+    cam = clraster.frames.camera_spec.CameraSpec(position=(6, 3, 6), fit=True).resolve(scene, 72 / 54)
     assert (out / "a.png").read_bytes() == encode_png(renderer.render(scene, 72, 54,
                                                                       camera=cam).color)
     small = renderer.render(clraster.load(SCENES / "course_sample.wrl"), 40, 30, samples=4)
@@ -196,7 +196,7 @@ def test_job_file_errors_are_per_job(tmp_path):
 
 def test_render_many_on_a_process_pool_sends_array_scenes_once(tmp_path, monkeypatch):
     import tempfile
-    from clraster.workers import local_pool
+    from clraster.frames.workers import local_pool
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))    # where scenes are spilled
     scene = clraster.load(SAMPLE)
     jobs = [clraster.Job(scene, width=40, height=30, camera=cam)

@@ -69,8 +69,8 @@ def test_crease_normals_match_the_rule(seed):
 
 
 def test_smooth_sphere_takes_the_per_vertex_path():
-    from clraster.scene import primitives
-    pos, _, tris = primitives.uv_sphere(20, 24)
+    from clraster.scene import meshes
+    pos, _, tris = meshes.uv_sphere(20, 24)
     vertex, corners = crease_normals(pos, tris, 1.0, per_vertex=True)
     assert corners is None
     used = np.unique(tris)

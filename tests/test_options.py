@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 import clraster
-from clraster import bench, jobs
+from clraster import bench
+from clraster.frames import jobs
 from clraster.cli import options as cli_options
 from clraster.options import FIELDS, RenderOptions, bench_settings
 from clraster.pipeline import program, variants

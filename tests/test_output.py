@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import clraster
-from clraster import output
+from clraster.images import output
 from clraster.info import format_info, scene_info
-from clraster.png import encode_png
-from clraster.scene import primitives
+from clraster.images.png import encode_png
+from clraster.scene import meshes
 from conftest import SCENES
 
 PIL = pytest.importorskip("PIL.Image")
@@ -18,7 +18,7 @@ PIL = pytest.importorskip("PIL.Image")
 
 @pytest.fixture(scope="module")
 def frame(renderer):
-    return renderer.render(primitives.sphere_scene(500), 64, 48)
+    return renderer.render(meshes.sphere_scene(500), 64, 48)
 
 
 def test_png_is_lossless_and_readable(frame):
@@ -70,7 +70,7 @@ def test_pillow_formats_name_the_extra_when_missing(frame, tmp_path, monkeypatch
 
 def test_depth_pgm_and_npy(frame, tmp_path):
     frame.save(tmp_path / "c.png", depth_out=tmp_path / "d.pgm", id_out=tmp_path / "i.npy")
-    pgm = clraster.ppm.read_pgm(tmp_path / "d.pgm")
+    pgm = clraster.images.ppm.read_pgm(tmp_path / "d.pgm")
     drawn = np.isfinite(frame.depth)
     assert pgm.dtype == np.uint16 and pgm.shape == frame.depth.shape
     assert (pgm[~drawn] == output.DEPTH_BACKGROUND).all()
@@ -91,7 +91,7 @@ def test_depth_pgm_and_npy(frame, tmp_path):
 def test_depth_pgm_of_empty_frame(tmp_path):
     empty = np.full((4, 5), np.inf, np.float32)
     (tmp_path / "e.pgm").write_bytes(output.encode_depth("e.pgm", empty))
-    assert (clraster.ppm.read_pgm(tmp_path / "e.pgm") == output.DEPTH_BACKGROUND).all()
+    assert (clraster.images.ppm.read_pgm(tmp_path / "e.pgm") == output.DEPTH_BACKGROUND).all()
 
 
 def test_frame_displays_in_notebooks(frame):

@@ -10,8 +10,8 @@ import textwrap
 import pytest
 
 import clraster
-from clraster import fileio
-from clraster.output import write_files
+from clraster.images import fileio
+from clraster.images.output import write_files
 from conftest import SCENES, cli, cli_env, run_limited
 
 linux_tmpfile = pytest.mark.skipif(not fileio._HAS_TMPFILE,
@@ -20,7 +20,7 @@ linux_tmpfile = pytest.mark.skipif(not fileio._HAS_TMPFILE,
 #: a writer that stops in the middle of its data and says so: the test then signals it
 STALLED_WRITER = textwrap.dedent("""
     import os, sys, threading, time
-    from clraster import fileio
+    from clraster.images import fileio
     if sys.argv[2] == "named":
         fileio._HAS_TMPFILE = False          # the fallback: a hidden temporary beside it
     real_write = fileio._write_fd
@@ -121,7 +121,7 @@ def test_several_outputs_all_or_nothing(tmp_path, monkeypatch, unnamed):
 
 
 def test_one_file_named_for_two_outputs_is_refused(tmp_path):
-    from clraster.output import check_names
+    from clraster.images.output import check_names
     with pytest.raises(clraster.ImageFormatError, match="two outputs"):
         check_names(tmp_path / "c.png", tmp_path / "x.npy", tmp_path / "x.npy")
     with pytest.raises(clraster.ImageFormatError, match="two outputs"):
@@ -158,7 +158,7 @@ def test_cli_output_errors_are_one_line_with_the_users_path(tmp_path):
 
 MODE_PROBE = textwrap.dedent("""
     import os, sys
-    from clraster import fileio
+    from clraster.images import fileio
     unnamed = fileio._HAS_TMPFILE
     for n, (umask, kind) in enumerate(arg.split(":") for arg in sys.argv[2:]):
         os.umask(int(umask, 8))
@@ -185,6 +185,6 @@ def test_import_does_not_touch_the_umask():
             "def refuse(*a):\n"
             "    raise SystemExit('os.umask called')\n"
             "os.umask = refuse\n"
-            "import clraster, clraster.fileio, clraster.output\n")
+            "import clraster, clraster.images.fileio, clraster.images.output\n")
     r = run_limited(["-c", code], timeout=30)
     assert r.returncode == 0, r.stderr

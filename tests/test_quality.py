@@ -8,7 +8,7 @@ from clraster.pipeline.device_scene import host_arrays
 from clraster.pipeline.variants import DEPTH_BITS
 from clraster.reference import render_reference
 from clraster.reference import stages as twin
-from clraster.scene import primitives
+from clraster.scene import meshes
 from conftest import compare_to_reference
 
 W, H = 80, 60
@@ -18,9 +18,9 @@ SETTINGS = [dict(subpixel_bits=4), dict(interpolation="affine"), dict(depth_form
 
 
 def make_scene():
-    s = primitives.sphere_scene(600)
-    p, n, t = primitives.grid_mesh(6, 6, size=3.0, jitter=0.2, z=-0.5)
-    pos, nrm, tri, which = primitives.merge((s.positions, s.normals, s.triangles), (p, n, t))
+    s = meshes.sphere_scene(600)
+    p, n, t = meshes.grid_mesh(6, 6, size=3.0, jitter=0.2, z=-0.5)
+    pos, nrm, tri, which = meshes.merge((s.positions, s.normals, s.triangles), (p, n, t))
     s = clraster.Scene(pos, nrm, tri, triangle_material=(which > 0).astype(int),
                        materials=[s.materials[0], clraster.Material(diffuse=(0.3, 0.6, 0.9))])
     s.cameras = [clraster.PerspectiveCamera(position=(0.4, 0.5, 3.2)).look_at((0, 0, 0))]
@@ -83,7 +83,7 @@ def test_fast_math_trades_specular_accuracy(renderer):
 
 def test_affine_interpolation_is_wrong_under_perspective(renderer):
     """The course text's screen-space interpolation moves a floor's highlight."""
-    p, n, t = primitives.grid_mesh(1, 1, size=20.0)
+    p, n, t = meshes.grid_mesh(1, 1, size=20.0)
     p = p[:, [0, 2, 1]] * (1, 1, -1)
     s = clraster.Scene(p, np.tile([0, 1.0, 0], (len(p), 1)), t,
                        materials=[clraster.Material(diffuse=(0.3, 0.3, 0.3),

@@ -4,7 +4,7 @@ import pytest
 
 import clraster
 from clraster.reference import render_reference
-from clraster.scene import primitives
+from clraster.scene import meshes
 from conftest import SCENES, compare_to_reference
 
 W, H = 96, 72
@@ -15,7 +15,7 @@ def render_both(renderer, scene, w=W, h=H, **kw):
 
 
 def lit_sphere(n=600, center=(0.0, 0.0, 0.0), lights=None, **kw):
-    s = primitives.sphere_scene(n, center=center, **kw)
+    s = meshes.sphere_scene(n, center=center, **kw)
     c = np.asarray(center, float)
     s.cameras = [clraster.PerspectiveCamera(position=tuple(c + (0.5, 0.8, 3.2))).look_at(c)]
     s.lights = lights if lights is not None else [
@@ -56,7 +56,7 @@ def room_scene():
     walls = []
     for axis in range(3):
         for sign in (-1.0, 1.0):
-            g, _, t = primitives.grid_mesh(4, 4, size=4.0)
+            g, _, t = meshes.grid_mesh(4, 4, size=4.0)
             u_ax, v_ax = [k for k in range(3) if k != axis]
             p = np.zeros_like(g)
             p[:, u_ax], p[:, v_ax], p[:, axis] = g[:, 0], g[:, 1], 2.0 * sign
@@ -66,7 +66,7 @@ def room_scene():
             if np.dot(np.cross(e_u, e_v), inward) < 0:
                 t = t[:, [0, 2, 1]]
             walls.append((p, np.tile(inward, (len(p), 1)), t))
-    pos, nrm, tri, which = primitives.merge(*walls)
+    pos, nrm, tri, which = meshes.merge(*walls)
     mats = [clraster.Material(diffuse=c) for c in
             [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, 1, 0), (0, 1, 1), (1, 0, 1)]]
     s = clraster.Scene(pos, nrm, tri, triangle_material=which, materials=mats)
@@ -140,7 +140,7 @@ def test_sphere_far_from_origin(renderer, offset):
 
 
 def test_first_submitted_wins_equal_depth(renderer):
-    s0 = primitives.sphere_scene(800)
+    s0 = meshes.sphere_scene(800)
     n_t = s0.n_triangles
     tri = np.concatenate([s0.triangles, s0.triangles])
     mats = [clraster.Material(diffuse=(1, 0, 0)), clraster.Material(diffuse=(0, 0, 1))]
@@ -172,7 +172,7 @@ def test_eight_coloured_point_lights(renderer):
 def test_perspective_floor_near_point_light(renderer):
     """A floor under a nearby point light seen at an angle: attributes must be interpolated
     perspective-correctly (affine interpolation would move the highlight)."""
-    p, n, t = primitives.grid_mesh(2, 2, size=20.0)
+    p, n, t = meshes.grid_mesh(2, 2, size=20.0)
     p = p[:, [0, 2, 1]] * (1, 1, -1)          # rotated onto the XZ plane, facing +Y
     n = np.tile([0, 1.0, 0], (len(p), 1))
     mat = clraster.Material(diffuse=(0.7, 0.7, 0.7), specular=(1, 1, 1), shininess=0.1)
@@ -205,14 +205,14 @@ def test_render_reuses_buffers_and_programs(renderer):
 
 
 def test_headlight_and_default_camera(renderer):
-    s = primitives.sphere_scene(400)
+    s = meshes.sphere_scene(400)
     f = renderer.render(s, 64, 48)
     assert (f.triangle_id >= 0).mean() > 0.1
     assert f.color[24, 32].max() > 100           # lit from the viewer
 
 
 def test_bad_options_raise_typed_errors(renderer):
-    s = primitives.sphere_scene(100)
+    s = meshes.sphere_scene(100)
     with pytest.raises(clraster.RenderOptionError):
         renderer.render(s, 64, 48, shading="toon")
     with pytest.raises(clraster.RenderOptionError):

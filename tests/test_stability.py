@@ -7,7 +7,7 @@ from hypothesis import strategies as st
 import clraster
 from clraster.reference import render_reference
 from clraster.reference import stages as twin
-from clraster.scene import primitives
+from clraster.scene import meshes
 from clraster.scene.vrml import loads
 from conftest import compare_to_reference
 
@@ -37,7 +37,7 @@ def test_depth_precision_near_planes(renderer):
 
 
 def test_floor_to_the_horizon(renderer):
-    p, n, t = primitives.grid_mesh(40, 40, size=4000.0)
+    p, n, t = meshes.grid_mesh(40, 40, size=4000.0)
     p = p[:, [0, 2, 1]] * (1, 1, -1)          # rotated onto the XZ plane, facing +Y
     mats = [clraster.Material(diffuse=(0.2, 0.8, 0.3))]
     s = scene(p, t, mats, normals=np.tile([0, 1.0, 0], (len(p), 1)),
@@ -103,7 +103,7 @@ def test_long_thin_nearly_edge_on(renderer):
 
 @pytest.mark.parametrize("shininess", [0.0, 1.0])
 def test_shininess_extremes(renderer, shininess):
-    s = primitives.sphere_scene(800, material=clraster.Material(
+    s = meshes.sphere_scene(800, material=clraster.Material(
         diffuse=(0.5, 0.3, 0.2), specular=(0.8, 0.8, 0.8), shininess=shininess))
     s.cameras = [clraster.PerspectiveCamera(position=(0, 0, 3))]
     s.lights = [clraster.DirectionalLight(direction=(-0.2, -0.3, -1))]
@@ -138,7 +138,7 @@ def test_zero_and_non_unit_normals_in_file(renderer):
 def test_colours_outside_unit_range(renderer):
     mats = [clraster.Material(diffuse=(3.0, -1.0, 0.5), ambient=(-2, 5, 0), emissive=(0.1, 2, -1),
                               specular=(4, 4, 4), shininess=0.3)]
-    s = primitives.sphere_scene(800, material=mats[0])
+    s = meshes.sphere_scene(800, material=mats[0])
     s.cameras = [clraster.PerspectiveCamera(position=(0, 0, 3))]
     s.lights = [clraster.PointLight(location=(1, 1, 2), color=(2, 2, -1))]
     for shading in ("flat", "gouraud", "phong"):
@@ -148,7 +148,7 @@ def test_colours_outside_unit_range(renderer):
 
 @pytest.mark.parametrize("offset", [1e5, 1e7])
 def test_translated_world_same_image(renderer, offset):
-    s = primitives.sphere_scene(1500, material=clraster.Material(specular=(0.5, 0.5, 0.5)))
+    s = meshes.sphere_scene(1500, material=clraster.Material(specular=(0.5, 0.5, 0.5)))
     s.cameras = [clraster.PerspectiveCamera(position=(0.3, 0.4, 3)).look_at((0, 0, 0))]
     s.lights = [clraster.PointLight(location=(1, 2, 2))]
     a = renderer.render(s, W, H)
@@ -187,7 +187,7 @@ def test_random_triangles_no_nan_and_match_reference(renderer, tris):
 @given(st.integers(0, 10_000), st.integers(3, 12))
 def test_random_closed_mesh_no_holes_no_double_cover(renderer, seed, n):
     rng = np.random.default_rng(seed)
-    pos, _, tri = primitives.uv_sphere(n, n + 2)
+    pos, _, tri = meshes.uv_sphere(n, n + 2)
     pos = pos * rng.uniform(0.6, 1.4, 3) + rng.uniform(-0.3, 0.3, 3)
     s = scene(pos, tri, cam=clraster.PerspectiveCamera(position=tuple(rng.uniform(-0.5, 0.5, 2)) + (4.0,)))
     s.triangle_cull = np.ones(len(tri), bool)

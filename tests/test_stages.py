@@ -8,7 +8,7 @@ import clraster
 from clraster.pipeline import layout
 from clraster.pipeline.device_scene import host_arrays
 from clraster.reference import stages as twin
-from clraster.scene import primitives
+from clraster.scene import meshes
 
 
 @dataclass
@@ -43,7 +43,7 @@ def scene_with_camera(mesh, cam, **kw):
 
 
 def jittered_grid_scene(n=12, seed=3):
-    mesh = primitives.grid_mesh(n, n, size=2.0, jitter=0.25, seed=seed)
+    mesh = meshes.grid_mesh(n, n, size=2.0, jitter=0.25, seed=seed)
     p, _, t = mesh
     assert (np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]])[:, 2] > 0).all(), \
         "test input folds over itself"
@@ -53,7 +53,7 @@ def jittered_grid_scene(n=12, seed=3):
 
 
 def test_transform_matches_twin(renderer):
-    s = primitives.sphere_scene(500, center=(3.0, -1.0, 2.0))
+    s = meshes.sphere_scene(500, center=(3.0, -1.0, 2.0))
     s.cameras = [clraster.PerspectiveCamera(position=(4, 0, 6)).look_at((3, -1, 2))]
     st = run(renderer, s, 64, 48)
     clip, view, normal = twin.transform_np(host_arrays(s), st.st.params.uniforms)
@@ -68,10 +68,10 @@ def test_setup_matches_twin(renderer, case):
     """Culling decisions, clipped triangles, snapped vertices, edges, boxes and planes."""
     kw = {}
     if case == "sphere":
-        s = primitives.sphere_scene(400)
+        s = meshes.sphere_scene(400)
         s.cameras = [clraster.PerspectiveCamera(position=(0.3, 0.2, 3.0))]
     elif case == "parallel":
-        s = primitives.sphere_scene(400)
+        s = meshes.sphere_scene(400)
         s.cameras = [clraster.OrthographicCamera(position=(0.0, 0.0, 3.0), height=2.5)]
     elif case == "room":
         from test_render import room_scene
@@ -127,8 +127,8 @@ def test_snapping_at_rounding_boundaries(renderer):
 
 def test_bin_matches_brute_force(renderer):
     s = jittered_grid_scene(10)
-    big = primitives.grid_mesh(1, 1, size=40.0, z=-1.0)     # one triangle pair over all tiles
-    p, n, t, _ = primitives.merge((s.positions, s.normals, s.triangles), big)
+    big = meshes.grid_mesh(1, 1, size=40.0, z=-1.0)     # one triangle pair over all tiles
+    p, n, t, _ = meshes.merge((s.positions, s.normals, s.triangles), big)
     s = scene_with_camera((p, n, t), s.cameras[0])
     w, h = 100, 70
     st = run(renderer, s, w, h)
@@ -168,8 +168,8 @@ def test_bin_tile_beyond_any_fixed_capacity(renderer):
 
 def test_raster_matches_twin(renderer):
     s = jittered_grid_scene(8)
-    s2 = primitives.sphere_scene(300, center=(0.2, 0.1, 0.3), radius=0.6)
-    p, n, t, _ = primitives.merge((s.positions, s.normals, s.triangles),
+    s2 = meshes.sphere_scene(300, center=(0.2, 0.1, 0.3), radius=0.6)
+    p, n, t, _ = meshes.merge((s.positions, s.normals, s.triangles),
                                   (s2.positions, s2.normals, s2.triangles))
     s = scene_with_camera((p, n, t), s.cameras[0])
     w, h = 90, 67
@@ -184,7 +184,7 @@ def test_watertight_each_pixel_covered_once(renderer, mesh):
     """Count coverage of every setup triangle (exact edge functions, fill rule from setup):
     inside the mesh's outline every pixel is covered exactly once; the raster agrees."""
     if mesh == "fan256":
-        s = scene_with_camera(primitives.fan_mesh(256, radius=1.0),
+        s = scene_with_camera(meshes.fan_mesh(256, radius=1.0),
                               clraster.PerspectiveCamera(position=(0.013, -0.007, 2.2)))
     else:
         s = jittered_grid_scene(16, seed=7)

@@ -199,7 +199,7 @@ def test_unusual_but_valid_ppm(tmp_path, data, first):
 
 @pytest.mark.parametrize("chunk_bytes", [5, 16, 4096])
 def test_p3_is_read_in_chunks(tmp_path, monkeypatch, chunk_bytes):
-    monkeypatch.setattr(clraster.ppm, "_P3_CHUNK_BYTES", chunk_bytes)
+    monkeypatch.setattr(clraster.images.ppm, "_P3_CHUNK_BYTES", chunk_bytes)
     rng = np.random.default_rng(1)
     img = rng.integers(0, 256, (30, 70, 3), np.uint8)
     text = " ".join(map(str, img.reshape(-1).tolist())).replace(" 1", "\n# note 1\n1")
@@ -221,7 +221,7 @@ def test_malformed_pgm_is_an_image_format_error(tmp_path, data):
 def test_pgm16_round_trip_and_8_bit(tmp_path):
     p = tmp_path / "d.pgm"
     vals = np.array([[0, 1, 65535], [256, 4095, 7]], np.uint16)
-    p.write_bytes(clraster.ppm.encode_pgm16(vals, "depth\nnote"))
+    p.write_bytes(clraster.images.ppm.encode_pgm16(vals, "depth\nnote"))
     got = clraster.read_pgm(p)
     assert got.dtype == np.uint16 and np.array_equal(got, vals)
     p.write_bytes(b"P5\n2 1\n255\n\x05\x06")
@@ -231,8 +231,8 @@ def test_pgm16_round_trip_and_8_bit(tmp_path):
 def test_mutated_netpbm_files_only_raise_image_format_errors(tmp_path):
     rng = random.Random(10)
     img = np.arange(4 * 3 * 3, dtype=np.uint8).reshape(4, 3, 3)
-    seeds = [clraster.ppm.encode_ppm(img), clraster.ppm.encode_ppm(img, ascii=True),
-             clraster.ppm.encode_pgm16(np.arange(12).reshape(3, 4))]
+    seeds = [clraster.images.ppm.encode_ppm(img), clraster.images.ppm.encode_ppm(img, ascii=True),
+             clraster.images.ppm.encode_pgm16(np.arange(12).reshape(3, 4))]
     p = tmp_path / "m.pnm"
     outcomes = set()
     for _ in range(600):

@@ -121,8 +121,8 @@ def test_switch_lod_transform_separator_wwwanchor():
         TransformSeparator { Translation { translation 10 0 0 } }
         WWWAnchor { name "http://example" Cube {} }
         USE lib""", "x.wrl")
-    n_cube, n_sphere = 12, len(clraster.scene.shapes.sphere()[3])
-    n_cone = len(clraster.scene.shapes.cone()[3])
+    n_cube, n_sphere = 12, len(clraster.scene.primitives.sphere()[3])
+    n_cone = len(clraster.scene.primitives.cone()[3])
     assert s.n_triangles == 3 * n_cube + 2 * n_sphere + n_cone
     assert np.isclose(s.positions[:, 0].max(), 1.0)             # TransformSeparator restored
 
@@ -287,7 +287,7 @@ def test_inline_relative_nested_cycle_url(tmp_path):
     (tmp_path / "sub" / "c.wrl.gz").write_bytes(gzip.compress(
         (HEADER + 'Sphere {}\nWWWInline { name "../a.wrl" }').encode()))
     s = clraster.load(tmp_path / "a.wrl")
-    assert s.n_triangles == 12 + len(clraster.scene.shapes.sphere()[3])
+    assert s.n_triangles == 12 + len(clraster.scene.primitives.sphere()[3])
     assert any("cycle" in w for w in s.warnings)
     assert any("not fetched" in w for w in s.warnings)
 

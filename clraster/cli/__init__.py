@@ -65,7 +65,7 @@ def error_line(message):
 
 
 def main(argv=None):
-    from ..fileio import cleanup_on_sigterm
+    from ..images.fileio import cleanup_on_sigterm
     try:
         parser = build_parser()
         args = parser.parse_args(argv)

@@ -46,7 +46,7 @@ def add_parser(sub):
 
 def collect_jobs(args):
     """Jobs (or error messages) from the inputs, in the order given."""
-    from ..jobs import Job, load_jobs, name_outputs, refuse_shared_outputs
+    from ..frames.jobs import Job, load_jobs, name_outputs, refuse_shared_outputs
     defaults = render_options(args)
     if hasattr(args, "size"):
         defaults["size"] = "%dx%d" % args.size
@@ -66,9 +66,9 @@ def collect_jobs(args):
 
 def run(args):
     from ..errors import RenderOptionError
-    from ..output import check_names
+    from ..images.output import check_names
     from ..progress import Progress
-    from ..workers import connect, local_pool, render_many
+    from ..frames.workers import connect, local_pool, render_many
     if args.jobs < 1:
         raise RenderOptionError(f"--jobs {args.jobs}: need at least 1")
     if args.timeout is not None and args.scheduler:

@@ -5,8 +5,8 @@ from dataclasses import fields
 
 from ..errors import RenderOptionError, printable
 from ..options import RenderOptions, convert_text
-from ..parsing import parse_size, parse_vector
-from ..views import CameraSpec
+from .values import parse_size, parse_vector
+from ..frames.camera_spec import CameraSpec
 
 
 class Parser(argparse.ArgumentParser):

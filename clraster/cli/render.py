@@ -20,7 +20,7 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..output import check_names, frame_files, write_files
+    from ..images.output import check_names, frame_files, write_files
     from ..renderer import Renderer
     from ..scene.vrml import load
     check_names(args.output, args.depth_out, args.id_out, args.ascii)

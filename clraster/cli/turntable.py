@@ -30,11 +30,11 @@ def add_parser(sub):
 
 def run(args):
     from ..errors import RenderOptionError
-    from ..output import check_names
+    from ..images.output import check_names
     from ..progress import Progress
     from ..renderer import Renderer
     from ..scene.vrml import load
-    from ..turntable import frame_path, render_turntable
+    from ..frames.turntable import frame_path, render_turntable
     if args.frames < 1:
         raise RenderOptionError(f"--frames {args.frames}: need at least 1")
     for flag, value in (("--elevation", args.elevation), ("--degrees", args.degrees)):

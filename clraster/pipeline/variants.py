@@ -1,7 +1,7 @@
 """The one table of compile-time kernel options.
 
 A render picks a :class:`Variant` (what the scene and the options use; made by
-``clraster.pipeline.frame_setup.plan_frame`` together with the uniforms); each stage compiles
+``clraster.pipeline.frame_plan.plan_frame`` together with the uniforms); each stage compiles
 only with the options it reads (``Stage.OPTIONS``, checked against its kernel source by the
 tests), so a change of shading mode rebuilds neither the binning nor the raster kernel.  The
 codes of enumerated options come from the choices of :class:`clraster.RenderOptions` and reach

@@ -1,87 +1,141 @@
-"""Generated scenes for tests and benchmarks (nothing to download)."""
+"""VRML 1.0 primitive shapes tessellated into triangle meshes, in object space.
+
+Each returns (positions (N,3), normals (N,3), uv (N,2), triangles (T,3), part (T,)), CCW seen
+from outside; ``part`` numbers follow the spec's order for per-part materials:
+Cube faces front(+Z), back, left(-X), right, top(+Y), bottom; Cylinder sides, top, bottom;
+Cone sides, bottom.  Texture coordinates as the spec gives them."""
 import numpy as np
 
-from .model import Material, Scene
+SEGMENTS = 48          # around the axis; looks round at 1080p for a shape filling the view
+RINGS = 24             # sphere latitude bands
 
 
-def uv_sphere(n_lat, n_lon, radius=1.0, center=(0.0, 0.0, 0.0), material=0):
-    """(positions, normals, triangles) of a closed UV sphere: 2 * n_lon * (n_lat - 1) CCW
-    triangles seen from outside, smooth normals."""
-    theta = np.linspace(0, np.pi, n_lat + 1)[1:-1]
-    phi = np.linspace(0, 2 * np.pi, n_lon, endpoint=False)
-    th, ph = np.meshgrid(theta, phi, indexing="ij")
-    ring = np.stack([np.sin(th) * np.cos(ph), np.cos(th), -np.sin(th) * np.sin(ph)], -1)
-    n = np.concatenate([[[0, 1, 0]], ring.reshape(-1, 3), [[0, -1, 0]]])
-    top, bottom = 0, len(n) - 1
-    idx = 1 + np.arange((n_lat - 1) * n_lon).reshape(n_lat - 1, n_lon)
-    nxt = np.roll(idx, -1, axis=1)
-    tris = [np.column_stack([np.full(n_lon, top), idx[0], nxt[0]])]
-    a, b, c, d = idx[:-1], nxt[:-1], idx[1:], nxt[1:]
-    tris.append(np.stack([a, c, b], -1).reshape(-1, 3))
-    tris.append(np.stack([b, c, d], -1).reshape(-1, 3))
-    tris.append(np.column_stack([idx[-1], np.full(n_lon, bottom), nxt[-1]]))
-    tris = np.concatenate(tris)
-    return n * radius + np.asarray(center, float), n.copy(), tris.astype(np.int32)
+def max_triangles(kind):
+    """Triangles a Cube, Sphere, Cone or Cylinder can have, whatever its fields."""
+    return {"Cube": 12, "Sphere": 2 * RINGS * SEGMENTS}.get(kind, 4 * SEGMENTS)
 
 
-def sphere_scene(n_triangles=2000, radius=1.0, center=(0.0, 0.0, 0.0), material=None, **kw):
-    """A scene holding one sphere with about ``n_triangles`` triangles."""
-    n_lon = max(3, int(np.sqrt(n_triangles / 2.0) * 1.4))
-    n_lat = max(2, int(round(n_triangles / (2.0 * n_lon))) + 1)
-    pos, nrm, tri = uv_sphere(n_lat, n_lon, radius, center)
-    mat = material or Material(diffuse=(0.8, 0.3, 0.2), specular=(0.6, 0.6, 0.6),
-                               shininess=0.3)
-    return Scene(pos, nrm, tri, materials=[mat], triangle_cull=np.ones(len(tri), bool), **kw)
+def _quad_faces(pos, nrm, uv, quads, part):
+    tris = []
+    for q in quads:
+        tris += [(q[0], q[1], q[2]), (q[0], q[2], q[3])]
+    return pos, nrm, uv, np.array(tris), np.repeat(part, 2)
 
 
-def grid_mesh(nx, ny, size=2.0, jitter=0.0, z=0.0, seed=0):
-    """A flat nx x ny grid of quads (two triangles each) in the z plane, facing +Z; interior
-    vertices jittered by up to ``jitter`` of a cell."""
-    xs = np.linspace(-size / 2, size / 2, nx + 1)
-    ys = np.linspace(-size / 2, size / 2, ny + 1)
-    gx, gy = np.meshgrid(xs, ys)
-    pos = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)])
-    if jitter:
-        rng = np.random.default_rng(seed)
-        cell = size / max(nx, ny)
-        inner = ((gx > -size / 2) & (gx < size / 2) & (gy > -size / 2) & (gy < size / 2)).ravel()
-        pos[inner, :2] += rng.uniform(-jitter, jitter, (inner.sum(), 2)) * cell
-    i = np.arange((ny + 1) * (nx + 1)).reshape(ny + 1, nx + 1)
-    a, b, c, d = i[:-1, :-1], i[:-1, 1:], i[1:, :-1], i[1:, 1:]
-    tris = np.concatenate([np.stack([a, b, d], -1).reshape(-1, 3),
-                           np.stack([a, d, c], -1).reshape(-1, 3)])
-    return pos, np.tile([0.0, 0.0, 1.0], (len(pos), 1)), tris.astype(np.int32)
+def cube(width=2.0, height=2.0, depth=2.0):
+    x, y, z = width / 2, height / 2, depth / 2
+    # per face: corners CCW from outside starting bottom-left of the texture, normal
+    faces = [
+        ([(-x, -y, z), (x, -y, z), (x, y, z), (-x, y, z)], (0, 0, 1)),      # front
+        ([(x, -y, -z), (-x, -y, -z), (-x, y, -z), (x, y, -z)], (0, 0, -1)),  # back
+        ([(-x, -y, -z), (-x, -y, z), (-x, y, z), (-x, y, -z)], (-1, 0, 0)),  # left
+        ([(x, -y, z), (x, -y, -z), (x, y, -z), (x, y, z)], (1, 0, 0)),      # right
+        ([(-x, y, z), (x, y, z), (x, y, -z), (-x, y, -z)], (0, 1, 0)),      # top
+        ([(-x, -y, -z), (x, -y, -z), (x, -y, z), (-x, -y, z)], (0, -1, 0)),  # bottom
+    ]
+    pos, nrm, uv, quads = [], [], [], []
+    for k, (corners, n) in enumerate(faces):
+        quads.append([4 * k + i for i in range(4)])
+        pos += corners
+        nrm += [n] * 4
+        uv += [(0, 0), (1, 0), (1, 1), (0, 1)]
+    return _quad_faces(np.array(pos, float), np.array(nrm, float), np.array(uv, float),
+                       quads, np.arange(6))
 
 
-def fan_mesh(n, radius=1.0, z=0.0):
-    """A disc of ``n`` triangles around a centre vertex, facing +Z."""
-    ang = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    rim = np.column_stack([np.cos(ang), np.sin(ang), np.zeros(n)]) * radius
-    pos = np.concatenate([[[0.0, 0.0, 0.0]], rim]) + (0, 0, z)
-    tris = np.column_stack([np.zeros(n), 1 + np.arange(n), 1 + (np.arange(n) + 1) % n])
-    return pos, np.tile([0.0, 0.0, 1.0], (len(pos), 1)), tris.astype(np.int32)
+def sphere(radius=1.0, rings=RINGS, segments=SEGMENTS):
+    th = np.linspace(0, np.pi, rings + 1)                 # from the top (+Y)
+    ph = np.linspace(0, 2 * np.pi, segments + 1)          # s = 0 at the back (-Z)
+    T, P = np.meshgrid(th, ph, indexing="ij")
+    n = np.stack([-np.sin(T) * np.sin(P), np.cos(T), -np.sin(T) * np.cos(P)], -1)
+    uv = np.stack([P / (2 * np.pi), 1 - T / np.pi], -1)
+    idx = np.arange((rings + 1) * (segments + 1)).reshape(rings + 1, segments + 1)
+    a, b, c, d = idx[:-1, :-1], idx[:-1, 1:], idx[1:, :-1], idx[1:, 1:]
+    tris = np.concatenate([np.stack([a, c, d], -1)[:-1].reshape(-1, 3),
+                           np.stack([a, d, b], -1)[1:].reshape(-1, 3)])
+    n = n.reshape(-1, 3)
+    return n * radius, n.copy(), uv.reshape(-1, 2), tris, np.zeros(len(tris), np.int64)
 
 
-def quad_layers(n_layers, size=2.2, z_near=-1.0, z_far=-3.0):
-    """``n_layers`` screen-filling quads from far to near (submitted back to front)."""
-    pos, nrm, tris = [], [], []
-    for k, z in enumerate(np.linspace(z_far, z_near, n_layers)):
-        base = 4 * k
-        pos += [(-size * -z, -size * -z, z), (size * -z, -size * -z, z),
-                (size * -z, size * -z, z), (-size * -z, size * -z, z)]
-        nrm += [(0, 0, 1.0)] * 4
-        tris += [(base, base + 1, base + 2), (base, base + 2, base + 3)]
-    return np.array(pos, float), np.array(nrm, float), np.array(tris, np.int32)
+def _disc(y, radius, up, segments, part):
+    ang = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+    rim = np.column_stack([-np.sin(ang) * radius, np.full(segments, y), -np.cos(ang) * radius])
+    pos = np.vstack([[0, y, 0], rim])
+    uv = np.vstack([[0.5, 0.5], np.column_stack([0.5 - 0.5 * np.sin(ang),
+                                                  0.5 + (0.5 if up else -0.5) * np.cos(ang)])])
+    nrm = np.tile([0, 1.0 if up else -1.0, 0], (segments + 1, 1))
+    k = np.arange(segments)
+    nxt = (k + 1) % segments
+    tris = np.column_stack([np.zeros(segments, int), 1 + k, 1 + nxt])
+    if not up:
+        tris = tris[:, [0, 2, 1]]
+    return pos, nrm, uv, tris, np.full(segments, part)
 
 
-def merge(*meshes):
-    """Concatenate (positions, normals, triangles) meshes; returns the arrays and, per
-    triangle, the index of the mesh it came from."""
-    pos, nrm, tri, which, base = [], [], [], [], 0
-    for k, (p, n, t) in enumerate(meshes):
+def _side(r_bottom, r_top, height, segments, part):
+    ang = np.linspace(0, 2 * np.pi, segments + 1)
+    s = ang / (2 * np.pi)
+    slope = (r_bottom - r_top) / height
+    dirs = np.column_stack([-np.sin(ang), np.zeros_like(ang), -np.cos(ang)])
+    n = dirs + np.array([0, slope, 0])
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    bottom = dirs * r_bottom + (0, -height / 2, 0)
+    top = dirs * r_top + (0, height / 2, 0)
+    if r_top == 0:              # cone apex: one vertex per segment, normal at mid-angle
+        mid = (ang[:-1] + ang[1:]) / 2
+        md = np.column_stack([-np.sin(mid), np.zeros_like(mid), -np.cos(mid)]) + (0, slope, 0)
+        md /= np.linalg.norm(md, axis=1, keepdims=True)
+        top = np.tile([0, height / 2, 0], (segments, 1))
+        pos = np.vstack([bottom, top])
+        nrm = np.vstack([n, md])
+        uv = np.vstack([np.column_stack([s, np.zeros_like(s)]),
+                        np.column_stack([(s[:-1] + s[1:]) / 2, np.ones(segments)])])
+        k = np.arange(segments)
+        tris = np.column_stack([k, k + 1, segments + 1 + k])
+        return pos, nrm, uv, tris, np.full(segments, part)
+    pos = np.vstack([bottom, top])
+    nrm = np.vstack([n, n])
+    uv = np.vstack([np.column_stack([s, np.zeros_like(s)]), np.column_stack([s, np.ones_like(s)])])
+    k = np.arange(segments)
+    m = segments + 1
+    tris = np.concatenate([np.column_stack([k, k + 1, m + k + 1]),
+                           np.column_stack([k, m + k + 1, m + k])])
+    return pos, nrm, uv, tris, np.full(2 * segments, part)
+
+
+def _merge(pieces):
+    pos, nrm, uv, tris, part, base = [], [], [], [], [], 0
+    for p, n, u, t, pa in pieces:
         pos.append(p)
         nrm.append(n)
-        tri.append(t + base)
-        which.append(np.full(len(t), k))
+        uv.append(u)
+        tris.append(t + base)
+        part.append(pa)
         base += len(p)
-    return np.concatenate(pos), np.concatenate(nrm), np.concatenate(tri), np.concatenate(which)
+    if not pieces:
+        z = np.zeros((0, 3))
+        return z, z, np.zeros((0, 2)), np.zeros((0, 3), np.int64), np.zeros(0, np.int64)
+    return (np.vstack(pos), np.vstack(nrm), np.vstack(uv), np.vstack(tris).astype(np.int64),
+            np.concatenate(part))
+
+
+def cylinder(radius=1.0, height=2.0, parts=("SIDES", "TOP", "BOTTOM"), segments=SEGMENTS):
+    parts = set(parts) if "ALL" not in parts else {"SIDES", "TOP", "BOTTOM"}
+    pieces = []
+    if "SIDES" in parts:
+        pieces.append(_side(radius, radius, height, segments, 0))
+    if "TOP" in parts:
+        pieces.append(_disc(height / 2, radius, True, segments, 1))
+    if "BOTTOM" in parts:
+        pieces.append(_disc(-height / 2, radius, False, segments, 2))
+    return _merge(pieces)
+
+
+def cone(bottom_radius=1.0, height=2.0, parts=("SIDES", "BOTTOM"), segments=SEGMENTS):
+    parts = set(parts) if "ALL" not in parts else {"SIDES", "BOTTOM"}
+    pieces = []
+    if "SIDES" in parts:
+        pieces.append(_side(bottom_radius, 0.0, height, segments, 0))
+    if "BOTTOM" in parts:
+        pieces.append(_disc(-height / 2, bottom_radius, False, segments, 1))
+    return _merge(pieces)

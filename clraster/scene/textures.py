@@ -16,7 +16,7 @@ import numpy as np
 
 from ..errors import ImageFormatError, SceneError, printable
 from ..limits import DEFAULT_LIMITS
-from ..ppm import decode_ppm, parse_header
+from ..images.ppm import decode_ppm, parse_header
 from .files import FileRefused, LoadWarning, read_bytes, routed_warnings, shown
 
 #: texels summed at once when downscaling (bounds the uint32 temporary to ~64 MB)

@@ -53,7 +53,7 @@ from .files import FileRefused, is_url, resolve_reference
 from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
 from .normals import crease_vertices
-from .shapes import cone, cube, cylinder, max_triangles, sphere
+from .primitives import cone, cube, cylinder, max_triangles, sphere
 from .textures import TextureLoadError, load_image, sfimage_to_rgba
 from .triangulate import triangulate
 

@@ -15,7 +15,7 @@ import os
 
 import numpy as np
 
-from .errors import ImageFormatError
+from ..errors import ImageFormatError
 from .fileio import atomic_write, check_file_name, write_all
 from .png import encode_png
 from .ppm import encode_pgm16, encode_ppm

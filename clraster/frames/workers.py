@@ -20,15 +20,14 @@ import platform
 import signal
 import threading
 import time
-from collections import deque
-from collections import OrderedDict
+from collections import deque, OrderedDict
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .errors import ClrasterError, RenderOptionError
+from ..errors import ClrasterError, RenderOptionError
 from .jobs import Job
-from .limits import LoadLimits
+from ..limits import LoadLimits
 
 #: scenes each worker keeps loaded (with their device buffers), least recently used out
 SCENES_PER_WORKER = 4
@@ -84,7 +83,7 @@ def worker_renderer(device=None):
     held)."""
     renderers = _STATE["renderers"]
     if device not in renderers:
-        from .renderer import Renderer
+        from ..renderer import Renderer
         renderers[device] = Renderer(device)
     return renderers[device]
 
@@ -93,8 +92,8 @@ def worker_scene(scene, limits=None):
     """The loaded Scene for a path or a Scene, from this process's cache when it has it
     (call with _LOCK held).  ``limits``: the load budgets (a :class:`LoadLimits`) a file is
     read under."""
-    from .scene.model import Scene
-    from .scene.vrml import load
+    from ..scene.model import Scene
+    from ..scene.vrml import load
     cache = _STATE["scenes"]
     if isinstance(scene, Scene):
         key = ("arrays", scene_key(scene))
@@ -105,7 +104,7 @@ def worker_scene(scene, limits=None):
         try:
             st = os.stat(path)
         except (OSError, ValueError) as exc:         # ValueError: a NUL in a job file's name
-            from .errors import SceneError
+            from ..errors import SceneError
             raise SceneError(f"{scene}: cannot read "
                              f"({getattr(exc, 'strerror', None) or exc})") from None
         key = ("file", path, st.st_mtime_ns, st.st_size, limits)
@@ -127,7 +126,7 @@ def run_job(job, index=0, device=None, write=True, scene=None, limits=None):
     """Run one job in this process; never raises for a bad job.  write=False returns the
     encoded files in ``result.encoded`` for the caller to write.  ``scene`` replaces
     ``job.scene`` (a Dask future resolved on the worker); ``limits``: the load budgets."""
-    from .output import frame_files, write_files
+    from ..images.output import frame_files, write_files
     start = time.perf_counter()
     where = f"{platform.node()}:{os.getpid()}"
     if not isinstance(job, Job):                  # an entry that was not a valid job
@@ -197,7 +196,7 @@ def render_many(jobs, executor=None, device=None, write="worker", on_result=None
         if executor is not None and not isinstance(executor, WorkerPool):
             raise RenderOptionError(
                 "timeout: a job past it is stopped by ending its worker process, which "
-                "needs executor=None or a clraster.workers.local_pool(); this executor's "
+                "needs executor=None or a clraster.frames.workers.local_pool(); this executor's "
                 "workers cannot be stopped from here")
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
         raise RenderOptionError(f"retries {retries!r}: give a whole number >= 0")
@@ -208,7 +207,7 @@ def render_many(jobs, executor=None, device=None, write="worker", on_result=None
     def finish(result):
         if result.encoded:
             try:
-                from .output import write_files
+                from ..images.output import write_files
                 write_files(result.encoded)
             except (OSError, ClrasterError) as exc:
                 result.ok, result.error = False, _describe(exc)
@@ -279,7 +278,7 @@ class SpilledScene:
 
 def _spill_scenes(jobs):
     import tempfile
-    from .scene.model import Scene
+    from ..scene.model import Scene
     spilled, out = {}, []
     for job in jobs:
         if isinstance(job, Job) and isinstance(job.scene, Scene):
@@ -306,7 +305,7 @@ def _prepare(job):
 def _submit_dask(client, jobs, device, worker_writes, limits):
     """Submit to Dask: a Scene given as arrays is scattered to the workers once and shared
     by every job that renders it; file paths travel as they are."""
-    from .scene.model import Scene
+    from ..scene.model import Scene
     scattered, futures = {}, {}
     for i, job in enumerate(jobs):
         scene_ref = None

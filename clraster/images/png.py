@@ -5,7 +5,7 @@ import zlib
 
 import numpy as np
 
-from .errors import ImageFormatError
+from ..errors import ImageFormatError
 
 _SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: zlib level: 6 is within a few % of 9's size at a third of its time on rendered frames

@@ -11,11 +11,11 @@ import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .errors import RenderOptionError, printable, quote
-from .options import RenderOptions, convert_text
-from .parsing import convert, parse_bool, parse_size
-from .scene.cameras import OrthographicCamera, PerspectiveCamera
-from .views import CameraSpec
+from ..errors import RenderOptionError, printable, quote
+from ..options import RenderOptions, convert_text
+from ..cli.values import convert, parse_bool, parse_size
+from ..scene.cameras import OrthographicCamera, PerspectiveCamera
+from .camera_spec import CameraSpec
 
 #: the render options a job may set: every RenderOptions field
 RENDER_OPTIONS = RenderOptions.names()

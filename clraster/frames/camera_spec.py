@@ -7,9 +7,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import RenderOptionError
-from .parsing import convert, parse_bool, parse_vector
-from .scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera, world_up
+from ..errors import RenderOptionError
+from ..cli.values import convert, parse_bool, parse_vector
+from ..scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera, world_up
 
 
 @dataclass

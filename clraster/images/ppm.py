@@ -5,7 +5,7 @@ import stat
 
 import numpy as np
 
-from .errors import ImageFormatError, printable
+from ..errors import ImageFormatError, printable
 from .fileio import atomic_write
 
 

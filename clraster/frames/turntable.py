@@ -7,9 +7,9 @@ import re
 import time
 from concurrent.futures import ThreadPoolExecutor
 
-from .errors import RenderOptionError
-from .output import frame_files, write_files
-from .scene.cameras import orbit
+from ..errors import RenderOptionError
+from ..images.output import frame_files, write_files
+from ..scene.cameras import orbit
 
 
 #: a printf conversion: '%%' (a literal percent sign) or one field, e.g. '%04d'

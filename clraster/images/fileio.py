@@ -22,7 +22,7 @@ import signal
 import threading
 from contextlib import contextmanager
 
-from .errors import ImageFormatError, quote
+from ..errors import ImageFormatError, quote
 
 #: the mode new files are created with, before the umask: what open() uses
 FILE_MODE = 0o666
