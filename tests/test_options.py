@@ -219,8 +219,8 @@ def test_no_uname_and_typed_package():
     assert (ROOT / "clraster" / "py.typed").is_file()
     pyproject = (ROOT / "pyproject.toml").read_text()
     assert '"py.typed"' in pyproject and 'license = "MIT"' in pyproject
-    for path in ("renderer.py", "options.py", "jobs.py", "bench.py"):
-        assert "os.uname" not in (ROOT / "clraster" / path).read_text(), path
+    for path in (ROOT / "clraster").rglob("*.py"):
+        assert "os.uname" not in path.read_text(), path
 
 
 def test_mixed_good_and_bad_jobs_fail_one_by_one(tmp_path):

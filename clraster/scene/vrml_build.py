@@ -638,11 +638,20 @@ class Builder:
             neg = self._det_negative[id(st.matrix)] = bool(np.linalg.det(st.matrix[:3, :3]) < 0)
         return neg
 
-    def _uv_transform(self, st, uv):
-        if uv is None or np.allclose(st.tex_matrix, np.eye(3)):
+    def _uv_transform(self, st, uv, where):
+        """Corner texture coordinates under the state's Texture2Transform; values the
+        device cannot hold (NaN, infinite, past MAX_COORDINATE) become 0, with a warning."""
+        if uv is None:
             return uv
-        h = np.concatenate([uv, np.ones(uv.shape[:-1] + (1,))], axis=-1)
-        return (h @ st.tex_matrix.T)[..., :2]
+        if not np.allclose(st.tex_matrix, np.eye(3)):
+            h = np.concatenate([uv, np.ones(uv.shape[:-1] + (1,))], axis=-1)
+            uv = (h @ st.tex_matrix.T)[..., :2]
+        ok = np.abs(uv) <= math3d.MAX_COORDINATE          # False for NaN too
+        if not ok.all():
+            self.log.warn("texcoord-values", f"{where}: texture coordinates that are NaN, "
+                          f"infinite or beyond {math3d.MAX_COORDINATE:g}; those take 0")
+            uv = np.where(ok, uv, 0.0)
+        return uv
 
     def _chunk(self, chunk, st, world, tris, corner_normals, corner_uv, corner_mat, tri_mat,
                cull, faces, where, ordering=None):
@@ -671,7 +680,7 @@ class Builder:
         t = len(tris)
         return _Block(positions=world, pos_chunk=np.full(len(world), chunk), tris=tris,
                       tri_chunk=np.full(t, chunk), faces=faces, normals=corner_normals,
-                      uv=self._uv_transform(st, corner_uv) if st.texture >= 0 else None,
+                      uv=self._uv_transform(st, corner_uv, where) if st.texture >= 0 else None,
                       corner_material=corner_mat, tri_material=tri_mat,
                       tri_texture=np.full(t, st.texture),
                       tri_mask=np.full(t, self._light_mask(st), np.uint64),
@@ -786,10 +795,6 @@ class Builder:
                 sel = tris if tci_default else tci[np.minimum(tri_c, len(tci) - 1)]
                 sel = np.clip(sel, 0, len(tc) - 1)
                 corner_uv = tc[sel]
-                if not np.isfinite(corner_uv).all():
-                    self.log.warn("texcoord-values", f"{where}: texture coordinates that "
-                                  "are NaN or infinite; those corners take (0, 0)")
-                    corner_uv = np.where(np.isfinite(corner_uv), corner_uv, 0.0)
             else:
                 corner_uv = _default_uv(coords, tris)
         return self._chunk(chunk, st, world, tris, corner_n, corner_uv, corner_mat,
