@@ -197,6 +197,9 @@ class Builder:
         self._triangles = 0                   # upper bound of the triangles recorded so far
         self._det_negative = {}               # id(matrix) -> mirrors (det < 0)
         self._masks = {}                      # lights tuple -> bit mask
+        self._meshes = {}                     # (kind, sizes, parts) -> tessellated primitive
+        self._primitive_materials = {}        # (material node, binding, mesh key) -> ids
+        self._normal_matrices = {}            # matrix bytes -> 3x3 normal matrix
 
     # -- budgets -------------------------------------------------------------------------
     def _children(self, node, active=None):
@@ -813,25 +816,39 @@ class Builder:
                           "is not positive and finite draws nothing")
             return None
         dims = [float(d) for d in dims]
-        if k == "Cube":
-            mesh = cube(*dims)
-        elif k == "Sphere":
-            mesh = sphere(*dims)
-        elif k == "Cone":
-            mesh = cone(*dims, tuple(f.get("parts", {"ALL"})))
-        else:
-            mesh = cylinder(*dims, tuple(f.get("parts", {"ALL"})))
+        parts = tuple(sorted(f.get("parts", {"ALL"}))) if k in ("Cone", "Cylinder") else ()
+        key = (k, tuple(dims), parts)
+        mesh = self._meshes.get(key)              # many primitives share a tessellation
+        if mesh is None:
+            if k == "Cube":
+                mesh = cube(*dims)
+            elif k == "Sphere":
+                mesh = sphere(*dims)
+            elif k == "Cone":
+                mesh = cone(*dims, parts)
+            else:
+                mesh = cylinder(*dims, parts)
+            mesh = self._meshes[key] = mesh
         pos, nrm, uv, tris, part = mesh
         if len(tris) == 0:
             return None
         world = math3d.transform_points(st.matrix, pos)
-        wn = math3d.transform_normals(st.matrix, nrm)
-        n_mat = self.material_count(st.material)
+        matrix_key = st.matrix.tobytes()
+        normal_m = self._normal_matrices.get(matrix_key)
+        if normal_m is None:
+            normal_m = self._normal_matrices[matrix_key] = math3d.normal_matrix(st.matrix)
+        with np.errstate(all="ignore"):
+            wn = nrm @ normal_m.T
         per_part = st.material_binding in ("PER_PART", "PER_FACE", "PER_PART_INDEXED",
                                            "PER_FACE_INDEXED")
-        m = np.clip(part, 0, n_mat - 1) if per_part else np.zeros_like(part)
-        ids = {int(v): self._material(st.material, int(v)) for v in np.unique(m)}
-        tri_mat = np.array([ids[int(v)] for v in m], np.int64)
+        mat_key = (id(st.material), per_part, key)
+        tri_mat = self._primitive_materials.get(mat_key)
+        if tri_mat is None:
+            n_mat = self.material_count(st.material)
+            m = np.clip(part, 0, n_mat - 1) if per_part else np.zeros_like(part)
+            ids = {int(v): self._material(st.material, int(v)) for v in np.unique(m)}
+            tri_mat = np.array([ids[int(v)] for v in m], np.int64)
+            self._primitive_materials[mat_key] = tri_mat
         # primitives are solid and counter-clockwise whatever ShapeHints say
         return self._chunk(chunk, st, world, tris, wn[tris],
                            uv[tris] if st.texture >= 0 else None,
