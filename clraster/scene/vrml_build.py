@@ -329,8 +329,9 @@ class Builder:
             spe = self._color(node, "specularColor", spe, i, _ZERO_RGB)
         key = (amb, dif, spe, self._color(node, "emissiveColor", get("emissiveColor"), i,
                                           _ZERO_RGB),
-               # shininess past [0, 1] is clamped where it is used (Material.exponent)
-               self._factor(node, "shininess", get("shininess"), i, 0.2, None),
+               # shininess past [0, 1] is clamped where it is used (Material.exponent); here
+               # only to what the device's float32 holds
+               self._factor(node, "shininess", get("shininess"), i, 0.2, math3d.MAX_COORDINATE),
                self._factor(node, "transparency", get("transparency"), i, 0.0, 1.0))
         if key not in self._material_ids:
             self._material_ids[key] = len(self.materials)
@@ -465,7 +466,7 @@ class Builder:
         rot = st.matrix[:3, :3]
         if node.kind in ("DirectionalLight", "SpotLight"):
             d = rot @ np.asarray(f.get("direction", (0, 0, -1.0)), float)
-            if not _finite(d) or not d.any():
+            if not _coords_ok(d[None])[0] or not d.any():
                 return self._drop(node, "its direction is zero or not finite (after the "
                                   "transforms above it)")
         if node.kind == "DirectionalLight":
