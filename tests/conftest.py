@@ -14,7 +14,9 @@ import clraster
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENES = ROOT / "scenes"
-SHARED_VRML = ROOT.parent / "shared" / "vrml1"
+#: the real-world VRML 1.0 worlds (castle-engine demo-models, GPL): $CLRASTER_VRML1, else
+#: ../shared/vrml1 beside the checkout; tests that read them skip when the folder is absent
+SHARED_VRML = Path(os.environ.get("CLRASTER_VRML1") or ROOT.parent / "shared" / "vrml1")
 FAILED_DIR = ROOT / "out" / "failed"
 
 
