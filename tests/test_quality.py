@@ -1,4 +1,4 @@
-"""Issue 4: each quality setting is a kernel variant whose buffers match the numpy twins."""
+"""Each quality setting is a kernel variant whose buffers match the numpy twins."""
 import numpy as np
 import pytest
 

@@ -1,4 +1,4 @@
-"""Issue 4: numerical stability on hard cases, each against the float64 reference."""
+"""Numerical stability on hard cases, each against the float64 reference."""
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings

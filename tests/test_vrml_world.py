@@ -1,4 +1,4 @@
-"""Issue 3: the VRML 1.0 format as real files use it; nodes, bindings, textures, inlines,
+"""The VRML 1.0 format as real files use it; nodes, bindings, textures, inlines,
 robust polygons, errors; images compared with the float64 reference."""
 import gzip
 
