@@ -242,10 +242,42 @@ class Builder:
         self._own_triangles[id(node)] = bound
         return bound
 
+    def _shapes_bound(self, shapes):
+        """The sum of :meth:`_own_bound` over the shape nodes ``shapes``, each shape's bound
+        kept for the traversal; the small face sets (most shapes of a node-heavy file) are
+        bounded together by numpy."""
+        small, total = [], 0
+        for node in shapes:
+            ci = node.fields.get("coordIndex") if node.type == "IndexedFaceSet" else None
+            if (isinstance(ci, np.ndarray) and ci.dtype == np.int64 and ci.ndim == 1
+                    and 3 <= len(ci) < _EXACT_BOUND_CORNERS):
+                small.append((node, ci))
+            else:
+                total += self._own_bound(node)
+        if small:
+            # the small-face-set bound of _own_bound for each list at once
+            lengths = np.fromiter((len(ci) for _, ci in small), np.int64, len(small))
+            joined = np.concatenate([ci for _, ci in small])
+            ends = np.cumsum(lengths)
+            seps = np.add.reduceat((joined < 0).astype(np.int64), ends - lengths)
+            open_end = joined[ends - 1] >= 0
+            bounds = np.maximum(lengths - 3 * seps - 2 * open_end, 0)
+            self._own_triangles.update(zip([id(n) for n, _ in small], bounds.tolist()))
+            total += int(bounds.sum())
+        return total
+
     def _check_budgets(self, root, root_path):
         """Bound the expanded tree's triangles and nodes by one memoised pass over the
         distinct nodes (iterative: deep files are fine), and raise BudgetError past a
-        budget, before anything is built."""
+        budget, before anything is built.  A tree the parser found to be its own expansion
+        (its ``census``: no USE, inline, Switch or LOD) is bounded from that count and its
+        list of shapes instead."""
+        census = getattr(root, "census", None)
+        if census is not None:
+            n_nodes, shapes = census
+            self._budget("max_triangles", self._shapes_bound(shapes), "triangles")
+            self._budget("max_nodes", n_nodes, "nodes")
+            return
         memo = {}                                  # id(node) -> (triangles, nodes)
         active = [root_path]                       # inline files being read, for cycles
         on_stack = set()

@@ -207,6 +207,27 @@ class Node:
                 f"children={len(self.children)}, at {self.filename}:{self.line})")
 
 
+class Root(Node):
+    """The root of a file's tree (a Separator of its top-level nodes) with ``census``: when
+    the tree holds no shared node (no USE), no node that picks among its children or reads
+    another file (Switch, LOD, WWWInline), no self-described node and no child below a node
+    that is not a group, ``(node count, shape nodes in file order)`` -- the whole expanded
+    tree, so that a budget check needs no pass over it; else None."""
+    __slots__ = ("census",)
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self.census = None
+
+
+#: node types as the parser's census sees them: 1 a shape, 2 a node whose expansion is not
+#: its children as written (the census is then dropped)
+_CENSUS_ROLE = {"IndexedFaceSet": 1, "Cube": 1, "Sphere": 1, "Cone": 1, "Cylinder": 1,
+                "Switch": 2, "LOD": 2, "WWWInline": 2}
+#: node types whose children the traversal enters as written
+_CENSUS_GROUPS = frozenset(("Separator", "WWWAnchor", "Group", "TransformSeparator"))
+
+
 def parse_int(tok):
     """An SFLong token: decimal, hex (0x..) or octal (leading 0); ValueError if none."""
     if _OCTAL.fullmatch(tok):
@@ -718,7 +739,10 @@ class Parser:
     def parse_tree(self):
         text, src, log, defs = self.text, self.source, self.log, self.defs
         token, word_at = _TOKEN.match, _WORD.match
-        root = Node("Separator", source=src, offset=0)
+        root = Root("Separator", source=src, offset=0)
+        # the census (see Root): nodes in the tree, its shapes, and whether it still holds
+        census_nodes, census_shapes, census_ok = 1, [], True
+        census_role, census_groups = _CENSUS_ROLE.get, _CENSUS_GROUPS
         # the open nodes below the current one: (node, field table, offset of its '{',
         # DEF name, offset of its body)
         stack = []
@@ -740,6 +764,8 @@ class Parser:
                     if stack:
                         self.error(f"unexpected end of file in {quote(node.type)}: its '{{' "
                                    "is here", open_pos)
+                    if census_ok and not self.self_described:
+                        root.census = (census_nodes, census_shapes)
                     return root
                 what = f"a field or child of {quote(node.type)}" if stack else "a node"
                 self.error(f"expected {what}, found {quote(c)}", m.start(3))
@@ -777,6 +803,7 @@ class Parser:
                     if target is None:
                         self.error(f"USE of unknown name {quote(ref)}", m.start(1))
                     node.children.append(target)
+                    census_ok = False
                     continue
                 if tok == "DEF":
                     def_at = m.start(1)
@@ -822,6 +849,12 @@ class Parser:
                         defs[name] = child
                     continue
             node.children.append(child)
+            census_nodes += 1
+            role = census_role(tok)
+            if role == 1:
+                census_shapes.append(child)
+            if role == 2 or node.type not in census_groups:
+                census_ok = False
             stack.append((node, table, open_pos, def_name, body_at))
             node, table, open_pos, def_name, body_at = child, child_table, brace_at, name, pos
 
