@@ -103,6 +103,8 @@ _WORD = re.compile(_WORD_RE)
 # the next token: a word and, when a '{' follows it, that brace (the match then ends after
 # the brace, else at the next token); or one other character; or the end of the text
 _TOKEN = re.compile(_SKIP_RE + r'(?:(' + _WORD_RE + r')' + _SKIP_RE + r'(\{)?|(.)|\Z)', re.S)
+# what follows DEF: a name, a node type and its '{'
+_DEF_NODE = re.compile("(" + _WORD_RE + ")" + _SKIP_RE + "(" + _WORD_RE + ")" + _SKIP_RE + r"\{")
 # n words in a row, for the fixed-size numeric fields
 _WORDS = {n: re.compile(_SKIP_RE.join(["(" + _WORD_RE + ")"] * n)) for n in (2, 3, 4, 16)}
 _STRING = re.compile(r'"((?:[^"\\]++|\\.)*+)"', re.S)
@@ -485,17 +487,27 @@ class Parser:
             self.flush_numbers()
 
     def flush_numbers(self):
-        """Read the pending small numeric lists: those of each number type joined into one
-        text that numpy reads at once, then cut at the lists' token counts.  If that fails
+        """Read the pending small numeric lists: those of each number type and width joined
+        into one text that numpy reads at once, then cut at the lists' token counts (at
+        multiples of the width, so that each list is a slice of one reshaped array).  If
+        that fails
         (hex or octal values, an error), each list is read on its own, in file order, so
         that the first bad token is the one reported."""
-        pending, self.pending, self.pending_chars = self.pending, [], 0
+        pending = self.pending[:]
+        self.pending.clear()
+        self.pending_chars = 0
         if not pending:
             return
-        floats = [r for r in pending if not r[5]]
-        integers = [r for r in pending if r[5]]
-        if (not floats or self.read_joined(floats, False)) and \
-                (not integers or self.read_joined(integers, True)):
+        groups = {}                           # (integer, width) -> records in file order
+        for r in pending:
+            key = (r[5], r[4])
+            group = groups.get(key)
+            if group is None:
+                groups[key] = [r]
+            else:
+                group.append(r)
+        if all(self.read_joined(group, integer, width)
+                for (integer, width), group in groups.items()):
             return
         for r in pending:
             fields, name, begin, end, width, integer, bracketed, start, node_type, comments, \
@@ -513,10 +525,15 @@ class Parser:
             if fields.get(name) is r:         # not overwritten by a later value
                 fields[name] = value
 
-    def read_joined(self, group, integer):
-        """Read the lists of ``group`` in one numpy call and store them; False, with none
-        stored, if numpy cannot read them all or a list has a wrong length."""
-        pieces = [self.block_text(r[2], r[3], r[9]) for r in group]
+    def read_joined(self, group, integer, width):
+        """Read the lists of ``group`` (all of ``width``) in one numpy call and store them;
+        False, with none stored, if numpy cannot read them all or a list has a wrong
+        length."""
+        text = self.text
+        if any([r[9] for r in group]):
+            pieces = [self.block_text(r[2], r[3], r[9]) for r in group]
+        else:
+            pieces = [text[r[2]:r[3]] for r in group]
         joined = " ".join(pieces)
         if not joined.isascii():
             return False
@@ -526,7 +543,7 @@ class Parser:
         if is_token.size and is_token[0]:
             starts = np.concatenate([np.zeros(1, np.int64), starts])
         piece_at = np.zeros(len(pieces) + 1, np.int64)
-        np.cumsum([len(p) + 1 for p in pieces], out=piece_at[1:])
+        np.cumsum(np.fromiter(map(len, pieces), np.int64, len(pieces)) + 1, out=piece_at[1:])
         cuts = np.searchsorted(starts, piece_at).tolist()
         dtype = np.int64 if integer else np.float64
         if starts.size:
@@ -542,14 +559,19 @@ class Parser:
                 return False
         else:
             arr = np.zeros(0, dtype)
-        counts = np.diff(cuts)
-        widths = np.array([r[4] for r in group])
-        if (counts % widths).any():
+        if (np.diff(cuts) % width).any():
             return False
+        if width == 1:
+            for r, a, b in zip(group, cuts, cuts[1:]):
+                fields, name = r[0], r[1]
+                if fields.get(name) is r:     # not overwritten by a later value
+                    fields[name] = arr[a:b]
+            return True
+        rows = arr.reshape(-1, width)         # every cut is a multiple of the width
         for r, a, b in zip(group, cuts, cuts[1:]):
-            fields, name, width = r[0], r[1], r[4]
+            fields, name = r[0], r[1]
             if fields.get(name) is r:         # not overwritten by a later value
-                fields[name] = arr[a:b] if width == 1 or r[10] else arr[a:b].reshape(-1, width)
+                fields[name] = arr[a:b] if r[10] else rows[a // width:b // width]
         return True
 
     def large_number_list(self, begin, end, integer, what, has_comments):
@@ -738,7 +760,10 @@ class Parser:
 
     def parse_tree(self):
         text, src, log, defs = self.text, self.source, self.log, self.defs
-        token, word_at = _TOKEN.match, _WORD.match
+        token, word_at, def_node, find = _TOKEN.match, _WORD.match, _DEF_NODE.match, text.find
+        pend, mf_width, sf_count = self.pending.append, _MF_WIDTH.get, _SF_COUNT.get
+        words = {n: _WORDS[n].match for n in _WORDS}
+        words[1] = word_at
         root = Root("Separator", source=src, offset=0)
         # the census (see Root): nodes in the tree, its shapes, and whether it still holds
         census_nodes, census_shapes, census_ok = 1, [], True
@@ -775,6 +800,41 @@ class Parser:
                 if table is not None:
                     ftype = table.get(tok)
                     if ftype is not None:
+                        # the common numeric values, deferred here as mf_numbers and
+                        # sf_vector defer them (the others are read by those)
+                        record = None
+                        width = mf_width(ftype)
+                        if width is not None:
+                            if text.startswith("[", pos):
+                                end = find("]", pos + 1)
+                                if 0 <= end - pos - 1 <= SMALL_LIST_CHARS and \
+                                        find("#", pos + 1, end) < 0:
+                                    record = (node.fields, tok, pos + 1, end, width,
+                                              ftype == "MFLong", True, pos, node.type, False,
+                                              False)
+                                    after = end + 1
+                            else:
+                                w = words[width](text, pos)
+                                if w is not None and find("#", pos, w.end()) < 0:
+                                    after = w.end()
+                                    record = (node.fields, tok, pos, after, width,
+                                              ftype == "MFLong", False, pos, node.type, False,
+                                              False)
+                        elif ftype in _SF_VECTOR:
+                            count = sf_count(ftype)
+                            w = words[count](text, pos)
+                            if w is not None and find("#", pos, w.end()) < 0:
+                                after = w.end()
+                                record = (node.fields, tok, pos, after, count, False, False,
+                                          pos, node.type, False, True)
+                        if record is not None:
+                            node.fields[tok] = record
+                            pend(record)
+                            self.pending_chars += record[3] - record[2] + 1
+                            if self.pending_chars > NUMBER_BLOCK_CHARS:
+                                self.flush_numbers()
+                            pos = after
+                            continue
                         if ftype in _MF_WIDTH:
                             pos = self.mf_numbers(ftype, pos, node.type, node.fields, tok)
                             continue
@@ -806,18 +866,22 @@ class Parser:
                     census_ok = False
                     continue
                 if tok == "DEF":
-                    def_at = m.start(1)
-                    name, pos = self.word(pos, "a name after DEF")
-                    m = token(text, pos)
-                    tok = m.group(1)
-                    if tok is None:
-                        self.error(f"expected a node type after DEF {quote(name)}, found "
-                                   f"{self.found(pos)}", m.end())
-                    pos = m.end()
-                    if m.group(2) is None:
-                        self.error(f"expected '{{' after {quote(tok)}, found "
-                                   f"{self.found(pos)}", pos)
-                    start = def_at
+                    start = m.start(1)
+                    d = def_node(text, pos)
+                    if d is not None:           # the common case: name, type and brace
+                        name, tok = d.groups()
+                        pos = d.end()
+                    else:
+                        name, pos = self.word(pos, "a name after DEF")
+                        m = token(text, pos)
+                        tok = m.group(1)
+                        if tok is None:
+                            self.error(f"expected a node type after DEF {quote(name)}, "
+                                       f"found {self.found(pos)}", m.end())
+                        pos = m.end()
+                        if m.group(2) is None:
+                            self.error(f"expected '{{' after {quote(tok)}, found "
+                                       f"{self.found(pos)}", pos)
                 elif not stack:
                     self.error(f"expected '{{' after {quote(tok)}, found {self.found(pos)}", pos)
                 elif tok == "fields" and m.start() == body_at:
