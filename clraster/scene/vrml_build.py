@@ -533,38 +533,55 @@ class Builder:
 
     def _walk(self, root, root_path):
         st = _State(np.eye(4), np.zeros((1, 3)), tex_matrix=np.eye(3))
-        stack = [("node", root)]
+        # nodes to visit, and (operation, argument) tuples run when the traversal gets back
+        # to them: "restore" a saved state, "restore_matrix", "end_inline"
+        stack = [root]
+        push, extend = stack.append, stack.extend
         active_inlines = [root_path]           # the files being read, outermost first
         max_nodes, max_tris = self.limits.max_nodes, self.limits.max_triangles
+        own_triangles = self._own_triangles
         records = self.records
         visits = 0
         while stack:
-            op, arg = stack.pop()
-            if op == "restore":
-                st = arg
+            node = stack.pop()
+            if type(node) is tuple:
+                op, arg = node
+                if op == "restore":
+                    st = arg
+                elif op == "restore_matrix":
+                    st.matrix, st.identity = arg
+                else:                           # end_inline
+                    active_inlines.pop()
                 continue
-            if op == "restore_matrix":
-                st.matrix, st.identity = arg
-                continue
-            if op == "end_inline":
-                active_inlines.pop()
-                continue
-            node = arg
             visits += 1
             if visits > max_nodes:
                 self._budget("max_nodes", visits, "nodes")
-            k, f = node.is_a or node.type, node.fields
-            if k in ("Separator", "WWWAnchor"):
-                stack.append(("restore", st))
+            k = node.is_a or node.type
+            # the kinds in the order of how often files hold them
+            if k == "IndexedFaceSet" or k in _PRIMITIVES:
+                bound = own_triangles.get(id(node))
+                self._triangles += self._own_bound(node) if bound is None else bound
+                if self._triangles > max_tris:
+                    self._budget("max_triangles", self._triangles, "triangles")
+                records.append((node, st.copy()))
+            elif k == "Separator" or k == "WWWAnchor":
+                push(("restore", st))
                 st = st.copy()
-                stack.extend(("node", c) for c in reversed(node.children))
+                extend(reversed(node.children))
+            elif k == "Material":
+                st.material = node
+            elif k == "Coordinate3":
+                st.coords = _points(node.fields.get("point"), 3, 1)
+            elif k in _TRANSFORMS:
+                st.matrix = st.matrix @ transform_matrix(node)
+                st.identity = False
             elif k == "Group":
-                stack.extend(("node", c) for c in reversed(node.children))
+                extend(reversed(node.children))
             elif k == "TransformSeparator":
-                stack.append(("restore_matrix", (st.matrix, st.identity)))
-                stack.extend(("node", c) for c in reversed(node.children))
-            elif k in ("Switch", "LOD"):
-                stack.extend(("node", c) for c in reversed(self._children(node)))
+                push(("restore_matrix", (st.matrix, st.identity)))
+                extend(reversed(node.children))
+            elif k == "Switch" or k == "LOD":
+                extend(reversed(self._children(node)))
             elif k == "WWWInline":          # read as if it were a Separator here
                 root, path = self.inline(node)
                 if root is not None:
@@ -576,52 +593,46 @@ class Builder:
                                       f"read {path} again ({chain}); cycle cut")
                         continue
                     active_inlines.append(path)
-                    stack.append(("restore", st))
+                    push(("restore", st))
                     st = st.copy()
-                    stack.append(("end_inline", path))
-                    stack.append(("node", root))
-            elif k == "Material":
-                st.material = node
-            elif k == "MaterialBinding":
-                st.material_binding = f.get("value", "OVERALL")
-            elif k == "NormalBinding":
-                st.normal_binding = f.get("value", "DEFAULT")
-            elif k == "Normal":
-                st.normals = _points(f.get("vector"), 3, 0)
-            elif k == "Coordinate3":
-                st.coords = _points(f.get("point"), 3, 1)
-            elif k == "TextureCoordinate2":
-                st.tex_coords = _points(f.get("point"), 2, 1)
-            elif k == "Texture2":
-                st.texture = self.texture(node)
-            elif k == "Texture2Transform":
-                m = _texture_matrix(f)
-                if _finite(m):
-                    st.tex_matrix = st.tex_matrix @ m
-                else:
-                    self._drop(node, "a value that is not finite")
-            elif k == "ShapeHints":
-                st.vertex_ordering = f.get("vertexOrdering", "UNKNOWN_ORDERING")
-                st.shape_type = f.get("shapeType", "UNKNOWN_SHAPE_TYPE")
-                st.crease_angle = float(self._checked(node, "creaseAngle",
-                                                      f.get("creaseAngle", 0.5), 0.5,
-                                                      0.0, np.pi))
-            elif k in _TRANSFORMS:
-                st.matrix = st.matrix @ transform_matrix(node)
-                st.identity = False
-            elif k == "IndexedFaceSet" or k in _PRIMITIVES:
-                bound = self._own_triangles.get(id(node))
-                self._triangles += self._own_bound(node) if bound is None else bound
-                if self._triangles > max_tris:
-                    self._budget("max_triangles", self._triangles, "triangles")
-                records.append((node, st.copy()))
-            elif k in ("PerspectiveCamera", "OrthographicCamera"):
-                self.camera(node, st)
-            elif k in ("DirectionalLight", "PointLight", "SpotLight"):
-                self.light(node, st)
-            elif k in ("IndexedLineSet", "PointSet", "AsciiText"):
-                self.log.warn(("skipped", k), f"{node.filename}:{node.line}: {k} is not drawn "
-                              "(clraster draws faces only)")
+                    push(("end_inline", path))
+                    push(root)
+            else:
+                self._state_node(k, node, st)
+
+    def _state_node(self, k, node, st):
+        """The traversal's visit of a node that is neither a shape, a group nor a transform:
+        it changes ``st`` (bindings, normals, textures, hints, lights) or adds a camera."""
+        f = node.fields
+        if k == "MaterialBinding":
+            st.material_binding = f.get("value", "OVERALL")
+        elif k == "NormalBinding":
+            st.normal_binding = f.get("value", "DEFAULT")
+        elif k == "Normal":
+            st.normals = _points(f.get("vector"), 3, 0)
+        elif k == "TextureCoordinate2":
+            st.tex_coords = _points(f.get("point"), 2, 1)
+        elif k == "Texture2":
+            st.texture = self.texture(node)
+        elif k == "Texture2Transform":
+            m = _texture_matrix(f)
+            if _finite(m):
+                st.tex_matrix = st.tex_matrix @ m
+            else:
+                self._drop(node, "a value that is not finite")
+        elif k == "ShapeHints":
+            st.vertex_ordering = f.get("vertexOrdering", "UNKNOWN_ORDERING")
+            st.shape_type = f.get("shapeType", "UNKNOWN_SHAPE_TYPE")
+            st.crease_angle = float(self._checked(node, "creaseAngle",
+                                                  f.get("creaseAngle", 0.5), 0.5,
+                                                  0.0, np.pi))
+        elif k in ("PerspectiveCamera", "OrthographicCamera"):
+            self.camera(node, st)
+        elif k in ("DirectionalLight", "PointLight", "SpotLight"):
+            self.light(node, st)
+        elif k in ("IndexedLineSet", "PointSet", "AsciiText"):
+            self.log.warn(("skipped", k), f"{node.filename}:{node.line}: {k} is not drawn "
+                          "(clraster draws faces only)")
 
     def inline(self, node):
         """(root Node, resolved path) of a WWWInline's local file, or (None, None); each
