@@ -41,6 +41,8 @@ colours and factors outside the spec's range are clamped, a primitive with a siz
 not positive draws nothing, and coordinates that are not finite or past
 :data:`clraster.math3d.MAX_COORDINATE` drop their triangles, each with a warning naming file
 and line.  numpy's floating-point warnings are silenced here: the conditions are tested."""
+import contextlib
+import gc
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -523,7 +525,7 @@ class Builder:
 
     # -- traversal -----------------------------------------------------------------------
     def traverse(self, root):
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), _collector_paused():
             try:
                 root_path = str(Path(root.filename).resolve())
             except (OSError, RuntimeError, ValueError):
@@ -982,7 +984,7 @@ class Builder:
 
     # -- the flattened scene -------------------------------------------------------------
     def scene(self, name):
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), _collector_paused():
             return self._scene(name)
 
     def _blocks(self):
@@ -1276,6 +1278,21 @@ class Builder:
                     triangles=out_tris, v_chunk=v_chunk[perm] if perm is not None else v_chunk,
                     tri_chunk=tri_chunk, tri_material=tri_mat, tri_texture=cat["tri_texture"],
                     tri_mask=cat["tri_mask"], tri_cull=cat["tri_cull"])
+
+
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector paused meanwhile: the builder makes a small object
+    or two per node and shape (states, records, tuples), and the collector's passes over
+    them and the whole node tree would cost a tenth of a node-heavy build; what it would
+    have found is collected once it runs again."""
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if collecting:
+            gc.enable()
 
 
 def _points(value, width, default_rows):
