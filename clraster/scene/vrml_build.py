@@ -363,15 +363,16 @@ class Builder:
                # shininess past [0, 1] is clamped where it is used (Material.exponent)
                self._factor(node, "shininess", get("shininess"), i, 0.2, None),
                self._factor(node, "transparency", get("transparency"), i, 0.0, 1.0))
-        if key not in self._material_ids:
-            self._material_ids[key] = len(self.materials)
+        mid = self._material_ids.get(key)     # (a key's hash is worked out each time)
+        if mid is None:
+            mid = self._material_ids[key] = len(self.materials)
             self.materials.append(Material(ambient=key[0], diffuse=key[1], specular=key[2],
                                            emissive=key[3], shininess=key[4],
                                            transparency=key[5]))
             if key[5] > 0:
                 self.log.warn("transparency", f"{node.filename}:{node.line}: Material "
                               "transparency is drawn opaque")
-        return self._material_ids[key]
+        return mid
 
     def _color(self, node, name, v, i, default):
         """Entry ``i`` of colour field ``name`` (value ``v``) as floats in [0, 1]."""
