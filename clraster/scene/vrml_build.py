@@ -993,7 +993,7 @@ class Builder:
         batch, alone = [], []
         instanced = self._instanced()
         for chunk, (node, st) in enumerate(self.records):
-            if node.kind == "IndexedFaceSet" and chunk not in instanced:
+            if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
                 if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
                     batch.append((chunk, node, st))
                 else:
@@ -1002,8 +1002,10 @@ class Builder:
         alone = set(alone) | {item[0] for item in rebuilt}
         row_of = {} if done is None else {item[0]: r for r, item in enumerate(done.batch)}
         n_batch = len(row_of)
-        mats, flip, cull = np.zeros(n_batch, np.int64), [False] * n_batch, [False] * n_batch
+        mats, flip, cull = [0] * n_batch, [False] * n_batch, [False] * n_batch
         mask, crease, special = [0] * n_batch, [0.5] * n_batch, {}
+        bounds = [] if done is None else done.bounds.tolist()
+        material_of, masks = self._material_of, self._masks
         blocks = []
         # materials are numbered in the traversal's order, shape by shape
         instances, templates = [], {}
@@ -1021,27 +1023,33 @@ class Builder:
             elif chunk in alone:
                 block = self.face_set(chunk, node, st)
             else:
+                # per shape of the batch: a few lookups (the same as for a shape alone)
                 r = row_of[chunk]
-                lo, hi = done.bounds[r], done.bounds[r + 1]
+                lo, hi = bounds[r], bounds[r + 1]
                 if lo == hi:
                     continue
-                if (st.material_binding in ("OVERALL", "DEFAULT")
-                        or self.material_count(st.material) == 1):
-                    mats[r] = self._material(st.material, 0)
+                binding = st.material_binding
+                if binding == "OVERALL" or binding == "DEFAULT" or \
+                        self.material_count(st.material) == 1:
+                    mid = material_of.get((id(st.material), 0))
+                    mats[r] = self._material(st.material, 0) if mid is None else mid
                 else:
                     special[r] = self._corner_materials(
                         node, st, done.tris[lo:hi] - done.co_off[r],
                         done.tri_c[lo:hi] - done.ci_start[r],
                         done.faces[lo:hi] - done.face_base[r])
-                flip[r] = (st.vertex_ordering == "CLOCKWISE") != self._mirrors(st)
-                cull[r] = _culls(st)
-                mask[r] = self._light_mask(st)
+                ordering = st.vertex_ordering
+                flip[r] = (ordering == "CLOCKWISE") != (not st.identity and self._mirrors(st))
+                cull[r] = st.shape_type == "SOLID" and ordering in _KNOWN_ORDERINGS
+                m = masks.get(st.lights)
+                mask[r] = self._light_mask(st) if m is None else m
                 crease[r] = st.crease_angle
                 continue
             if block is not None:
                 blocks.append(block)
         if n_batch:
-            block = self._batch_block(done, mats, special, flip, cull, mask, crease)
+            block = self._batch_block(done, np.array(mats, np.int64), special, flip, cull, mask,
+                                      crease)
             if len(block.tris):
                 blocks.append(block)
         return blocks, instances, templates
@@ -1318,10 +1326,12 @@ def _similarity(matrix):
     return bool(s2 > 0 and np.abs(g - s2 * np.eye(3)).max() <= 1e-9 * s2)
 
 
+_KNOWN_ORDERINGS = ("CLOCKWISE", "COUNTERCLOCKWISE")
+
+
 def _culls(st):
     """Back faces of a face set may be culled: a solid shape of known vertex ordering."""
-    return (st.vertex_ordering in ("CLOCKWISE", "COUNTERCLOCKWISE")
-            and st.shape_type == "SOLID")
+    return st.vertex_ordering in _KNOWN_ORDERINGS and st.shape_type == "SOLID"
 
 
 def _unique_rows(key):
