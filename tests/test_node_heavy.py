@@ -1,0 +1,113 @@
+"""Files of many small nodes: the parser's count of a tree that is its own expansion (the
+budget check reads it instead of walking the tree), and the common numeric fields the parse
+loop reads itself, checked against the general readers they stand in for."""
+import numpy as np
+import pytest
+
+import clraster
+from clraster.errors import ParseError
+from clraster.scene.vrml import loads
+from clraster.scene.vrml_parse import parse_text
+from clraster.scene.warnings_log import WarningLog
+
+HEADER = "#VRML V1.0 ascii\n"
+BOX = ("Separator { Material { diffuseColor 0.5 0.25 1 shininess 0.3 }\n"
+       "  Coordinate3 { point [ 0 0 0, 1 0 0, 1 1 0, 0 1 0 ] }\n"
+       "  IndexedFaceSet { coordIndex [ 0, 1, 2, 3, -1 ] } }\n")
+
+
+def parse(text):
+    return parse_text(HEADER + text, "/tmp/node_heavy.wrl", WarningLog())
+
+
+# -- the census ---------------------------------------------------------------------------------
+def test_plain_tree_is_counted_by_the_parser():
+    root = parse(BOX * 3)
+    nodes, shapes = root.census
+    assert nodes == 1 + 3 * 4
+    assert [s.type for s in shapes] == ["IndexedFaceSet"] * 3
+
+
+@pytest.mark.parametrize("text", [
+    "DEF B " + BOX + "USE B\n",
+    "Switch { whichChild -1 " + BOX + "}\n",
+    "LOD { range [1] " + BOX + BOX + "}\n",
+    'WWWInline { name "missing.wrl" }\n' + BOX,
+    "Material { " + BOX + "}\n",                     # a child the traversal never enters
+    "Ext { fields [ SFFloat a ] isA \"Group\" a 1 }\n" + BOX,
+])
+def test_tree_that_is_not_its_own_expansion_has_no_census(text):
+    assert parse(text).census is None
+
+
+def test_budgets_of_a_counted_tree_are_those_of_the_full_pass():
+    text = HEADER + BOX * 5 + "Cube {}\n"
+    # 5 quads (2 triangles each) and a cube (12); 1 + 5 * 4 + 1 nodes
+    assert loads(text, max_triangles=22).n_triangles == 22
+    with pytest.raises(clraster.BudgetError, match=r"up to 22 triangles.*max_triangles"):
+        loads(text, max_triangles=21)
+    assert loads(text, limits=clraster.LoadLimits(max_nodes=22)).n_triangles == 22
+    with pytest.raises(clraster.BudgetError, match=r"up to 22 nodes.*max_nodes"):
+        loads(text, limits=clraster.LoadLimits(max_nodes=21))
+
+
+def test_children_the_traversal_skips_do_not_count_against_the_budget():
+    # the Switch hides a thousand boxes: the full pass, not the census, bounds this tree
+    text = HEADER + "Switch { whichChild -1 " + BOX * 1000 + "}\n" + BOX
+    scene = loads(text, max_triangles=2, limits=None)
+    assert scene.n_triangles == 2
+
+
+# -- numeric fields read in the parse loop --------------------------------------------------
+def test_common_values_are_the_arrays_of_the_general_readers():
+    root = parse("Separator { Translation { translation 1 2.5 -3e2 }\n"
+                 "  Material { diffuseColor 0.5 0.25 1 shininess 0.3 }\n"
+                 "  Material { diffuseColor [ 1 0 0, 0 1 0 ] transparency [ 0.5 ] }\n"
+                 "  ShapeHints { creaseAngle 0.5 }\n"
+                 "  Coordinate3 { point [ 0 0 0, 1 0 0, 1 1 0 ] }\n"
+                 "  IndexedFaceSet { coordIndex [ 0, 1, 2, -1 ] materialIndex 1 } }\n")
+    tr, m1, m2, hints, co, ifs = root.children[0].children
+    assert tr.fields["translation"].shape == (3,)
+    assert tr.fields["translation"].tolist() == [1.0, 2.5, -300.0]
+    assert m1.fields["diffuseColor"].shape == (1, 3)
+    assert m1.fields["shininess"].tolist() == [0.3]
+    assert m2.fields["diffuseColor"].tolist() == [[1, 0, 0], [0, 1, 0]]
+    assert m2.fields["transparency"].tolist() == [0.5]
+    assert hints.fields["creaseAngle"] == 0.5
+    assert co.fields["point"].shape == (3, 3) and co.fields["point"].dtype == np.float64
+    assert ifs.fields["coordIndex"].dtype == np.int64
+    assert ifs.fields["coordIndex"].tolist() == [0, 1, 2, -1]
+    assert ifs.fields["materialIndex"].tolist() == [1]
+
+
+@pytest.mark.parametrize("text, token", [
+    # a number too many starts an unknown field, whose value is missing
+    ("Translation { translation 1 0 0 2 }", "expected a value, found '}'"),
+    ("Translation { translation 1 0 }", "'}'"),                # one too few
+    ("Material { diffuseColor 1 0 0 0.5 }", "expected a value, found '}'"),
+    ("Coordinate3 { point [ 0 0 0, 1 0 ] }", "not a multiple of 3"),
+    ("Coordinate3 { point [ 0 0 0, 1 0 x ] }", "'x'"),
+    ("IndexedFaceSet { coordIndex [ 0, 1, 2.5, -1 ] }", "'2.5'"),
+])
+def test_a_bad_common_value_is_an_error_at_its_place(text, token):
+    with pytest.raises(ParseError) as info:
+        parse(text)
+    assert token in str(info.value)
+    assert "node_heavy.wrl:2:" in str(info.value)
+
+
+def test_lists_with_comments_and_hex_are_read_by_the_general_reader():
+    root = parse("Coordinate3 { point [ 0 0 0, # ] in a comment\n 1 0 0 ] }\n"
+                 "IndexedFaceSet { coordIndex [ 0x0, 01, 2, -1 ] }\n")
+    co, ifs = root.children
+    assert co.fields["point"].tolist() == [[0, 0, 0], [1, 0, 0]]
+    assert ifs.fields["coordIndex"].tolist() == [0, 1, 2, -1]
+
+
+# -- materials ------------------------------------------------------------------------------
+def test_many_materials_are_numbered_in_the_traversal_order_and_shared():
+    colours = [(0.1, 0.2, 0.3), (0.4, 0.5, 0.6), (0.1, 0.2, 0.3)]
+    text = HEADER + "".join(BOX.replace("0.5 0.25 1", "%g %g %g" % c) for c in colours)
+    scene = loads(text)
+    assert [m.diffuse for m in scene.materials] == colours[:2]
+    assert scene.triangle_material.tolist() == [0, 0, 1, 1, 0, 0]
