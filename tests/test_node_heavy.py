@@ -111,3 +111,20 @@ def test_many_materials_are_numbered_in_the_traversal_order_and_shared():
     scene = loads(text)
     assert [m.diffuse for m in scene.materials] == colours[:2]
     assert scene.triangle_material.tolist() == [0, 0, 1, 1, 0, 0]
+
+
+# -- states shared until changed ------------------------------------------------------------
+def test_a_state_change_after_a_shape_leaves_that_shape_as_it_was():
+    scene = loads(HEADER + "Material { diffuseColor 1 0 0 } Cube {}\n"
+                  "Material { diffuseColor 0 1 0 } Cube {}\n"
+                  "Separator { Material { diffuseColor 0 0 1 } Translation { translation 5 0 0 }"
+                  " Cube {} }\n"
+                  "Cube {}\n"
+                  "TransformSeparator { Material { diffuseColor 1 1 0 }"
+                  " Translation { translation 0 9 0 } Cube {} }\n"
+                  "Cube {}\n")
+    colours = [scene.materials[m].diffuse for m in scene.triangle_material[::12].tolist()]
+    assert colours == [(1, 0, 0), (0, 1, 0), (0, 0, 1), (0, 1, 0), (1, 1, 0), (1, 1, 0)]
+    centres = scene.positions[scene.triangles].reshape(6, 12 * 3, 3).mean(axis=1)
+    assert np.allclose(centres, [[0, 0, 0], [0, 0, 0], [5, 0, 0], [0, 0, 0], [0, 9, 0],
+                                 [0, 0, 0]])

@@ -7,15 +7,16 @@ and the active lights accumulate.  Separator (and WWWAnchor, WWWInline) saves an
 of it, lights included, so a light lights only what follows it inside its Separator.  The
 traversal is iterative: deep files cannot overflow the stack.
 
-Cost.  The traversal only records each shape with a snapshot of its state (a shallow copy:
-matrices are replaced, never changed in place, so snapshots share them).  :meth:`Builder.scene`
-then does the numeric work in batches: the face sets without textures or given normals --
-the small shapes exporters write by the thousand -- are concatenated and triangulated in one
-call, crease normals are computed once over every shape whose normals are generated, and
-vertices are shared in one pass.  Shapes never share positions, and every sum and threshold
-runs per vertex in the same order as for a shape alone, so the arrays are bit for bit those
-of building shape by shape.  Per shape the Python work is a state snapshot, its material and
-a few lookups.
+Cost.  The traversal only records each shape with its state, copied on write: one state
+object serves the shapes and saved states (Separator) that see it unchanged, and a node that
+changes it changes a shallow copy (matrices are replaced, never changed in place, so copies
+share them).  :meth:`Builder.scene` then does the numeric work in batches: the face sets
+without textures or given normals -- the small shapes exporters write by the thousand -- are
+concatenated and triangulated in one call, crease normals are computed once over every shape
+whose normals are generated, and vertices are shared in one pass.  Shapes never share
+positions, and every sum and threshold runs per vertex in the same order as for a shape
+alone, so the arrays are bit for bit those of building shape by shape.  Per shape the
+Python work is a record, its material and a few lookups.
 
 Instancing.  A face set of at least ``INSTANCE_MIN_CORNERS`` coordIndex entries reached more
 than once (DEF/USE) under the same state (the cache key: the node, its Coordinate3, Normal
@@ -545,13 +546,18 @@ class Builder:
         own_triangles = self._own_triangles
         records = self.records
         visits = 0
+        # copy on write: ``st`` may be shared (saved for a restore, or recorded with a
+        # shape) unless ``owned``; it is copied before its first change then
+        owned = True
         while stack:
             node = stack.pop()
             if type(node) is tuple:
                 op, arg = node
                 if op == "restore":
-                    st = arg
+                    st, owned = arg, False
                 elif op == "restore_matrix":
+                    if not owned:
+                        st, owned = st.copy(), True
                     st.matrix, st.identity = arg
                 else:                           # end_inline
                     active_inlines.pop()
@@ -566,17 +572,25 @@ class Builder:
                 self._triangles += self._own_bound(node) if bound is None else bound
                 if self._triangles > max_tris:
                     self._budget("max_triangles", self._triangles, "triangles")
-                records.append((node, st.copy()))
+                records.append((node, st))
+                owned = False
             elif k == "Separator" or k == "WWWAnchor":
                 push(("restore", st))
-                st = st.copy()
+                owned = False
                 extend(reversed(node.children))
             elif k == "Material":
+                if not owned:
+                    st, owned = st.copy(), True
                 st.material = node
             elif k == "Coordinate3":
+                if not owned:
+                    st, owned = st.copy(), True
                 st.coords = _points(node.fields.get("point"), 3, 1)
             elif k in _TRANSFORMS:
-                st.matrix = st.matrix @ transform_matrix(node)
+                matrix = st.matrix @ transform_matrix(node)
+                if not owned:
+                    st, owned = st.copy(), True
+                st.matrix = matrix
                 st.identity = False
             elif k == "Group":
                 extend(reversed(node.children))
@@ -597,10 +611,12 @@ class Builder:
                         continue
                     active_inlines.append(path)
                     push(("restore", st))
-                    st = st.copy()
+                    owned = False
                     push(("end_inline", path))
                     push(root)
             else:
+                if not owned:
+                    st, owned = st.copy(), True
                 self._state_node(k, node, st)
 
     def _state_node(self, k, node, st):
