@@ -200,6 +200,7 @@ class Builder:
         self._triangles = 0                   # upper bound of the triangles recorded so far
         self._det_negative = {}               # id(matrix) -> mirrors (det < 0)
         self._masks = {}                      # lights tuple -> bit mask
+        self._shares_nodes = True             # False: the parser found no USE nor inline
 
     # -- budgets -------------------------------------------------------------------------
     def _children(self, node, active=None):
@@ -532,6 +533,7 @@ class Builder:
                 root_path = str(Path(root.filename).resolve())
             except (OSError, RuntimeError, ValueError):
                 root_path = root.filename
+            self._shares_nodes = getattr(root, "census", None) is None
             self._check_budgets(root, root_path)
             self._walk(root, root_path)
 
@@ -1075,6 +1077,8 @@ class Builder:
         INSTANCE_MIN_CORNERS coordIndex entries, reached more than once under the same
         state, each use's transform a similarity (see the module docstring)."""
         keys, count = {}, {}
+        if not self._shares_nodes:            # no node is reached twice
+            return keys
         for chunk, (node, st) in enumerate(self.records):
             if node.kind != "IndexedFaceSet" or len(node.fields.get(
                     "coordIndex", _DEFAULT_COORD_INDEX)) < INSTANCE_MIN_CORNERS:
