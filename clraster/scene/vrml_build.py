@@ -644,9 +644,10 @@ class Builder:
         elif k == "ShapeHints":
             st.vertex_ordering = f.get("vertexOrdering", "UNKNOWN_ORDERING")
             st.shape_type = f.get("shapeType", "UNKNOWN_SHAPE_TYPE")
-            st.crease_angle = float(self._checked(node, "creaseAngle",
-                                                  f.get("creaseAngle", 0.5), 0.5,
-                                                  0.0, np.pi))
+            crease = f.get("creaseAngle", 0.5)
+            if not (type(crease) is float and 0.0 <= crease <= np.pi):   # else: checked
+                crease = float(self._checked(node, "creaseAngle", crease, 0.5, 0.0, np.pi))
+            st.crease_angle = crease
         elif k in ("PerspectiveCamera", "OrthographicCamera"):
             self.camera(node, st)
         elif k in ("DirectionalLight", "PointLight", "SpotLight"):
