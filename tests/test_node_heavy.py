@@ -128,3 +128,15 @@ def test_a_state_change_after_a_shape_leaves_that_shape_as_it_was():
     centres = scene.positions[scene.triangles].reshape(6, 12 * 3, 3).mean(axis=1)
     assert np.allclose(centres, [[0, 0, 0], [0, 0, 0], [5, 0, 0], [0, 0, 0], [0, 9, 0],
                                  [0, 0, 0]])
+
+
+@pytest.mark.parametrize("lists", [
+    "[ 0, 1, -, 2, -1 ]",
+    "[ 0, 1, 2, - ] } IndexedFaceSet { coordIndex [ 5, 6, 7 ]",      # before another list
+    "[ 0, 1, + 2, -1 ]",
+    "[ 0, 1, 2, " + "3, " * 3000 + "- 5 ]",                          # a list read alone
+])
+def test_a_sign_standing_alone_in_an_integer_list_is_an_error(lists):
+    with pytest.raises(ParseError, match=r"node_heavy.wrl:2:\d+: expected an integer for "
+                                         r"IndexedFaceSet.coordIndex, found '[-+]'"):
+        parse("IndexedFaceSet { coordIndex " + lists + " }")

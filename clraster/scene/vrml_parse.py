@@ -139,6 +139,14 @@ _INT_BYTES = re.compile(_INT_TOKEN.pattern.encode())
 _FLOAT_BYTES = re.compile(_FLOAT_TOKEN.pattern.encode(), re.I)
 
 
+def _lone_sign(flat):
+    """True when the bytes ``flat`` of a numeric list (separators turned to spaces) hold a
+    sign standing alone: numpy's integer reading would take it with the number after it
+    ("- 3" as -3) and leave the list one number short, so such lists go to the token by
+    token reader, which names the sign."""
+    return b"- " in flat or b"+ " in flat
+
+
 def _count_tokens(flat):
     """Tokens in the bytes ``flat`` of a numeric list: starts of runs of non-separators."""
     if not flat:
@@ -551,6 +559,8 @@ class Parser:
             last = stripped[stripped.rfind(b" ") + 1:]
             if not (_INT_BYTES if integer else _FLOAT_BYTES).fullmatch(last):
                 return False
+            if integer and _lone_sign(flat):
+                return False
             try:
                 arr = np.fromstring(flat, dtype, count=starts.size, sep=" ")
             except ValueError:
@@ -632,7 +642,7 @@ class Parser:
                 last = stripped[stripped.rfind(b" ") + 1:]
             if count == 0:
                 return np.zeros(0, np.int64 if integer else np.float64)
-            if integer and _INT_BYTES.fullmatch(last):
+            if integer and _INT_BYTES.fullmatch(last) and not _lone_sign(flat):
                 try:
                     arr = np.fromstring(flat, np.int64, count=count, sep=" ")
                 except ValueError:
