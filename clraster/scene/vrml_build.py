@@ -7,15 +7,16 @@ and the active lights accumulate.  Separator (and WWWAnchor, WWWInline) saves an
 of it, lights included, so a light lights only what follows it inside its Separator.  The
 traversal is iterative: deep files cannot overflow the stack.
 
-Cost.  The traversal only records each shape with a snapshot of its state (a shallow copy:
-matrices are replaced, never changed in place, so snapshots share them).  :meth:`Builder.scene`
-then does the numeric work in batches: the face sets without textures or given normals --
-the small shapes exporters write by the thousand -- are concatenated and triangulated in one
-call, crease normals are computed once over every shape whose normals are generated, and
-vertices are shared in one pass.  Shapes never share positions, and every sum and threshold
-runs per vertex in the same order as for a shape alone, so the arrays are bit for bit those
-of building shape by shape.  Per shape the Python work is a state snapshot, its material and
-a few lookups.
+Cost.  The traversal only records each shape with its state, copied on write: one state
+object serves the shapes and saved states (Separator) that see it unchanged, and a node that
+changes it changes a shallow copy (matrices are replaced, never changed in place, so copies
+share them).  :meth:`Builder.scene` then does the numeric work in batches: the face sets
+without textures or given normals -- the small shapes exporters write by the thousand -- are
+concatenated and triangulated in one call, crease normals are computed once over every shape
+whose normals are generated, and vertices are shared in one pass.  Shapes never share
+positions, and every sum and threshold runs per vertex in the same order as for a shape
+alone, so the arrays are bit for bit those of building shape by shape.  Per shape the
+Python work is a record, its material and a few lookups.
 
 Instancing.  A face set of at least ``INSTANCE_MIN_CORNERS`` coordIndex entries reached more
 than once (DEF/USE) under the same state (the cache key: the node, its Coordinate3, Normal
@@ -41,6 +42,8 @@ colours and factors outside the spec's range are clamped, a primitive with a siz
 not positive draws nothing, and coordinates that are not finite or past
 :data:`clraster.math3d.MAX_COORDINATE` drop their triangles, each with a warning naming file
 and line.  numpy's floating-point warnings are silenced here: the conditions are tested."""
+import contextlib
+import gc
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -200,6 +203,7 @@ class Builder:
         self._meshes = {}                     # (kind, sizes, parts) -> tessellated primitive
         self._primitive_materials = {}        # (material node, binding, mesh key) -> ids
         self._normal_matrices = {}            # matrix bytes -> 3x3 normal matrix
+        self._shares_nodes = True             # False: the parser found no USE nor inline
 
     # -- budgets -------------------------------------------------------------------------
     def _children(self, node, active=None):
@@ -245,10 +249,42 @@ class Builder:
         self._own_triangles[id(node)] = bound
         return bound
 
+    def _shapes_bound(self, shapes):
+        """The sum of :meth:`_own_bound` over the shape nodes ``shapes``, each shape's bound
+        kept for the traversal; the small face sets (most shapes of a node-heavy file) are
+        bounded together by numpy."""
+        small, total = [], 0
+        for node in shapes:
+            ci = node.fields.get("coordIndex") if node.type == "IndexedFaceSet" else None
+            if (isinstance(ci, np.ndarray) and ci.dtype == np.int64 and ci.ndim == 1
+                    and 3 <= len(ci) < _EXACT_BOUND_CORNERS):
+                small.append((node, ci))
+            else:
+                total += self._own_bound(node)
+        if small:
+            # the small-face-set bound of _own_bound for each list at once
+            lengths = np.fromiter((len(ci) for _, ci in small), np.int64, len(small))
+            joined = np.concatenate([ci for _, ci in small])
+            ends = np.cumsum(lengths)
+            seps = np.add.reduceat((joined < 0).astype(np.int64), ends - lengths)
+            open_end = joined[ends - 1] >= 0
+            bounds = np.maximum(lengths - 3 * seps - 2 * open_end, 0)
+            self._own_triangles.update(zip([id(n) for n, _ in small], bounds.tolist()))
+            total += int(bounds.sum())
+        return total
+
     def _check_budgets(self, root, root_path):
         """Bound the expanded tree's triangles and nodes by one memoised pass over the
         distinct nodes (iterative: deep files are fine), and raise BudgetError past a
-        budget, before anything is built."""
+        budget, before anything is built.  A tree the parser found to be its own expansion
+        (its ``census``: no USE, inline, Switch or LOD) is bounded from that count and its
+        list of shapes instead."""
+        census = getattr(root, "census", None)
+        if census is not None:
+            n_nodes, shapes = census
+            self._budget("max_triangles", self._shapes_bound(shapes), "triangles")
+            self._budget("max_nodes", n_nodes, "nodes")
+            return
         memo = {}                                  # id(node) -> (triangles, nodes)
         active = [root_path]                       # inline files being read, for cycles
         on_stack = set()
@@ -333,15 +369,16 @@ class Builder:
                # only to what the device's float32 holds
                self._factor(node, "shininess", get("shininess"), i, 0.2, math3d.MAX_COORDINATE),
                self._factor(node, "transparency", get("transparency"), i, 0.0, 1.0))
-        if key not in self._material_ids:
-            self._material_ids[key] = len(self.materials)
+        mid = self._material_ids.get(key)     # (a key's hash is worked out each time)
+        if mid is None:
+            mid = self._material_ids[key] = len(self.materials)
             self.materials.append(Material(ambient=key[0], diffuse=key[1], specular=key[2],
                                            emissive=key[3], shininess=key[4],
                                            transparency=key[5]))
             if key[5] > 0:
                 self.log.warn("transparency", f"{node.filename}:{node.line}: Material "
                               "transparency is drawn opaque")
-        return self._material_ids[key]
+        return mid
 
     def _color(self, node, name, v, i, default):
         """Entry ``i`` of colour field ``name`` (value ``v``) as floats in [0, 1]."""
@@ -495,48 +532,79 @@ class Builder:
 
     # -- traversal -----------------------------------------------------------------------
     def traverse(self, root):
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), _collector_paused():
             try:
                 root_path = str(Path(root.filename).resolve())
             except (OSError, RuntimeError, ValueError):
                 root_path = root.filename
+            self._shares_nodes = getattr(root, "census", None) is None
             self._check_budgets(root, root_path)
             self._walk(root, root_path)
 
     def _walk(self, root, root_path):
         st = _State(np.eye(4), np.zeros((1, 3)), tex_matrix=np.eye(3))
-        stack = [("node", root)]
+        # nodes to visit, and (operation, argument) tuples run when the traversal gets back
+        # to them: "restore" a saved state, "restore_matrix", "end_inline"
+        stack = [root]
+        push, extend = stack.append, stack.extend
         active_inlines = [root_path]           # the files being read, outermost first
         max_nodes, max_tris = self.limits.max_nodes, self.limits.max_triangles
+        own_triangles = self._own_triangles
         records = self.records
         visits = 0
+        # copy on write: ``st`` may be shared (saved for a restore, or recorded with a
+        # shape) unless ``owned``; it is copied before its first change then
+        owned = True
         while stack:
-            op, arg = stack.pop()
-            if op == "restore":
-                st = arg
+            node = stack.pop()
+            if type(node) is tuple:
+                op, arg = node
+                if op == "restore":
+                    st, owned = arg, False
+                elif op == "restore_matrix":
+                    if not owned:
+                        st, owned = st.copy(), True
+                    st.matrix, st.identity = arg
+                else:                           # end_inline
+                    active_inlines.pop()
                 continue
-            if op == "restore_matrix":
-                st.matrix, st.identity = arg
-                continue
-            if op == "end_inline":
-                active_inlines.pop()
-                continue
-            node = arg
             visits += 1
             if visits > max_nodes:
                 self._budget("max_nodes", visits, "nodes")
-            k, f = node.is_a or node.type, node.fields
-            if k in ("Separator", "WWWAnchor"):
-                stack.append(("restore", st))
-                st = st.copy()
-                stack.extend(("node", c) for c in reversed(node.children))
+            k = node.is_a or node.type
+            # the kinds in the order of how often files hold them
+            if k == "IndexedFaceSet" or k in _PRIMITIVES:
+                bound = own_triangles.get(id(node))
+                self._triangles += self._own_bound(node) if bound is None else bound
+                if self._triangles > max_tris:
+                    self._budget("max_triangles", self._triangles, "triangles")
+                records.append((node, st))
+                owned = False
+            elif k == "Separator" or k == "WWWAnchor":
+                push(("restore", st))
+                owned = False
+                extend(reversed(node.children))
+            elif k == "Material":
+                if not owned:
+                    st, owned = st.copy(), True
+                st.material = node
+            elif k == "Coordinate3":
+                if not owned:
+                    st, owned = st.copy(), True
+                st.coords = _points(node.fields.get("point"), 3, 1)
+            elif k in _TRANSFORMS:
+                matrix = st.matrix @ transform_matrix(node)
+                if not owned:
+                    st, owned = st.copy(), True
+                st.matrix = matrix
+                st.identity = False
             elif k == "Group":
-                stack.extend(("node", c) for c in reversed(node.children))
+                extend(reversed(node.children))
             elif k == "TransformSeparator":
-                stack.append(("restore_matrix", (st.matrix, st.identity)))
-                stack.extend(("node", c) for c in reversed(node.children))
-            elif k in ("Switch", "LOD"):
-                stack.extend(("node", c) for c in reversed(self._children(node)))
+                push(("restore_matrix", (st.matrix, st.identity)))
+                extend(reversed(node.children))
+            elif k == "Switch" or k == "LOD":
+                extend(reversed(self._children(node)))
             elif k == "WWWInline":          # read as if it were a Separator here
                 root, path = self.inline(node)
                 if root is not None:
@@ -548,52 +616,49 @@ class Builder:
                                       f"read {path} again ({chain}); cycle cut")
                         continue
                     active_inlines.append(path)
-                    stack.append(("restore", st))
-                    st = st.copy()
-                    stack.append(("end_inline", path))
-                    stack.append(("node", root))
-            elif k == "Material":
-                st.material = node
-            elif k == "MaterialBinding":
-                st.material_binding = f.get("value", "OVERALL")
-            elif k == "NormalBinding":
-                st.normal_binding = f.get("value", "DEFAULT")
-            elif k == "Normal":
-                st.normals = _points(f.get("vector"), 3, 0)
-            elif k == "Coordinate3":
-                st.coords = _points(f.get("point"), 3, 1)
-            elif k == "TextureCoordinate2":
-                st.tex_coords = _points(f.get("point"), 2, 1)
-            elif k == "Texture2":
-                st.texture = self.texture(node)
-            elif k == "Texture2Transform":
-                m = _texture_matrix(f)
-                if _finite(m):
-                    st.tex_matrix = st.tex_matrix @ m
-                else:
-                    self._drop(node, "a value that is not finite")
-            elif k == "ShapeHints":
-                st.vertex_ordering = f.get("vertexOrdering", "UNKNOWN_ORDERING")
-                st.shape_type = f.get("shapeType", "UNKNOWN_SHAPE_TYPE")
-                st.crease_angle = float(self._checked(node, "creaseAngle",
-                                                      f.get("creaseAngle", 0.5), 0.5,
-                                                      0.0, np.pi))
-            elif k in _TRANSFORMS:
-                st.matrix = st.matrix @ transform_matrix(node)
-                st.identity = False
-            elif k == "IndexedFaceSet" or k in _PRIMITIVES:
-                bound = self._own_triangles.get(id(node))
-                self._triangles += self._own_bound(node) if bound is None else bound
-                if self._triangles > max_tris:
-                    self._budget("max_triangles", self._triangles, "triangles")
-                records.append((node, st.copy()))
-            elif k in ("PerspectiveCamera", "OrthographicCamera"):
-                self.camera(node, st)
-            elif k in ("DirectionalLight", "PointLight", "SpotLight"):
-                self.light(node, st)
-            elif k in ("IndexedLineSet", "PointSet", "AsciiText"):
-                self.log.warn(("skipped", k), f"{node.filename}:{node.line}: {k} is not drawn "
-                              "(clraster draws faces only)")
+                    push(("restore", st))
+                    owned = False
+                    push(("end_inline", path))
+                    push(root)
+            else:
+                if not owned:
+                    st, owned = st.copy(), True
+                self._state_node(k, node, st)
+
+    def _state_node(self, k, node, st):
+        """The traversal's visit of a node that is neither a shape, a group nor a transform:
+        it changes ``st`` (bindings, normals, textures, hints, lights) or adds a camera."""
+        f = node.fields
+        if k == "MaterialBinding":
+            st.material_binding = f.get("value", "OVERALL")
+        elif k == "NormalBinding":
+            st.normal_binding = f.get("value", "DEFAULT")
+        elif k == "Normal":
+            st.normals = _points(f.get("vector"), 3, 0)
+        elif k == "TextureCoordinate2":
+            st.tex_coords = _points(f.get("point"), 2, 1)
+        elif k == "Texture2":
+            st.texture = self.texture(node)
+        elif k == "Texture2Transform":
+            m = _texture_matrix(f)
+            if _finite(m):
+                st.tex_matrix = st.tex_matrix @ m
+            else:
+                self._drop(node, "a value that is not finite")
+        elif k == "ShapeHints":
+            st.vertex_ordering = f.get("vertexOrdering", "UNKNOWN_ORDERING")
+            st.shape_type = f.get("shapeType", "UNKNOWN_SHAPE_TYPE")
+            crease = f.get("creaseAngle", 0.5)
+            if not (type(crease) is float and 0.0 <= crease <= np.pi):   # else: checked
+                crease = float(self._checked(node, "creaseAngle", crease, 0.5, 0.0, np.pi))
+            st.crease_angle = crease
+        elif k in ("PerspectiveCamera", "OrthographicCamera"):
+            self.camera(node, st)
+        elif k in ("DirectionalLight", "PointLight", "SpotLight"):
+            self.light(node, st)
+        elif k in ("IndexedLineSet", "PointSet", "AsciiText"):
+            self.log.warn(("skipped", k), f"{node.filename}:{node.line}: {k} is not drawn "
+                          "(clraster draws faces only)")
 
     def inline(self, node):
         """(root Node, resolved path) of a WWWInline's local file, or (None, None); each
@@ -957,7 +1022,7 @@ class Builder:
 
     # -- the flattened scene -------------------------------------------------------------
     def scene(self, name):
-        with np.errstate(all="ignore"):
+        with np.errstate(all="ignore"), _collector_paused():
             return self._scene(name)
 
     def _blocks(self):
@@ -965,7 +1030,7 @@ class Builder:
         batch, alone = [], []
         instanced = self._instanced()
         for chunk, (node, st) in enumerate(self.records):
-            if node.kind == "IndexedFaceSet" and chunk not in instanced:
+            if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
                 if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
                     batch.append((chunk, node, st))
                 else:
@@ -974,8 +1039,10 @@ class Builder:
         alone = set(alone) | {item[0] for item in rebuilt}
         row_of = {} if done is None else {item[0]: r for r, item in enumerate(done.batch)}
         n_batch = len(row_of)
-        mats, flip, cull = np.zeros(n_batch, np.int64), [False] * n_batch, [False] * n_batch
+        mats, flip, cull = [0] * n_batch, [False] * n_batch, [False] * n_batch
         mask, crease, special = [0] * n_batch, [0.5] * n_batch, {}
+        bounds = [] if done is None else done.bounds.tolist()
+        material_of, masks = self._material_of, self._masks
         blocks = []
         # materials are numbered in the traversal's order, shape by shape
         instances, templates = [], {}
@@ -993,27 +1060,33 @@ class Builder:
             elif chunk in alone:
                 block = self.face_set(chunk, node, st)
             else:
+                # per shape of the batch: a few lookups (the same as for a shape alone)
                 r = row_of[chunk]
-                lo, hi = done.bounds[r], done.bounds[r + 1]
+                lo, hi = bounds[r], bounds[r + 1]
                 if lo == hi:
                     continue
-                if (st.material_binding in ("OVERALL", "DEFAULT")
-                        or self.material_count(st.material) == 1):
-                    mats[r] = self._material(st.material, 0)
+                binding = st.material_binding
+                if binding == "OVERALL" or binding == "DEFAULT" or \
+                        self.material_count(st.material) == 1:
+                    mid = material_of.get((id(st.material), 0))
+                    mats[r] = self._material(st.material, 0) if mid is None else mid
                 else:
                     special[r] = self._corner_materials(
                         node, st, done.tris[lo:hi] - done.co_off[r],
                         done.tri_c[lo:hi] - done.ci_start[r],
                         done.faces[lo:hi] - done.face_base[r])
-                flip[r] = (st.vertex_ordering == "CLOCKWISE") != self._mirrors(st)
-                cull[r] = _culls(st)
-                mask[r] = self._light_mask(st)
+                ordering = st.vertex_ordering
+                flip[r] = (ordering == "CLOCKWISE") != (not st.identity and self._mirrors(st))
+                cull[r] = st.shape_type == "SOLID" and ordering in _KNOWN_ORDERINGS
+                m = masks.get(st.lights)
+                mask[r] = self._light_mask(st) if m is None else m
                 crease[r] = st.crease_angle
                 continue
             if block is not None:
                 blocks.append(block)
         if n_batch:
-            block = self._batch_block(done, mats, special, flip, cull, mask, crease)
+            block = self._batch_block(done, np.array(mats, np.int64), special, flip, cull, mask,
+                                      crease)
             if len(block.tris):
                 blocks.append(block)
         return blocks, instances, templates
@@ -1023,6 +1096,8 @@ class Builder:
         INSTANCE_MIN_CORNERS coordIndex entries, reached more than once under the same
         state, each use's transform a similarity (see the module docstring)."""
         keys, count = {}, {}
+        if not self._shares_nodes:            # no node is reached twice
+            return keys
         for chunk, (node, st) in enumerate(self.records):
             if node.kind != "IndexedFaceSet" or len(node.fields.get(
                     "coordIndex", _DEFAULT_COORD_INDEX)) < INSTANCE_MIN_CORNERS:
@@ -1253,6 +1328,21 @@ class Builder:
                     tri_mask=cat["tri_mask"], tri_cull=cat["tri_cull"])
 
 
+@contextlib.contextmanager
+def _collector_paused():
+    """Python's cyclic garbage collector paused meanwhile: the builder makes a small object
+    or two per node and shape (states, records, tuples), and the collector's passes over
+    them and the whole node tree would cost a tenth of a node-heavy build; what it would
+    have found is collected once it runs again."""
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if collecting:
+            gc.enable()
+
+
 def _points(value, width, default_rows):
     """A field's (N, width) float64 array: the field's own array where it already is one,
     so that every use of a node sees the same array object (the instancing key)."""
@@ -1275,10 +1365,12 @@ def _similarity(matrix):
     return bool(s2 > 0 and np.abs(g - s2 * np.eye(3)).max() <= 1e-9 * s2)
 
 
+_KNOWN_ORDERINGS = ("CLOCKWISE", "COUNTERCLOCKWISE")
+
+
 def _culls(st):
     """Back faces of a face set may be culled: a solid shape of known vertex ordering."""
-    return (st.vertex_ordering in ("CLOCKWISE", "COUNTERCLOCKWISE")
-            and st.shape_type == "SOLID")
+    return st.vertex_ordering in _KNOWN_ORDERINGS and st.shape_type == "SOLID"
 
 
 def _unique_rows(key):

@@ -103,6 +103,8 @@ _WORD = re.compile(_WORD_RE)
 # the next token: a word and, when a '{' follows it, that brace (the match then ends after
 # the brace, else at the next token); or one other character; or the end of the text
 _TOKEN = re.compile(_SKIP_RE + r'(?:(' + _WORD_RE + r')' + _SKIP_RE + r'(\{)?|(.)|\Z)', re.S)
+# what follows DEF: a name, a node type and its '{'
+_DEF_NODE = re.compile("(" + _WORD_RE + ")" + _SKIP_RE + "(" + _WORD_RE + ")" + _SKIP_RE + r"\{")
 # n words in a row, for the fixed-size numeric fields
 _WORDS = {n: re.compile(_SKIP_RE.join(["(" + _WORD_RE + ")"] * n)) for n in (2, 3, 4, 16)}
 _STRING = re.compile(r'"((?:[^"\\]++|\\.)*+)"', re.S)
@@ -135,6 +137,14 @@ _TO_SPACES_BYTES = bytes(32 if chr(i) in _SEPARATORS else i for i in range(256))
 _IS_TOKEN_CHAR = bytes(0 if chr(i) in _SEPARATORS else 1 for i in range(256))
 _INT_BYTES = re.compile(_INT_TOKEN.pattern.encode())
 _FLOAT_BYTES = re.compile(_FLOAT_TOKEN.pattern.encode(), re.I)
+
+
+def _lone_sign(flat):
+    """True when the bytes ``flat`` of a numeric list (separators turned to spaces) hold a
+    sign standing alone: numpy's integer reading would take it with the number after it
+    ("- 3" as -3) and leave the list one number short, so such lists go to the token by
+    token reader, which names the sign."""
+    return b"- " in flat or b"+ " in flat
 
 
 def _count_tokens(flat):
@@ -205,6 +215,27 @@ class Node:
     def __repr__(self):
         return (f"Node({self.type!r}, fields={sorted(self.fields)}, "
                 f"children={len(self.children)}, at {self.filename}:{self.line})")
+
+
+class Root(Node):
+    """The root of a file's tree (a Separator of its top-level nodes) with ``census``: when
+    the tree holds no shared node (no USE), no node that picks among its children or reads
+    another file (Switch, LOD, WWWInline), no self-described node and no child below a node
+    that is not a group, ``(node count, shape nodes in file order)`` -- the whole expanded
+    tree, so that a budget check needs no pass over it; else None."""
+    __slots__ = ("census",)
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self.census = None
+
+
+#: node types as the parser's census sees them: 1 a shape, 2 a node whose expansion is not
+#: its children as written (the census is then dropped)
+_CENSUS_ROLE = {"IndexedFaceSet": 1, "Cube": 1, "Sphere": 1, "Cone": 1, "Cylinder": 1,
+                "Switch": 2, "LOD": 2, "WWWInline": 2}
+#: node types whose children the traversal enters as written
+_CENSUS_GROUPS = frozenset(("Separator", "WWWAnchor", "Group", "TransformSeparator"))
 
 
 def parse_int(tok):
@@ -464,17 +495,27 @@ class Parser:
             self.flush_numbers()
 
     def flush_numbers(self):
-        """Read the pending small numeric lists: those of each number type joined into one
-        text that numpy reads at once, then cut at the lists' token counts.  If that fails
+        """Read the pending small numeric lists: those of each number type and width joined
+        into one text that numpy reads at once, then cut at the lists' token counts (at
+        multiples of the width, so that each list is a slice of one reshaped array).  If
+        that fails
         (hex or octal values, an error), each list is read on its own, in file order, so
         that the first bad token is the one reported."""
-        pending, self.pending, self.pending_chars = self.pending, [], 0
+        pending = self.pending[:]
+        self.pending.clear()
+        self.pending_chars = 0
         if not pending:
             return
-        floats = [r for r in pending if not r[5]]
-        integers = [r for r in pending if r[5]]
-        if (not floats or self.read_joined(floats, False)) and \
-                (not integers or self.read_joined(integers, True)):
+        groups = {}                           # (integer, width) -> records in file order
+        for r in pending:
+            key = (r[5], r[4])
+            group = groups.get(key)
+            if group is None:
+                groups[key] = [r]
+            else:
+                group.append(r)
+        if all(self.read_joined(group, integer, width)
+                for (integer, width), group in groups.items()):
             return
         for r in pending:
             fields, name, begin, end, width, integer, bracketed, start, node_type, comments, \
@@ -492,10 +533,15 @@ class Parser:
             if fields.get(name) is r:         # not overwritten by a later value
                 fields[name] = value
 
-    def read_joined(self, group, integer):
-        """Read the lists of ``group`` in one numpy call and store them; False, with none
-        stored, if numpy cannot read them all or a list has a wrong length."""
-        pieces = [self.block_text(r[2], r[3], r[9]) for r in group]
+    def read_joined(self, group, integer, width):
+        """Read the lists of ``group`` (all of ``width``) in one numpy call and store them;
+        False, with none stored, if numpy cannot read them all or a list has a wrong
+        length."""
+        text = self.text
+        if any([r[9] for r in group]):
+            pieces = [self.block_text(r[2], r[3], r[9]) for r in group]
+        else:
+            pieces = [text[r[2]:r[3]] for r in group]
         joined = " ".join(pieces)
         if not joined.isascii():
             return False
@@ -505,13 +551,15 @@ class Parser:
         if is_token.size and is_token[0]:
             starts = np.concatenate([np.zeros(1, np.int64), starts])
         piece_at = np.zeros(len(pieces) + 1, np.int64)
-        np.cumsum([len(p) + 1 for p in pieces], out=piece_at[1:])
+        np.cumsum(np.fromiter(map(len, pieces), np.int64, len(pieces)) + 1, out=piece_at[1:])
         cuts = np.searchsorted(starts, piece_at).tolist()
         dtype = np.int64 if integer else np.float64
         if starts.size:
             stripped = flat.rstrip(b" ")
             last = stripped[stripped.rfind(b" ") + 1:]
             if not (_INT_BYTES if integer else _FLOAT_BYTES).fullmatch(last):
+                return False
+            if integer and _lone_sign(flat):
                 return False
             try:
                 arr = np.fromstring(flat, dtype, count=starts.size, sep=" ")
@@ -521,14 +569,19 @@ class Parser:
                 return False
         else:
             arr = np.zeros(0, dtype)
-        counts = np.diff(cuts)
-        widths = np.array([r[4] for r in group])
-        if (counts % widths).any():
+        if (np.diff(cuts) % width).any():
             return False
+        if width == 1:
+            for r, a, b in zip(group, cuts, cuts[1:]):
+                fields, name = r[0], r[1]
+                if fields.get(name) is r:     # not overwritten by a later value
+                    fields[name] = arr[a:b]
+            return True
+        rows = arr.reshape(-1, width)         # every cut is a multiple of the width
         for r, a, b in zip(group, cuts, cuts[1:]):
-            fields, name, width = r[0], r[1], r[4]
+            fields, name = r[0], r[1]
             if fields.get(name) is r:         # not overwritten by a later value
-                fields[name] = arr[a:b] if width == 1 or r[10] else arr[a:b].reshape(-1, width)
+                fields[name] = arr[a:b] if r[10] else rows[a // width:b // width]
         return True
 
     def large_number_list(self, begin, end, integer, what, has_comments):
@@ -589,7 +642,7 @@ class Parser:
                 last = stripped[stripped.rfind(b" ") + 1:]
             if count == 0:
                 return np.zeros(0, np.int64 if integer else np.float64)
-            if integer and _INT_BYTES.fullmatch(last):
+            if integer and _INT_BYTES.fullmatch(last) and not _lone_sign(flat):
                 try:
                     arr = np.fromstring(flat, np.int64, count=count, sep=" ")
                 except ValueError:
@@ -717,8 +770,14 @@ class Parser:
 
     def parse_tree(self):
         text, src, log, defs = self.text, self.source, self.log, self.defs
-        token, word_at = _TOKEN.match, _WORD.match
-        root = Node("Separator", source=src, offset=0)
+        token, word_at, def_node, find = _TOKEN.match, _WORD.match, _DEF_NODE.match, text.find
+        pend, mf_width, sf_count = self.pending.append, _MF_WIDTH.get, _SF_COUNT.get
+        words = {n: _WORDS[n].match for n in _WORDS}
+        words[1] = word_at
+        root = Root("Separator", source=src, offset=0)
+        # the census (see Root): nodes in the tree, its shapes, and whether it still holds
+        census_nodes, census_shapes, census_ok = 1, [], True
+        census_role, census_groups = _CENSUS_ROLE.get, _CENSUS_GROUPS
         # the open nodes below the current one: (node, field table, offset of its '{',
         # DEF name, offset of its body)
         stack = []
@@ -740,6 +799,8 @@ class Parser:
                     if stack:
                         self.error(f"unexpected end of file in {quote(node.type)}: its '{{' "
                                    "is here", open_pos)
+                    if census_ok and not self.self_described:
+                        root.census = (census_nodes, census_shapes)
                     return root
                 what = f"a field or child of {quote(node.type)}" if stack else "a node"
                 self.error(f"expected {what}, found {quote(c)}", m.start(3))
@@ -749,6 +810,41 @@ class Parser:
                 if table is not None:
                     ftype = table.get(tok)
                     if ftype is not None:
+                        # the common numeric values, deferred here as mf_numbers and
+                        # sf_vector defer them (the others are read by those)
+                        record = None
+                        width = mf_width(ftype)
+                        if width is not None:
+                            if text.startswith("[", pos):
+                                end = find("]", pos + 1)
+                                if 0 <= end - pos - 1 <= SMALL_LIST_CHARS and \
+                                        find("#", pos + 1, end) < 0:
+                                    record = (node.fields, tok, pos + 1, end, width,
+                                              ftype == "MFLong", True, pos, node.type, False,
+                                              False)
+                                    after = end + 1
+                            else:
+                                w = words[width](text, pos)
+                                if w is not None and find("#", pos, w.end()) < 0:
+                                    after = w.end()
+                                    record = (node.fields, tok, pos, after, width,
+                                              ftype == "MFLong", False, pos, node.type, False,
+                                              False)
+                        elif ftype in _SF_VECTOR:
+                            count = sf_count(ftype)
+                            w = words[count](text, pos)
+                            if w is not None and find("#", pos, w.end()) < 0:
+                                after = w.end()
+                                record = (node.fields, tok, pos, after, count, False, False,
+                                          pos, node.type, False, True)
+                        if record is not None:
+                            node.fields[tok] = record
+                            pend(record)
+                            self.pending_chars += record[3] - record[2] + 1
+                            if self.pending_chars > NUMBER_BLOCK_CHARS:
+                                self.flush_numbers()
+                            pos = after
+                            continue
                         if ftype in _MF_WIDTH:
                             pos = self.mf_numbers(ftype, pos, node.type, node.fields, tok)
                             continue
@@ -777,20 +873,25 @@ class Parser:
                     if target is None:
                         self.error(f"USE of unknown name {quote(ref)}", m.start(1))
                     node.children.append(target)
+                    census_ok = False
                     continue
                 if tok == "DEF":
-                    def_at = m.start(1)
-                    name, pos = self.word(pos, "a name after DEF")
-                    m = token(text, pos)
-                    tok = m.group(1)
-                    if tok is None:
-                        self.error(f"expected a node type after DEF {quote(name)}, found "
-                                   f"{self.found(pos)}", m.end())
-                    pos = m.end()
-                    if m.group(2) is None:
-                        self.error(f"expected '{{' after {quote(tok)}, found "
-                                   f"{self.found(pos)}", pos)
-                    start = def_at
+                    start = m.start(1)
+                    d = def_node(text, pos)
+                    if d is not None:           # the common case: name, type and brace
+                        name, tok = d.groups()
+                        pos = d.end()
+                    else:
+                        name, pos = self.word(pos, "a name after DEF")
+                        m = token(text, pos)
+                        tok = m.group(1)
+                        if tok is None:
+                            self.error(f"expected a node type after DEF {quote(name)}, "
+                                       f"found {self.found(pos)}", m.end())
+                        pos = m.end()
+                        if m.group(2) is None:
+                            self.error(f"expected '{{' after {quote(tok)}, found "
+                                       f"{self.found(pos)}", pos)
                 elif not stack:
                     self.error(f"expected '{{' after {quote(tok)}, found {self.found(pos)}", pos)
                 elif tok == "fields" and m.start() == body_at:
@@ -822,6 +923,12 @@ class Parser:
                         defs[name] = child
                     continue
             node.children.append(child)
+            census_nodes += 1
+            role = census_role(tok)
+            if role == 1:
+                census_shapes.append(child)
+            if role == 2 or node.type not in census_groups:
+                census_ok = False
             stack.append((node, table, open_pos, def_name, body_at))
             node, table, open_pos, def_name, body_at = child, child_table, brace_at, name, pos
 
