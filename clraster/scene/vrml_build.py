@@ -125,6 +125,19 @@ class _Batch:
         self.__dict__.update(kw)
 
 
+def _concat_blocks(blocks):
+    """One _Block of several (their positions and faces renumbered to stay apart)."""
+    pos_off = np.cumsum([0] + [len(b.positions) for b in blocks])
+    face_off = np.cumsum([0] + [int(b.faces.max()) + 1 if len(b.faces) else 0
+                                for b in blocks])
+    out = {k: (None if getattr(blocks[0], k) is None else
+               np.concatenate([getattr(b, k) for b in blocks]))
+           for k in _Block.__slots__ if k not in ("tris", "faces")}
+    out["tris"] = np.concatenate([b.tris + o for b, o in zip(blocks, pos_off)])
+    out["faces"] = np.concatenate([b.faces + o for b, o in zip(blocks, face_off)])
+    return _Block(**out)
+
+
 class _Block:
     """Triangles of one or more shapes (chunks) before vertices are shared.  Positions of
     different chunks never coincide in index; faces are numbered per block, increasing
@@ -870,6 +883,14 @@ class Builder:
                            corner_mat[:, 0], _culls(st), faces, where)
 
     def primitive(self, chunk, node, st):
+        """One primitive shape as a _Block of its own (None when it draws nothing)."""
+        use = self._primitive_use(chunk, node, st)
+        return None if use is None else self._primitive_block([use])
+
+    def _primitive_use(self, chunk, node, st):
+        """What a primitive shape needs, looked up once per kind of primitive: (chunk, node,
+        state, mesh, per-triangle scene materials, normal matrix), or None when it draws
+        nothing.  Materials get their numbers here, in the traversal's order."""
         f = node.fields
         k = node.kind
         sizes = {"Cube": ("width", "height", "depth"), "Sphere": ("radius",),
@@ -894,33 +915,84 @@ class Builder:
                 mesh = cone(*dims, parts)
             else:
                 mesh = cylinder(*dims, parts)
-            mesh = self._meshes[key] = mesh
-        pos, nrm, uv, tris, part = mesh
-        if len(tris) == 0:
+            mesh = self._meshes[key] = (key,) + tuple(mesh)
+        if len(mesh[4]) == 0:
             return None
-        world = math3d.transform_points(st.matrix, pos)
         matrix_key = st.matrix.tobytes()
         normal_m = self._normal_matrices.get(matrix_key)
         if normal_m is None:
             normal_m = self._normal_matrices[matrix_key] = math3d.normal_matrix(st.matrix)
-        with np.errstate(all="ignore"):
-            wn = nrm @ normal_m.T
         per_part = st.material_binding in ("PER_PART", "PER_FACE", "PER_PART_INDEXED",
                                            "PER_FACE_INDEXED")
         mat_key = (id(st.material), per_part, key)
         tri_mat = self._primitive_materials.get(mat_key)
         if tri_mat is None:
+            part = mesh[5]
             n_mat = self.material_count(st.material)
             m = np.clip(part, 0, n_mat - 1) if per_part else np.zeros_like(part)
             ids = {int(v): self._material(st.material, int(v)) for v in np.unique(m)}
             tri_mat = np.array([ids[int(v)] for v in m], np.int64)
             self._primitive_materials[mat_key] = tri_mat
+        return chunk, node, st, mesh, tri_mat, normal_m
+
+    def _primitive_groups(self, uses):
+        """_Blocks of primitive uses, one per group of uses that differ only in their
+        transform (same tessellation, materials, texture, lights, winding): the positions
+        and normals of a group come from one stacked matrix product, whose every use gets
+        the bits its own product would give, so a group equals its uses built one by one."""
+        groups = {}
+        for use in uses:
+            chunk, node, st, mesh, tri_mat, _ = use
+            textured = st.texture >= 0
+            key = (mesh[0], id(tri_mat), st.texture, self._light_mask(st), self._mirrors(st),
+                   st.tex_matrix.tobytes() if textured else None, st.crease_angle)
+            groups.setdefault(key, []).append(use)
+        return [block for group in groups.values()
+                for block in [self._primitive_block(group)] if block is not None]
+
+    def _primitive_block(self, group):
+        """The _Block of primitive uses that share everything but their transform."""
+        _, node, st, mesh, tri_mat, _ = group[0]
+        _, pos, nrm, uv, tris, _ = mesh
+        n, n_pos, n_tri = len(group), len(pos), len(tris)
+        matrices = np.stack([u[2].matrix for u in group])
+        linear = np.ascontiguousarray(np.transpose(matrices[:, :3, :3], (0, 2, 1)))
+        normal_t = np.ascontiguousarray(np.transpose(np.stack([u[5] for u in group]),
+                                                     (0, 2, 1)))
+        with np.errstate(all="ignore"):
+            world = np.matmul(pos[None], linear) + matrices[:, None, :3, 3]   # (n, P, 3)
+            normals = np.matmul(nrm[None], normal_t)                          # (n, P, 3)
+        ok = _coords_ok(world.reshape(-1, 3)).reshape(n, n_pos).all(axis=1)
+        if not ok.all():
+            # uses past the device's range: each alone, with its warning and its drops
+            blocks = [self._chunk(u[0], u[2], world[i], tris, normals[i][tris],
+                                  uv[tris] if u[2].texture >= 0 else None,
+                                  np.repeat(tri_mat[:, None], 3, axis=1), tri_mat, True,
+                                  np.arange(n_tri), _At(u[1]), ordering="COUNTERCLOCKWISE")
+                      for i, u in enumerate(group) if not ok[i]]
+            good = [u for i, u in enumerate(group) if ok[i]]
+            if good:
+                blocks.append(self._primitive_block(good))
+            blocks = [b for b in blocks if b is not None]
+            return _concat_blocks(blocks) if blocks else None
         # primitives are solid and counter-clockwise whatever ShapeHints say
-        return self._chunk(chunk, st, world, tris, wn[tris],
-                           uv[tris] if st.texture >= 0 else None,
-                           np.repeat(tri_mat[:, None], 3, axis=1), tri_mat, True,
-                           np.arange(len(tris)), _At(node),
-                           ordering="COUNTERCLOCKWISE")
+        perm = [0, 2, 1] if self._mirrors(st) else [0, 1, 2]
+        local = tris[:, perm]
+        all_tris = (local[None] + (np.arange(n) * n_pos)[:, None, None]).reshape(-1, 3)
+        corner_n = normals[:, local].reshape(-1, 3, 3)
+        chunks = np.array([u[0] for u in group])
+        corner_uv = None
+        if st.texture >= 0:
+            corner_uv = self._uv_transform(st, np.tile(uv[local], (n, 1, 1)), _At(node))
+        corner_mat = np.repeat(tri_mat[:, None], 3, axis=1)
+        t = n * n_tri
+        return _Block(positions=world.reshape(-1, 3), pos_chunk=np.repeat(chunks, n_pos),
+                      tris=all_tris, tri_chunk=np.repeat(chunks, n_tri), faces=np.arange(t),
+                      normals=corner_n, uv=corner_uv,
+                      corner_material=np.tile(corner_mat, (n, 1)),
+                      tri_material=np.tile(tri_mat, n), tri_texture=np.full(t, st.texture),
+                      tri_mask=np.full(t, self._light_mask(st), np.uint64),
+                      tri_cull=np.full(t, True), tri_crease=np.full(t, st.crease_angle))
 
     # -- many small face sets at once ----------------------------------------------------
     def _batch_face_sets(self, batch):
@@ -1046,6 +1118,7 @@ class Builder:
         blocks = []
         # materials are numbered in the traversal's order, shape by shape
         instances, templates = [], {}
+        primitive_uses = []
         for chunk, (node, st) in enumerate(self.records):
             if chunk in instanced:
                 key = instanced[chunk]
@@ -1056,8 +1129,11 @@ class Builder:
                 instances.append((chunk, key, st))
                 continue
             if node.kind != "IndexedFaceSet":
-                block = self.primitive(chunk, node, st)
-            elif chunk in alone:
+                use = self._primitive_use(chunk, node, st)
+                if use is not None:
+                    primitive_uses.append(use)
+                continue
+            if chunk in alone:
                 block = self.face_set(chunk, node, st)
             else:
                 # per shape of the batch: a few lookups (the same as for a shape alone)
@@ -1089,6 +1165,7 @@ class Builder:
                                       crease)
             if len(block.tris):
                 blocks.append(block)
+        blocks.extend(self._primitive_groups(primitive_uses))
         return blocks, instances, templates
 
     def _instanced(self):
