@@ -125,6 +125,21 @@ class _Batch:
         self.__dict__.update(kw)
 
 
+def _primitive_key(node):
+    """(kind, sizes, parts) of a Cube, Sphere, Cone or Cylinder node, or None when a size is
+    not positive and finite (it then draws nothing)."""
+    f, k = node.fields, node.kind
+    sizes = {"Cube": ("width", "height", "depth"), "Sphere": ("radius",),
+             "Cone": ("bottomRadius", "height"), "Cylinder": ("radius", "height")}[k]
+    default = {"radius": 1.0, "bottomRadius": 1.0}
+    dims = [f.get(name, default.get(name, 2.0)) for name in sizes]
+    if not all(np.ndim(d) == 0 and np.isfinite(d) and 0 < d <= math3d.MAX_COORDINATE
+               for d in dims):
+        return None
+    parts = tuple(sorted(f.get("parts", {"ALL"}))) if k in ("Cone", "Cylinder") else ()
+    return k, tuple(float(d) for d in dims), parts
+
+
 def _concat_blocks(blocks):
     """One _Block of several (their positions and faces renumbered to stay apart)."""
     pos_off = np.cumsum([0] + [len(b.positions) for b in blocks])
@@ -214,6 +229,7 @@ class Builder:
         self._det_negative = {}               # id(matrix) -> mirrors (det < 0)
         self._masks = {}                      # lights tuple -> bit mask
         self._meshes = {}                     # (kind, sizes, parts) -> tessellated primitive
+        self._primitive_keys = {}             # id(primitive node) -> (kind, sizes, parts)
         self._primitive_materials = {}        # (material node, binding, mesh key) -> ids
         self._normal_matrices = {}            # matrix bytes -> 3x3 normal matrix
         self._shares_nodes = True             # False: the parser found no USE nor inline
@@ -891,20 +907,15 @@ class Builder:
         """What a primitive shape needs, looked up once per kind of primitive: (chunk, node,
         state, mesh, per-triangle scene materials, normal matrix), or None when it draws
         nothing.  Materials get their numbers here, in the traversal's order."""
-        f = node.fields
         k = node.kind
-        sizes = {"Cube": ("width", "height", "depth"), "Sphere": ("radius",),
-                 "Cone": ("bottomRadius", "height"), "Cylinder": ("radius", "height")}[k]
-        default = {"radius": 1.0, "bottomRadius": 1.0}
-        dims = [f.get(name, default.get(name, 2.0)) for name in sizes]
-        if not all(np.ndim(d) == 0 and np.isfinite(d) and 0 < d <= math3d.MAX_COORDINATE
-                   for d in dims):
+        key = self._primitive_keys.get(id(node), False)
+        if key is False:                          # a node's sizes are checked once
+            key = self._primitive_keys[id(node)] = _primitive_key(node)
+        if key is None:
             self.log.warn(("size", k), f"{node.filename}:{node.line}: {k} with a size that "
                           "is not positive and finite draws nothing")
             return None
-        dims = [float(d) for d in dims]
-        parts = tuple(sorted(f.get("parts", {"ALL"}))) if k in ("Cone", "Cylinder") else ()
-        key = (k, tuple(dims), parts)
+        dims, parts = key[1], key[2]
         mesh = self._meshes.get(key)              # many primitives share a tessellation
         if mesh is None:
             if k == "Cube":
