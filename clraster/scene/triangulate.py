@@ -440,6 +440,49 @@ def triangulate(coord_index, positions, warn=None):
                             np.asarray(positions, dtype=np.float64), warn)
 
 
+def _face_sizes(ci, corner_size, starts, lengths):
+    """(F,) largest |coordinate| of each face's corners (NaN or inf where one is not
+    finite), from ``corner_size``, each position's largest |coordinate|: faces of up to
+    VECTOR_MAX_CORNERS corners a corner column at a time (arrays of (faces,) only), the
+    others by one reduction over their corners."""
+    face_size = np.zeros(len(starts))
+    short = lengths <= VECTOR_MAX_CORNERS
+    for n in range(1, VECTOR_MAX_CORNERS + 1):
+        group = np.flatnonzero(lengths == n)
+        if not len(group):
+            continue
+        s = starts[group]
+        size = corner_size[ci[s]]
+        for k in range(1, n):
+            np.maximum(size, corner_size[ci[s + k]], out=size)
+        face_size[group] = size
+    long = np.flatnonzero(~short)
+    if len(long):
+        n_long = lengths[long]
+        offsets = np.r_[0, np.cumsum(n_long)[:-1]]
+        corners = np.repeat(starts[long] - offsets, n_long) + np.arange(int(n_long.sum()))
+        face_size[long] = np.maximum.reduceat(corner_size[ci[corners]], offsets)
+    return face_size
+
+
+def _distinct_triangles(ci, positions, s):
+    """(K,) bool: the 3-corner faces starting at corners ``s`` whose three points are
+    distinct: neither the same index nor another index at the same position, as the
+    per-face path's cleaning would keep them.  Positions are compared in full only where
+    the x coordinates already agree."""
+    v = [ci[s], ci[s + 1], ci[s + 2]]
+    x = positions[:, 0]
+    px = [x[i] for i in v]
+    ok = np.ones(len(s), bool)
+    for i, j in ((0, 1), (1, 2), (0, 2)):
+        ok &= v[i] != v[j]
+        rows = np.flatnonzero(px[i] == px[j])
+        if len(rows):
+            a, b = v[i][rows], v[j][rows]
+            ok[rows[(positions[a] == positions[b]).all(axis=1)]] = False
+    return ok
+
+
 def _triangulate(ci, positions, warn):
     starts, stops = split_faces(ci)
     lengths = stops - starts
@@ -450,10 +493,7 @@ def _triangulate(ci, positions, warn):
 
     # faces with a corner at a non-finite position are dropped; the largest |coordinate|
     # of each face decides whether it must be scaled before products
-    corner_size = np.zeros(len(ci))
-    corner_size[ci >= 0] = np.abs(positions).max(axis=1, initial=0.0)[ci[ci >= 0]]
-    face_size = (np.maximum.reduceat(corner_size, starts) if len(starts)
-                 else np.zeros(0))
+    face_size = _face_sizes(ci, np.abs(positions).max(axis=1, initial=0.0), starts, lengths)
     finite = np.isfinite(face_size)
     if not finite.all():
         note("faces with a corner at a non-finite position dropped", int((~finite).sum()))
@@ -463,16 +503,12 @@ def _triangulate(ci, positions, warn):
     # path's cleaning would keep them
     tri3 = (lengths == 3) & finite
     if tri3.any():
-        s = starts[tri3]
-        c = np.column_stack([s, s + 1, s + 2])
-        v = ci[c]
-        p = positions[v]
-
-        def distinct(i, j):
-            return (v[:, i] != v[:, j]) & ~(p[:, i] == p[:, j]).all(axis=1)
-        ok = distinct(0, 1) & distinct(1, 2) & distinct(0, 2)
-        tris.append(c[ok])
-        faces.append(np.flatnonzero(tri3)[ok])
+        group = np.flatnonzero(tri3)
+        s = starts[group]
+        ok = _distinct_triangles(ci, positions, s)
+        s = s[ok]
+        tris.append(s[:, None] + np.arange(3))
+        faces.append(group[ok])
     # vectorised: small convex polygons, as fans; the rest go face by face below
     rest = ~(lengths == 3) & finite
     for n in range(4, VECTOR_MAX_CORNERS + 1):
@@ -502,9 +538,11 @@ def _triangulate(ci, positions, warn):
             warn(f"{count} {message}")
     if not tris:
         return np.zeros((0, 3), np.int64), np.zeros(0, np.int64), len(starts)
-    t = np.concatenate(tris).astype(np.int64)
-    fc = np.concatenate(faces).astype(np.int64)
-    if (np.diff(fc) < 0).any():                           # keep the file's face order
+    # one part (a mesh of one kind of face) is returned as it is, without a copy
+    t = (tris[0] if len(tris) == 1 else np.concatenate(tris)).astype(np.int64, copy=False)
+    fc = (faces[0] if len(faces) == 1 else np.concatenate(faces)).astype(np.int64,
+                                                                         copy=False)
+    if (fc[1:] < fc[:-1]).any():                          # keep the file's face order
         order = np.argsort(fc, kind="stable")
         t, fc = t[order], fc[order]
     return t, fc, len(starts)

@@ -853,6 +853,8 @@ class Builder:
             cis.append(ci)
         n_ci = np.array([len(c) for c in cis], np.int64)
         n_co = np.array([len(item[2].coords) for item in batch], np.int64)
+        if len(batch) == 1:
+            return self._single_face_set(batch, cis[0], n_ci, n_co)
         ci_all = np.concatenate(cis) if cis else np.zeros(0, np.int64)
         limit = np.repeat(n_co, n_ci)
         bad = (ci_all >= limit) | (ci_all < -1)
@@ -900,6 +902,24 @@ class Builder:
                       tri_c=tri_c, faces=faces, tri_rec=tri_rec,
                       bounds=np.r_[0, np.cumsum(np.bincount(tri_rec, minlength=len(batch)))]), \
             alone
+
+    def _single_face_set(self, batch, ci, n_ci, n_co):
+        """_batch_face_sets for a batch of one shape (a big mesh, typically): its own
+        coordIndex and positions serve as the batch's, without the joined copies."""
+        item = batch[0]
+        st = item[2]
+        if len(ci) and (int(ci.max()) >= n_co[0] or int(ci.min()) < -1):
+            return None, batch              # built alone, which drops the bad faces
+        # the identity leaves a point as it is but for -0.0, which transform_points' added
+        # zero translation turns to 0.0
+        world = st.coords + 0.0 if st.identity else math3d.transform_points(st.matrix,
+                                                                              st.coords)
+        tri_c, faces, _ = triangulate(ci, world, warn=self._warn_triangulate(_At(item[1])))
+        zero = np.zeros(1, np.int64)
+        return _Batch(batch=batch, world=world, n_co=n_co, co_off=zero, ci_start=zero,
+                      face_base=zero, tris=ci[tri_c], tri_c=tri_c, faces=faces,
+                      tri_rec=np.zeros(len(tri_c), np.intp),
+                      bounds=np.array([0, len(tri_c)], np.int64)), []
 
     def _batch_block(self, b, mats, special, flip, cull, mask, crease):
         """The _Block of a triangulated batch, given per shape its scene material (or
