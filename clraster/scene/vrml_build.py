@@ -918,7 +918,7 @@ class Builder:
         zero = np.zeros(1, np.int64)
         return _Batch(batch=batch, world=world, n_co=n_co, co_off=zero, ci_start=zero,
                       face_base=zero, tris=ci[tri_c], tri_c=tri_c, faces=faces,
-                      tri_rec=np.zeros(len(tri_c), np.intp),
+                      tri_rec=np.broadcast_to(np.intp(0), (len(tri_c),)),
                       bounds=np.array([0, len(tri_c)], np.int64)), []
 
     def _batch_block(self, b, mats, special, flip, cull, mask, crease):
@@ -927,9 +927,13 @@ class Builder:
         crease angle."""
         counts = np.diff(b.bounds)
         tris, faces, tri_rec = b.tris, b.faces, b.tri_rec
-        corner_mat = np.repeat(np.repeat(mats, counts)[:, None], 3, axis=1)
-        for r, cm in special.items():
-            corner_mat[b.bounds[r]:b.bounds[r + 1]] = cm
+        if special:
+            corner_mat = np.repeat(np.repeat(mats, counts)[:, None], 3, axis=1)
+            for r, cm in special.items():
+                corner_mat[b.bounds[r]:b.bounds[r + 1]] = cm
+        else:                       # a material per triangle: its corners share it (a view)
+            corner_mat = np.broadcast_to(_per_triangle(mats, np.int64, tri_rec)[:, None],
+                                         (len(tris), 3))
         world = b.world
         finite = _coords_ok(world)
         if not finite.all():
@@ -942,20 +946,27 @@ class Builder:
             tris, faces, tri_rec, corner_mat = tris[keep], faces[keep], tri_rec[keep], \
                 corner_mat[keep]
             world = np.where(finite[:, None], world, 0.0)
-        flip_t = np.asarray(flip)[tri_rec]
-        if flip_t.any():
-            rows = np.flatnonzero(flip_t)
+        if all(flip):
+            tris = tris[:, [0, 2, 1]]
+            if special:
+                corner_mat = corner_mat[:, [0, 2, 1]]
+        elif any(flip):
+            rows = np.flatnonzero(np.asarray(flip)[tri_rec])
             tris = tris.copy()
             tris[rows] = tris[rows][:, [0, 2, 1]]
-            corner_mat[rows] = corner_mat[rows][:, [0, 2, 1]]
+            if special:             # (else each row's corners share one material)
+                corner_mat[rows] = corner_mat[rows][:, [0, 2, 1]]
         chunk_ids = np.array([item[0] for item in b.batch])
-        return _Block(positions=world, pos_chunk=np.repeat(chunk_ids, b.n_co), tris=tris,
-                      tri_chunk=chunk_ids[tri_rec], faces=faces, normals=None, uv=None,
-                      corner_material=corner_mat, tri_material=corner_mat[:, 0],
-                      tri_texture=np.full(len(tris), -1),
-                      tri_mask=np.asarray(mask, np.uint64)[tri_rec],
-                      tri_cull=np.asarray(cull, bool)[tri_rec],
-                      tri_crease=np.asarray(crease, np.float64)[tri_rec])
+        pos_chunk = (np.broadcast_to(chunk_ids, (len(world),)) if len(chunk_ids) == 1
+                     else np.repeat(chunk_ids, b.n_co))
+        return _Block(positions=world, pos_chunk=pos_chunk, tris=tris,
+                      tri_chunk=_per_triangle(chunk_ids, np.int64, tri_rec), faces=faces,
+                      normals=None, uv=None, corner_material=corner_mat,
+                      tri_material=corner_mat[:, 0],
+                      tri_texture=np.broadcast_to(np.int64(-1), (len(tris),)),
+                      tri_mask=_per_triangle(mask, np.uint64, tri_rec),
+                      tri_cull=_per_triangle(cull, bool, tri_rec),
+                      tri_crease=_per_triangle(crease, np.float64, tri_rec))
 
     # -- the flattened scene -------------------------------------------------------------
     def scene(self, name):
@@ -1127,31 +1138,44 @@ class Builder:
     def _finish(self, blocks, textured):
         """Vertices shared and normals generated for ``blocks``: the arrays of a Scene, with
         each vertex's and triangle's chunk (v_chunk, tri_chunk)."""
-        # one set of arrays, triangles in chunk order
-        pos_off = np.cumsum([0] + [len(b.positions) for b in blocks])
-        face_off = np.cumsum([0] + [int(b.faces.max()) + 1 if len(b.faces) else 0
+        fields = ("tri_chunk", "corner_material", "tri_material", "tri_texture", "tri_mask",
+                  "tri_cull", "tri_crease")
+        if len(blocks) == 1:
+            # one block (a big mesh, typically): its arrays as they are, without joined
+            # copies; its faces increase, which is all the crease analysis needs of them
+            b = blocks[0]
+            positions, pos_chunk, tris, faces = b.positions, b.pos_chunk, b.tris, b.faces
+            cat = {k: getattr(b, k) for k in fields}
+            given = np.full(len(tris), b.normals is not None)
+        else:
+            # one set of arrays, triangles in chunk order
+            pos_off = np.cumsum([0] + [len(b.positions) for b in blocks])
+            face_off = np.cumsum([0] + [int(b.faces.max()) + 1 if len(b.faces) else 0
+                                        for b in blocks])
+            positions = np.concatenate([b.positions for b in blocks])
+            pos_chunk = np.concatenate([b.pos_chunk for b in blocks])
+            tris = np.concatenate([b.tris + o for b, o in zip(blocks, pos_off)])
+            cat = {k: np.concatenate([getattr(b, k) for b in blocks]) for k in fields}
+            faces = np.concatenate([b.faces + o for b, o in zip(blocks, face_off)])
+            given = np.concatenate([np.full(len(b.tris), b.normals is not None)
                                     for b in blocks])
-        positions = np.concatenate([b.positions for b in blocks])
-        pos_chunk = np.concatenate([b.pos_chunk for b in blocks])
-        tris = np.concatenate([b.tris + o for b, o in zip(blocks, pos_off)])
-        cat = {k: np.concatenate([getattr(b, k) for b in blocks])
-               for k in ("tri_chunk", "corner_material", "tri_material", "tri_texture",
-                         "tri_mask", "tri_cull", "tri_crease")}
-        faces = np.concatenate([b.faces + o for b, o in zip(blocks, face_off)])
-        given = np.concatenate([np.full(len(b.tris), b.normals is not None) for b in blocks])
         tri_chunk = cat["tri_chunk"]
         order = None
-        if (np.diff(tri_chunk) < 0).any():
+        if (tri_chunk[1:] < tri_chunk[:-1]).any():
             order = np.argsort(tri_chunk, kind="stable")
             tris, faces, given = tris[order], faces[order], given[order]
             cat = {k: v[order] for k, v in cat.items()}
             tri_chunk = cat["tri_chunk"]
         corner_mat, tri_mat = cat["corner_material"], cat["tri_material"]
-        # each face's triangles are adjacent: number them 0, 1, ... in order
-        faces = np.r_[0, np.cumsum(np.diff(faces) != 0)] if len(faces) else faces
+        if len(blocks) > 1 or order is not None:
+            # each face's triangles are adjacent: number them 0, 1, ... in order
+            faces = np.r_[0, np.cumsum(np.diff(faces) != 0)] if len(faces) else faces
         # tri_chunk is sorted: dense chunk numbers by counting its steps
-        chunk_of_tri = np.r_[0, np.cumsum(np.diff(tri_chunk) != 0)]
-        n_chunks = int(chunk_of_tri[-1]) + 1
+        if tri_chunk[0] == tri_chunk[-1]:
+            chunk_of_tri, n_chunks = None, 1
+        else:
+            chunk_of_tri = np.r_[0, np.cumsum(np.diff(tri_chunk) != 0)]
+            n_chunks = int(chunk_of_tri[-1]) + 1
 
         def per_chunk_all(flags):
             if n_chunks == 1:
@@ -1177,19 +1201,26 @@ class Builder:
                 # smooth-mesh shortcut: one normal and one material per position means the
                 # vertices are the used positions themselves, no corner dedupe needed
                 ok &= per_chunk_all((corner_mat == corner_mat[:, :1]).all(axis=1))
-                vmat = np.zeros(len(positions), np.int64)
-                vmat[g_tris.reshape(-1)] = np.repeat(tri_mat[gen], 3)
-                flags = np.ones(len(tris), bool)
-                flags[gen] = (vmat[g_tris] == corner_mat[gen]).all(axis=1)
-                ok &= per_chunk_all(flags)
-                smooth_tri = ok[chunk_of_tri]
+                g_mat = tri_mat[gen]
+                if (g_mat == g_mat[0]).all():
+                    # one material: each used position has it, and the corners of the
+                    # chunks still ok have it (their corners agree with their triangle's)
+                    vmat = np.full(len(positions), g_mat[0], np.int64)
+                else:
+                    vmat = np.zeros(len(positions), np.int64)
+                    vmat[g_tris.reshape(-1)] = np.repeat(g_mat, 3)
+                    flags = np.ones(len(tris), bool)
+                    flags[gen] = (vmat[g_tris] == corner_mat[gen]).all(axis=1)
+                    ok &= per_chunk_all(flags)
+                smooth_tri = (np.full(len(tris), ok[0]) if chunk_of_tri is None
+                              else ok[chunk_of_tri])
             else:
                 ok[:] = False
         dedupe = np.flatnonzero(~smooth_tri)
         smooth = np.flatnonzero(smooth_tri)
 
         v_pos, v_nrm, v_mat, v_chunk, v_uv = [], [], [], [], []
-        out_tris = np.empty((len(tris), 3), np.int64)
+        out_tris = None if len(smooth) == len(tris) else np.empty((len(tris), 3), np.int64)
         n_s = 0
         if len(smooth):
             if len(smooth) == len(tris):
@@ -1197,15 +1228,23 @@ class Builder:
             t_s = tris[smooth]
             used = np.zeros(len(positions), bool)
             used[t_s.reshape(-1)] = True
-            remap = np.cumsum(used) - 1
-            v_pos.append(positions[used])
-            v_nrm.append(mean[used])
-            v_mat.append(vmat[used])
-            v_chunk.append(pos_chunk[used])
-            if smooth is every:
-                out_tris = remap[t_s]
+            if used.all():                  # the positions are the vertices, in order
+                v_pos.append(positions)
+                v_nrm.append(mean)
+                v_mat.append(vmat)
+                v_chunk.append(pos_chunk)
+                remapped = t_s
             else:
-                out_tris[smooth] = remap[t_s]
+                remap = np.cumsum(used) - 1
+                v_pos.append(positions[used])
+                v_nrm.append(mean[used])
+                v_mat.append(vmat[used])
+                v_chunk.append(pos_chunk[used])
+                remapped = remap[t_s]
+            if smooth is every:
+                out_tris = remapped
+            else:
+                out_tris[smooth] = remapped
             n_s = int(used.sum())
         if len(dedupe):
             t_d = tris[dedupe]
@@ -1238,11 +1277,12 @@ class Builder:
             if textured:
                 v_uv.append(uniq[:, 5:7])
             out_tris[dedupe] = inverse.reshape(-1, 3) + n_s
-        v_chunk = np.concatenate(v_chunk)
-        pos_out, nrm_out, mat_out = (np.concatenate(v) for v in (v_pos, v_nrm, v_mat))
-        uv_out = np.concatenate(v_uv) if textured else None
+        v_chunk = _join(v_chunk)
+        pos_out, nrm_out, mat_out = (_join(v) for v in (v_pos, v_nrm, v_mat))
+        uv_out = _join(v_uv) if textured else None
         perm = None
-        if (smooth is every or len(smooth)) and len(dedupe) or (np.diff(v_chunk) < 0).any():
+        if (smooth is every or len(smooth)) and len(dedupe) or \
+                (v_chunk[1:] < v_chunk[:-1]).any():
             perm = np.argsort(v_chunk, kind="stable")
             new_index = np.empty_like(perm)
             new_index[perm] = np.arange(len(perm))
@@ -1253,6 +1293,20 @@ class Builder:
                     triangles=out_tris, v_chunk=v_chunk[perm] if perm is not None else v_chunk,
                     tri_chunk=tri_chunk, tri_material=tri_mat, tri_texture=cat["tri_texture"],
                     tri_mask=cat["tri_mask"], tri_cull=cat["tri_cull"])
+
+
+def _per_triangle(values, dtype, tri_rec):
+    """(T,) ``values[tri_rec]`` as ``dtype``: one per shape of a batch, given per triangle
+    (``tri_rec``, each triangle's shape); a read-only view of one value when all agree."""
+    values = np.asarray(values, dtype)
+    if len(values) and (values == values[0]).all():
+        return np.broadcast_to(values[0], (len(tri_rec),))
+    return values[tri_rec]
+
+
+def _join(parts):
+    """np.concatenate of ``parts``; the one part itself, without a copy, when alone."""
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
 def _points(value, width, default_rows):
