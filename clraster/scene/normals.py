@@ -2,25 +2,38 @@
 import numpy as np
 
 
+#: triangles per slice of the per-triangle passes below: the temporaries of a slice (a few
+#: MB) stay small next to the arrays of a mesh of millions of triangles
+ROWS_PER_SLICE = 1 << 16
+
+
+def _slices(n):
+    return (slice(a, a + ROWS_PER_SLICE) for a in range(0, n, ROWS_PER_SLICE))
+
+
 def face_normals(positions, triangles, faces_of_tri=None):
     """(T, 3) unit normals of CCW triangles (zero for degenerate ones).  With
     ``faces_of_tri`` (each triangle's polygon, in order), every triangle of a polygon gets
     the polygon's normal: the sum of its triangles' area vectors (Newell's normal of the
     polygon), so a non-planar quad's two triangles agree.  The cross product is written out
     per component: np.cross's general machinery costs twice as much on a million
-    triangles, for the same operations in the same order."""
+    triangles, for the same operations in the same order; it runs ROWS_PER_SLICE
+    triangles at a time, so its temporaries stay small."""
     tri = np.asarray(triangles)
-    p0 = positions[tri[:, 0]]
-    e1 = positions[tri[:, 1]] - p0
-    e2 = positions[tri[:, 2]] - p0
-    n = np.empty_like(e1)
-    n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-    n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-    n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    n = np.empty((len(tri), 3))
+    for rows in _slices(len(tri)):
+        t = tri[rows]
+        p0 = positions[t[:, 0]]
+        e1 = positions[t[:, 1]] - p0
+        e2 = positions[t[:, 2]] - p0
+        out = n[rows]
+        out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+        out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+        out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     if faces_of_tri is not None and len(tri):
         face = _dense_ids(faces_of_tri)
         n = _sum_rows_by(face, n, None, int(face.max()) + 1)[face]
-    return _normalized(n)
+    return _normalized(n, out=n)
 
 
 def _pairwise(own, own_face, first, starts, lengths, cos_crease):
@@ -83,9 +96,16 @@ def _sum_rows_by(index, values, weights_ok, n):
     return np.stack([np.bincount(index, weights=w[:, d], minlength=n) for d in range(3)], 1)
 
 
-def _normalized(v):
-    length = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
-    return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
+def _normalized(v, out=None):
+    """Rows of ``v`` at unit length (zero rows stay zero), into ``out`` (may be ``v``),
+    ROWS_PER_SLICE rows at a time."""
+    out = np.empty_like(v) if out is None else out
+    for rows in _slices(len(v)):
+        part = v[rows]
+        length = np.sqrt(np.einsum("ij,ij->i", part, part))[:, None]
+        np.divide(part, length, out=out[rows], where=length > 0)
+        out[rows][~(length > 0)[:, 0]] = 0.0
+    return out
 
 
 def _per_triangle_cos(crease_angle, n_t, half):
@@ -111,31 +131,43 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
     tri = np.asarray(triangles)
     n_t, n_p = len(tri), len(positions)
     face_id = np.arange(n_t) if faces_of_tri is None else np.asarray(faces_of_tri)
-    diffs = np.diff(face_id)
     shared = faces_of_tri is not None and (
-        (diffs == 0).any() if (diffs >= 0).all() else len(np.unique(face_id)) < n_t)
+        (face_id[1:] == face_id[:-1]).any() if (face_id[1:] >= face_id[:-1]).all()
+        else len(np.unique(face_id)) < n_t)
     fn = face_normals(positions, tri, face_id if shared else None)
-    first = _first_corners(tri.reshape(-1), np.repeat(face_id, 3), shared).reshape(n_t, 3)
+    if shared:
+        first = _first_corners(tri.reshape(-1), np.repeat(face_id, 3), True).reshape(n_t, 3)
+    else:                               # without shared faces every corner counts
+        first = np.broadcast_to(True, (n_t, 3))
 
     # the fast path works a triangle column at a time (corner k of every triangle), so no
     # (corners, 3) array is made: on a million triangles those are 72 MB each
     total = np.zeros((n_p, 3))
     for k in range(3):
-        total += _sum_rows_by(tri[:, k], fn, first[:, k] if shared else None, n_p)
-    mean = _normalized(total)
+        corner_k = np.ascontiguousarray(tri[:, k], np.intp)
+        for d in range(3):
+            w = fn[:, d] * first[:, k] if shared else fn[:, d]
+            total[:, d] += np.bincount(corner_k, weights=w, minlength=n_p)
+        del corner_k
+    # normalised in place: a corner that takes its vertex's whole sum gets this row
+    mean = _normalized(total, out=total)
+    del total
     cos_half = _per_triangle_cos(crease_angle, n_t, True)
-    flat_face = ~fn.any(axis=1)
     creased = np.zeros(n_p, bool)
-    for k in range(3):
-        ok = (np.einsum("ij,ij->i", fn, mean[tri[:, k]]) > cos_half) | flat_face
-        creased[tri[~ok, k]] = True
+    for rows in _slices(n_t):               # a slice at a time: small temporaries
+        t, f = tri[rows], fn[rows]
+        limit = cos_half[rows] if np.ndim(cos_half) else cos_half
+        flat_face = ~f.any(axis=1)
+        for k in range(3):
+            ok = (np.einsum("ij,ij->i", f, mean[t[:, k]]) > limit) | flat_face
+            creased[t[~ok, k]] = True
 
     def corner_normals(subset=None):
         """(S, 3, 3) normals of the corners of triangles ``subset`` (default: all); a
         creased vertex's triangles must all be in it."""
         sub = np.arange(n_t) if subset is None else np.asarray(subset)
         corner_vertex = tri[sub].reshape(-1).astype(np.intp)
-        acc = total[corner_vertex]
+        acc = mean[corner_vertex]         # normalised already; the others are set below
         slow = np.flatnonzero(creased[corner_vertex])
         if len(slow):
             order = slow[np.argsort(corner_vertex[slow], kind="stable")]
@@ -146,9 +178,10 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
             cos_full = _per_triangle_cos(crease_angle, n_t, False)
             if np.ndim(cos_full):
                 cos_full = cos_full[tri_of]
-            acc[order] = _pairwise(fn[tri_of], face_id[tri_of],
-                                   first[sub].reshape(-1)[order], starts, lengths, cos_full)
-        return _normalized(acc).reshape(len(sub), 3, 3)
+            acc[order] = _normalized(_pairwise(fn[tri_of], face_id[tri_of],
+                                               first[sub].reshape(-1)[order], starts,
+                                               lengths, cos_full))
+        return acc.reshape(len(sub), 3, 3)
     return mean, creased, corner_normals
 
 

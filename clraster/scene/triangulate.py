@@ -27,6 +27,8 @@ def split_faces(coord_index):
     bounds = np.r_[-1, ends, len(idx)]
     starts, stops = bounds[:-1] + 1, bounds[1:]
     keep = stops > starts
+    if keep.all():                          # no empty face (a mesh as exporters write it)
+        return starts, stops
     return starts[keep], stops[keep]
 
 
@@ -448,14 +450,19 @@ def _face_sizes(ci, corner_size, starts, lengths):
     face_size = np.zeros(len(starts))
     short = lengths <= VECTOR_MAX_CORNERS
     for n in range(1, VECTOR_MAX_CORNERS + 1):
-        group = np.flatnonzero(lengths == n)
-        if not len(group):
+        of_n = lengths == n
+        every = bool(of_n.all())            # a mesh of one kind of face: no selection
+        group = slice(None) if every else np.flatnonzero(of_n)
+        if not every and not len(group):
             continue
-        s = starts[group]
-        size = corner_size[ci[s]]
-        for k in range(1, n):
-            np.maximum(size, corner_size[ci[s + k]], out=size)
-        face_size[group] = size
+        for rows in _slices(len(starts) if every else len(group)):
+            s = starts[rows] if every else starts[group[rows]]
+            size = corner_size[ci[s]]
+            for k in range(1, n):
+                np.maximum(size, corner_size[ci[s + k]], out=size)
+            face_size[rows if every else group[rows]] = size
+        if every:
+            break
     long = np.flatnonzero(~short)
     if len(long):
         n_long = lengths[long]
@@ -470,17 +477,28 @@ def _distinct_triangles(ci, positions, s):
     distinct: neither the same index nor another index at the same position, as the
     per-face path's cleaning would keep them.  Positions are compared in full only where
     the x coordinates already agree."""
-    v = [ci[s], ci[s + 1], ci[s + 2]]
     x = positions[:, 0]
-    px = [x[i] for i in v]
     ok = np.ones(len(s), bool)
-    for i, j in ((0, 1), (1, 2), (0, 2)):
-        ok &= v[i] != v[j]
-        rows = np.flatnonzero(px[i] == px[j])
-        if len(rows):
-            a, b = v[i][rows], v[j][rows]
-            ok[rows[(positions[a] == positions[b]).all(axis=1)]] = False
+    for part in _slices(len(s)):            # a slice at a time: small temporaries
+        sp = s[part]
+        v = [ci[sp], ci[sp + 1], ci[sp + 2]]
+        px = [x[i] for i in v]
+        good = ok[part]
+        for i, j in ((0, 1), (1, 2), (0, 2)):
+            good &= v[i] != v[j]
+            rows = np.flatnonzero(px[i] == px[j])
+            if len(rows):
+                a, b = v[i][rows], v[j][rows]
+                good[rows[(positions[a] == positions[b]).all(axis=1)]] = False
     return ok
+
+
+#: faces per slice of the vectorised passes: their temporaries stay a few MB
+FACES_PER_SLICE = 1 << 16
+
+
+def _slices(n):
+    return (slice(a, a + FACES_PER_SLICE) for a in range(0, n, FACES_PER_SLICE))
 
 
 def _triangulate(ci, positions, warn):
@@ -502,7 +520,13 @@ def _triangulate(ci, positions, warn):
     # vectorised: faces that are plain triangles with three distinct points, as the per-face
     # path's cleaning would keep them
     tri3 = (lengths == 3) & finite
-    if tri3.any():
+    if tri3.all():                          # a mesh of triangles
+        ok = _distinct_triangles(ci, positions, starts)
+        every = bool(ok.all())
+        s = starts if every else starts[ok]
+        tris.append(s[:, None] + np.arange(3))
+        faces.append(np.arange(len(starts)) if every else np.flatnonzero(ok))
+    elif tri3.any():
         group = np.flatnonzero(tri3)
         s = starts[group]
         ok = _distinct_triangles(ci, positions, s)

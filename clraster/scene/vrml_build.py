@@ -911,9 +911,15 @@ class Builder:
         if len(ci) and (int(ci.max()) >= n_co[0] or int(ci.min()) < -1):
             return None, batch              # built alone, which drops the bad faces
         # the identity leaves a point as it is but for -0.0, which transform_points' added
-        # zero translation turns to 0.0
-        world = st.coords + 0.0 if st.identity else math3d.transform_points(st.matrix,
-                                                                              st.coords)
+        # zero translation turns to 0.0; without a -0.0 the points are used as they are
+        # (nothing writes into a shape's positions)
+        coords = st.coords
+        if not st.identity:
+            world = math3d.transform_points(st.matrix, coords)
+        elif (np.signbit(coords) & (coords == 0)).any():
+            world = coords + 0.0
+        else:
+            world = coords
         tri_c, faces, _ = triangulate(ci, world, warn=self._warn_triangulate(_At(item[1])))
         zero = np.zeros(1, np.int64)
         return _Batch(batch=batch, world=world, n_co=n_co, co_off=zero, ci_start=zero,
