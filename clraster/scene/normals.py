@@ -32,7 +32,7 @@ def face_normals(positions, triangles, faces_of_tri=None):
         out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     if faces_of_tri is not None and len(tri):
         face = _dense_ids(faces_of_tri)
-        n = _sum_rows_by(face, n, None, int(face.max()) + 1)[face]
+        np.take(_sum_rows_by(face, n, None, int(face.max()) + 1), face, axis=0, out=n)
     return _normalized(n, out=n)
 
 
@@ -66,19 +66,52 @@ def _pairwise(own, own_face, first, starts, lengths, cos_crease):
     return acc
 
 
-def _first_corners(corner_vertex, corner_face, shared):
-    """(C,) bool: the corners that count their face at their vertex.  A face counts once
-    per vertex, so of a polygon's triangles meeting at a vertex only the first corner does
-    (a triangle touches a vertex once, so without shared faces every corner counts)."""
+def _first_corners(corner_vertex, tri_face, shared):
+    """(C,) bool: the corners that count their face at their vertex (``tri_face``: each
+    triangle's face).  A face counts once per vertex, so of a polygon's triangles meeting
+    at a vertex only the first corner does (a triangle touches a vertex once, so without
+    shared faces every corner counts)."""
     first = np.ones(len(corner_vertex), bool)
-    if shared:
+    if shared and not _first_by_lags(corner_vertex, tri_face, first):
         # one int64 key per (face, vertex); a stable sort keeps equal keys in corner order,
         # and is near linear here because the corners already come face by face
-        key = (_dense_ids(corner_face).astype(np.int64) * (int(corner_vertex.max()) + 1)
-               + corner_vertex)
+        key = (_dense_ids(np.repeat(tri_face, 3)).astype(np.int64)
+               * (int(corner_vertex.max()) + 1) + corner_vertex)
         vf = np.argsort(key, kind="stable")
         first[vf[1:]] = key[vf[1:]] != key[vf[:-1]]
     return first
+
+
+#: _first_corners compares a triangle with the triangles before it in its face, up to
+#: this many triangles back (a face of up to MAX_LAG + 2 corners), instead of sorting
+MAX_LAG = 6
+
+
+def _first_by_lags(corner_vertex, face, first):
+    """_first_corners without a sort, for faces whose triangles are adjacent and at most
+    MAX_LAG + 1 (small polygons, as exporters write them): each corner is compared with the
+    corners before it in its triangle and in the triangles before it in its face.  Sets
+    ``first`` and returns True, or returns False (``first`` untouched) for other faces."""
+    step = face[1:] != face[:-1]
+    if (face[1:] < face[:-1]).any():
+        return False
+    change = np.flatnonzero(step)
+    run = np.diff(np.r_[0, change + 1, len(face)])
+    if len(run) and int(run.max()) > MAX_LAG + 1:
+        return False
+    tri = corner_vertex.reshape(-1, 3)
+    out = first.reshape(-1, 3)
+    out[:, 1] = tri[:, 1] != tri[:, 0]
+    out[:, 2] = (tri[:, 2] != tri[:, 0]) & (tri[:, 2] != tri[:, 1])
+    for lag in range(1, int(run.max()) if len(run) else 0):
+        rows = np.flatnonzero(face[lag:] == face[:-lag])     # triangles rows + lag
+        if not len(rows):
+            break
+        earlier, now = tri[rows], tri[rows + lag]
+        for j in range(3):
+            seen = (earlier == now[:, j:j + 1]).any(axis=1)
+            out[rows[seen] + lag, j] = False
+    return True
 
 
 def _dense_ids(ids):
@@ -136,7 +169,7 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         else len(np.unique(face_id)) < n_t)
     fn = face_normals(positions, tri, face_id if shared else None)
     if shared:
-        first = _first_corners(tri.reshape(-1), np.repeat(face_id, 3), True).reshape(n_t, 3)
+        first = _first_corners(tri.reshape(-1), face_id, True).reshape(n_t, 3)
     else:                               # without shared faces every corner counts
         first = np.broadcast_to(True, (n_t, 3))
 

@@ -391,8 +391,23 @@ VECTOR_MAX_CORNERS = 7
 def _convex_fans(ci, positions, starts, n):
     """The per-face path's result for faces of ``n`` corners that need no cleaning and
     are convex, all at once: (fan triangles as corner indices, their face positions in
-    ``starts``, mask of the faces handled).  It works one corner at a time over all faces,
-    with (faces,) arrays, so half a million quads need tens of MB rather than hundreds."""
+    ``starts``, mask of the faces handled).  It works one corner at a time over
+    FACES_PER_SLICE faces, with (faces,) arrays, so half a million quads need a few MB
+    rather than hundreds."""
+    count = len(starts)
+    handled = np.empty(count, bool)
+    for part in _slices(count):
+        handled[part] = _convex_faces(ci, positions, starts[part], n)
+    local = np.array([(0, k, k + 1) for k in range(1, n - 1)])           # (n - 2, 3)
+    kept = starts if handled.all() else starts[handled]
+    tris = (kept[:, None, None] + local[None]).reshape(-1, 3)
+    faces = np.repeat(np.flatnonzero(handled), n - 2)
+    return tris, faces, handled
+
+
+def _convex_faces(ci, positions, starts, n):
+    """(F,) bool: the faces of ``n`` corners at ``starts`` that need no cleaning and are
+    convex (as the per-face path decides it)."""
     count = len(starts)
     pts = [positions[ci[starts + k]] for k in range(n)]       # n x (F, 3)
     repeats = np.zeros(count, bool)                           # cyclic consecutive repeat
@@ -418,11 +433,7 @@ def _convex_fans(ci, positions, starts, n):
         reflex |= cr < 0
         turn += np.arctan2(cr, (bx - ax) * (cx - bx) + (by - ay) * (cy - by))
     # faces with a zero normal go face by face, which looks for area in their fan
-    handled = ~repeats & normal.any(axis=1) & ~reflex & (np.abs(turn - 2 * np.pi) < 1e-6)
-    local = np.array([(0, k, k + 1) for k in range(1, n - 1)])           # (n - 2, 3)
-    tris = (starts[handled][:, None, None] + local[None]).reshape(-1, 3)
-    faces = np.repeat(np.flatnonzero(handled), n - 2)
-    return tris, faces, handled
+    return ~repeats & normal.any(axis=1) & ~reflex & (np.abs(turn - 2 * np.pi) < 1e-6)
 
 
 def _fan(n):
