@@ -23,9 +23,9 @@ def face_normals(positions, triangles, faces_of_tri=None):
     n = np.empty((len(tri), 3))
     for rows in _slices(len(tri)):
         t = tri[rows]
-        p0 = positions[t[:, 0]]
-        e1 = positions[t[:, 1]] - p0
-        e2 = positions[t[:, 2]] - p0
+        p0 = np.take(positions, t[:, 0], axis=0)
+        e1 = np.take(positions, t[:, 1], axis=0) - p0
+        e2 = np.take(positions, t[:, 2], axis=0) - p0
         out = n[rows]
         out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
         out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
@@ -109,7 +109,8 @@ def _first_by_lags(corner_vertex, face, first):
             break
         earlier, now = tri[rows], tri[rows + lag]
         for j in range(3):
-            seen = (earlier == now[:, j:j + 1]).any(axis=1)
+            c = now[:, j]
+            seen = (earlier[:, 0] == c) | (earlier[:, 1] == c) | (earlier[:, 2] == c)
             out[rows[seen] + lag, j] = False
     return True
 
@@ -190,9 +191,9 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
     for rows in _slices(n_t):               # a slice at a time: small temporaries
         t, f = tri[rows], fn[rows]
         limit = cos_half[rows] if np.ndim(cos_half) else cos_half
-        flat_face = ~f.any(axis=1)
+        flat_face = (f[:, 0] == 0) & (f[:, 1] == 0) & (f[:, 2] == 0)
         for k in range(3):
-            ok = (np.einsum("ij,ij->i", f, mean[t[:, k]]) > limit) | flat_face
+            ok = (np.einsum("ij,ij->i", f, np.take(mean, t[:, k], axis=0)) > limit) | flat_face
             creased[t[~ok, k]] = True
 
     def corner_normals(subset=None):
@@ -200,7 +201,7 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         creased vertex's triangles must all be in it."""
         sub = np.arange(n_t) if subset is None else np.asarray(subset)
         corner_vertex = tri[sub].reshape(-1).astype(np.intp)
-        acc = mean[corner_vertex]         # normalised already; the others are set below
+        acc = np.take(mean, corner_vertex, axis=0)   # normalised; the others are set below
         slow = np.flatnonzero(creased[corner_vertex])
         if len(slow):
             order = slow[np.argsort(corner_vertex[slow], kind="stable")]

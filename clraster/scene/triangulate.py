@@ -409,12 +409,12 @@ def _convex_faces(ci, positions, starts, n):
     """(F,) bool: the faces of ``n`` corners at ``starts`` that need no cleaning and are
     convex (as the per-face path decides it)."""
     count = len(starts)
-    pts = [positions[ci[starts + k]] for k in range(n)]       # n x (F, 3)
+    pts = [np.take(positions, ci[starts + k], axis=0) for k in range(n)]   # n x (F, 3)
     repeats = np.zeros(count, bool)                           # cyclic consecutive repeat
     normal = np.zeros((count, 3))
     for k in range(n):                                        # newell_normal's sums
         p, q = pts[k], pts[(k + 1) % n]
-        repeats |= (p == q).all(axis=1)
+        repeats |= (p[:, 0] == q[:, 0]) & (p[:, 1] == q[:, 1]) & (p[:, 2] == q[:, 2])
         normal[:, 0] += (p[:, 1] - q[:, 1]) * (p[:, 2] + q[:, 2])
         normal[:, 1] += (p[:, 2] - q[:, 2]) * (p[:, 0] + q[:, 0])
         normal[:, 2] += (p[:, 0] - q[:, 0]) * (p[:, 1] + q[:, 1])
@@ -433,7 +433,8 @@ def _convex_faces(ci, positions, starts, n):
         reflex |= cr < 0
         turn += np.arctan2(cr, (bx - ax) * (cx - bx) + (by - ay) * (cy - by))
     # faces with a zero normal go face by face, which looks for area in their fan
-    return ~repeats & normal.any(axis=1) & ~reflex & (np.abs(turn - 2 * np.pi) < 1e-6)
+    flat = (normal[:, 0] == 0) & (normal[:, 1] == 0) & (normal[:, 2] == 0)
+    return ~repeats & ~flat & ~reflex & (np.abs(turn - 2 * np.pi) < 1e-6)
 
 
 def _fan(n):

@@ -177,7 +177,8 @@ def _finite(*values):
 
 def _coords_ok(world):
     """(P,) bool: the positions the device can hold (finite, within MAX_COORDINATE)."""
-    return (np.abs(world) <= math3d.MAX_COORDINATE).all(axis=1)
+    ok = np.abs(world) <= math3d.MAX_COORDINATE
+    return ok[:, 0] & ok[:, 1] & ok[:, 2]
 
 
 class Builder:
@@ -1201,12 +1202,14 @@ class Builder:
             mean, creased, corner_normals = crease_vertices(positions, g_tris, crease,
                                                             faces[gen])
             flags = np.ones(len(tris), bool)
-            flags[gen] = ~creased[g_tris].any(axis=1)
+            flags[gen] = ~(creased[g_tris[:, 0]] | creased[g_tris[:, 1]]
+                           | creased[g_tris[:, 2]])
             ok = per_chunk_all(flags) & per_chunk_all(~given)
             if not textured:
                 # smooth-mesh shortcut: one normal and one material per position means the
                 # vertices are the used positions themselves, no corner dedupe needed
-                ok &= per_chunk_all((corner_mat == corner_mat[:, :1]).all(axis=1))
+                ok &= per_chunk_all((corner_mat[:, 1] == corner_mat[:, 0])
+                                    & (corner_mat[:, 2] == corner_mat[:, 0]))
                 g_mat = tri_mat[gen]
                 if (g_mat == g_mat[0]).all():
                     # one material: each used position has it, and the corners of the
