@@ -70,6 +70,8 @@ _ZERO_RGB = (0.0, 0.0, 0.0)
 #: coordIndex length from which a face set's triangle bound counts every face exactly
 _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
+#: triangles per slice where a big shape's arrays are converted a slice at a time
+_ROWS_PER_SLICE = 1 << 16
 
 
 @dataclass
@@ -924,7 +926,8 @@ class Builder:
         tri_c, faces, _ = triangulate(ci, world, warn=self._warn_triangulate(_At(item[1])))
         zero = np.zeros(1, np.int64)
         return _Batch(batch=batch, world=world, n_co=n_co, co_off=zero, ci_start=zero,
-                      face_base=zero, tris=ci[tri_c], tri_c=tri_c, faces=faces,
+                      face_base=zero, tris=_vertex_indices(ci, tri_c, len(world)),
+                      tri_c=tri_c, faces=faces,
                       tri_rec=np.broadcast_to(np.intp(0), (len(tri_c),)),
                       bounds=np.array([0, len(tri_c)], np.int64)), []
 
@@ -1302,6 +1305,17 @@ class Builder:
                     triangles=out_tris, v_chunk=v_chunk[perm] if perm is not None else v_chunk,
                     tri_chunk=tri_chunk, tri_material=tri_mat, tri_texture=cat["tri_texture"],
                     tri_mask=cat["tri_mask"], tri_cull=cat["tri_cull"])
+
+
+def _vertex_indices(ci, tri_c, n_points):
+    """(T, 3) ``ci[tri_c]``: int32 (the Scene's type, half the memory of int64) when the
+    points allow it, gathered a slice at a time so that no int64 copy is made."""
+    if n_points >= 2**31:
+        return ci[tri_c]
+    out = np.empty(tri_c.shape, np.int32)
+    for a in range(0, len(tri_c), _ROWS_PER_SLICE):
+        out[a:a + _ROWS_PER_SLICE] = np.take(ci, tri_c[a:a + _ROWS_PER_SLICE])
+    return out
 
 
 def _per_triangle(values, dtype, tri_rec):
