@@ -92,6 +92,11 @@ _ALL_TYPES = set(_SF_COUNT) | set(_MF_WIDTH) | {"SFBool", "SFEnum", "SFBitMask",
 INT_RANGE = 2**31           # SFLong is 32-bit
 #: characters of a numeric list handed to numpy at once: bounds the temporary copies
 NUMBER_BLOCK_CHARS = 1 << 20
+#: characters of a large numeric list read at once: the block's copies (its text, bytes,
+#: token marks) stay small enough that the C allocator reuses their memory from block to
+#: block; blocks of 1 MB were each given fresh pages (70,000 page faults, 15-20% of
+#: reading a 40 MB mesh)
+LIST_BLOCK_CHARS = 1 << 18
 #: numeric lists up to this many characters are read in batches, many per numpy call
 SMALL_LIST_CHARS = 4096
 
@@ -425,7 +430,7 @@ class Parser:
                         has_comments, False))
             return end + 1
         what = f"{node_type}.{name}"
-        if end - pos - 1 <= NUMBER_BLOCK_CHARS:
+        if end - pos - 1 <= LIST_BLOCK_CHARS:
             arr = self.number_block(pos + 1, end, integer, what, has_comments)
         else:
             arr = self.large_number_list(pos + 1, end, integer, what, has_comments)
@@ -538,7 +543,7 @@ class Parser:
         text = self.text
         blocks, b = [], begin
         while b < end:
-            e = b + NUMBER_BLOCK_CHARS
+            e = b + LIST_BLOCK_CHARS
             if e >= end:
                 e = end
             else:
