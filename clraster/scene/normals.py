@@ -31,8 +31,7 @@ def face_normals(positions, triangles, faces_of_tri=None):
         out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
         out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     if faces_of_tri is not None and len(tri):
-        face = _dense_ids(faces_of_tri)
-        np.take(_sum_rows_by(face, n, None, int(face.max()) + 1), face, axis=0, out=n)
+        _polygon_sums(n, np.asarray(faces_of_tri))
     return _normalized(n, out=n)
 
 
@@ -82,6 +81,31 @@ def _first_corners(corner_vertex, tri_face, shared):
     return first
 
 
+def _polygon_sums(n, faces):
+    """Each row of ``n`` replaced, in place, by the sum of the rows of its face (rows in
+    order, from 0.0, as bincount sums them).  When every face has the same number of
+    adjacent triangles (a mesh of quads) the sums run over a (faces, m, 3) view."""
+    run = _face_runs(faces)
+    if run is not None and int(run.min()) == int(run.max()):
+        per_face = n.reshape(len(run), int(run[0]), 3)
+        sums = per_face[:, 0] + 0.0
+        for lag in range(1, per_face.shape[1]):
+            sums += per_face[:, lag]
+        per_face[:] = sums[:, None]
+        return
+    face = _dense_ids(faces)
+    np.take(_sum_rows_by(face, n, None, int(face.max()) + 1), face, axis=0, out=n)
+
+
+def _face_runs(face):
+    """(F,) triangles of each face when the faces' triangles are adjacent (``face``
+    non-decreasing) and at most MAX_LAG + 1 a face; else None."""
+    if not len(face) or (face[1:] < face[:-1]).any():
+        return None
+    run = np.diff(np.r_[0, np.flatnonzero(face[1:] != face[:-1]) + 1, len(face)])
+    return run if int(run.max()) <= MAX_LAG + 1 else None
+
+
 #: _first_corners compares a triangle with the triangles before it in its face, up to
 #: this many triangles back (a face of up to MAX_LAG + 2 corners), instead of sorting
 MAX_LAG = 6
@@ -92,22 +116,18 @@ def _first_by_lags(corner_vertex, face, first):
     MAX_LAG + 1 (small polygons, as exporters write them): each corner is compared with the
     corners before it in its triangle and in the triangles before it in its face.  Sets
     ``first`` and returns True, or returns False (``first`` untouched) for other faces."""
-    step = face[1:] != face[:-1]
-    if (face[1:] < face[:-1]).any():
-        return False
-    change = np.flatnonzero(step)
-    run = np.diff(np.r_[0, change + 1, len(face)])
-    if len(run) and int(run.max()) > MAX_LAG + 1:
+    run = _face_runs(face)
+    if run is None:
         return False
     tri = corner_vertex.reshape(-1, 3)
     out = first.reshape(-1, 3)
     out[:, 1] = tri[:, 1] != tri[:, 0]
     out[:, 2] = (tri[:, 2] != tri[:, 0]) & (tri[:, 2] != tri[:, 1])
-    for lag in range(1, int(run.max()) if len(run) else 0):
+    for lag in range(1, int(run.max())):
         rows = np.flatnonzero(face[lag:] == face[:-lag])     # triangles rows + lag
         if not len(rows):
             break
-        earlier, now = tri[rows], tri[rows + lag]
+        earlier, now = np.take(tri, rows, axis=0), np.take(tri, rows + lag, axis=0)
         for j in range(3):
             c = now[:, j]
             seen = (earlier[:, 0] == c) | (earlier[:, 1] == c) | (earlier[:, 2] == c)

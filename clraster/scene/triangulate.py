@@ -418,13 +418,17 @@ def _convex_faces(ci, positions, starts, n):
         normal[:, 0] += (p[:, 1] - q[:, 1]) * (p[:, 2] + q[:, 2])
         normal[:, 1] += (p[:, 2] - q[:, 2]) * (p[:, 0] + q[:, 0])
         normal[:, 2] += (p[:, 0] - q[:, 0]) * (p[:, 1] + q[:, 1])
-    axis = np.argmax(np.abs(normal), axis=1)
+    # np.argmax(|normal|, axis=1) (the first largest), by comparing the columns
+    size = np.abs(normal)
+    axis = (size[:, 1] > size[:, 0]).astype(np.intp)
+    axis[size[:, 2] > np.maximum(size[:, 0], size[:, 1])] = 2
     u = np.array([1, 2, 0])[axis]
     w = np.array([2, 0, 1])[axis]
-    swap = normal[np.arange(count), axis] < 0
+    at = np.arange(count) * 3
+    swap = np.take(normal.reshape(-1), at + axis) < 0
     u, w = np.where(swap, w, u), np.where(swap, u, w)         # _project's axes and flip
-    rows = np.arange(count)
-    xy = [(p[rows, u], p[rows, w]) for p in pts]              # n x 2 x (F,)
+    at_u, at_w = at + u, at + w                               # into each p.reshape(-1)
+    xy = [(np.take(p.reshape(-1), at_u), np.take(p.reshape(-1), at_w)) for p in pts]
     turn = np.zeros(count)
     reflex = np.zeros(count, bool)
     for k in range(n):                                        # _is_convex, corner by corner
