@@ -431,11 +431,14 @@ def _convex_faces(ci, positions, starts, n):
     xy = [(np.take(p.reshape(-1), at_u), np.take(p.reshape(-1), at_w)) for p in pts]
     turn = np.zeros(count)
     reflex = np.zeros(count, bool)
+    # the edge into each corner (b - a), shared by its own and the next corner's terms
+    edges = [(xy[k][0] - xy[k - 1][0], xy[k][1] - xy[k - 1][1]) for k in range(n)]
     for k in range(n):                                        # _is_convex, corner by corner
-        (ax, ay), (bx, by), (cx, cy) = xy[k - 1], xy[k], xy[(k + 1) % n]
-        cr = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)    # _cross2(a, b, c)
+        (ax, ay), (cx, cy) = xy[k - 1], xy[(k + 1) % n]
+        (ex, ey), (fx, fy) = edges[k], edges[(k + 1) % n]     # b - a, c - b
+        cr = ex * (cy - ay) - ey * (cx - ax)                  # _cross2(a, b, c)
         reflex |= cr < 0
-        turn += np.arctan2(cr, (bx - ax) * (cx - bx) + (by - ay) * (cy - by))
+        turn += np.arctan2(cr, ex * fx + ey * fy)
     # faces with a zero normal go face by face, which looks for area in their fan
     flat = (normal[:, 0] == 0) & (normal[:, 1] == 0) & (normal[:, 2] == 0)
     return ~repeats & ~flat & ~reflex & (np.abs(turn - 2 * np.pi) < 1e-6)
@@ -527,7 +530,10 @@ def _triangulate(ci, positions, warn):
 
     # faces with a corner at a non-finite position are dropped; the largest |coordinate|
     # of each face decides whether it must be scaled before products
-    face_size = _face_sizes(ci, np.abs(positions).max(axis=1, initial=0.0), starts, lengths)
+    size = np.abs(positions)               # each position's largest |coordinate| (NaN kept)
+    face_size = _face_sizes(ci, np.maximum(np.maximum(size[:, 0], size[:, 1]), size[:, 2]),
+                            starts, lengths)
+    del size
     finite = np.isfinite(face_size)
     if not finite.all():
         note("faces with a corner at a non-finite position dropped", int((~finite).sum()))
