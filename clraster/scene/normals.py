@@ -2,9 +2,10 @@
 import numpy as np
 
 
-#: triangles per slice of the per-triangle passes below: the temporaries of a slice (a few
-#: MB) stay small next to the arrays of a mesh of millions of triangles
-ROWS_PER_SLICE = 1 << 16
+#: triangles per slice of the per-triangle passes below: the temporaries of a slice (about
+#: a MB) stay in cache and small next to the arrays of a mesh of millions of triangles
+#: (slices of 16k ran 10-20% faster than slices of 64k on a 1M-triangle mesh)
+ROWS_PER_SLICE = 1 << 14
 
 
 def _slices(n):

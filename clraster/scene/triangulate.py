@@ -512,8 +512,9 @@ def _distinct_triangles(ci, positions, s):
     return ok
 
 
-#: faces per slice of the vectorised passes: their temporaries stay a few MB
-FACES_PER_SLICE = 1 << 16
+#: faces per slice of the vectorised passes: their temporaries (a few MB for convex fans)
+#: stay in cache; slices of 16k made fans of 500k quads 30% faster than slices of 64k
+FACES_PER_SLICE = 1 << 14
 
 
 def _slices(n):
