@@ -915,11 +915,13 @@ class Builder:
             return None, batch              # built alone, which drops the bad faces
         # the identity leaves a point as it is but for -0.0, which transform_points' added
         # zero translation turns to 0.0; without a -0.0 the points are used as they are
-        # (nothing writes into a shape's positions)
+        # (nothing writes into a shape's positions), unless they are a part of a larger
+        # array (small lists are parsed together), which the Scene would keep alive
         coords = st.coords
+        whole = coords.base is None or coords.base.nbytes == coords.nbytes
         if not st.identity:
             world = math3d.transform_points(st.matrix, coords)
-        elif (np.signbit(coords) & (coords == 0)).any():
+        elif not whole or (np.signbit(coords) & (coords == 0)).any():
             world = coords + 0.0
         else:
             world = coords
