@@ -124,7 +124,17 @@ def _first_by_lags(corner_vertex, face, first):
     out = first.reshape(-1, 3)
     out[:, 1] = tri[:, 1] != tri[:, 0]
     out[:, 2] = (tri[:, 2] != tri[:, 0]) & (tri[:, 2] != tri[:, 1])
-    for lag in range(1, int(run.max())):
+    m = int(run.max())
+    if m == int(run.min()):                 # equal faces (quads): over (faces, m, 3) views
+        tri_f, out_f = tri.reshape(-1, m, 3), out.reshape(-1, m, 3)
+        for t in range(1, m):
+            for j in range(3):
+                c = tri_f[:, t, j]
+                for earlier in range(t):
+                    e = tri_f[:, earlier]
+                    out_f[:, t, j] &= (e[:, 0] != c) & (e[:, 1] != c) & (e[:, 2] != c)
+        return True
+    for lag in range(1, m):
         rows = np.flatnonzero(face[lag:] == face[:-lag])     # triangles rows + lag
         if not len(rows):
             break
