@@ -2,25 +2,38 @@
 import numpy as np
 
 
+#: triangles per slice of the per-triangle passes below: the temporaries of a slice (about
+#: a MB) stay in cache and small next to the arrays of a mesh of millions of triangles
+#: (slices of 16k ran 10-20% faster than slices of 64k on a 1M-triangle mesh)
+ROWS_PER_SLICE = 1 << 14
+
+
+def _slices(n):
+    return (slice(a, a + ROWS_PER_SLICE) for a in range(0, n, ROWS_PER_SLICE))
+
+
 def face_normals(positions, triangles, faces_of_tri=None):
     """(T, 3) unit normals of CCW triangles (zero for degenerate ones).  With
     ``faces_of_tri`` (each triangle's polygon, in order), every triangle of a polygon gets
     the polygon's normal: the sum of its triangles' area vectors (Newell's normal of the
     polygon), so a non-planar quad's two triangles agree.  The cross product is written out
     per component: np.cross's general machinery costs twice as much on a million
-    triangles, for the same operations in the same order."""
+    triangles, for the same operations in the same order; it runs ROWS_PER_SLICE
+    triangles at a time, so its temporaries stay small."""
     tri = np.asarray(triangles)
-    p0 = positions[tri[:, 0]]
-    e1 = positions[tri[:, 1]] - p0
-    e2 = positions[tri[:, 2]] - p0
-    n = np.empty_like(e1)
-    n[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-    n[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-    n[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    n = np.empty((len(tri), 3))
+    for rows in _slices(len(tri)):
+        t = tri[rows]
+        p0 = np.take(positions, t[:, 0], axis=0)
+        e1 = np.take(positions, t[:, 1], axis=0) - p0
+        e2 = np.take(positions, t[:, 2], axis=0) - p0
+        out = n[rows]
+        out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
+        out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
+        out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     if faces_of_tri is not None and len(tri):
-        face = _dense_ids(faces_of_tri)
-        n = _sum_rows_by(face, n, None, int(face.max()) + 1)[face]
-    return _normalized(n)
+        _polygon_sums(n, np.asarray(faces_of_tri))
+    return _normalized(n, out=n)
 
 
 def _pairwise(own, own_face, first, starts, lengths, cos_crease):
@@ -53,19 +66,84 @@ def _pairwise(own, own_face, first, starts, lengths, cos_crease):
     return acc
 
 
-def _first_corners(corner_vertex, corner_face, shared):
-    """(C,) bool: the corners that count their face at their vertex.  A face counts once
-    per vertex, so of a polygon's triangles meeting at a vertex only the first corner does
-    (a triangle touches a vertex once, so without shared faces every corner counts)."""
+def _first_corners(corner_vertex, tri_face, shared):
+    """(C,) bool: the corners that count their face at their vertex (``tri_face``: each
+    triangle's face).  A face counts once per vertex, so of a polygon's triangles meeting
+    at a vertex only the first corner does (a triangle touches a vertex once, so without
+    shared faces every corner counts)."""
     first = np.ones(len(corner_vertex), bool)
-    if shared:
+    if shared and not _first_by_lags(corner_vertex, tri_face, first):
         # one int64 key per (face, vertex); a stable sort keeps equal keys in corner order,
         # and is near linear here because the corners already come face by face
-        key = (_dense_ids(corner_face).astype(np.int64) * (int(corner_vertex.max()) + 1)
-               + corner_vertex)
+        key = (_dense_ids(np.repeat(tri_face, 3)).astype(np.int64)
+               * (int(corner_vertex.max()) + 1) + corner_vertex)
         vf = np.argsort(key, kind="stable")
         first[vf[1:]] = key[vf[1:]] != key[vf[:-1]]
     return first
+
+
+def _polygon_sums(n, faces):
+    """Each row of ``n`` replaced, in place, by the sum of the rows of its face (rows in
+    order, from 0.0, as bincount sums them).  When every face has the same number of
+    adjacent triangles (a mesh of quads) the sums run over a (faces, m, 3) view."""
+    run = _face_runs(faces)
+    if run is not None and int(run.min()) == int(run.max()):
+        per_face = n.reshape(len(run), int(run[0]), 3)
+        sums = per_face[:, 0] + 0.0
+        for lag in range(1, per_face.shape[1]):
+            sums += per_face[:, lag]
+        per_face[:] = sums[:, None]
+        return
+    face = _dense_ids(faces)
+    np.take(_sum_rows_by(face, n, None, int(face.max()) + 1), face, axis=0, out=n)
+
+
+def _face_runs(face):
+    """(F,) triangles of each face when the faces' triangles are adjacent (``face``
+    non-decreasing) and at most MAX_LAG + 1 a face; else None."""
+    if not len(face) or (face[1:] < face[:-1]).any():
+        return None
+    run = np.diff(np.r_[0, np.flatnonzero(face[1:] != face[:-1]) + 1, len(face)])
+    return run if int(run.max()) <= MAX_LAG + 1 else None
+
+
+#: _first_corners compares a triangle with the triangles before it in its face, up to
+#: this many triangles back (a face of up to MAX_LAG + 2 corners), instead of sorting
+MAX_LAG = 6
+
+
+def _first_by_lags(corner_vertex, face, first):
+    """_first_corners without a sort, for faces whose triangles are adjacent and at most
+    MAX_LAG + 1 (small polygons, as exporters write them): each corner is compared with the
+    corners before it in its triangle and in the triangles before it in its face.  Sets
+    ``first`` and returns True, or returns False (``first`` untouched) for other faces."""
+    run = _face_runs(face)
+    if run is None:
+        return False
+    tri = corner_vertex.reshape(-1, 3)
+    out = first.reshape(-1, 3)
+    out[:, 1] = tri[:, 1] != tri[:, 0]
+    out[:, 2] = (tri[:, 2] != tri[:, 0]) & (tri[:, 2] != tri[:, 1])
+    m = int(run.max())
+    if m == int(run.min()):                 # equal faces (quads): over (faces, m, 3) views
+        tri_f, out_f = tri.reshape(-1, m, 3), out.reshape(-1, m, 3)
+        for t in range(1, m):
+            for j in range(3):
+                c = tri_f[:, t, j]
+                for earlier in range(t):
+                    e = tri_f[:, earlier]
+                    out_f[:, t, j] &= (e[:, 0] != c) & (e[:, 1] != c) & (e[:, 2] != c)
+        return True
+    for lag in range(1, m):
+        rows = np.flatnonzero(face[lag:] == face[:-lag])     # triangles rows + lag
+        if not len(rows):
+            break
+        earlier, now = np.take(tri, rows, axis=0), np.take(tri, rows + lag, axis=0)
+        for j in range(3):
+            c = now[:, j]
+            seen = (earlier[:, 0] == c) | (earlier[:, 1] == c) | (earlier[:, 2] == c)
+            out[rows[seen] + lag, j] = False
+    return True
 
 
 def _dense_ids(ids):
@@ -83,9 +161,16 @@ def _sum_rows_by(index, values, weights_ok, n):
     return np.stack([np.bincount(index, weights=w[:, d], minlength=n) for d in range(3)], 1)
 
 
-def _normalized(v):
-    length = np.sqrt(np.einsum("ij,ij->i", v, v))[:, None]
-    return np.divide(v, length, out=np.zeros_like(v), where=length > 0)
+def _normalized(v, out=None):
+    """Rows of ``v`` at unit length (zero rows stay zero), into ``out`` (may be ``v``),
+    ROWS_PER_SLICE rows at a time."""
+    out = np.empty_like(v) if out is None else out
+    for rows in _slices(len(v)):
+        part = v[rows]
+        length = np.sqrt(np.einsum("ij,ij->i", part, part))[:, None]
+        np.divide(part, length, out=out[rows], where=length > 0)
+        out[rows][~(length > 0)[:, 0]] = 0.0
+    return out
 
 
 def _per_triangle_cos(crease_angle, n_t, half):
@@ -111,31 +196,43 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
     tri = np.asarray(triangles)
     n_t, n_p = len(tri), len(positions)
     face_id = np.arange(n_t) if faces_of_tri is None else np.asarray(faces_of_tri)
-    diffs = np.diff(face_id)
     shared = faces_of_tri is not None and (
-        (diffs == 0).any() if (diffs >= 0).all() else len(np.unique(face_id)) < n_t)
+        (face_id[1:] == face_id[:-1]).any() if (face_id[1:] >= face_id[:-1]).all()
+        else len(np.unique(face_id)) < n_t)
     fn = face_normals(positions, tri, face_id if shared else None)
-    first = _first_corners(tri.reshape(-1), np.repeat(face_id, 3), shared).reshape(n_t, 3)
+    if shared:
+        first = _first_corners(tri.reshape(-1), face_id, True).reshape(n_t, 3)
+    else:                               # without shared faces every corner counts
+        first = np.broadcast_to(True, (n_t, 3))
 
     # the fast path works a triangle column at a time (corner k of every triangle), so no
     # (corners, 3) array is made: on a million triangles those are 72 MB each
     total = np.zeros((n_p, 3))
     for k in range(3):
-        total += _sum_rows_by(tri[:, k], fn, first[:, k] if shared else None, n_p)
-    mean = _normalized(total)
+        corner_k = np.ascontiguousarray(tri[:, k], np.intp)
+        for d in range(3):
+            w = fn[:, d] * first[:, k] if shared else fn[:, d]
+            total[:, d] += np.bincount(corner_k, weights=w, minlength=n_p)
+        del corner_k
+    # normalised in place: a corner that takes its vertex's whole sum gets this row
+    mean = _normalized(total, out=total)
+    del total
     cos_half = _per_triangle_cos(crease_angle, n_t, True)
-    flat_face = ~fn.any(axis=1)
     creased = np.zeros(n_p, bool)
-    for k in range(3):
-        ok = (np.einsum("ij,ij->i", fn, mean[tri[:, k]]) > cos_half) | flat_face
-        creased[tri[~ok, k]] = True
+    for rows in _slices(n_t):               # a slice at a time: small temporaries
+        t, f = tri[rows], fn[rows]
+        limit = cos_half[rows] if np.ndim(cos_half) else cos_half
+        flat_face = (f[:, 0] == 0) & (f[:, 1] == 0) & (f[:, 2] == 0)
+        for k in range(3):
+            ok = (np.einsum("ij,ij->i", f, np.take(mean, t[:, k], axis=0)) > limit) | flat_face
+            creased[t[~ok, k]] = True
 
     def corner_normals(subset=None):
         """(S, 3, 3) normals of the corners of triangles ``subset`` (default: all); a
         creased vertex's triangles must all be in it."""
         sub = np.arange(n_t) if subset is None else np.asarray(subset)
         corner_vertex = tri[sub].reshape(-1).astype(np.intp)
-        acc = total[corner_vertex]
+        acc = np.take(mean, corner_vertex, axis=0)   # normalised; the others are set below
         slow = np.flatnonzero(creased[corner_vertex])
         if len(slow):
             order = slow[np.argsort(corner_vertex[slow], kind="stable")]
@@ -146,9 +243,10 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
             cos_full = _per_triangle_cos(crease_angle, n_t, False)
             if np.ndim(cos_full):
                 cos_full = cos_full[tri_of]
-            acc[order] = _pairwise(fn[tri_of], face_id[tri_of],
-                                   first[sub].reshape(-1)[order], starts, lengths, cos_full)
-        return _normalized(acc).reshape(len(sub), 3, 3)
+            acc[order] = _normalized(_pairwise(fn[tri_of], face_id[tri_of],
+                                               first[sub].reshape(-1)[order], starts,
+                                               lengths, cos_full))
+        return acc.reshape(len(sub), 3, 3)
     return mean, creased, corner_normals
 
 

@@ -27,6 +27,8 @@ def split_faces(coord_index):
     bounds = np.r_[-1, ends, len(idx)]
     starts, stops = bounds[:-1] + 1, bounds[1:]
     keep = stops > starts
+    if keep.all():                          # no empty face (a mesh as exporters write it)
+        return starts, stops
     return starts[keep], stops[keep]
 
 
@@ -389,38 +391,57 @@ VECTOR_MAX_CORNERS = 7
 def _convex_fans(ci, positions, starts, n):
     """The per-face path's result for faces of ``n`` corners that need no cleaning and
     are convex, all at once: (fan triangles as corner indices, their face positions in
-    ``starts``, mask of the faces handled).  It works one corner at a time over all faces,
-    with (faces,) arrays, so half a million quads need tens of MB rather than hundreds."""
+    ``starts``, mask of the faces handled).  It works one corner at a time over
+    FACES_PER_SLICE faces, with (faces,) arrays, so half a million quads need a few MB
+    rather than hundreds."""
     count = len(starts)
-    pts = [positions[ci[starts + k]] for k in range(n)]       # n x (F, 3)
+    handled = np.empty(count, bool)
+    for part in _slices(count):
+        handled[part] = _convex_faces(ci, positions, starts[part], n)
+    local = np.array([(0, k, k + 1) for k in range(1, n - 1)])           # (n - 2, 3)
+    kept = starts if handled.all() else starts[handled]
+    tris = (kept[:, None, None] + local[None]).reshape(-1, 3)
+    faces = np.repeat(np.flatnonzero(handled), n - 2)
+    return tris, faces, handled
+
+
+def _convex_faces(ci, positions, starts, n):
+    """(F,) bool: the faces of ``n`` corners at ``starts`` that need no cleaning and are
+    convex (as the per-face path decides it)."""
+    count = len(starts)
+    pts = [np.take(positions, ci[starts + k], axis=0) for k in range(n)]   # n x (F, 3)
     repeats = np.zeros(count, bool)                           # cyclic consecutive repeat
     normal = np.zeros((count, 3))
     for k in range(n):                                        # newell_normal's sums
         p, q = pts[k], pts[(k + 1) % n]
-        repeats |= (p == q).all(axis=1)
+        repeats |= (p[:, 0] == q[:, 0]) & (p[:, 1] == q[:, 1]) & (p[:, 2] == q[:, 2])
         normal[:, 0] += (p[:, 1] - q[:, 1]) * (p[:, 2] + q[:, 2])
         normal[:, 1] += (p[:, 2] - q[:, 2]) * (p[:, 0] + q[:, 0])
         normal[:, 2] += (p[:, 0] - q[:, 0]) * (p[:, 1] + q[:, 1])
-    axis = np.argmax(np.abs(normal), axis=1)
+    # np.argmax(|normal|, axis=1) (the first largest), by comparing the columns
+    size = np.abs(normal)
+    axis = (size[:, 1] > size[:, 0]).astype(np.intp)
+    axis[size[:, 2] > np.maximum(size[:, 0], size[:, 1])] = 2
     u = np.array([1, 2, 0])[axis]
     w = np.array([2, 0, 1])[axis]
-    swap = normal[np.arange(count), axis] < 0
+    at = np.arange(count) * 3
+    swap = np.take(normal.reshape(-1), at + axis) < 0
     u, w = np.where(swap, w, u), np.where(swap, u, w)         # _project's axes and flip
-    rows = np.arange(count)
-    xy = [(p[rows, u], p[rows, w]) for p in pts]              # n x 2 x (F,)
+    at_u, at_w = at + u, at + w                               # into each p.reshape(-1)
+    xy = [(np.take(p.reshape(-1), at_u), np.take(p.reshape(-1), at_w)) for p in pts]
     turn = np.zeros(count)
     reflex = np.zeros(count, bool)
+    # the edge into each corner (b - a), shared by its own and the next corner's terms
+    edges = [(xy[k][0] - xy[k - 1][0], xy[k][1] - xy[k - 1][1]) for k in range(n)]
     for k in range(n):                                        # _is_convex, corner by corner
-        (ax, ay), (bx, by), (cx, cy) = xy[k - 1], xy[k], xy[(k + 1) % n]
-        cr = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)    # _cross2(a, b, c)
+        (ax, ay), (cx, cy) = xy[k - 1], xy[(k + 1) % n]
+        (ex, ey), (fx, fy) = edges[k], edges[(k + 1) % n]     # b - a, c - b
+        cr = ex * (cy - ay) - ey * (cx - ax)                  # _cross2(a, b, c)
         reflex |= cr < 0
-        turn += np.arctan2(cr, (bx - ax) * (cx - bx) + (by - ay) * (cy - by))
+        turn += np.arctan2(cr, ex * fx + ey * fy)
     # faces with a zero normal go face by face, which looks for area in their fan
-    handled = ~repeats & normal.any(axis=1) & ~reflex & (np.abs(turn - 2 * np.pi) < 1e-6)
-    local = np.array([(0, k, k + 1) for k in range(1, n - 1)])           # (n - 2, 3)
-    tris = (starts[handled][:, None, None] + local[None]).reshape(-1, 3)
-    faces = np.repeat(np.flatnonzero(handled), n - 2)
-    return tris, faces, handled
+    flat = (normal[:, 0] == 0) & (normal[:, 1] == 0) & (normal[:, 2] == 0)
+    return ~repeats & ~flat & ~reflex & (np.abs(turn - 2 * np.pi) < 1e-6)
 
 
 def _fan(n):
@@ -440,6 +461,66 @@ def triangulate(coord_index, positions, warn=None):
                             np.asarray(positions, dtype=np.float64), warn)
 
 
+def _face_sizes(ci, corner_size, starts, lengths):
+    """(F,) largest |coordinate| of each face's corners (NaN or inf where one is not
+    finite), from ``corner_size``, each position's largest |coordinate|: faces of up to
+    VECTOR_MAX_CORNERS corners a corner column at a time (arrays of (faces,) only), the
+    others by one reduction over their corners."""
+    face_size = np.zeros(len(starts))
+    short = lengths <= VECTOR_MAX_CORNERS
+    for n in range(1, VECTOR_MAX_CORNERS + 1):
+        of_n = lengths == n
+        every = bool(of_n.all())            # a mesh of one kind of face: no selection
+        group = slice(None) if every else np.flatnonzero(of_n)
+        if not every and not len(group):
+            continue
+        for rows in _slices(len(starts) if every else len(group)):
+            s = starts[rows] if every else starts[group[rows]]
+            size = corner_size[ci[s]]
+            for k in range(1, n):
+                np.maximum(size, corner_size[ci[s + k]], out=size)
+            face_size[rows if every else group[rows]] = size
+        if every:
+            break
+    long = np.flatnonzero(~short)
+    if len(long):
+        n_long = lengths[long]
+        offsets = np.r_[0, np.cumsum(n_long)[:-1]]
+        corners = np.repeat(starts[long] - offsets, n_long) + np.arange(int(n_long.sum()))
+        face_size[long] = np.maximum.reduceat(corner_size[ci[corners]], offsets)
+    return face_size
+
+
+def _distinct_triangles(ci, positions, s):
+    """(K,) bool: the 3-corner faces starting at corners ``s`` whose three points are
+    distinct: neither the same index nor another index at the same position, as the
+    per-face path's cleaning would keep them.  Positions are compared in full only where
+    the x coordinates already agree."""
+    x = positions[:, 0]
+    ok = np.ones(len(s), bool)
+    for part in _slices(len(s)):            # a slice at a time: small temporaries
+        sp = s[part]
+        v = [ci[sp], ci[sp + 1], ci[sp + 2]]
+        px = [x[i] for i in v]
+        good = ok[part]
+        for i, j in ((0, 1), (1, 2), (0, 2)):
+            good &= v[i] != v[j]
+            rows = np.flatnonzero(px[i] == px[j])
+            if len(rows):
+                a, b = v[i][rows], v[j][rows]
+                good[rows[(positions[a] == positions[b]).all(axis=1)]] = False
+    return ok
+
+
+#: faces per slice of the vectorised passes: their temporaries (a few MB for convex fans)
+#: stay in cache; slices of 16k made fans of 500k quads 30% faster than slices of 64k
+FACES_PER_SLICE = 1 << 14
+
+
+def _slices(n):
+    return (slice(a, a + FACES_PER_SLICE) for a in range(0, n, FACES_PER_SLICE))
+
+
 def _triangulate(ci, positions, warn):
     starts, stops = split_faces(ci)
     lengths = stops - starts
@@ -450,10 +531,10 @@ def _triangulate(ci, positions, warn):
 
     # faces with a corner at a non-finite position are dropped; the largest |coordinate|
     # of each face decides whether it must be scaled before products
-    corner_size = np.zeros(len(ci))
-    corner_size[ci >= 0] = np.abs(positions).max(axis=1, initial=0.0)[ci[ci >= 0]]
-    face_size = (np.maximum.reduceat(corner_size, starts) if len(starts)
-                 else np.zeros(0))
+    size = np.abs(positions)               # each position's largest |coordinate| (NaN kept)
+    face_size = _face_sizes(ci, np.maximum(np.maximum(size[:, 0], size[:, 1]), size[:, 2]),
+                            starts, lengths)
+    del size
     finite = np.isfinite(face_size)
     if not finite.all():
         note("faces with a corner at a non-finite position dropped", int((~finite).sum()))
@@ -462,17 +543,19 @@ def _triangulate(ci, positions, warn):
     # vectorised: faces that are plain triangles with three distinct points, as the per-face
     # path's cleaning would keep them
     tri3 = (lengths == 3) & finite
-    if tri3.any():
-        s = starts[tri3]
-        c = np.column_stack([s, s + 1, s + 2])
-        v = ci[c]
-        p = positions[v]
-
-        def distinct(i, j):
-            return (v[:, i] != v[:, j]) & ~(p[:, i] == p[:, j]).all(axis=1)
-        ok = distinct(0, 1) & distinct(1, 2) & distinct(0, 2)
-        tris.append(c[ok])
-        faces.append(np.flatnonzero(tri3)[ok])
+    if tri3.all():                          # a mesh of triangles
+        ok = _distinct_triangles(ci, positions, starts)
+        every = bool(ok.all())
+        s = starts if every else starts[ok]
+        tris.append(s[:, None] + np.arange(3))
+        faces.append(np.arange(len(starts)) if every else np.flatnonzero(ok))
+    elif tri3.any():
+        group = np.flatnonzero(tri3)
+        s = starts[group]
+        ok = _distinct_triangles(ci, positions, s)
+        s = s[ok]
+        tris.append(s[:, None] + np.arange(3))
+        faces.append(group[ok])
     # vectorised: small convex polygons, as fans; the rest go face by face below
     rest = ~(lengths == 3) & finite
     for n in range(4, VECTOR_MAX_CORNERS + 1):
@@ -502,9 +585,11 @@ def _triangulate(ci, positions, warn):
             warn(f"{count} {message}")
     if not tris:
         return np.zeros((0, 3), np.int64), np.zeros(0, np.int64), len(starts)
-    t = np.concatenate(tris).astype(np.int64)
-    fc = np.concatenate(faces).astype(np.int64)
-    if (np.diff(fc) < 0).any():                           # keep the file's face order
+    # one part (a mesh of one kind of face) is returned as it is, without a copy
+    t = (tris[0] if len(tris) == 1 else np.concatenate(tris)).astype(np.int64, copy=False)
+    fc = (faces[0] if len(faces) == 1 else np.concatenate(faces)).astype(np.int64,
+                                                                         copy=False)
+    if (fc[1:] < fc[:-1]).any():                          # keep the file's face order
         order = np.argsort(fc, kind="stable")
         t, fc = t[order], fc[order]
     return t, fc, len(starts)
