@@ -142,19 +142,6 @@ def _primitive_key(node):
     return k, tuple(float(d) for d in dims), parts
 
 
-def _concat_blocks(blocks):
-    """One _Block of several (their positions and faces renumbered to stay apart)."""
-    pos_off = np.cumsum([0] + [len(b.positions) for b in blocks])
-    face_off = np.cumsum([0] + [int(b.faces.max()) + 1 if len(b.faces) else 0
-                                for b in blocks])
-    out = {k: (None if getattr(blocks[0], k) is None else
-               np.concatenate([getattr(b, k) for b in blocks]))
-           for k in _Block.__slots__ if k not in ("tris", "faces")}
-    out["tris"] = np.concatenate([b.tris + o for b, o in zip(blocks, pos_off)])
-    out["faces"] = np.concatenate([b.faces + o for b, o in zip(blocks, face_off)])
-    return _Block(**out)
-
-
 class _Block:
     """Triangles of one or more shapes (chunks) before vertices are shared.  Positions of
     different chunks never coincide in index; faces are numbered per block, increasing
@@ -901,11 +888,6 @@ class Builder:
         return self._chunk(chunk, st, world, tris, corner_n, corner_uv, corner_mat,
                            corner_mat[:, 0], _culls(st), faces, where)
 
-    def primitive(self, chunk, node, st):
-        """One primitive shape as a _Block of its own (None when it draws nothing)."""
-        use = self._primitive_use(chunk, node, st)
-        return None if use is None else self._primitive_block([use])
-
     def _primitive_use(self, chunk, node, st):
         """What a primitive shape needs, looked up once per kind of primitive: (chunk, node,
         state, mesh, per-triangle scene materials, normal matrix), or None when it draws
@@ -950,10 +932,10 @@ class Builder:
         return chunk, node, st, mesh, tri_mat, normal_m
 
     def _primitive_groups(self, uses):
-        """_Blocks of primitive uses, one per group of uses that differ only in their
-        transform (same tessellation, materials, texture, lights, winding): the positions
-        and normals of a group come from one stacked matrix product, whose every use gets
-        the bits its own product would give, so a group equals its uses built one by one."""
+        """Primitive uses grouped by all but their transform (same tessellation, materials,
+        texture, lights, winding): (_Blocks for _finish, finished parts).  A group whose
+        every use lies within the device's range is finished at once (see
+        :meth:`_primitive_part`); uses past it are built one by one, with their warnings."""
         groups = {}
         for use in uses:
             chunk, node, st, mesh, tri_mat, _ = use
@@ -961,52 +943,78 @@ class Builder:
             key = (mesh[0], id(tri_mat), st.texture, self._light_mask(st), self._mirrors(st),
                    st.tex_matrix.tobytes() if textured else None, st.crease_angle)
             groups.setdefault(key, []).append(use)
-        return [block for group in groups.values()
-                for block in [self._primitive_block(group)] if block is not None]
+        blocks, parts = [], []
+        for group in groups.values():
+            world, normals = self._primitive_transforms(group)
+            ok = _coords_ok(world.reshape(-1, 3)).reshape(len(group), -1).all(axis=1)
+            if ok.all():
+                parts.append(self._primitive_part(group, world, normals))
+                continue
+            for i, use in enumerate(group):
+                block = self._primitive_block(use, world[i], normals[i])
+                if block is not None:
+                    blocks.append(block)
+        return blocks, parts
 
-    def _primitive_block(self, group):
-        """The _Block of primitive uses that share everything but their transform."""
-        _, node, st, mesh, tri_mat, _ = group[0]
-        _, pos, nrm, uv, tris, _ = mesh
-        n, n_pos, n_tri = len(group), len(pos), len(tris)
+    @staticmethod
+    def _primitive_transforms(group):
+        """(n, P, 3) positions and normals of the uses of one tessellation: one stacked
+        matrix product each, whose every use gets the bits its own product would give."""
+        pos, nrm = group[0][3][1], group[0][3][2]
         matrices = np.stack([u[2].matrix for u in group])
         linear = np.ascontiguousarray(np.transpose(matrices[:, :3, :3], (0, 2, 1)))
         normal_t = np.ascontiguousarray(np.transpose(np.stack([u[5] for u in group]),
                                                      (0, 2, 1)))
         with np.errstate(all="ignore"):
-            world = np.matmul(pos[None], linear) + matrices[:, None, :3, 3]   # (n, P, 3)
-            normals = np.matmul(nrm[None], normal_t)                          # (n, P, 3)
-        ok = _coords_ok(world.reshape(-1, 3)).reshape(n, n_pos).all(axis=1)
-        if not ok.all():
-            # uses past the device's range: each alone, with its warning and its drops
-            blocks = [self._chunk(u[0], u[2], world[i], tris, normals[i][tris],
-                                  uv[tris] if u[2].texture >= 0 else None,
-                                  np.repeat(tri_mat[:, None], 3, axis=1), tri_mat, True,
-                                  np.arange(n_tri), _At(u[1]), ordering="COUNTERCLOCKWISE")
-                      for i, u in enumerate(group) if not ok[i]]
-            good = [u for i, u in enumerate(group) if ok[i]]
-            if good:
-                blocks.append(self._primitive_block(good))
-            blocks = [b for b in blocks if b is not None]
-            return _concat_blocks(blocks) if blocks else None
+            return (np.matmul(pos[None], linear) + matrices[:, None, :3, 3],
+                    np.matmul(nrm[None], normal_t))
+
+    def _primitive_part(self, group, world, normals):
+        """Finished arrays (as :meth:`_finish` gives) of primitive uses that share all but
+        their transform.  A primitive's corners take their normal and texture coordinate
+        from their vertex, so sharing vertices depends only on (vertex, material): the
+        vertices, found once, are those _finish's sharing would find for each use."""
+        _, node, st, mesh, tri_mat, _ = group[0]
+        _, pos, nrm, uv, tris, _ = mesh
+        n, n_pos, n_tri = len(group), len(pos), len(tris)
         # primitives are solid and counter-clockwise whatever ShapeHints say
-        perm = [0, 2, 1] if self._mirrors(st) else [0, 1, 2]
-        local = tris[:, perm]
-        all_tris = (local[None] + (np.arange(n) * n_pos)[:, None, None]).reshape(-1, 3)
-        corner_n = normals[:, local].reshape(-1, 3, 3)
-        chunks = np.array([u[0] for u in group])
-        corner_uv = None
+        local = tris[:, [0, 2, 1]] if self._mirrors(st) else tris
+        corner_vertex = local.reshape(-1)
+        corner_mat = np.repeat(tri_mat, 3)
+        pair = corner_vertex * (int(corner_mat.max()) + 1) + corner_mat
+        _, first, inverse = np.unique(pair, return_index=True, return_inverse=True)
+        order = np.argsort(first, kind="stable")              # first-seen order
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        first = first[order]
+        src = corner_vertex[first]                             # (V,) mesh vertex per vertex
+        n_v = len(src)
+        uv_out = None
         if st.texture >= 0:
-            corner_uv = self._uv_transform(st, np.tile(uv[local], (n, 1, 1)), _At(node))
-        corner_mat = np.repeat(tri_mat[:, None], 3, axis=1)
+            corner_uv = self._uv_transform(st, uv[local], _At(node)).reshape(-1, 2)
+            uv_out = np.tile(corner_uv[first] + 0.0, (n, 1))
+        chunks = np.array([u[0] for u in group])
+        out_tris = (rank[inverse.reshape(-1)].reshape(-1, 3)[None]
+                    + (np.arange(n) * n_v)[:, None, None]).reshape(-1, 3)
         t = n * n_tri
-        return _Block(positions=world.reshape(-1, 3), pos_chunk=np.repeat(chunks, n_pos),
-                      tris=all_tris, tri_chunk=np.repeat(chunks, n_tri), faces=np.arange(t),
-                      normals=corner_n, uv=corner_uv,
-                      corner_material=np.tile(corner_mat, (n, 1)),
-                      tri_material=np.tile(tri_mat, n), tri_texture=np.full(t, st.texture),
-                      tri_mask=np.full(t, self._light_mask(st), np.uint64),
-                      tri_cull=np.full(t, True), tri_crease=np.full(t, st.crease_angle))
+        return dict(positions=world[:, src].reshape(-1, 3),
+                    normals=normals[:, src].reshape(-1, 3) + 0.0,
+                    vertex_material=np.tile(corner_mat[first], n), uv=uv_out,
+                    triangles=out_tris, v_chunk=np.repeat(chunks, n_v),
+                    tri_chunk=np.repeat(chunks, n_tri), tri_material=np.tile(tri_mat, n),
+                    tri_texture=np.full(t, st.texture),
+                    tri_mask=np.full(t, self._light_mask(st), np.uint64),
+                    tri_cull=np.full(t, True))
+
+    def _primitive_block(self, use, world, normals):
+        """A _Block of one primitive use, for _finish (a use past the device's range drops
+        its triangles there, with a warning)."""
+        chunk, node, st, mesh, tri_mat, _ = use
+        _, pos, nrm, uv, tris, _ = mesh
+        return self._chunk(chunk, st, world, tris, normals[tris],
+                           uv[tris] if st.texture >= 0 else None,
+                           np.repeat(tri_mat[:, None], 3, axis=1), tri_mat, True,
+                           np.arange(len(tris)), _At(node), ordering="COUNTERCLOCKWISE")
 
     # -- many small face sets at once ----------------------------------------------------
     def _batch_face_sets(self, batch):
@@ -1219,8 +1227,9 @@ class Builder:
                                       crease)
             if len(block.tris):
                 blocks.append(block)
-        blocks.extend(self._primitive_groups(primitive_uses))
-        return blocks, instances, templates
+        prim_blocks, prim_parts = self._primitive_groups(primitive_uses)
+        blocks.extend(prim_blocks)
+        return blocks, instances, templates, prim_parts
 
     def _instanced(self):
         """{chunk: cache key} of the face sets built once and transformed per use: at least
@@ -1244,26 +1253,32 @@ class Builder:
         return {chunk: key for chunk, key in keys.items() if count[key] > 1}
 
     def _scene(self, name):
-        blocks, instances, templates = self._blocks()
+        blocks, instances, templates, prim_parts = self._blocks()
         common = dict(materials=self.materials or [Material()], lights=self.lights,
                       cameras=self.cameras, textures=self.textures, name=name)
         uses = [(chunk, st, templates[key]) for chunk, key, st in instances
                 if templates[key] is not None]
-        if not blocks and not uses:
+        if not blocks and not uses and not prim_parts:
             return Scene(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3), np.int32),
                          warnings=self.log.messages(), **common)
-        n_tris = sum(len(b.tris) for b in blocks) + sum(len(t.tris) for _, _, t in uses)
+        n_tris = (sum(len(b.tris) for b in blocks) + sum(len(t.tris) for _, _, t in uses)
+                  + sum(len(p["triangles"]) for p in prim_parts))
         self._budget("max_triangles", n_tris, "triangles")
-        masks = {int(b.tri_mask[0]) for b in blocks} | {self._light_mask(st)
-                                                         for _, st, _ in uses}
+        masks = ({int(b.tri_mask[0]) for b in blocks} | {self._light_mask(st)
+                                                          for _, st, _ in uses}
+                 | {int(p["tri_mask"][0]) for p in prim_parts})
         scoped = len(masks) > 1 or any(
             m != (1 << min(len(self.lights), MAX_SCOPED_LIGHTS)) - 1 for m in masks)
         if len(self.lights) > MAX_SCOPED_LIGHTS and scoped:
             self.log.warn("lights", f"{len(self.lights)} lights: those past the "
                           f"{MAX_SCOPED_LIGHTS}th light every shape")
         textured = any(b.uv is not None for b in blocks + list(templates.values())
-                       if b is not None)
+                       if b is not None) or any(p["uv"] is not None for p in prim_parts)
         parts = [self._finish(blocks, textured)] if blocks else []
+        for part in prim_parts:
+            if textured and part["uv"] is None:     # as _finish gives untextured shapes
+                part["uv"] = np.zeros((len(part["positions"]), 2))
+            parts.append(part)
         finished = {}
         for chunk, st, tmpl in uses:
             done = finished.get(id(tmpl))
