@@ -62,20 +62,8 @@ def write_mesh(path, n_triangles):
 
 def write_quad_mesh(path, n_triangles):
     """A torus of n_triangles / 2 quads, each as one 4-corner face."""
-    n_u = int(np.sqrt(n_triangles / 2.0 * 2))
-    n_v = max(3, int(n_triangles / 2.0 / n_u))
-    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u, endpoint=False),
-                       np.linspace(0, 2 * np.pi, n_v, endpoint=False), indexing="ij")
-    r = 1.0 + 0.35 * np.cos(v)
-    pos = np.column_stack([(r * np.cos(u)).ravel(), (0.35 * np.sin(v)).ravel(),
-                           (r * np.sin(u)).ravel()])
-    i, j = np.meshgrid(np.arange(n_u), np.arange(n_v), indexing="ij")
-    a = i * n_v + j
-    b = ((i + 1) % n_u) * n_v + j
-    c = ((i + 1) % n_u) * n_v + (j + 1) % n_v
-    d = i * n_v + (j + 1) % n_v
-    quads = np.column_stack([a.ravel(), d.ravel(), c.ravel(), b.ravel(),
-                             np.full(a.size, -1)])
+    pos, quads = meshes.torus_quads(n_triangles / 2.0)
+    quads = np.column_stack([quads, np.full(len(quads), -1)])
     with open(path, "w") as f:
         f.write(HEADER + "Separator {\n")
         f.write("  ShapeHints { vertexOrdering COUNTERCLOCKWISE shapeType SOLID creaseAngle 1 }\n")

@@ -37,27 +37,15 @@ def write_triangles(path, n_triangles):
 
 def write_quads(path, n_quads):
     """A torus of about ``n_quads`` 4-corner faces (two triangles each)."""
-    n_u = int(np.sqrt(n_quads * 2))
-    n_v = max(3, n_quads // n_u)
-    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u, endpoint=False),
-                       np.linspace(0, 2 * np.pi, n_v, endpoint=False), indexing="ij")
-    r = 1.0 + 0.35 * np.cos(v)
-    pos = np.column_stack([(r * np.cos(u)).ravel(), (0.35 * np.sin(v)).ravel(),
-                           (r * np.sin(u)).ravel()])
-    i, j = np.meshgrid(np.arange(n_u), np.arange(n_v), indexing="ij")
-    a = i * n_v + j
-    b = ((i + 1) % n_u) * n_v + j
-    c = ((i + 1) % n_u) * n_v + (j + 1) % n_v
-    d = i * n_v + (j + 1) % n_v
+    pos, quads = meshes.torus_quads(n_quads)
     with open(path, "w") as f:
         f.write(HEADER + "  Coordinate3 { point [\n")
         np.savetxt(f, pos, fmt="%.7f", delimiter=" ", newline=",\n")
         f.write("  ] }\n  IndexedFaceSet { coordIndex [\n")
-        np.savetxt(f, np.column_stack([a.ravel(), d.ravel(), c.ravel(), b.ravel(),
-                                       np.full(a.size, -1)]),
+        np.savetxt(f, np.column_stack([quads, np.full(len(quads), -1)]),
                    fmt="%d", delimiter=", ", newline=",\n")
         f.write("  ] }\n}\n")
-    return 2 * a.size
+    return 2 * len(quads)
 
 
 def traced_load(path):

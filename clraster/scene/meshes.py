@@ -85,3 +85,21 @@ def merge(*meshes):
         which.append(np.full(len(t), k))
         base += len(p)
     return np.concatenate(pos), np.concatenate(nrm), np.concatenate(tri), np.concatenate(which)
+
+
+def torus_quads(n_quads, major=1.0, minor=0.35):
+    """A torus of about ``n_quads`` quads: (positions (P, 3), quads (Q, 4) vertex indices,
+    counter-clockwise seen from outside)."""
+    n_u = int(np.sqrt(n_quads * 2))
+    n_v = max(3, int(n_quads / n_u))
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n_u, endpoint=False),
+                       np.linspace(0, 2 * np.pi, n_v, endpoint=False), indexing="ij")
+    r = major + minor * np.cos(v)
+    pos = np.column_stack([(r * np.cos(u)).ravel(), (minor * np.sin(v)).ravel(),
+                           (r * np.sin(u)).ravel()])
+    i, j = np.meshgrid(np.arange(n_u), np.arange(n_v), indexing="ij")
+    a = i * n_v + j
+    b = ((i + 1) % n_u) * n_v + j
+    c = ((i + 1) % n_u) * n_v + (j + 1) % n_v
+    d = i * n_v + (j + 1) % n_v
+    return pos, np.column_stack([a.ravel(), d.ravel(), c.ravel(), b.ravel()])
