@@ -11,7 +11,10 @@ folder (real folders, symlinks to the original files, so relative inline and tex
 still resolve; the corpus itself is never written) and runs ``clraster.load`` on it (and a
 64x48 render with --render) in a child forked from this process after clraster and numpy
 are imported, so a case costs milliseconds.  The child runs under
-``RLIMIT_AS = --memory-gb`` and is killed past ``--timeout`` seconds.
+``RLIMIT_AS = --memory-gb`` and is killed past ``--timeout`` seconds.  Its loads run under a
+triangle budget that fits those caps (``--max-triangles``, default TRIANGLES_PER_GB per GB
+of the memory cap): a world that expands past the budget must end in a BudgetError at
+once; one below it is built, and must be built within the caps.
 
 Outcomes: ok (a sound Scene), project-error (a ``clraster.ClrasterError``, counted by
 type), bad-scene (a Scene with numbers beyond float32 or indices out of range:
@@ -166,15 +169,22 @@ def where_raised(exc):
     return " -> ".join(parts)
 
 
-def run_case(path, render):
-    """In the child: load (and render) ``path``; the result as a dict."""
+#: triangles the loads may expand to per GB of --memory-gb: a load peaks at 350-550 bytes a
+#: triangle, and the slowest build paths (many small textured shapes) take about 5 us a
+#: triangle, so 1M per GB keeps a case under both a 2 GB cap and a 10 s limit
+TRIANGLES_PER_GB = 1_000_000
+
+
+def run_case(path, render, max_triangles=None):
+    """In the child: load (and render) ``path`` under the triangle budget; the result as a
+    dict."""
     result = {"python_warnings": []}
     messages = []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         t0 = time.perf_counter()
         try:
-            scene = clraster.load(path)
+            scene = clraster.load(path, max_triangles=max_triangles)
             result["load_s"] = time.perf_counter() - t0
             problems = vrml_fuzzing.scene_problems(scene)
             result.update(triangles=int(scene.n_triangles), warnings=len(scene.warnings))
@@ -218,7 +228,7 @@ def child_main(index, args, worlds, mirrors, context, pipe_w, stray_path):
         path, source, ops = make_case(index, args.seed, worlds, mirrors, context)
         os.write(pipe_w, (json.dumps({"file": str(path), "source": source, "ops": ops})
                           + "\n").encode())
-        result = run_case(path, args.render)
+        result = run_case(path, args.render, args.max_triangles)
         os.write(pipe_w, (json.dumps(result) + "\n").encode())
     except MemoryError:
         try:
@@ -372,7 +382,8 @@ def summary(records, args, seconds, corpus):
     lines = [f"clraster fuzz: {n} cases (first {args.first}), seed {args.seed}, "
              f"{len({r.get('source') for r in records})} worlds of {', '.join(map(str, corpus))}; "
              f"{seconds:.1f} s with --jobs {args.jobs}, timeout {args.timeout:g} s, memory cap "
-             f"{args.memory_gb:g} GB{', render' if args.render else ''}", "",
+             f"{args.memory_gb:g} GB, triangle budget {args.max_triangles:,}"
+             f"{', render' if args.render else ''}", "",
              _table(["outcome", "cases", "share"],
                     [(o, len(by[o]), f"{100 * len(by[o]) / max(1, n):.1f} %") for o in OUTCOMES])]
     groups = {}
@@ -449,6 +460,9 @@ def main(argv=None):
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--timeout", type=float, default=10.0, help="seconds per case")
     ap.add_argument("--memory-gb", type=float, default=2.0, help="address-space cap per case")
+    ap.add_argument("--max-triangles", type=int, default=None, metavar="N",
+                    help="the loads' triangle budget (default: TRIANGLES_PER_GB per GB of "
+                         "--memory-gb, the budget that fits the per-case caps)")
     ap.add_argument("--save-failures", default=None, metavar="DIR")
     ap.add_argument("--render", action="store_true", help="also render each loaded scene")
     ap.add_argument("--markdown", default=None, metavar="FILE", help="write the summary here")
@@ -456,6 +470,10 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.cases < 1 or args.jobs < 1 or args.timeout <= 0 or args.memory_gb <= 0:
         ap.error("--cases, --jobs, --timeout and --memory-gb must be positive")
+    if args.max_triangles is None:
+        args.max_triangles = max(1, int(args.memory_gb * TRIANGLES_PER_GB))
+    if args.max_triangles < 1:
+        ap.error("--max-triangles must be positive")
     corpus = [Path(c) for c in (args.corpus or default_corpus())]
     worlds = find_worlds(corpus)
     if not worlds:

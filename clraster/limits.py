@@ -20,8 +20,11 @@ from .errors import RenderOptionError, printable
 @dataclass(frozen=True)
 class LoadLimits:
     #: triangles a scene may expand to, counted while building (DEF/USE and inlines
-    #: included), before the arrays that would hold them are made
-    max_triangles: int = 50_000_000
+    #: included), before the arrays that would hold them are made.  A load peaks at about
+    #: 350-550 bytes a triangle (measured on meshes and on instanced primitives), so the
+    #: default keeps a file of a few bytes from asking for more than ~5 GB; bigger worlds
+    #: raise it (--max-triangles, max_triangles=)
+    max_triangles: int = 10_000_000
     #: nodes a scene's traversal may visit, counted like triangles on the expanded tree: it
     #: bounds the work of files that repeat nodes without geometry (2**40 Translations)
     max_nodes: int = 20_000_000

@@ -8,7 +8,7 @@ import numpy as np
 from .device import select_device
 from .errors import DeviceError, RenderOptionError
 from .options import RenderOptions
-from .pipeline import layout
+from . import layout
 from .pipeline.bin import Bins, BinStage
 from .pipeline.buffers import upload
 from .pipeline.device_scene import DeviceScene

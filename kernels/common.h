@@ -1,5 +1,5 @@
 /* Shared helpers for every stage: inlining, the matrix product and plain arithmetic.  The
-   generated header comes first (clraster/pipeline/layout.py: constants and structs;
+   generated header comes first (clraster/layout.py: constants and structs;
    clraster/pipeline/variants.py: the code of every choice of an option, as
    OPTION_CHOICE, e.g. DEPTH_FORMAT_INT16, SHADING_PHONG), then the -D options the stage
    reads (its Stage.OPTIONS).  Nothing here reads a variant option: fixed_point.h holds the

@@ -10,7 +10,7 @@
         variant's CULL mode says so, else flagged and later lit with the flipped normal;
      3. clipping in homogeneous space, only for triangles that cross the near plane (w = z,
         so nothing ever divides by w <= 0) or the guard band (keeps the fixed-point range of
-        pipeline/layout.py); Sutherland-Hodgman, at most MAX_CLIP_VERTS vertices;
+        clraster/layout.py); Sutherland-Hodgman, at most MAX_CLIP_VERTS vertices;
      4. each fan triangle of the result is snapped to the subpixel grid, wound counter-
         clockwise on screen, dropped if its area is zero or its box holds no pixel centre,
         and gets its edge functions with the top-left fill rule folded into C, and its

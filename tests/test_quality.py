@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 import clraster
-from clraster.pipeline import layout
+from clraster import layout
 from clraster.pipeline.device_scene import host_arrays
 from clraster.pipeline.variants import DEPTH_BITS
 from clraster.reference import render_reference

@@ -8,7 +8,7 @@ from conftest import ROOT, SCENES
 
 #: the host-device data contract (struct layouts, fixed-point format): device-free, and the
 #: twins of the stages must produce the same records
-CONTRACT = {"clraster.pipeline.layout"}
+CONTRACT = {"clraster.layout"}
 
 
 def _imports(path):
@@ -31,7 +31,6 @@ def _imports(path):
 def test_reference_imports_nothing_of_the_pipeline():
     for path in sorted((ROOT / "clraster" / "reference").glob("*.py")):
         pipeline = {m for m in _imports(path) if m.startswith("clraster.pipeline")}
-        pipeline -= CONTRACT | {"clraster.pipeline"}
         assert not pipeline, f"{path.name} imports {sorted(pipeline)}"
     raycast = _imports(ROOT / "clraster" / "reference" / "raycast.py")
     assert not {m for m in raycast if m.startswith("clraster.pipeline")}

@@ -58,7 +58,7 @@ def test_subpixel_triangles_cover_only_centres(renderer):
         tris.append((base, base + 1, base + 2))
     s = scene(pos, tris)
     st_ = renderer.run_stages(s, W, H, cull="none")
-    setup = renderer.read(st_.tris, clraster.pipeline.layout.TRI_SETUP, st_.n_setup)
+    setup = renderer.read(st_.tris, clraster.layout.TRI_SETUP, st_.n_setup)
     count = np.zeros((H, W), int)
     for r in setup:
         count += twin.coverage_np(r, W, H)
@@ -83,7 +83,7 @@ def test_vertices_on_pixel_centres_and_edges(renderer):
                                np.stack([a, d, c], -1).reshape(-1, 3)])
         s = scene(pos, tris, cam=clraster.OrthographicCamera(position=(0, 0, 5), height=32.0))
         st_ = renderer.run_stages(s, w, h)
-        setup = renderer.read(st_.tris, clraster.pipeline.layout.TRI_SETUP, st_.n_setup)
+        setup = renderer.read(st_.tris, clraster.layout.TRI_SETUP, st_.n_setup)
         count = np.zeros((h, w), int)
         for r in setup:
             count += twin.coverage_np(r, w, h)
@@ -192,7 +192,7 @@ def test_random_closed_mesh_no_holes_no_double_cover(renderer, seed, n):
     s = scene(pos, tri, cam=clraster.PerspectiveCamera(position=tuple(rng.uniform(-0.5, 0.5, 2)) + (4.0,)))
     s.triangle_cull = np.ones(len(tri), bool)
     st_ = renderer.run_stages(s, 64, 48)
-    setup = renderer.read(st_.tris, clraster.pipeline.layout.TRI_SETUP, st_.n_setup)
+    setup = renderer.read(st_.tris, clraster.layout.TRI_SETUP, st_.n_setup)
     count = np.zeros((48, 64), int)
     for r in setup:
         count += twin.coverage_np(r, 64, 48)

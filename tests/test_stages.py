@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import clraster
-from clraster.pipeline import layout
+from clraster import layout
 from clraster.pipeline.device_scene import host_arrays
 from clraster.reference import stages as twin
 from clraster.scene import meshes

@@ -3,7 +3,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import layout
+from .. import layout
 from .buffers import BufferPool, round_up
 
 LOCAL = 8

@@ -4,7 +4,7 @@ import copy
 import numpy as np
 
 from ..scene.view import light_table_order
-from . import layout
+from .. import layout
 from .buffers import upload
 
 MAX_MASKED_LIGHTS = 32          # bits of TriIn.light_mask

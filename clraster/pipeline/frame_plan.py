@@ -11,7 +11,7 @@ from ..errors import RenderOptionError
 from ..options import RenderOptions
 from ..scene.model import DirectionalLight, SpotLight
 from ..scene.view import LIGHT_KINDS, count_kinds, resolve_view, view_lights
-from . import layout
+from .. import layout
 from .device_scene import MAX_MASKED_LIGHTS
 from .variants import DEPTH_BITS, SSAA_FACTOR, Variant
 

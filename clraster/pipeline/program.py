@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import KernelBuildError, LayoutMismatchError
-from . import layout
+from .. import layout
 from .variants import defines, enum_defines
 
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$', re.M)
@@ -114,6 +114,6 @@ class ProgramCache:
         cl.enqueue_copy(queue, got, buf)
         if not np.array_equal(got, expect):
             raise LayoutMismatchError(
-                "struct layouts differ between clraster.pipeline.layout and the device "
+                "struct layouts differ between clraster.layout and the device "
                 f"compiler (expected {expect.tolist()}, device {got.tolist()}); "
                 "report this with `clraster devices` output")

@@ -1,7 +1,7 @@
 """Raster stage (kernels/raster.cl): per-tile visibility (depth key, setup index)."""
 import numpy as np
 
-from . import layout
+from .. import layout
 from .buffers import BufferPool
 
 

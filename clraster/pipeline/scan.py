@@ -2,7 +2,7 @@
 import numpy as np
 
 from ..errors import CapacityError
-from . import layout
+from .. import layout
 from .buffers import BufferPool, read_scalar, round_up
 
 LOCAL = 8

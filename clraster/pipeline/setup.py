@@ -1,7 +1,7 @@
 """Setup stage (kernels/setup.cl): cull, clip, snap; counted, scanned, emitted in order."""
 import numpy as np
 
-from . import layout
+from .. import layout
 from .buffers import BufferPool, round_up
 
 LOCAL = 64

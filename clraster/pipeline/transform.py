@@ -1,7 +1,7 @@
 """Transform stage (kernels/transform.cl): vertices to clip and camera space."""
 import numpy as np
 
-from . import layout
+from .. import layout
 from .buffers import BufferPool, round_up
 
 LOCAL = 64

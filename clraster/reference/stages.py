@@ -3,7 +3,7 @@
 uses double).  Slow (Python loops over triangles); for small test inputs."""
 import numpy as np
 
-from ..pipeline import layout
+from .. import layout
 
 f32 = np.float32
 
