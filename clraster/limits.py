@@ -42,6 +42,9 @@ class LoadLimits:
     max_texture_edge_px: int = 8192
     #: inline files read while loading one scene (each file once, however often it is used)
     max_inline_files: int = 10_000
+    #: lights a scene keeps (every light is summed at every pixel it reaches); later ones
+    #: are dropped with a warning, and the rest of the world is drawn
+    max_lights: int = 256
     #: textures and inlines must lie inside this existing folder, their real paths (symlinks
     #: resolved) checked on the opened file (None: anywhere); the scene file itself is read
     #: wherever it lies, since the user named it
@@ -50,7 +53,7 @@ class LoadLimits:
     def __post_init__(self):
         for name in ("max_triangles", "max_nodes", "max_file_bytes", "max_total_bytes",
                      "max_texture_file_bytes", "max_texture_pixels", "max_texture_edge_px",
-                     "max_inline_files"):
+                     "max_inline_files", "max_lights"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise RenderOptionError(f"{name} {value!r}: give a positive whole number")

@@ -234,3 +234,20 @@ def test_given_normals_and_texture_coordinates_that_are_not_finite():
     assert any("normals that are NaN" in w and w.startswith("/tmp/hostile.wrl:6: ")
                for w in s.warnings), s.warnings
     assert any("texture coordinates that are NaN" in w for w in s.warnings), s.warnings
+
+
+def test_lights_doubled_by_def_use_are_capped_by_the_light_budget(tmp_path):
+    """2**18 uses of one light: the scene keeps LoadLimits.max_lights of them and says so,
+    the rest of the world is drawn, and the load ends (in a subprocess under a time limit:
+    work that grew with the square of the lights would not)."""
+    text = HEADER + "DEF l0 PointLight { location 0 0 2 }\n"
+    for k in range(1, 19):
+        text += f"DEF l{k} Group {{ USE l{k - 1} USE l{k - 1} }}\n"
+    (tmp_path / "lights.wrl").write_text(text + "Cube { }\n")
+    code = ("import sys, clraster\ns = clraster.load(sys.argv[1])\n"
+            "print(len(s.lights), s.n_triangles)\nprint('\\n'.join(s.warnings))\n")
+    proc = run_limited(["-c", code, tmp_path / "lights.wrl"], timeout=30)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    counts, *warned = proc.stdout.strip().splitlines()
+    assert counts == f"{clraster.limits.DEFAULT_LIMITS.max_lights} 12"
+    assert any("LoadLimits.max_lights" in w and "lights.wrl:2" in w for w in warned), warned

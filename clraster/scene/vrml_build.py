@@ -509,6 +509,10 @@ class Builder:
         self.cameras.append(cam)
 
     def light(self, node, st):
+        if len(self.lights) >= self.limits.max_lights:
+            self.log.warn("light-budget", f"{_At(node)}: more than {self.limits.max_lights} "
+                          "lights; this one and later ones dropped (LoadLimits.max_lights)")
+            return
         f = node.fields
         color = f.get("color", (1.0, 1.0, 1.0))
         intensity = f.get("intensity", 1.0)
