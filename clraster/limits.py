@@ -26,8 +26,10 @@ class LoadLimits:
     #: raise it (--max-triangles, max_triangles=)
     max_triangles: int = 10_000_000
     #: nodes a scene's traversal may visit, counted like triangles on the expanded tree: it
-    #: bounds the work of files that repeat nodes without geometry (2**40 Translations)
-    max_nodes: int = 20_000_000
+    #: bounds the work of files that repeat nodes without geometry (2**40 Translations); a
+    #: visit costs 1-2 us, so the default keeps the walk within seconds (a 4 MB exporter file
+    #: of 6,000 shapes is 24,000 visits)
+    max_nodes: int = 4_000_000
     #: bytes of VRML text read from one file, after decompression (scene file or inline);
     #: far above the text of real worlds; parsing holds several times the text in memory
     max_file_bytes: int = 256 << 20
