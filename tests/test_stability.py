@@ -36,6 +36,7 @@ def test_depth_precision_near_planes(renderer):
     assert (f.triangle_id >= 2).all(), "the farther plane shows through"
 
 
+@pytest.mark.slow
 def test_floor_to_the_horizon(renderer):
     p, n, t = meshes.grid_mesh(40, 40, size=4000.0)
     p = p[:, [0, 2, 1]] * (1, 1, -1)          # rotated onto the XZ plane, facing +Y

@@ -93,6 +93,7 @@ def test_nonfinite_coordinates_drop_their_triangles():
 
 
 # -- state and grouping ------------------------------------------------------------------
+@pytest.mark.slow
 def test_separator_scopes_lights_and_state(renderer):
     s = loads(HEADER + CAMERA + """
         Separator {
@@ -150,6 +151,7 @@ def test_camera_and_lights_follow_the_transform():
 
 
 # -- geometry ----------------------------------------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("shading", ["flat", "phong"])
 def test_primitives_and_per_part_materials(renderer, shading):
     s = loads(HEADER + CAMERA + """
