@@ -30,7 +30,9 @@ class ParseError(SceneError):
 
     def __init__(self, filename, line, column, message):
         self.filename, self.line, self.column = filename, line, column
-        super().__init__(f"{filename}:{line}:{column}: {message}")
+        # the name may come from a file (an inline's) or a user: escaped and capped like
+        # the message itself, so the error prints as one safe line anywhere
+        super().__init__(printable(f"{filename}:{line}:{column}: {message}"))
 
 
 class RenderOptionError(ClrasterError, ValueError):

@@ -40,6 +40,9 @@ class LoadLimits:
     max_texture_file_bytes: int = 256 << 20
     #: decoded pixels of one texture (width x height); past it the texture is skipped
     max_texture_pixels: int = 64 << 20
+    #: decoded pixels of all a scene's textures together: each texture is checked against
+    #: what is left of it from its header, before it is decoded (4 bytes a pixel)
+    max_total_texture_pixels: int = 256 << 20
     #: texture edge on the device: larger textures are downscaled, with a warning
     max_texture_edge_px: int = 8192
     #: inline files read while loading one scene (each file once, however often it is used)
@@ -55,7 +58,7 @@ class LoadLimits:
     def __post_init__(self):
         for name in ("max_triangles", "max_nodes", "max_file_bytes", "max_total_bytes",
                      "max_texture_file_bytes", "max_texture_pixels", "max_texture_edge_px",
-                     "max_inline_files", "max_lights"):
+                     "max_inline_files", "max_lights", "max_total_texture_pixels"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise RenderOptionError(f"{name} {value!r}: give a positive whole number")

@@ -20,6 +20,7 @@ from .pipeline.scan import ScanStage
 from .pipeline.setup import SetupStage
 from .pipeline.shade import ShadeStage
 from .pipeline.transform import TransformStage
+from .scene.model import Scene
 
 #: the statistics a Frame carries (``Frame.stats``), read from the stage buffers
 FRAME_STATS = ("n_triangles", "n_setup", "n_bin_entries", "n_batches", "near", "far",
@@ -101,6 +102,9 @@ class Renderer:
              **overrides) -> FramePlan:
         """The kernel variant and uniforms a render of ``scene`` would run (see
         :func:`clraster.pipeline.frame_plan.plan_frame`)."""
+        if not isinstance(scene, Scene):
+            raise RenderOptionError(f"scene {scene!r:.80}: give a clraster.Scene "
+                                    "(clraster.load(path) makes one)")
         opts = _options(options, overrides)
         return plan_frame(opts, scene, self.features(scene), _size(width, "width"),
                           _size(height, "height"), camera, self.fp64)

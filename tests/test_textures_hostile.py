@@ -83,7 +83,8 @@ def test_ppm_header_claiming_a_huge_size(tmp_path):
     s = textured_cube(tmp_path, "huge.ppm")
     assert s.n_triangles == 12 and not s.textures and "max_texture_pixels" in s.warnings[0]
     # past the budget's check, the bytes present are checked before allocating
-    s = textured_cube(tmp_path, "huge.ppm", limits=LoadLimits(max_texture_pixels=1 << 30))
+    s = textured_cube(tmp_path, "huge.ppm", limits=LoadLimits(max_texture_pixels=1 << 30,
+                                                               max_total_texture_pixels=1 << 30))
     assert "raster is 300 bytes" in s.warnings[0]
     with pytest.raises(clraster.ImageFormatError, match="raster is 300 bytes"):
         clraster.read_ppm(p)

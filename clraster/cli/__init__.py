@@ -64,8 +64,22 @@ def error_line(message):
     sys.stderr.write(f"clraster: {printable(message)}\n")
 
 
+def _warning_line(message, category, filename, lineno, file=None, line=None):
+    """warnings.showwarning for the CLI: one escaped line, as the loader's warnings."""
+    error_line(f"warning: {category.__name__}: {message}")
+
+
 def main(argv=None):
     from ..images.fileio import cleanup_on_sigterm
+    import warnings
+    shown, warnings.showwarning = warnings.showwarning, _warning_line
+    try:
+        return _main(argv, cleanup_on_sigterm)
+    finally:
+        warnings.showwarning = shown
+
+
+def _main(argv, cleanup_on_sigterm):
     try:
         parser = build_parser()
         args = parser.parse_args(argv)

@@ -67,10 +67,34 @@ def view_depth_range(view_from_world, scene):
     return dist.min(), dist.max()
 
 
+def check_camera(cam):
+    """Raise RenderOptionError unless ``cam`` is a camera a view can be made from: a
+    PerspectiveCamera with 0 < height_angle < pi or an OrthographicCamera with a positive
+    height, at a finite position with a finite axis-angle orientation."""
+    if not isinstance(cam, (PerspectiveCamera, OrthographicCamera)):
+        raise RenderOptionError(f"camera {cam!r:.80}: give a clraster.PerspectiveCamera or "
+                                "OrthographicCamera (or None for the scene's)")
+    try:
+        position = np.asarray(cam.position, np.float64).reshape(3)
+        orientation = np.asarray(cam.orientation, np.float64).reshape(4)
+        size = float(cam.height_angle if isinstance(cam, PerspectiveCamera) else cam.height)
+    except (TypeError, ValueError):
+        raise RenderOptionError("camera: position is 3 numbers, orientation 4 (axis, angle "
+                                "in radians), and height_angle or height one") from None
+    if not (np.isfinite(position).all() and np.isfinite(orientation).all()):
+        raise RenderOptionError("camera: position and orientation must be finite")
+    if isinstance(cam, PerspectiveCamera) and not 0 < size < np.pi:
+        raise RenderOptionError(f"camera height_angle {size}: give an angle between 0 and pi "
+                                "radians")
+    if isinstance(cam, OrthographicCamera) and not (0 < size < np.inf and size > 1e-30):
+        raise RenderOptionError(f"camera height {size}: give a positive, finite view height")
+
+
 def resolve_view(scene, camera=None, projection=None, near=None, far=None) -> View:
     """The camera (``camera``, else the scene's), the projection (``projection``, else the
     camera's kind) and the near/far planes (given, else from the scene's bounds)."""
     cam = camera if camera is not None else scene_camera(scene)
+    check_camera(cam)
     if projection is None:
         projection = "parallel" if isinstance(cam, OrthographicCamera) else "perspective"
     if projection not in ("perspective", "parallel"):

@@ -44,7 +44,7 @@ not positive draws nothing, and coordinates that are not finite or past
 and line.  numpy's floating-point warnings are silenced here: the conditions are tested."""
 import contextlib
 import gc
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -213,6 +213,7 @@ class Builder:
         self.lights, self.cameras = [], []
         self.textures = []
         self._texture_ids = {}
+        self._texture_pixels = 0              # decoded pixels of the textures so far
         self._inlines = {}                    # id(WWWInline node) -> (root, path)
         self._own_triangles = {}              # id(shape node) -> upper bound of its triangles
         self._triangles = 0                   # upper bound of the triangles recorded so far
@@ -448,8 +449,14 @@ class Builder:
                 if key in self._texture_ids:
                     return self._texture_ids[key]
                 try:
-                    rgba, comps = load_image(path, self.limits)
+                    limits = self._texture_limits()
+                    rgba, comps = load_image(path, limits)
                 except TextureLoadError as exc:
+                    if limits is not self.limits:     # held to what is left of the total
+                        exc = (f"{exc}: the scene's textures already hold "
+                               f"{self._texture_pixels} pixels of LoadLimits."
+                               f"max_total_texture_pixels = "
+                               f"{self.limits.max_total_texture_pixels}")
                     self.log.warn(("texture", str(path)), f"{where}: {exc}; "
                                   + ("using the inline image" if image and image[0] else
                                      "drawn untextured"))
@@ -462,7 +469,16 @@ class Builder:
                                                    wrap[1], nc, "inline"))
         return -1
 
+    def _texture_limits(self):
+        """The limits one more texture file is read under: its decoded size is held to
+        what is left of max_total_texture_pixels."""
+        left = self.limits.max_total_texture_pixels - self._texture_pixels
+        if left >= self.limits.max_texture_pixels:
+            return self.limits
+        return replace(self.limits, max_texture_pixels=max(1, left))
+
     def _add_texture(self, key, tex):
+        self._texture_pixels += tex.image.shape[0] * tex.image.shape[1]
         self.textures.append(tex)
         if key is not None:
             self._texture_ids[key] = len(self.textures) - 1

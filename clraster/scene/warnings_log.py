@@ -1,6 +1,8 @@
 """Loader warnings: each kind reported once, with a count and where it was first seen."""
 from collections import OrderedDict
 
+from ..errors import printable
+
 
 class WarningLog:
     def __init__(self):
@@ -8,8 +10,8 @@ class WarningLog:
 
     def warn(self, kind, message):
         entry = self._kinds.get(kind)
-        if entry is None:
-            self._kinds[kind] = [message, 1]
+        if entry is None:             # one safe line: escaped control characters, capped
+            self._kinds[kind] = [printable(message), 1]
         else:
             entry[1] += 1
 
