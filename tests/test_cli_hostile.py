@@ -15,7 +15,7 @@ from clraster import cli as cli_main
 from clraster.cli.loading import load_kwargs, load_limits
 from clraster.errors import LINE_CHARS
 from clraster.info import info_json, scene_info
-from conftest import SCENES, cli, cli_env, run_limited
+from conftest import SCENES, assert_one_line_error, cli, cli_env, run_limited
 
 SAMPLE = SCENES / "primitives_and_lights.wrl"
 #: clear the screen, set the terminal title, ring the bell: what a file must not do
@@ -210,3 +210,45 @@ def test_json_mapping_keeps_finite_values():
     assert back["triangles"] == info["triangles"]
     np.testing.assert_allclose(back["bounds"]["min"], info["bounds"]["min"])
     assert all(math.isfinite(x) for x in back["bounds"]["size"])
+
+
+@pytest.mark.parametrize("content, suffix", [
+    (b"\xff\xfe[]", ".json"),                                    # not UTF-8
+    (b'{"jobs": [{"scene": "s.wrl"}], "defaults": [1]}', ".json"),
+    (b'[{"scene": "s.wrl", "samples": ' + b"1" * 5000 + b"}]", ".json"),
+    (b'scene,output\ns.wrl,"' + b"a" * 200_000 + b'.png"\n', ".csv"),
+    (b'scene,output\ns.wrl,"unterminated.png\n', ".csv"),
+])
+def test_unreadable_job_files_are_one_line(tmp_path, content, suffix):
+    job = tmp_path / f"jobs{suffix}"
+    job.write_bytes(content)
+    assert_one_line_error(run_limited(["-m", "clraster", "batch", job, "--out-dir", tmp_path],
+                                      timeout=30))
+
+
+@pytest.mark.parametrize("args", [
+    ["batch", SAMPLE, "--timeout=1e308"],
+    ["batch", SAMPLE, "--scheduler", "foo"],
+    ["turntable", SAMPLE, "-o", "f%d.png", "--frames", "1000000000"],
+    ["render", SAMPLE, "-o", "o.png", "--far=1e308"],
+    ["render", SAMPLE, "-o", "o.png", "--camera-position=1e308,0,0"],
+    ["render", SAMPLE, "-o", "o.png", "--height=inf"],
+    ["render", SAMPLE, "-o", "o.png", "--up=0,0,0"],
+])
+def test_values_past_what_the_machine_holds_are_one_line(tmp_path, args):
+    assert_one_line_error(run_limited(["-m", "clraster", *args, "--size", "16x12"],
+                                      timeout=30, cwd=tmp_path))
+
+
+def test_closed_stdout_and_stderr_keep_the_exit_status(tmp_path):
+    """Started with stdout or stderr closed (``>&-``, ``2>&-``): no traceback, and the exit
+    status still says how it went."""
+    run = [sys.executable, "-m", "clraster"]
+    ok = subprocess.run(["bash", "-c", '"$@" >&-', "sh", *run, "info", str(SAMPLE)],
+                        env=cli_env(), capture_output=False, stderr=subprocess.PIPE,
+                        timeout=60, text=True)
+    assert ok.returncode == 0 and "Traceback" not in ok.stderr, ok.stderr[-2000:]
+    bad = subprocess.run(["bash", "-c", '"$@" 2>&-', "sh", *run, "render",
+                          str(tmp_path / "none.wrl"), "-o", str(tmp_path / "x.png")],
+                         env=cli_env(), stdout=subprocess.PIPE, timeout=60, text=True)
+    assert bad.returncode == 2 and "Traceback" not in bad.stdout

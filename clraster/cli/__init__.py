@@ -72,6 +72,12 @@ def _warning_line(message, category, filename, lineno, file=None, line=None):
 def main(argv=None):
     from ..images.fileio import cleanup_on_sigterm
     import warnings
+    # started with stdout or stderr closed (``2>&-``): what would go there goes nowhere,
+    # and the exit status still says how the command went
+    if sys.stdout is None:
+        sys.stdout = open(os.devnull, "w")
+    if sys.stderr is None:
+        sys.stderr = open(os.devnull, "w")
     shown, warnings.showwarning = warnings.showwarning, _warning_line
     try:
         return _main(argv, cleanup_on_sigterm)

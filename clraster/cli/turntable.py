@@ -12,7 +12,8 @@ def add_parser(sub):
     t.add_argument("scene")
     t.add_argument("-o", "--output", required=True, metavar="PATTERN",
                    help="frame files with one printf field, e.g. 'frames/frame_%%04d.png'")
-    t.add_argument("--frames", type=int, default=120, help="frames in the orbit (default 120)")
+    t.add_argument("--frames", type=int, default=120,
+                   help="frames in the orbit, 1 to 36000 (default 120)")
     t.add_argument("--elevation", type=float, default=None, metavar="DEG",
                    help="camera angle above the horizontal plane (default: the world "
                         "camera's)")

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import RenderOptionError
+from ..math3d import MAX_COORDINATE
 from ..cli.values import convert, parse_bool, parse_vector
 from ..scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera, world_up
 
@@ -43,8 +44,16 @@ class CameraSpec:
                                     "height (orthographic), not both")
         if self.fov_deg is not None and not 0 < self.fov_deg < 180:
             raise RenderOptionError(f"fov {self.fov_deg}: need 0 < degrees < 180")
-        if self.view_height is not None and not self.view_height > 0:
-            raise RenderOptionError(f"height {self.view_height}: need a positive view height")
+        if self.view_height is not None and not 0 < self.view_height <= MAX_COORDINATE:
+            raise RenderOptionError(f"height {self.view_height}: need a positive, finite view "
+                                    f"height (at most {MAX_COORDINATE:g})")
+        for name in ("position", "look_at", "up"):          # what the device's float32 holds
+            v = getattr(self, name)
+            if v is not None and not (np.abs(np.asarray(v, float)) <= MAX_COORDINATE).all():
+                raise RenderOptionError(f"{name.replace('_', '-')} {v}: each coordinate at "
+                                        f"most {MAX_COORDINATE:g} in size")
+        if self.up is not None and not np.any(self.up):
+            raise RenderOptionError("up 0,0,0: give a direction (e.g. 0,1,0)")
 
     @property
     def changes_anything(self):

@@ -148,24 +148,35 @@ def load_jobs(path, defaults=None, out_dir=None):
     others still run."""
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise RenderOptionError(f"{path}: cannot read the job file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise RenderOptionError(f"{path}: not UTF-8 text (byte {exc.start}); save the job "
+                                "file as UTF-8") from None
     text = text.lstrip("\ufeff")           # spreadsheet exports often start with a BOM
     if path.suffix.lower() == ".csv":
-        entries = [dict(row) for row in csv.DictReader(text.splitlines())]
+        try:
+            entries = [dict(row) for row in csv.DictReader(text.splitlines(), strict=True)]
+        except csv.Error as exc:
+            raise RenderOptionError(f"{path}: not a CSV job file ({exc})") from None
         file_defaults = {}
     elif path.suffix.lower() == ".json":
         try:
             data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise RenderOptionError(f"{path}:{exc.lineno}:{exc.colno}: {exc.msg}") from None
+        except (ValueError, RecursionError) as exc:     # e.g. an integer of 5000 digits
+            raise RenderOptionError(f"{path}: a value cannot be read "
+                                    f"({printable(exc, 120)})") from None
         if isinstance(data, dict):
             file_defaults, entries = data.get("defaults", {}), data.get("jobs")
         else:
             file_defaults, entries = {}, data
         if not isinstance(entries, list):
             raise RenderOptionError(f"{path}: give a list of jobs, or an object with 'jobs'")
+        if not isinstance(file_defaults, dict):
+            raise RenderOptionError(f"{path}: 'defaults' is an object of job keys")
     else:
         raise RenderOptionError(f"{path}: job files are .json or .csv")
     merged_defaults = {**(defaults or {}), **file_defaults}

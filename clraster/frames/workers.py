@@ -191,8 +191,9 @@ def render_many(jobs, executor=None, device=None, write="worker", on_result=None
         raise RenderOptionError(f"limits {limits!r}: give a clraster.LoadLimits")
     if timeout is not None:
         if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) \
-                or not math.isfinite(timeout) or timeout <= 0:
-            raise RenderOptionError(f"timeout {timeout!r}: give a number of seconds > 0")
+                or not math.isfinite(timeout) or not 0 < timeout <= MAX_TIMEOUT_S:
+            raise RenderOptionError(f"timeout {timeout!r}: give a number of seconds, above 0 "
+                                    f"and at most {MAX_TIMEOUT_S:g}")
         if executor is not None and not isinstance(executor, WorkerPool):
             raise RenderOptionError(
                 "timeout: a job past it is stopped by ending its worker process, which "
@@ -326,6 +327,9 @@ def local_pool(processes):
     state is inherited), each told to use its share of the CPU cores through PoCL."""
     return WorkerPool(processes)
 
+
+#: the longest per-job timeout (the operating system's waits take at most ~24 days)
+MAX_TIMEOUT_S = 1e6
 
 #: seconds a new worker process may take to start (interpreter, imports) before a job's
 #: ``timeout`` starts counting; past both, the job is reported failed as timed out
@@ -569,7 +573,7 @@ def connect(scheduler):
             from None
     try:
         return Client(scheduler, timeout="20s")
-    except (OSError, TimeoutError) as exc:
+    except (OSError, TimeoutError, ValueError) as exc:     # ValueError: a malformed address
         raise RenderOptionError(f"cannot reach the Dask scheduler {scheduler}: {exc}") from None
 
 

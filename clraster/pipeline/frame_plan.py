@@ -132,14 +132,20 @@ def _uniforms(variant, view, scene, width, height, ambient):
     else:
         proj = math3d.parallel(view.view_height, aspect, n, f)
         far_key = 0.0
-    view_from_local = view.view_from_world @ math3d.translate(scene.origin)
-    clip_from_local = proj @ view_from_local
-    u = np.zeros(1, layout.FRAME_UNIFORMS)
-    u["clip_from_local"] = clip_from_local.astype(np.float32)
-    u["view_from_local"] = view_from_local.astype(np.float32)
-    u["viewport"] = (width, height, layout.GUARD_BAND_PX / (width / 2.0),
-                     layout.GUARD_BAND_PX / (height / 2.0))
-    u["depth"] = (n, f, far_key, ambient)
+    with np.errstate(all="ignore"):       # checked below: float32 must hold every value
+        view_from_local = view.view_from_world @ math3d.translate(scene.origin)
+        clip_from_local = proj @ view_from_local
+        u = np.zeros(1, layout.FRAME_UNIFORMS)
+        u["clip_from_local"] = clip_from_local.astype(np.float32)
+        u["view_from_local"] = view_from_local.astype(np.float32)
+        u["viewport"] = (width, height, layout.GUARD_BAND_PX / (width / 2.0),
+                         layout.GUARD_BAND_PX / (height / 2.0))
+        u["depth"] = (n, f, far_key, ambient)
+    for name in ("clip_from_local", "view_from_local", "depth"):
+        if not np.isfinite(u[name]).all():
+            raise RenderOptionError(
+                "the view does not fit the device's float32 numbers: the camera's position, "
+                "field of view or height, near/far or ambient is too large or too small")
     # the far plane in the variant's depth format (raster.cl), and integer quantisation
     fmt = variant.depth_format
     fmt_far = {"reversed": far_key, "view_z": 0.0}.get(fmt, 1.0)

@@ -145,6 +145,11 @@ def world_up(scene, camera=None):
     return tuple(axis)
 
 
+#: frames an orbit may have: every camera is made before the first frame (they share the
+#: largest distance any of them needs)
+MAX_ORBIT_FRAMES = 36_000
+
+
 def orbit(scene, frames, elevation_deg=None, camera=None, up=None, aspect=1.0,
           degrees=360.0, margin=FIT_MARGIN):
     """``frames`` cameras circling the scene's bounds centre about ``up``, a turntable.
@@ -154,8 +159,9 @@ def orbit(scene, frames, elevation_deg=None, camera=None, up=None, aspect=1.0,
     elevation_deg: the angle above the plane normal to ``up`` (default: the camera's own).  All frames share one distance (perspective) or view
     height (orthographic), the largest that any frame needs to hold the whole bounding box,
     so the model does not pulse in size as it turns."""
-    if int(frames) < 1:
-        raise SceneError(f"orbit: frames {frames}: need at least 1")
+    if not 1 <= int(frames) <= MAX_ORBIT_FRAMES:
+        raise SceneError(f"orbit: frames {frames}: give 1 to {MAX_ORBIT_FRAMES} (a frame "
+                         "every 0.01 degrees)")
     base = copy.deepcopy(camera if camera is not None else scene_camera(scene))
     bounds = scene.bounds()
     if bounds is None:
