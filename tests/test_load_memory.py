@@ -22,9 +22,7 @@ HEADER = "#VRML V1.0 ascii\nSeparator {\n" \
 
 def write_triangles(path, n_triangles):
     """A sphere of about ``n_triangles`` triangles, one face each, as exporters write it."""
-    n_lon = int(np.sqrt(n_triangles / 2.0) * 1.4)
-    n_lat = int(round(n_triangles / (2.0 * n_lon))) + 1
-    pos, _, tri = meshes.uv_sphere(n_lat, n_lon)
+    pos, _, tri = meshes.uv_sphere(*meshes.sphere_rings(n_triangles))
     with open(path, "w") as f:
         f.write(HEADER + "  Material { diffuseColor 0.8 0.5 0.3 }\n  Coordinate3 { point [\n")
         np.savetxt(f, pos, fmt="%.7f", delimiter=" ", newline=",\n")

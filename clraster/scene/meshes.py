@@ -24,11 +24,15 @@ def uv_sphere(n_lat, n_lon, radius=1.0, center=(0.0, 0.0, 0.0), material=0):
     return n * radius + np.asarray(center, float), n.copy(), tris.astype(np.int32)
 
 
+def sphere_rings(n_triangles):
+    """(n_lat, n_lon) of a :func:`uv_sphere` with about ``n_triangles`` triangles."""
+    n_lon = max(3, int(np.sqrt(n_triangles / 2.0) * 1.4))
+    return max(2, int(round(n_triangles / (2.0 * n_lon))) + 1), n_lon
+
+
 def sphere_scene(n_triangles=2000, radius=1.0, center=(0.0, 0.0, 0.0), material=None, **kw):
     """A scene holding one sphere with about ``n_triangles`` triangles."""
-    n_lon = max(3, int(np.sqrt(n_triangles / 2.0) * 1.4))
-    n_lat = max(2, int(round(n_triangles / (2.0 * n_lon))) + 1)
-    pos, nrm, tri = uv_sphere(n_lat, n_lon, radius, center)
+    pos, nrm, tri = uv_sphere(*sphere_rings(n_triangles), radius, center)
     mat = material or Material(diffuse=(0.8, 0.3, 0.2), specular=(0.6, 0.6, 0.6),
                                shininess=0.3)
     return Scene(pos, nrm, tri, materials=[mat], triangle_cull=np.ones(len(tri), bool), **kw)
