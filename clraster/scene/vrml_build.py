@@ -44,6 +44,7 @@ not positive draws nothing, and coordinates that are not finite or past
 and line.  numpy's floating-point warnings are silenced here: the conditions are tested."""
 import contextlib
 import gc
+from typing import NamedTuple
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -140,6 +141,26 @@ def _primitive_key(node):
         return None
     parts = tuple(sorted(f.get("parts", {"ALL"}))) if k in ("Cone", "Cylinder") else ()
     return k, tuple(float(d) for d in dims), parts
+
+
+class _Mesh(NamedTuple):
+    """A tessellated primitive (scene/primitives.py), in its own space."""
+    key: tuple                     # (kind, sizes, parts)
+    positions: np.ndarray          # (P, 3)
+    normals: np.ndarray            # (P, 3)
+    uv: np.ndarray                 # (P, 2)
+    tris: np.ndarray               # (T, 3) CCW from outside
+    part: np.ndarray               # (T,) part of each triangle (per-part materials)
+
+
+class _PrimitiveUse(NamedTuple):
+    """One primitive shape met by the walk, with what it shares with others looked up."""
+    chunk: int
+    node: object
+    state: object
+    mesh: _Mesh
+    tri_material: np.ndarray       # (T,) scene material ids
+    normal_matrix: np.ndarray      # (3, 3)
 
 
 class _Block:
@@ -931,8 +952,8 @@ class Builder:
                 mesh = cone(*dims, parts)
             else:
                 mesh = cylinder(*dims, parts)
-            mesh = self._meshes[key] = (key,) + tuple(mesh)
-        if len(mesh[4]) == 0:
+            mesh = self._meshes[key] = _Mesh(key, *mesh)
+        if len(mesh.tris) == 0:
             return None
         matrix_key = st.matrix.tobytes()
         normal_m = self._normal_matrices.get(matrix_key)
@@ -943,13 +964,13 @@ class Builder:
         mat_key = (id(st.material), per_part, key)
         tri_mat = self._primitive_materials.get(mat_key)
         if tri_mat is None:
-            part = mesh[5]
+            part = mesh.part
             n_mat = self.material_count(st.material)
             m = np.clip(part, 0, n_mat - 1) if per_part else np.zeros_like(part)
             ids = {int(v): self._material(st.material, int(v)) for v in np.unique(m)}
             tri_mat = np.array([ids[int(v)] for v in m], np.int64)
             self._primitive_materials[mat_key] = tri_mat
-        return chunk, node, st, mesh, tri_mat, normal_m
+        return _PrimitiveUse(chunk, node, st, mesh, tri_mat, normal_m)
 
     def _primitive_groups(self, uses):
         """Primitive uses grouped by all but their transform (same tessellation, materials,
@@ -958,10 +979,9 @@ class Builder:
         :meth:`_primitive_part`); uses past it are built one by one, with their warnings."""
         groups = {}
         for use in uses:
-            chunk, node, st, mesh, tri_mat, _ = use
-            textured = st.texture >= 0
-            key = (mesh[0], id(tri_mat), st.texture, self._light_mask(st), self._mirrors(st),
-                   st.tex_matrix.tobytes() if textured else None, st.crease_angle)
+            st = use.state
+            key = (use.mesh.key, id(use.tri_material), st.texture, self._light_mask(st),
+                   self._mirrors(st), st.tex_matrix.tobytes() if st.texture >= 0 else None)
             groups.setdefault(key, []).append(use)
         blocks, parts = [], []
         for group in groups.values():
@@ -980,46 +1000,41 @@ class Builder:
     def _primitive_transforms(group):
         """(n, P, 3) positions and normals of the uses of one tessellation: one stacked
         matrix product each, whose every use gets the bits its own product would give."""
-        pos, nrm = group[0][3][1], group[0][3][2]
-        matrices = np.stack([u[2].matrix for u in group])
+        mesh = group[0].mesh
+        matrices = np.stack([u.state.matrix for u in group])
         linear = np.ascontiguousarray(np.transpose(matrices[:, :3, :3], (0, 2, 1)))
-        normal_t = np.ascontiguousarray(np.transpose(np.stack([u[5] for u in group]),
+        normal_t = np.ascontiguousarray(np.transpose(np.stack([u.normal_matrix for u in group]),
                                                      (0, 2, 1)))
         with np.errstate(all="ignore"):
-            return (np.matmul(pos[None], linear) + matrices[:, None, :3, 3],
-                    np.matmul(nrm[None], normal_t))
+            return (np.matmul(mesh.positions[None], linear) + matrices[:, None, :3, 3],
+                    np.matmul(mesh.normals[None], normal_t))
 
     def _primitive_part(self, group, world, normals):
         """Finished arrays (as :meth:`_finish` gives) of primitive uses that share all but
         their transform.  A primitive's corners take their normal and texture coordinate
         from their vertex, so sharing vertices depends only on (vertex, material): the
         vertices, found once, are those _finish's sharing would find for each use."""
-        _, node, st, mesh, tri_mat, _ = group[0]
-        _, pos, nrm, uv, tris, _ = mesh
-        n, n_pos, n_tri = len(group), len(pos), len(tris)
+        st, mesh, tri_mat = group[0].state, group[0].mesh, group[0].tri_material
+        n, n_tri = len(group), len(mesh.tris)
         # primitives are solid and counter-clockwise whatever ShapeHints say
-        local = tris[:, [0, 2, 1]] if self._mirrors(st) else tris
+        local = mesh.tris[:, [0, 2, 1]] if self._mirrors(st) else mesh.tris
         corner_vertex = local.reshape(-1)
-        corner_mat = np.repeat(tri_mat, 3)
-        pair = corner_vertex * (int(corner_mat.max()) + 1) + corner_mat
-        _, first, inverse = np.unique(pair, return_index=True, return_inverse=True)
-        order = np.argsort(first, kind="stable")              # first-seen order
-        rank = np.empty_like(order)
-        rank[order] = np.arange(len(order))
-        first = first[order]
-        src = corner_vertex[first]                             # (V,) mesh vertex per vertex
+        uniq, inverse = _unique_rows(np.column_stack([corner_vertex, np.repeat(tri_mat, 3)])
+                                     .astype(np.float64))
+        src = uniq[:, 0].astype(np.int64)                      # (V,) mesh vertex per vertex
         n_v = len(src)
         uv_out = None
         if st.texture >= 0:
-            corner_uv = self._uv_transform(st, uv[local], _At(node)).reshape(-1, 2)
-            uv_out = np.tile(corner_uv[first] + 0.0, (n, 1))
-        chunks = np.array([u[0] for u in group])
-        out_tris = (rank[inverse.reshape(-1)].reshape(-1, 3)[None]
+            corner_uv = self._uv_transform(st, mesh.uv[local], _At(group[0].node))
+            _, first = np.unique(inverse, return_index=True)   # each vertex's first corner
+            uv_out = np.tile(corner_uv.reshape(-1, 2)[first] + 0.0, (n, 1))
+        chunks = np.array([u.chunk for u in group])
+        out_tris = (inverse.reshape(-1, 3)[None]
                     + (np.arange(n) * n_v)[:, None, None]).reshape(-1, 3)
         t = n * n_tri
         return dict(positions=world[:, src].reshape(-1, 3),
                     normals=normals[:, src].reshape(-1, 3) + 0.0,
-                    vertex_material=np.tile(corner_mat[first], n), uv=uv_out,
+                    vertex_material=np.tile(uniq[:, 1].astype(np.int64), n), uv=uv_out,
                     triangles=out_tris, v_chunk=np.repeat(chunks, n_v),
                     tri_chunk=np.repeat(chunks, n_tri), tri_material=np.tile(tri_mat, n),
                     tri_texture=np.full(t, st.texture),
@@ -1029,12 +1044,11 @@ class Builder:
     def _primitive_block(self, use, world, normals):
         """A _Block of one primitive use, for _finish (a use past the device's range drops
         its triangles there, with a warning)."""
-        chunk, node, st, mesh, tri_mat, _ = use
-        _, pos, nrm, uv, tris, _ = mesh
-        return self._chunk(chunk, st, world, tris, normals[tris],
-                           uv[tris] if st.texture >= 0 else None,
+        st, tris, tri_mat = use.state, use.mesh.tris, use.tri_material
+        return self._chunk(use.chunk, st, world, tris, normals[tris],
+                           use.mesh.uv[tris] if st.texture >= 0 else None,
                            np.repeat(tri_mat[:, None], 3, axis=1), tri_mat, True,
-                           np.arange(len(tris)), _At(node), ordering="COUNTERCLOCKWISE")
+                           np.arange(len(tris)), _At(use.node), ordering="COUNTERCLOCKWISE")
 
     # -- many small face sets at once ----------------------------------------------------
     def _batch_face_sets(self, batch):
