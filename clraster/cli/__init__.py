@@ -17,7 +17,7 @@ import sys
 
 from ..errors import ClrasterError, printable
 from . import batch, info, render, turntable
-from .options import Parser, _size
+from .options import Parser, _size, warn
 
 #: exit status when the reader of stdout went away (128 + SIGPIPE, as a shell reports it)
 EXIT_STDOUT_CLOSED = 141
@@ -66,7 +66,7 @@ def error_line(message):
 
 def _warning_line(message, category, filename, lineno, file=None, line=None):
     """warnings.showwarning for the CLI: one escaped line, as the loader's warnings."""
-    error_line(f"warning: {category.__name__}: {message}")
+    warn([f"{category.__name__}: {message}"])
 
 
 def main(argv=None):

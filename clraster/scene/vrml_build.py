@@ -469,8 +469,8 @@ class Builder:
                 key = (str(path), wrap)
                 if key in self._texture_ids:
                     return self._texture_ids[key]
+                limits = self._texture_limits()
                 try:
-                    limits = self._texture_limits()
                     rgba, comps = load_image(path, limits)
                 except TextureLoadError as exc:
                     if limits is not self.limits:     # held to what is left of the total
