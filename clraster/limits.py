@@ -50,6 +50,11 @@ class LoadLimits:
     #: lights a scene keeps (every light is summed at every pixel it reaches); later ones
     #: are dropped with a warning, and the rest of the world is drawn
     max_lights: int = 256
+    #: characters of AsciiText a scene lays out, counted over every use of every node
+    #: (DEF/USE repeats count again); those past it are not drawn, with a warning.  A glyph
+    #: is about 40 triangles (180 at most): the default is some 4M triangles, a load of
+    #: about 2.5 s
+    max_text_characters: int = 100_000
     #: textures and inlines must lie inside this existing folder, their real paths (symlinks
     #: resolved) checked on the opened file (None: anywhere); the scene file itself is read
     #: wherever it lies, since the user named it
@@ -58,7 +63,8 @@ class LoadLimits:
     def __post_init__(self):
         for name in ("max_triangles", "max_nodes", "max_file_bytes", "max_total_bytes",
                      "max_texture_file_bytes", "max_texture_pixels", "max_texture_edge_px",
-                     "max_inline_files", "max_lights", "max_total_texture_pixels"):
+                     "max_inline_files", "max_lights", "max_total_texture_pixels",
+                     "max_text_characters"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise RenderOptionError(f"{name} {value!r}: give a positive whole number")

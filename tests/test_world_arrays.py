@@ -2,7 +2,9 @@
 
 The hash covers every array of the Scene, its materials, lights, cameras and texture
 pixels.  A change that alters a world on purpose (a fix for odd input) re-pins it with
-``CLRASTER_REPIN=1 python -m pytest tests/test_world_arrays.py`` and says why in its commit."""
+``CLRASTER_REPIN=1 python -m pytest tests/test_world_arrays.py`` and says why in its commit.
+The pins are taken with the ``text`` extra installed (AsciiText drawn); without it the worlds
+that hold AsciiText are left out of the comparison."""
 import hashlib
 import json
 import os
@@ -11,6 +13,7 @@ import numpy as np
 import pytest
 
 import clraster
+from clraster.scene import text
 from conftest import SHARED_VRML, ROOT
 
 PINS = ROOT / "tests" / "data" / "world_arrays.json"
@@ -53,11 +56,23 @@ def outcome(path):
     return {"sha256": scene_digest(s), "triangles": int(s.n_triangles)}
 
 
+def _needs_text_extra(path):
+    """Whether a world's AsciiText went undrawn for want of the text extra."""
+    try:
+        return any("'text' extra" in w for w in clraster.load(path).warnings)
+    except clraster.ClrasterError:
+        return False
+
+
 def test_worlds_load_to_pinned_arrays():
     files = world_files()
     if not files:
         pytest.skip(f"no real-world VRML files at {SHARED_VRML}")
     got = {str(p.relative_to(SHARED_VRML)): outcome(p) for p in files}
+    if text.unavailable() is not None:
+        if os.environ.get("CLRASTER_REPIN"):
+            pytest.fail(f"re-pin with the 'text' extra installed: {text.unavailable()}")
+        got = {k: v for k, v in got.items() if not _needs_text_extra(SHARED_VRML / k)}
     if os.environ.get("CLRASTER_REPIN"):
         PINS.write_text(json.dumps(got, indent=1, sort_keys=True) + "\n")
         pytest.skip("re-pinned")

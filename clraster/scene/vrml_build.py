@@ -58,6 +58,7 @@ from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matr
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
 from .normals import crease_vertices
 from .primitives import cone, cube, cylinder, max_triangles, sphere
+from . import text
 from .textures import TextureLoadError, load_image, sfimage_to_rgba
 from .triangulate import triangulate
 
@@ -94,6 +95,7 @@ class _State:
     tex_matrix: np.ndarray = None
     lights: tuple = ()
     identity: bool = True                    # matrix is the identity (no transform above)
+    font_style: object = None                # the FontStyle Node (None: its defaults)
 
     def copy(self):
         """A snapshot: matrices are replaced by the traversal, never changed in place, so
@@ -245,6 +247,10 @@ class Builder:
         self._primitive_materials = {}        # (material node, binding, mesh key) -> ids
         self._normal_matrices = {}            # matrix bytes -> 3x3 normal matrix
         self._shares_nodes = True             # False: the parser found no USE nor inline
+        self._text_layouts = {}               # (id(AsciiText), id(FontStyle)) -> TextMesh
+        self._text_of_chunk = {}              # record number -> TextMesh of an AsciiText
+        self._text_characters = 0             # AsciiText characters laid out so far
+        self._text_missing = None             # why text cannot be drawn ("": it can)
 
     # -- budgets -------------------------------------------------------------------------
     def _children(self, node, active=None):
@@ -716,9 +722,108 @@ class Builder:
             self.camera(node, st)
         elif k in ("DirectionalLight", "PointLight", "SpotLight"):
             self.light(node, st)
-        elif k in ("IndexedLineSet", "PointSet", "AsciiText"):
+        elif k == "FontStyle":
+            st.font_style = node
+        elif k == "AsciiText":
+            self._ascii_text(node, st)
+        elif k in ("IndexedLineSet", "PointSet"):
             self.log.warn(("skipped", k), f"{node.filename}:{node.line}: {k} is not drawn "
                           "(clraster draws faces only)")
+
+    # -- text ----------------------------------------------------------------------------
+    def _ascii_text(self, node, st):
+        """Lay out an AsciiText under the state's FontStyle (once per node and FontStyle;
+        scene/text.py) and record it with a snapshot of the state: its triangles count in
+        the triangle budget, its characters in max_text_characters."""
+        if self._text_missing is None:
+            self._text_missing = text.unavailable() or ""
+        if self._text_missing:
+            self.log.warn("text-extra", f"{_At(node)}: {self._text_missing}; not drawn")
+            return
+        left = self.limits.max_text_characters - self._text_characters
+        past = (f"{_At(node)}: AsciiText past {self.limits.max_text_characters} characters "
+                "in the scene (LoadLimits.max_text_characters); the rest is not drawn")
+        if left <= 0:
+            self.log.warn("text-budget", past)
+            return
+        key = (id(node), id(st.font_style))
+        mesh = self._text_layouts.get(key)
+        if mesh is None or mesh.characters > left:
+            mesh = self._text_layout(node, st.font_style, left)
+            if mesh.characters <= left:
+                self._text_layouts[key] = mesh
+        if mesh.characters > left:
+            self.log.warn("text-budget", past)
+        self._text_characters += min(mesh.characters, left)
+        for kind, message in mesh.notes:
+            self.log.warn((kind, node.filename), f"{_At(node)}: AsciiText: {message}")
+        if len(mesh.triangles) == 0:
+            return
+        self._triangles += len(mesh.triangles)
+        if self._triangles > self.limits.max_triangles:
+            self._budget("max_triangles", self._triangles, "triangles")
+        self._text_of_chunk[len(self.records)] = mesh
+        self.records.append((node, st.copy()))
+
+    def _text_layout(self, node, font_node, max_characters):
+        """scene/text.py's layout of an AsciiText node under a FontStyle node (None: the
+        defaults), its numbers checked first."""
+        f = node.fields
+        style = font_node.fields if font_node is not None else {}
+        size = style.get("size", 10.0)
+        if not (np.ndim(size) == 0 and np.isfinite(size)
+                and 0 < size <= math3d.MAX_COORDINATE):
+            self.log.warn(("range", "FontStyle", "size"), f"{_At(font_node)}: FontStyle.size "
+                          "is not positive and finite; 10 is used")
+            size = 10.0
+        spacing = float(self._checked(node, "spacing", f.get("spacing", 1.0), 1.0,
+                                      -math3d.MAX_COORDINATE, math3d.MAX_COORDINATE))
+        widths = self._checked(node, "width", f.get("width", ()), (), 0.0,
+                               math3d.MAX_COORDINATE).reshape(-1)
+        strings = f.get("string", [""])
+        return text.layout([str(s) for s in strings], style.get("family", "SERIF"),
+                           style.get("style", ()), float(size), spacing,
+                           f.get("justification", "LEFT"), widths.tolist(), max_characters)
+
+    def _text_part(self, chunk, node, st):
+        """Finished arrays (as :meth:`_finish` gives) of a recorded AsciiText: its laid-out
+        glyphs moved by the state's transform, facing +Z of its space, in the state's
+        material (one per line under PER_PART bindings), never culled; None when nothing
+        is left.  A glyph's vertices are already shared and all of a vertex's corners
+        agree in normal, material and texture coordinate, so no sharing pass is needed."""
+        mesh, where = self._text_of_chunk[chunk], _At(node)
+        world = math3d.transform_points(st.matrix, mesh.positions)
+        tris = mesh.triangles
+        ok = _coords_ok(world)
+        if not ok.all():
+            tri_ok = ok[tris].all(axis=1)
+            self._warn_coords(where, int((~tri_ok).sum()))
+            tris = tris[tri_ok]
+            world = np.where(ok[:, None], world, 0.0)
+        if len(tris) == 0:
+            return None
+        if self._mirrors(st):
+            tris = tris[:, [0, 2, 1]]
+        normal = math3d.transform_normals(st.matrix, [[0.0, 0.0, 1.0]])
+        if not (np.isfinite(normal).all() and normal.any()):
+            normal = np.array([[0.0, 0.0, 1.0]])       # a transform that flattens the text
+        line = mesh.vertex_line
+        if st.material_binding in ("PER_PART", "PER_PART_INDEXED"):
+            parts = np.minimum(line, self.material_count(st.material) - 1)
+        else:
+            parts = np.zeros_like(line)
+        ids = np.array([self._material(st.material, int(m)) for m in range(int(parts.max()) + 1)],
+                       np.int64)
+        vertex_material = ids[parts]
+        t, n_v = len(tris), len(world)
+        return dict(positions=world, normals=np.repeat(normal, n_v, axis=0),
+                    vertex_material=vertex_material,
+                    uv=self._uv_transform(st, mesh.uv, where) if st.texture >= 0 else None,
+                    triangles=tris, v_chunk=np.full(n_v, chunk), tri_chunk=np.full(t, chunk),
+                    tri_material=vertex_material[tris[:, 0]],
+                    tri_texture=np.full(t, st.texture),
+                    tri_mask=np.full(t, self._light_mask(st), np.uint64),
+                    tri_cull=np.zeros(t, bool))
 
     def inline(self, node):
         """(root Node, resolved path) of a WWWInline's local file, or (None, None); each
@@ -1215,6 +1320,7 @@ class Builder:
         # materials are numbered in the traversal's order, shape by shape
         instances, templates = [], {}
         primitive_uses = []
+        text_parts = []                            # finished arrays of AsciiText records
         for chunk, (node, st) in enumerate(self.records):
             if chunk in instanced:
                 key = instanced[chunk]
@@ -1223,6 +1329,9 @@ class Builder:
                     obj.matrix, obj.identity = np.eye(4), True
                     templates[key] = self.face_set(chunk, node, obj)
                 instances.append((chunk, key, st))
+                continue
+            if node.kind == "AsciiText":
+                text_parts.append(self._text_part(chunk, node, st))
                 continue
             if node.kind != "IndexedFaceSet":
                 use = self._primitive_use(chunk, node, st)
@@ -1262,6 +1371,7 @@ class Builder:
             if len(block.tris):
                 blocks.append(block)
         prim_blocks, prim_parts = self._primitive_groups(primitive_uses)
+        prim_parts.extend(part for part in text_parts if part is not None)
         blocks.extend(prim_blocks)
         return blocks, instances, templates, prim_parts
 
