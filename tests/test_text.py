@@ -268,9 +268,63 @@ def test_a_huge_string_is_capped_with_a_warning(tmp_path):
 
 
 @needs_text
+def test_line_breaks_count_in_the_character_budget(tmp_path):
+    """A string of nothing but line breaks (or a list of empty strings) costs a character a
+    line, so it cannot make millions of empty lines."""
+    path = tmp_path / "breaks.wrl"
+    path.write_text('#VRML V1.0 ascii\nSeparator { AsciiText { string "' + "\n" * 2_000_000
+                    + 'A" }\nAsciiText { string [' + '"", ' * 200_000 + '"B"] } }\n')
+    start = time.perf_counter()
+    s = clraster.load(path, limits=clraster.LoadLimits(max_text_characters=1000))
+    assert time.perf_counter() - start < 20
+    assert s.n_triangles == 0
+    assert sum("max_text_characters" in w for w in s.warnings) == 1
+    assert text.layout(["\n" * 10 + "A"], max_characters=10).characters == 12
+    assert len(text.layout(["\n" * 10 + "A"], max_characters=10).triangles) == 0
+    assert len(text.layout(["\n" * 10 + "A"], max_characters=11).triangles) > 0
+
+
+@needs_text
+def test_kerning_pairs_are_applied():
+    """DejaVu Sans kerns 'AV' closer than its advance widths put the two glyphs."""
+    path = text.font_file("SANS", False, False)
+    font = text._font(path)
+    a, v = font.cmap[ord("A")], font.cmap[ord("V")]
+    kern = font.kerning.get((a, v), 0)
+    assert kern < 0
+    alone = text.layout(["V"], "SANS", size=1.0).positions[:, 0].min()
+    paired = text.layout(["AV"], "SANS", size=1.0).positions
+    v_min = paired[len(text.glyph_mesh(path, a).positions):, 0].min()
+    expected = (font.advances[a] + kern) / font.units_per_em
+    assert abs(v_min - (alone + expected)) < 1e-12
+
+
+def test_a_damaged_font_file_is_a_warning(tmp_path, monkeypatch):
+    if text.unavailable() is not None and "fontTools" in text.unavailable():
+        pytest.skip(text.unavailable())
+    fonts = tmp_path / "fonts"
+    fonts.mkdir()
+    for name in text._FACE_FILES.values():
+        (fonts / name).write_bytes(b"\x00\x01\x00\x00" + b"\xff" * 200)
+    monkeypatch.setattr(text, "_font_folders", lambda: [fonts])
+    text.font_file.cache_clear()
+    text._font.cache_clear()
+    path = tmp_path / "t.wrl"
+    path.write_text('#VRML V1.0 ascii\nSeparator {\nCube { }\nAsciiText { string "HI" }\n}\n')
+    try:
+        s = clraster.load(path)
+    finally:
+        monkeypatch.undo()
+        text.font_file.cache_clear()
+        text._font.cache_clear()
+    assert s.n_triangles == 12
+    assert any("t.wrl:4" in w and "could not be read" in w for w in s.warnings), s.warnings
+
+
+@needs_text
 def test_text_uses_share_the_character_budget(tmp_path):
     """2**16 uses of one AsciiText: the uses past max_text_characters are not drawn, and
-    say so."""
+    say so (a use is 6 characters, with its line's end: 166 of them fit, then "HELL")."""
     body = 'DEF T Separator { AsciiText { string "HELLO" } }'
     for _ in range(16):
         body = f"DEF T Separator {{ {body} USE T }}"
@@ -279,7 +333,7 @@ def test_text_uses_share_the_character_budget(tmp_path):
     limits = clraster.LoadLimits(max_text_characters=1000)
     s = clraster.load(path, limits=limits)
     per_use = len(text.layout(["HELLO"]).triangles)
-    assert s.n_triangles == 200 * per_use
+    assert s.n_triangles == 166 * per_use + len(text.layout(["HELL"]).triangles)
     assert any("uses.wrl:2" in w and "max_text_characters" in w for w in s.warnings)
 
 
@@ -298,21 +352,26 @@ def test_layout_cost_grows_linearly():
         text.layout(["The quick brown fox jumps over the lazy dog. " * n])
         return time.perf_counter() - start
     cost(10)                                         # glyphs into the cache
-    small = min(cost(40) for _ in range(3))
-    large = min(cost(400) for _ in range(3))
-    assert large / small < 25, (small, large)
+    # both sizes past the allocator's reuse of small blocks: arrays of 0.2 M and 2 M vertices
+    small = min(cost(100) for _ in range(3))
+    large = min(cost(1000) for _ in range(2))
+    assert large / small < 20, (small, large)
 
 
 @needs_text
 def test_bad_numbers_take_defaults_with_a_warning(tmp_path):
     path = tmp_path / "t.wrl"
-    path.write_text("#VRML V1.0 ascii\nSeparator { FontStyle { size -3 }\n"
-                    'AsciiText { string ["A", "B"] spacing nan width [-1, inf] } }\n')
+    path.write_text("#VRML V1.0 ascii\nSeparator { FontStyle { size -3 family FANCY "
+                    "style (BOLD|WAVY) }\nAsciiText { string [\"A\", \"B\"] spacing nan "
+                    "width [-1, inf] justification JUSTIFIED } }\n")
     s = clraster.load(path)
     joined = " ".join(s.warnings)
     assert "FontStyle.size" in joined and "AsciiText.spacing" in joined
     assert "AsciiText.width" in joined
-    assert s.n_triangles == len(text.layout(["A", "B"]).triangles)
+    for what in ("FontStyle.family 'FANCY'", "FontStyle.style 'WAVY'",
+                 "AsciiText.justification 'JUSTIFIED'"):
+        assert what in joined, (what, s.warnings)
+    assert s.n_triangles == len(text.layout(["A", "B"], style={"BOLD"}).triangles)
 
 
 def test_without_the_text_extra_a_warning_and_nothing_drawn(tmp_path, monkeypatch):

@@ -28,6 +28,7 @@ LEFT starts each line at x = 0, RIGHT ends it there, CENTER centres it on it.  `
 > 0 scales line i along x to that width.  Text lies in z = 0 and faces +Z; it is not solid.
 Other control characters are skipped; characters the font lacks draw its .notdef glyph;
 both are reported once per node."""
+import contextlib
 import functools
 import importlib.util
 import math
@@ -37,6 +38,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..errors import SceneError
 from .triangulate import _GaveUp, ear_clip_indexed
 
 #: largest distance between a curve and the chords that replace it, in em units: 1/1000 em
@@ -72,13 +74,17 @@ _LINE_BREAK = re.compile(r"\r\n|\r|\n")
 _SIDE_STEP_UNITS = 1e-3
 
 
+class FontReadError(SceneError):
+    """A font file that fontTools could not read (damaged, or not the expected font)."""
+
+
 class TextMesh(NamedTuple):
     """The triangles of one AsciiText in its own space."""
     positions: np.ndarray          # (P, 3) float64 object units, z = 0
     triangles: np.ndarray          # (T, 3) int64 indices into positions, CCW seen from +Z
     vertex_line: np.ndarray        # (P,) int64 line of each vertex (PER_PART materials)
     uv: np.ndarray                 # (P, 2) float64 position / size: texture coordinates
-    characters: int                # characters laid out (before the cap)
+    characters: int                # characters given, each line's end counting as one
     notes: tuple                   # (kind, message) of what was skipped or substituted
 
 
@@ -127,7 +133,11 @@ def font_file(family, bold, italic):
 
 def unavailable():
     """None when text can be drawn; else why not (a sentence naming what to install)."""
-    if importlib.util.find_spec("fontTools") is None:
+    try:
+        found = importlib.util.find_spec("fontTools") is not None
+    except (ImportError, ValueError):          # a module entry without a spec
+        found = False
+    if not found:
         return "AsciiText needs the 'text' extra: pip install clraster[text] (fontTools)"
     missing = sorted({f for f, b, i in _FACE_FILES if font_file(f, b, i) is None})
     if missing:
@@ -139,18 +149,37 @@ def unavailable():
 @functools.lru_cache(maxsize=len(_FACE_FILES))
 def _font(path):
     """The font at ``path``, read once (tables are decoded as glyphs are asked for)."""
-    from fontTools.ttLib import TTFont           # the 'text' extra; checked by unavailable()
-    tt = TTFont(path, lazy=True)
-    metrics = tt["hmtx"].metrics
-    kerning = {}
-    if "kern" in tt:
-        for table in tt["kern"].kernTables:
-            if getattr(table, "format", None) == 0:
-                for pair, value in table.kernTable.items():
-                    kerning.setdefault(pair, value)
-    return _Font(path, float(tt["head"].unitsPerEm), dict(tt.getBestCmap() or {}),
-                 tt.getGlyphSet(), {g: m[0] for g, m in metrics.items()}, kerning,
-                 tt.getGlyphOrder()[0])
+    with _font_errors(path):
+        from fontTools.ttLib import TTFont       # the 'text' extra; checked by unavailable()
+        tt = TTFont(path, lazy=True)
+        metrics = tt["hmtx"].metrics
+        kerning = {}
+        if "kern" in tt:
+            for table in tt["kern"].kernTables:
+                if getattr(table, "format", None) == 0:
+                    for pair, value in table.kernTable.items():
+                        kerning.setdefault(pair, value)
+        upem = tt["head"].unitsPerEm
+        if not 16 <= upem <= 16384:                      # the range OpenType allows
+            raise FontReadError(f"font file {path} has {upem} units to the em")
+        return _Font(path, float(upem), dict(tt.getBestCmap() or {}),
+                     tt.getGlyphSet(), {g: m[0] for g, m in metrics.items()}, kerning,
+                     tt.getGlyphOrder()[0])
+
+
+@contextlib.contextmanager
+def _font_errors(path):
+    """fontTools' failures on a damaged font file (or a broken fontTools) as a FontReadError
+    naming the file: it raises what its parsers meet (struct.error, KeyError,
+    AssertionError, TTLibError ...), so every Exception is caught here, around the reading
+    of the file only."""
+    try:
+        yield
+    except FontReadError:
+        raise
+    except Exception as exc:
+        raise FontReadError(f"font file {path} could not be read ({type(exc).__name__})") \
+            from exc
 
 
 def _pen_class():
@@ -384,8 +413,9 @@ def glyph_mesh(path, glyph_name):
     flattened to FLATTEN_TOLERANCE_EM (cached: see :data:`GLYPH_CACHE_SIZE`)."""
     font = _font(path)
     upem = font.units_per_em
-    pen = _pen_class()(font.glyph_set, FLATTEN_TOLERANCE_EM * upem)
-    font.glyph_set[glyph_name].draw(pen)
+    with _font_errors(path):
+        pen = _pen_class()(font.glyph_set, FLATTEN_TOLERANCE_EM * upem)
+        font.glyph_set[glyph_name].draw(pen)
     contours = [c for c in map(_clean, pen.contours) if c is not None]
     positions, triangles, base = [], [], 0
     area_ok, outline_area, tri_area = True, 0.0, 0.0
@@ -424,19 +454,22 @@ def layout(strings, family="SERIF", style=(), size=10.0, spacing=1.0,
     units to the em), ``spacing`` (lines apart, in ems), ``justification``
     LEFT/CENTER/RIGHT and ``widths`` (object units per line, 0: natural).  At most
     ``max_characters`` characters are laid out (None: all); ``characters`` says how many
-    there were.  Call only when :func:`unavailable` is None."""
+    there were (each line's end counts as one).  Raises FontReadError for a font file that
+    cannot be read.  Call only when :func:`unavailable` is None."""
     family = family if family in _FAMILIES else "SERIF"
     path = font_file(family, "BOLD" in style, "ITALIC" in style)
     font = _font(path)
     notes = []
-    lines = [part for s in strings for part in _LINE_BREAK.split(s)]
-    characters = sum(len(line) for line in lines)
+    characters = sum(len(s) + 1 for s in strings)
     if max_characters is not None and characters > max_characters:
         kept, left = [], max_characters
-        for line in lines:
-            kept.append(line[:left])
-            left -= len(kept[-1])
-        lines = kept
+        for s in strings:
+            if left <= 0:
+                break
+            kept.append(s[:left])
+            left -= len(s) + 1
+        strings = kept
+    lines = [part for s in strings for part in _LINE_BREAK.split(s)]
     cmap, kerning = font.cmap, font.kerning
     glyph_ids, names = {}, []
     inst_glyph, inst_x, inst_line, inst_scale = [], [], [], []

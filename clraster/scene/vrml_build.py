@@ -749,7 +749,12 @@ class Builder:
         key = (id(node), id(st.font_style))
         mesh = self._text_layouts.get(key)
         if mesh is None or mesh.characters > left:
-            mesh = self._text_layout(node, st.font_style, left)
+            try:
+                mesh = self._text_layout(node, st.font_style, left)
+            except text.FontReadError as exc:
+                self.log.warn(("text-font", str(exc)), f"{_At(node)}: AsciiText not drawn: "
+                              f"{exc}")
+                return
             if mesh.characters <= left:
                 self._text_layouts[key] = mesh
         if mesh.characters > left:
@@ -780,10 +785,25 @@ class Builder:
                                       -math3d.MAX_COORDINATE, math3d.MAX_COORDINATE))
         widths = self._checked(node, "width", f.get("width", ()), (), 0.0,
                                math3d.MAX_COORDINATE).reshape(-1)
+        family = self._text_enum(font_node, "family", style.get("family", "SERIF"),
+                                 ("SERIF", "SANS", "TYPEWRITER"), "SERIF")
+        flags = style.get("style", ())
+        for flag in sorted(set(flags) - {"NONE", "BOLD", "ITALIC"}):
+            self._text_enum(font_node, "style", flag, (), "NONE")
+        justification = self._text_enum(node, "justification", f.get("justification", "LEFT"),
+                                        ("LEFT", "CENTER", "RIGHT"), "LEFT")
         strings = f.get("string", [""])
-        return text.layout([str(s) for s in strings], style.get("family", "SERIF"),
-                           style.get("style", ()), float(size), spacing,
-                           f.get("justification", "LEFT"), widths.tolist(), max_characters)
+        return text.layout([str(s) for s in strings], family, flags, float(size), spacing,
+                           justification, widths.tolist(), max_characters)
+
+    def _text_enum(self, node, name, value, choices, default):
+        """``value`` of an enum field of FontStyle or AsciiText when it is one of
+        ``choices``, else ``default`` with a warning."""
+        if value in choices:
+            return value
+        self.log.warn(("enum", node.kind, name), f"{_At(node)}: {node.kind}.{name} "
+                      f"{quote(str(value))} is not known; {default} is used")
+        return default
 
     def _text_part(self, chunk, node, st):
         """Finished arrays (as :meth:`_finish` gives) of a recorded AsciiText: its laid-out
