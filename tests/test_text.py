@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 import clraster
+from clraster.reference import render_reference
 from clraster.scene import text
-from conftest import SHARED_VRML, run_limited
+from conftest import SHARED_VRML, compare_to_reference, run_limited
 
 needs_text = pytest.mark.skipif(text.unavailable() is not None,
                                 reason=f"{text.unavailable()}")
@@ -347,14 +348,14 @@ def test_text_triangles_count_in_the_triangle_budget(tmp_path):
 
 @needs_text
 def test_layout_cost_grows_linearly():
-    def cost(n):
-        start = time.perf_counter()
+    def cost(n):                                     # CPU time: other processes aside
+        start = time.process_time()
         text.layout(["The quick brown fox jumps over the lazy dog. " * n])
-        return time.perf_counter() - start
+        return time.process_time() - start
     cost(10)                                         # glyphs into the cache
     # both sizes past the allocator's reuse of small blocks: arrays of 0.2 M and 2 M vertices
     small = min(cost(100) for _ in range(3))
-    large = min(cost(1000) for _ in range(2))
+    large = min(cost(1000) for _ in range(3))
     assert large / small < 20, (small, large)
 
 
@@ -396,6 +397,25 @@ def test_without_the_text_extra_a_warning_and_nothing_drawn(tmp_path, monkeypatc
         assert s.n_triangles == 12
         assert any("t.wrl:4" in w and "pip install clraster[text]" in w and "DejaVu" in w
                    for w in s.warnings), s.warnings
+
+
+@needs_text
+@pytest.mark.slow
+def test_lit_text_from_behind_matches_the_reference(renderer, tmp_path):
+    """Text is two-sided: seen from behind, lit, it is drawn as the float64 reference
+    draws it."""
+    path = tmp_path / "t.wrl"
+    path.write_text("#VRML V1.0 ascii\nSeparator {\n"
+                    " PerspectiveCamera { position 1.2 0.3 -3 orientation 0 1 0 3.14159 }\n"
+                    " DirectionalLight { direction 0.2 -0.3 1 }\n"
+                    " Material { diffuseColor 0.9 0.6 0.2 }\n"
+                    ' FontStyle { size 0.8 family SANS style BOLD }\n'
+                    ' AsciiText { string ["HELLO", "B8@"] }\n}\n')
+    s = clraster.load(path)
+    frame = renderer.render(s, 128, 96)
+    ref = render_reference(s, 128, 96)
+    assert (frame.triangle_id >= 0).sum() > 600
+    compare_to_reference("text_from_behind", frame, ref, max_cov_frac=1e-2)
 
 
 @needs_text
