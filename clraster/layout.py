@@ -20,6 +20,8 @@ grid, so snapping a clipped vertex loses nothing.
 """
 import numpy as np
 
+from .scene.transparency import ALPHA_TEST_THRESHOLD
+
 SUBPIXEL_BITS = 8                            # the default and the most the range proof allows;
 SUBPIXEL_BITS_CHOICES = (4, 8)               # a variant may choose fewer (Vulkan's minimum 4)
 SUBPIXEL_SCALE = 1 << SUBPIXEL_BITS
@@ -43,6 +45,15 @@ SCAN_CHUNK = 1024                            # elements summed by one work-item 
 
 TRI_FLAG_CULL_BACK = 1                       # TriIn.flags: solid shape with known ordering
 SETUP_FLAG_BACKFACING = 1                    # TriSetup.ids[1]: seen from its back (two-sided)
+TRI_FLAG_BLEND = 2                           # tri_flags: transparent (material or texture
+                                             # alpha strictly between 0 and 1): fragment lists
+TRI_FLAG_ALPHA_TEST = 4                      # tri_flags: cut-out texture (alpha 0 or 1 only),
+                                             # drawn opaque where its texel alpha >= 1/2
+TRI_FLAG_CLASSES = TRI_FLAG_BLEND | TRI_FLAG_ALPHA_TEST   # setup copies these bits into
+                                                          # TriSetup.flags at the same places
+MAX_FRAGMENTS_LOG2 = 28                      # transparent fragments of one frame: at most
+MAX_FRAGMENTS = 1 << MAX_FRAGMENTS_LOG2      # 2 GiB of FRAGMENT records (and never more than
+                                             # the device allocates in one buffer)
 
 if TILE_PX not in (8, 16):
     raise ValueError("TILE_PX must be 8 or 16: a raster row is one OpenCL vector")
@@ -105,14 +116,20 @@ TEXTURE_FLAG_CLAMP_S = 1
 TEXTURE_FLAG_CLAMP_T = 2
 TEXTURE_FLAG_INTENSITY = 4         # 1 or 2 components: modulate by intensity only
 
-#: A material; emissive.w carries the specular exponent m = 128 * shininess.
+#: A material; emissive.w carries the specular exponent m = 128 * shininess, diffuse.w the
+#: transparency t in [0, 1] (opacity 1 - t).
 MATERIAL = np.dtype([
     ("ambient", _f4), ("diffuse", _f4), ("specular", _f4), ("emissive", _f4),
 ])
 
+#: One transparent fragment (fragments → shade): a pixel's list is sorted in place by shade.
+#: Count: the frame's fragment total (offsets per pixel from the fragment count pass).
+FRAGMENT = np.dtype([("depth_key", np.float32),   # raster's key: larger is nearer
+                     ("setup", np.int32)])        # index of the TriSetup record
+
 STRUCTS = {"TriIn": TRI_IN, "VertexOut": VERTEX_OUT, "TriSetup": TRI_SETUP,
            "FrameUniforms": FRAME_UNIFORMS, "Light": LIGHT, "Material": MATERIAL,
-           "TextureInfo": TEXTURE_INFO}
+           "TextureInfo": TEXTURE_INFO, "Fragment": FRAGMENT}
 
 _C_SCALARS = {np.dtype(np.float32): "float", np.dtype(np.int32): "int",
               np.dtype(np.int64): "long", np.dtype(np.uint32): "uint"}
@@ -145,6 +162,9 @@ def constants():
         "MAX_CLIP_VERTS": MAX_CLIP_VERTS, "SCAN_CHUNK": SCAN_CHUNK,
         "TRI_FLAG_CULL_BACK": TRI_FLAG_CULL_BACK,
         "SETUP_FLAG_BACKFACING": SETUP_FLAG_BACKFACING,
+        "TRI_FLAG_BLEND": TRI_FLAG_BLEND, "TRI_FLAG_ALPHA_TEST": TRI_FLAG_ALPHA_TEST,
+        "TRI_FLAG_CLASSES": TRI_FLAG_CLASSES,
+        "ALPHA_TEST_THRESHOLD": f"{ALPHA_TEST_THRESHOLD!r}f",   # scene.transparency's
         "TEXTURE_FLAG_CLAMP_S": TEXTURE_FLAG_CLAMP_S, "TEXTURE_FLAG_CLAMP_T": TEXTURE_FLAG_CLAMP_T,
         "TEXTURE_FLAG_INTENSITY": TEXTURE_FLAG_INTENSITY,
     }

@@ -12,6 +12,7 @@ from . import layout
 from .pipeline.bin import Bins, BinStage
 from .pipeline.buffers import upload
 from .pipeline.device_scene import DeviceScene
+from .pipeline.fragments import Fragments, FragmentStage
 from .pipeline.frame_plan import FramePlan, SceneFeatures, plan_frame
 from .pipeline.program import ProgramCache
 from .pipeline.raster import RasterStage
@@ -24,7 +25,7 @@ from .scene.model import Scene
 
 #: the statistics a Frame carries (``Frame.stats``), read from the stage buffers
 FRAME_STATS = ("n_triangles", "n_setup", "n_bin_entries", "n_batches", "near", "far",
-               "variant")
+               "variant", "n_blended")
 
 
 @dataclass
@@ -76,6 +77,8 @@ class Renderer:
         self.setup = SetupStage(self.context, self.programs, scan)
         self.bin = BinStage(self.context, self.programs, scan)
         self.raster = RasterStage(self.context, self.programs)
+        self.fragments = FragmentStage(self.context, self.programs, scan,
+                                       dev.max_mem_alloc_size)
         self.shade = ShadeStage(self.context, self.programs)
         self.resolve = ResolveStage(self.context, self.programs)
         self._scenes = weakref.WeakKeyDictionary()
@@ -96,7 +99,8 @@ class Renderer:
         ds = self.device_scene(scene)
         return SceneFeatures(light_masks=ds.light_masks, textures=ds.textures,
                              vertex_materials=ds.vertex_materials,
-                             any_two_sided=ds.any_two_sided)
+                             any_two_sided=ds.any_two_sided,
+                             transparency=ds.transparency, alpha_test=ds.alpha_test)
 
     def plan(self, scene, width, height, camera=None, options=None,
              **overrides) -> FramePlan:
@@ -152,14 +156,16 @@ class Renderer:
         tris, n_setup = self.setup.run(q, variant, ds, verts, uniforms, lights)
         bins = self.bin.run(q, variant, tris, n_setup, tiles_x, tiles_y)
         depth_key, vis_tri = self.raster.run(q, variant, tris, bins, tiles_x, tiles_y,
-                                             width, height, uniforms)
+                                             width, height, uniforms, ds)
+        frags = self.fragments.run(q, variant, tris, bins, tiles_x, tiles_y, width, height,
+                                   uniforms, depth_key, ds.name)
         color_b, depth_b, id_b = self.shade.run(q, variant, ds, tris, verts, uniforms, lights,
-                                                depth_key, vis_tri, width, height)
+                                                depth_key, vis_tri, frags, width, height)
         if plan.out_width != width or plan.out_height != height:
             color_b, depth_b, id_b = self.resolve.run(q, variant, color_b, depth_b, id_b,
                                                       plan.out_width, plan.out_height)
         return StageBuffers(plan, ds, uniforms, lights, verts, tris, n_setup, bins, depth_key,
-                            vis_tri, color_b, depth_b, id_b, tiles_x, tiles_y)
+                            vis_tri, color_b, depth_b, id_b, tiles_x, tiles_y, frags)
 
     def read(self, buf, dtype, count):
         """Copy ``count`` elements of ``dtype`` from a device buffer (tests, debugging)."""
@@ -179,7 +185,8 @@ class StageBuffers:
     n_setup: TriSetup records (setup); bins: :class:`Bins` (bin); depth_key, vis_tri: float32
     key and int32 setup index per rendered pixel (raster); color, depth, tri_id: RGBA8, view
     depth and source triangle per output pixel (shade, then resolve when supersampled);
-    tiles_x, tiles_y: the tile grid of the rendered (supersampled) size."""
+    tiles_x, tiles_y: the tile grid of the rendered (supersampled) size; fragments: the
+    transparent fragments per rendered pixel (:class:`Fragments`; sorted by shade)."""
     plan: FramePlan
     scene_buffers: DeviceScene
     uniforms: Any
@@ -195,6 +202,7 @@ class StageBuffers:
     tri_id: Any
     tiles_x: int
     tiles_y: int
+    fragments: Fragments = None
 
     @property
     def params(self):
@@ -215,6 +223,11 @@ class StageBuffers:
     @property
     def n_batches(self) -> int:
         return self.bins.n_batches
+
+    @property
+    def n_blended(self) -> int:
+        """Transparent fragments blended over the opaque surfaces (all pixels)."""
+        return self.fragments.n_fragments if self.fragments is not None else 0
 
     @property
     def near(self) -> float:

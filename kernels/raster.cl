@@ -25,6 +25,38 @@
 #include "common.h"
 #include "fixed_point.h"
 
+/* Transparent and cut-out triangles (variant options TRANSPARENCY, ALPHA_TEST; the classes
+   come from setup in TriSetup.flags):
+     TRI_FLAG_BLEND       skipped here: fragments.cl lists them in front of this pass's depth
+     TRI_FLAG_ALPHA_TEST  a covered lane is kept only where the texel alpha is at least
+                          ALPHA_TEST_THRESHOLD, sampled as shade samples it (texture.h, the
+                          variant's TEXTURE_FILTER, perspective-correct coordinates)      */
+#if ALPHA_TEST
+#include "texture.h"
+
+/* lanes of ``pass`` (row y, from x0) whose texel of cut-out triangle t is opaque enough */
+CLR_INLINE row_int alpha_test_row(__global const TriSetup* t, row_int pass, int x0, int y,
+                                  __global const TriIn* tri_in, __global const float2* vert_uv,
+                                  __global const TextureInfo* texture_info,
+                                  __global const uchar4* texels)
+{
+    int lanes[TILE_PX];
+    vstore_row(pass, 0, lanes);
+    TriIn src = tri_in[t->src_tri];
+    float dy = (float)y + 0.5f - t->ref_px.y;
+    for (int k = 0; k < TILE_PX; ++k) {
+        if (!lanes[k]) continue;
+        float dx = (float)(x0 + k) + 0.5f - t->ref_px.x;   /* as shade.cl interpolates */
+        float4 q = t->plane_c + t->plane_dx * dx + t->plane_dy * dy;
+        float inv_sum = 1.0f / (q.x + q.y + q.z);
+        float4 texel = triangle_texel(t, src, vert_uv, texture_info, texels, q.x * inv_sum,
+                                      q.y * inv_sum, q.z * inv_sum, inv_sum);
+        if (!(texel.w >= ALPHA_TEST_THRESHOLD)) lanes[k] = 0;
+    }
+    return vload_row(0, lanes);
+}
+#endif
+
 __kernel void raster(__global const TriSetup* tris,
                      __global const uint* bin_offsets,   /* n_tiles * n_batches + 1 */
                      const uint n_batches,
@@ -32,7 +64,11 @@ __kernel void raster(__global const TriSetup* tris,
                      const int tiles_x,
                      __constant const FrameUniforms* u,
                      __global float* depth_key,          /* W*H, 0 where empty */
-                     __global int* vis_tri)              /* W*H, -1 where empty */
+                     __global int* vis_tri,              /* W*H, -1 where empty */
+                     __global const TriIn* tri_in,       /* n_triangles (alpha test) */
+                     __global const float2* vert_uv,     /* n_vertices (alpha test) */
+                     __global const TextureInfo* texture_info,
+                     __global const uchar4* texels)
 {
     int tile = get_group_id(0), row = get_local_id(0);
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
@@ -56,6 +92,9 @@ __kernel void raster(__global const TriSetup* tris,
         uint idx = bin_tris[k];
         __global const TriSetup* t = &tris[idx];
         if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
+#if TRANSPARENCY
+        if (t->flags & TRI_FLAG_BLEND) continue;
+#endif
         long a0 = t->edge_a[0], a1 = t->edge_a[1], a2 = t->edge_a[2];
         row_long e0 = (a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c.x) + a0 * lane_subpx;
         row_long e1 = (a1 * x_subpx + (long)t->edge_b[1] * y_subpx + t->edge_c.y) + a1 * lane_subpx;
@@ -69,6 +108,10 @@ __kernel void raster(__global const TriSetup* tris,
         d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);
 #endif
         row_int pass = covered & (d > depth) & (d >= far_key);
+#if ALPHA_TEST
+        if ((t->flags & TRI_FLAG_ALPHA_TEST) && any(pass))
+            pass = alpha_test_row(t, pass, x0, y, tri_in, vert_uv, texture_info, texels);
+#endif
         depth = select(depth, d, pass);
         tri = select(tri, (row_int)((int)idx), pass);
     }

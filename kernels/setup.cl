@@ -208,6 +208,7 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
     if (back && (tri_flags[i] & TRI_FLAG_CULL_BACK)) return 0;
 #endif
     int flags = back ? SETUP_FLAG_BACKFACING : 0;
+    flags |= tri_flags[i] & TRI_FLAG_CLASSES;   /* blend / alpha test, for raster and shade */
 
     float4 flat_color = (float4)(0.0f);
 #if SHADING == SHADING_FLAT

@@ -10,117 +10,35 @@
      TEXTURES          1: textured triangles modulate their lit colour by a texel (course
                        text 8.4; VRML 1.0 modulates); the texture coordinates interpolate
                        perspective-correctly; 0: no texture code at all
-     TEXTURE_FILTER    nearest, bilinear or mipmap (trilinear: the level of detail is
-                       log2 of the larger screen-space derivative of the texel position,
-                       taken analytically from the interpolation planes); wrap REPEAT or
-                       CLAMP per axis
-     VERTEX_MATERIALS  1: the diffuse colour interpolates between the vertices' materials */
+     TEXTURE_FILTER    as texture.h samples (nearest, bilinear or mipmap)
+     VERTEX_MATERIALS  1: the diffuse colour interpolates between the vertices' materials
+     TRANSPARENCY      1: each pixel blends its transparent fragments (fragments.cl) over
+                       the opaque surface, nearest first; 0: no fragment code at all     */
 #include "lighting.h"
 
 #if TEXTURES
-CLR_INLINE int wrap_texel(int i, int size, bool clamp_mode)
-{
-    if (clamp_mode) return clamp(i, 0, size - 1);
-    int m = i % size;
-    return m < 0 ? m + size : m;
-}
-
-/* level k of a texture: its offset, width and height (levels are stored one after another) */
-CLR_INLINE TextureInfo texture_level(TextureInfo ti, int level)
-{
-    int w = ti.width, h = ti.height, off = ti.offset;
-    for (int k = 0; k < level; ++k) {
-        off += w * h;
-        w = max(1, w >> 1);
-        h = max(1, h >> 1);
-    }
-    ti.offset = off;
-    ti.width = w;
-    ti.height = h;
-    return ti;
-}
-
-CLR_INLINE float4 fetch_texel(__global const uchar4* texels, TextureInfo ti, int x, int y)
-{
-    x = wrap_texel(x, ti.width, (ti.flags & TEXTURE_FLAG_CLAMP_S) != 0);
-    y = wrap_texel(y, ti.height, (ti.flags & TEXTURE_FLAG_CLAMP_T) != 0);
-    return convert_float4(texels[ti.offset + y * ti.width + x]) * (1.0f / 255.0f);
-}
-
-CLR_INLINE float4 sample_bilinear(__global const uchar4* texels, TextureInfo ti, float2 st)
-{
-    float x = st.x * (float)ti.width - 0.5f, y = st.y * (float)ti.height - 0.5f;
-    float fx = floor(x), fy = floor(y);
-    int x0 = (int)fx, y0 = (int)fy;
-    float ax = x - fx, ay = y - fy;
-    float4 c00 = fetch_texel(texels, ti, x0, y0), c10 = fetch_texel(texels, ti, x0 + 1, y0);
-    float4 c01 = fetch_texel(texels, ti, x0, y0 + 1), c11 = fetch_texel(texels, ti, x0 + 1, y0 + 1);
-    return (c00 * (1.0f - ax) + c10 * ax) * (1.0f - ay) + (c01 * (1.0f - ax) + c11 * ax) * ay;
-}
-
-/* texel colour at (s, t); rows run bottom-up (t = 0 is row 0); d_dx, d_dy: derivatives of
-   (s, t) per pixel (mipmap only) */
-CLR_INLINE float4 sample_texture(__global const uchar4* texels, TextureInfo ti, float2 st,
-                             float2 d_dx, float2 d_dy)
-{
-#if TEXTURE_FILTER == TEXTURE_FILTER_NEAREST
-    return fetch_texel(texels, ti, (int)floor(st.x * (float)ti.width),
-                       (int)floor(st.y * (float)ti.height));
-#elif TEXTURE_FILTER == TEXTURE_FILTER_BILINEAR
-    return sample_bilinear(texels, ti, st);
-#else
-    float2 size = (float2)((float)ti.width, (float)ti.height);
-    float rho = fmax(length(d_dx * size), length(d_dy * size));
-    float lod = rho > 1.0f ? log2(rho) : 0.0f;
-    lod = fmin(lod, (float)(ti.levels - 1));
-    int l0 = (int)floor(lod);
-    int l1 = min(l0 + 1, ti.levels - 1);
-    float a = lod - (float)l0;
-    float4 c0 = sample_bilinear(texels, texture_level(ti, l0), st);
-    if (a == 0.0f) return c0;
-    return c0 * (1.0f - a) + sample_bilinear(texels, texture_level(ti, l1), st) * a;
-#endif
-}
+#include "texture.h"
 #endif
 
-__kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
-                    __global const VertexOut* verts, __global const int* vert_material,
-                    __global const float2* vert_uv, __global const Material* materials,
-                    __global const TextureInfo* texture_info, __global const uchar4* texels,
-                    __constant const FrameUniforms* u, __constant const Light* lights,
-                    __global const float* depth_key, __global const int* vis_tri,
-                    __global uchar4* color, __global float* depth_view, __global int* tri_id)
+/* The colour of setup triangle s at pixel (x, y), lit and textured, clamped to [0, 1]; .w
+   its opacity (1 - transparency) * texel alpha, which only the blend of transparent
+   fragments reads.  Run once for the opaque surface and once per transparent fragment. */
+CLR_INLINE float4 shade_triangle(__global const TriSetup* tris, int s, int x, int y,
+                                 __global const TriIn* tri_in,
+                                 __global const VertexOut* verts,
+                                 __global const int* vert_material,
+                                 __global const float2* vert_uv,
+                                 __global const Material* materials,
+                                 __global const TextureInfo* texture_info,
+                                 __global const uchar4* texels,
+                                 __constant const FrameUniforms* u,
+                                 __constant const Light* lights)
 {
-    int i = get_global_id(0);
-    int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    if (i >= width * height) return;
-    int s = vis_tri[i];
-    if (s < 0) {
-        color[i] = (uchar4)(0, 0, 0, 255);
-        depth_view[i] = INFINITY;
-        tri_id[i] = -1;
-        return;
-    }
     __global const TriSetup* t = &tris[s];
-    float key = depth_key[i];
-    float near = u->depth.x, far = u->depth.y;
-    /* the distance the depth buffer holds, decoded from the variant's DEPTH_FORMAT */
-#if DEPTH_FORMAT == DEPTH_FORMAT_VIEW_Z
-    depth_view[i] = (1.0f - key) * far;
-#elif PROJECTION == PROJECTION_PERSPECTIVE && DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
-    depth_view[i] = near / key;
-#elif DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
-    depth_view[i] = near + (1.0f - key) * (far - near);
-#elif PROJECTION == PROJECTION_PERSPECTIVE
-    depth_view[i] = far * near / (far - (2.0f - key) * (far - near));
-#else
-    depth_view[i] = near + (2.0f - key) * (far - near);
-#endif
-    tri_id[i] = t->src_tri;
     TriIn src = tri_in[t->src_tri];
-#if SHADING != SHADING_FLAT || TEXTURES
-    float dx = (float)(i % width) + 0.5f - t->ref_px.x;
-    float dy = (float)(i / width) + 0.5f - t->ref_px.y;
+#if SHADING != SHADING_FLAT || TEXTURES || (TRANSPARENCY && VERTEX_MATERIALS)
+    float dx = (float)x + 0.5f - t->ref_px.x;
+    float dy = (float)y + 0.5f - t->ref_px.y;
     float4 q = t->plane_c + t->plane_dx * dx + t->plane_dy * dy;
     float inv_sum = 1.0f / (q.x + q.y + q.z);
     float l0 = q.x * inv_sum, l1 = q.y * inv_sum, l2 = q.z * inv_sum;
@@ -152,25 +70,92 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
     float3 c = shade_point(pos, n, kd, mat, lights, u->depth.w, src.light_mask);
 #endif
 #endif
+    float opacity = 1.0f;
+#if TRANSPARENCY      /* diffuse.w: the transparency, interpolated as the diffuse colour */
+#if VERTEX_MATERIALS
+    opacity = 1.0f - (l0 * materials[vert_material[src.v[0]]].diffuse.w
+                      + l1 * materials[vert_material[src.v[1]]].diffuse.w
+                      + l2 * materials[vert_material[src.v[2]]].diffuse.w);
+#else
+    opacity = 1.0f - materials[src.material].diffuse.w;
+#endif
+#endif
 #if TEXTURES
     if (src.texture >= 0) {
-        TextureInfo ti = texture_info[src.texture];
-        float2 uv0 = vert_uv[src.v[0]], uv1 = vert_uv[src.v[1]], uv2 = vert_uv[src.v[2]];
-        float2 st = l0 * uv0 + l1 * uv1 + l2 * uv2;
-#if TEXTURE_FILTER == TEXTURE_FILTER_MIPMAP
-        /* d l_i / dx = (dq_i/dx - l_i dS/dx) / S with S = q0 + q1 + q2 */
-        float sdx = t->plane_dx.x + t->plane_dx.y + t->plane_dx.z;
-        float sdy = t->plane_dy.x + t->plane_dy.y + t->plane_dy.z;
-        float2 st_dx = ((t->plane_dx.x - l0 * sdx) * uv0 + (t->plane_dx.y - l1 * sdx) * uv1
-                        + (t->plane_dx.z - l2 * sdx) * uv2) * inv_sum;
-        float2 st_dy = ((t->plane_dy.x - l0 * sdy) * uv0 + (t->plane_dy.y - l1 * sdy) * uv1
-                        + (t->plane_dy.z - l2 * sdy) * uv2) * inv_sum;
-#else
-        float2 st_dx = (float2)(0.0f), st_dy = (float2)(0.0f);
-#endif
-        float4 texel = sample_texture(texels, ti, st, st_dx, st_dy);
-        c *= (ti.flags & TEXTURE_FLAG_INTENSITY) ? texel.xxx : texel.xyz;
+        float4 texel = triangle_texel(t, src, vert_uv, texture_info, texels, l0, l1, l2,
+                                      inv_sum);
+        c *= (texture_info[src.texture].flags & TEXTURE_FLAG_INTENSITY) ? texel.xxx
+                                                                         : texel.xyz;
+        opacity *= texel.w;
     }
+#endif
+    return (float4)(c, clamp01(opacity));
+}
+
+__kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
+                    __global const VertexOut* verts, __global const int* vert_material,
+                    __global const float2* vert_uv, __global const Material* materials,
+                    __global const TextureInfo* texture_info, __global const uchar4* texels,
+                    __constant const FrameUniforms* u, __constant const Light* lights,
+                    __global const float* depth_key, __global const int* vis_tri,
+                    __global const uint* frag_offsets,  /* W*H + 1 (TRANSPARENCY) */
+                    __global Fragment* frags,           /* frag_offsets[W*H], sorted here */
+                    __global uchar4* color, __global float* depth_view, __global int* tri_id)
+{
+    int i = get_global_id(0);
+    int width = (int)u->viewport.x, height = (int)u->viewport.y;
+    if (i >= width * height) return;
+    int x = i % width, y = i / width;
+    int s = vis_tri[i];
+    float3 c = (float3)(0.0f);                  /* the background: black */
+    if (s < 0) {
+        depth_view[i] = INFINITY;
+        tri_id[i] = -1;
+    } else {
+        float key = depth_key[i];
+        float near = u->depth.x, far = u->depth.y;
+        /* the distance the depth buffer holds, decoded from the variant's DEPTH_FORMAT */
+#if DEPTH_FORMAT == DEPTH_FORMAT_VIEW_Z
+        depth_view[i] = (1.0f - key) * far;
+#elif PROJECTION == PROJECTION_PERSPECTIVE && DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
+        depth_view[i] = near / key;
+#elif DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
+        depth_view[i] = near + (1.0f - key) * (far - near);
+#elif PROJECTION == PROJECTION_PERSPECTIVE
+        depth_view[i] = far * near / (far - (2.0f - key) * (far - near));
+#else
+        depth_view[i] = near + (2.0f - key) * (far - near);
+#endif
+        tri_id[i] = tris[s].src_tri;
+        c = shade_triangle(tris, s, x, y, tri_in, verts, vert_material, vert_uv, materials,
+                           texture_info, texels, u, lights).xyz;
+    }
+#if TRANSPARENCY
+    /* The pixel's transparent fragments (fragments.cl: all nearer than the opaque surface,
+       in submission order): a stable insertion sort in place puts them nearest first (the
+       larger key), equal keys in submission order; then front to back
+         C = a_f c_f + (1 - a_f) C_behind,  a_f = (1 - transparency) * texel alpha,
+       accumulated as C = sum_f T_f a_f c_f + T C_opaque with T_f the product of (1 - a)
+       of the fragments in front of f.  Depth and triangle id stay the opaque surface's. */
+    uint begin = frag_offsets[i], end = frag_offsets[i + 1];
+    for (uint k = begin + 1; k < end; ++k) {
+        Fragment f = frags[k];
+        uint j = k;
+        while (j > begin && frags[j - 1].depth_key < f.depth_key) {
+            frags[j] = frags[j - 1];
+            --j;
+        }
+        frags[j] = f;
+    }
+    float3 acc = (float3)(0.0f);
+    float transmit = 1.0f;
+    for (uint k = begin; k < end; ++k) {
+        float4 cf = shade_triangle(tris, frags[k].setup, x, y, tri_in, verts, vert_material,
+                                   vert_uv, materials, texture_info, texels, u, lights);
+        acc += (transmit * cf.w) * cf.xyz;
+        transmit *= 1.0f - cf.w;
+    }
+    c = clamp01_3(acc + transmit * c);
 #endif
     /* c is in [0, 1]: truncation is floor(255 c + 0.5) */
     color[i] = (uchar4)((uchar)(int)(c.x * 255.0f + 0.5f), (uchar)(int)(c.y * 255.0f + 0.5f),

@@ -15,6 +15,7 @@ from clraster.cli import options as cli_options
 from clraster.options import FIELDS, RenderOptions, bench_settings
 from clraster.pipeline import program, variants
 from clraster.pipeline.bin import BinStage
+from clraster.pipeline.fragments import FragmentStage
 from clraster.pipeline.raster import RasterStage
 from clraster.pipeline.resolve import ResolveStage
 from clraster.pipeline.scan import ScanStage
@@ -27,8 +28,8 @@ from conftest import ROOT, SCENES, cli
 NAMES = ("shading", "projection", "near", "far", "ambient", "cull", "attenuation",
          "headlight", "texture_filter", "samples", "interpolation", "depth_format",
          "subpixel_bits", "fast_math", "generic")
-STAGES = (TransformStage, SetupStage, BinStage, RasterStage, ShadeStage, ResolveStage,
-          ScanStage)
+STAGES = (TransformStage, SetupStage, BinStage, RasterStage, FragmentStage, ShadeStage,
+          ResolveStage, ScanStage)
 
 
 def test_every_setting_is_a_field_with_help_and_default():

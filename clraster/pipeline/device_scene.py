@@ -3,6 +3,7 @@ import copy
 
 import numpy as np
 
+from ..scene.transparency import alpha_classes, material_transparency
 from ..scene.view import light_table_order
 from .. import layout
 from .buffers import upload
@@ -29,15 +30,25 @@ def light_masks(scene):
 
 
 def material_table(materials):
-    """(n,) MATERIAL records; emissive.w holds the specular exponent."""
+    """(n,) MATERIAL records; emissive.w holds the specular exponent, diffuse.w the
+    transparency (clamped to [0, 1])."""
     table = np.zeros(len(materials), layout.MATERIAL)
     for i, m in enumerate(materials):
         table[i]["ambient"][:3] = m.ambient
         table[i]["diffuse"][:3] = m.diffuse
+        table[i]["diffuse"][3] = material_transparency(m)
         table[i]["specular"][:3] = m.specular
         table[i]["emissive"][:3] = m.emissive
         table[i]["emissive"][3] = m.exponent
     return table
+
+
+def triangle_classes(scene):
+    """(T,) uint8 TRI_FLAG_BLEND / TRI_FLAG_ALPHA_TEST bits of each triangle (the policy of
+    clraster.scene.transparency)."""
+    blend, cutout = alpha_classes(scene)
+    return (np.where(blend, layout.TRI_FLAG_BLEND, 0)
+            | np.where(cutout, layout.TRI_FLAG_ALPHA_TEST, 0)).astype(np.uint8)
 
 
 def mip_levels(image):
@@ -97,6 +108,7 @@ def host_arrays(scene):
     if scene.uv is not None:
         uv[:] = scene.uv
     flags = np.where(scene.triangle_cull, layout.TRI_FLAG_CULL_BACK, 0).astype(np.uint8)
+    flags |= triangle_classes(scene)
     tex_info, texels = texture_tables(scene.textures)
     return {"pos_local": pos, "normal_local": nrm,
             "vert_material": scene.vertex_material.astype(np.int32), "vert_light_mask": vert_mask,
@@ -111,7 +123,12 @@ class DeviceScene:
         self.n_triangles = scene.n_triangles
         self.origin = scene.origin
         self.any_two_sided = bool(self.n_triangles and not scene.triangle_cull.all())
+        self.name = scene.name
         arrays = host_arrays(scene)
+        # transparency: some triangle blends (fragment lists); alpha_test: some triangle is
+        # a cut-out (raster tests its texel alpha)
+        self.transparency = bool((arrays["tri_flags"] & layout.TRI_FLAG_BLEND).any())
+        self.alpha_test = bool((arrays["tri_flags"] & layout.TRI_FLAG_ALPHA_TEST).any())
         # scoped lights: some triangle is not reached by every light (light_masks() is None
         # exactly when all masks are ALL_LIGHTS)
         self.light_masks = bool((arrays["tri_in"]["light_mask"] != ALL_LIGHTS).any())

@@ -28,6 +28,8 @@ class SceneFeatures:
     textures: bool
     vertex_materials: bool      # diffuse colour varies per vertex
     any_two_sided: bool         # some triangle may be seen from its back
+    transparency: bool = False  # some triangle blends (TRI_FLAG_BLEND)
+    alpha_test: bool = False    # some triangle is a cut-out (TRI_FLAG_ALPHA_TEST)
 
 
 @dataclass
@@ -63,11 +65,14 @@ class FramePlan:
 def kernel_features(options, features):
     """The scene features the variant is compiled for: the scene's own, or all of them for
     the generic kernel."""
+    # transparency and alpha testing follow the scene in the generic kernel too: what they
+    # add is a pass over the scene's own transparent and cut-out triangles
+    classes = dict(transparency=features.transparency, alpha_test=features.alpha_test)
     if options.generic:
-        return dict(GENERIC_FEATURES)
+        return dict(GENERIC_FEATURES, **classes)
     two_sided = options.cull == "none" or (options.cull == "auto" and features.any_two_sided)
     return dict(light_masks=features.light_masks, textures=features.textures,
-                vertex_materials=features.vertex_materials, two_sided=two_sided)
+                vertex_materials=features.vertex_materials, two_sided=two_sided, **classes)
 
 
 def plan_frame(options, scene, features, width, height, camera=None, setup_fp64=True):

@@ -8,15 +8,17 @@ class ShadeStage:
     FILE = "shade.cl"
     OPTIONS = ("SHADING", "PROJECTION", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS", "NUM_SPOT_LIGHTS",
                "LIGHT_MASKS", "TEXTURES", "TEXTURE_FILTER", "VERTEX_MATERIALS", "ATTENUATION",
-               "DEPTH_FORMAT", "FAST_MATH")
+               "DEPTH_FORMAT", "FAST_MATH", "TRANSPARENCY")
 
     def __init__(self, context, programs):
         self.programs = programs
         self.pool = BufferPool(context)
 
     def run(self, queue, variant, dscene, tris, verts, uniforms, lights, depth_key, vis_tri,
-            width, height):
-        """Returns (colour RGBA8, view depth float32, triangle id int32) buffers, W*H each."""
+            fragments, width, height):
+        """Returns (colour RGBA8, view depth float32, triangle id int32) buffers, W*H each;
+        the transparent ``fragments`` (:class:`~.fragments.Fragments`) blend over the opaque
+        colour, each pixel's list sorted by depth in place."""
         n_px = width * height
         color = self.pool.get("color", n_px * 4)
         depth = self.pool.get("depth", n_px * 4)
@@ -24,5 +26,6 @@ class ShadeStage:
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
         prog.shade(queue, (round_up(n_px, LOCAL),), (LOCAL,), tris, dscene.tri_in, verts,
                    dscene.vert_material, dscene.vert_uv, dscene.materials, dscene.texture_info,
-                   dscene.texels, uniforms, lights, depth_key, vis_tri, color, depth, tri_id)
+                   dscene.texels, uniforms, lights, depth_key, vis_tri, fragments.offsets,
+                   fragments.frags, color, depth, tri_id)
         return color, depth, tri_id

@@ -45,6 +45,8 @@ KERNEL_FEATURES = (
     ("vertex_materials", bool, False, "the diffuse colour varies per vertex (PER_VERTEX)"),
     ("two_sided", bool, True, "back faces survive culling, lit with the flipped normal"),
     ("setup_fp64", bool, True, "setup's plane arithmetic in double (cl_khr_fp64)"),
+    ("transparency", bool, False, "some triangle blends: fragment lists, resolved in shade"),
+    ("alpha_test", bool, False, "some triangle has a cut-out texture: raster tests alpha"),
 )
 
 
@@ -88,6 +90,8 @@ OPTIONS = {
     "DEPTH_FORMAT": lambda v: DEPTH_FORMAT[v.depth_format],
     "FAST_MATH": lambda v: int(bool(v.fast_math)),
     "SSAA_FACTOR": lambda v: SSAA_FACTOR[v.samples],
+    "TRANSPARENCY": lambda v: int(bool(v.transparency)),
+    "ALPHA_TEST": lambda v: int(bool(v.alpha_test)),
 }
 
 def defines(variant, used):

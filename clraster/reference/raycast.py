@@ -6,7 +6,10 @@ the lighting equations; it imports nothing of the device pipeline.  No fixed poi
 clipping, no interpolation planes.  Where it may legally differ
 from the rasterizer: pixels whose centre lies on (or within float error of) a triangle edge —
 the rasterizer decides those by the top-left rule on snapped vertices — and silhouettes moved
-by the subpixel snap (at most 1/512 px per vertex)."""
+by the subpixel snap (at most 1/512 px per vertex).  Transparent triangles (the policy of
+:mod:`clraster.scene.transparency`) blend over the nearest opaque hit in depth order, equal
+depths in triangle order; cut-out textures hide the hits where their texel alpha is below
+the threshold."""
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +17,7 @@ import numpy as np
 from ..errors import RenderOptionError
 from ..options import RenderOptions
 from ..scene.model import DirectionalLight, SpotLight
+from ..scene.transparency import ALPHA_TEST_THRESHOLD, alpha_classes, material_transparency
 from ..scene.view import resolve_view, view_lights
 
 _BLOCK = 1 << 22          # pixel x triangle pairs per vectorised block
@@ -187,10 +191,44 @@ def _render(scene, width, height, camera, opts):
     p0, p1, p2 = (scene.positions[tri[:, k]] for k in range(3))
     e1, e2 = p1 - p0, p2 - p0
     fn = np.cross(e1, e2)
+    blend, cutout = alpha_classes(scene)
+
+    def bary_at(pix, ids, dx, dy):
+        """Barycentrics on triangles ``ids`` of the rays through the centres of pixels
+        ``pix`` offset by (dx, dy) pixels."""
+        o, d = rays(px_c[pix] + dx, py_c[pix] + dy)
+        a, e1_, e2_ = p0[ids], e1[ids], e2[ids]
+        pv = np.cross(d, e2_)
+        inv = 1.0 / (e1_ * pv).sum(1)
+        tv = o - a
+        u_ = (tv * pv).sum(1) * inv
+        v_ = (d * np.cross(tv, e1_)).sum(1) * inv
+        return np.column_stack([1 - u_ - v_, u_, v_])
+
+    def texels_at(pix, ids, bary):
+        """(k, 4) texels (1 where untextured) of triangles ``ids`` at barycentrics ``bary``
+        (k, 3), hit by the rays of pixels ``pix``."""
+        out = np.ones((len(ids), 4))
+        tex_ids = scene.triangle_texture[ids]
+        for k in np.unique(tex_ids[tex_ids >= 0]):
+            sel = tex_ids == k
+            uvs = scene.uv[tri[ids[sel]]]
+            st = (bary[sel][:, :, None] * uvs).sum(axis=1)
+            st_dx = st_dy = None
+            if texture_filter == "mipmap":          # central differences of exact rays
+                h_, ps, ts = 1e-3, pix[sel], ids[sel]
+                st_dx = ((bary_at(ps, ts, h_, 0) - bary_at(ps, ts, -h_, 0))[:, :, None]
+                         * uvs).sum(1) / (2 * h_)
+                st_dy = ((bary_at(ps, ts, 0, h_) - bary_at(ps, ts, 0, -h_))[:, :, None]
+                         * uvs).sum(1) / (2 * h_)
+            out[sel] = sample_texture(scene.textures[k], st, texture_filter, st_dx, st_dy)
+        return out
+
     best_t = np.full(n_px, np.inf)
     best_id = np.full(n_px, -1, np.int64)
     best_u = np.zeros(n_px)
     best_v = np.zeros(n_px)
+    layers = []           # transparent hits per block: (pixel, triangle, t, u, v)
     n_t = len(tri)
     if n_t:
         cull_tri = (np.ones(n_t, bool) if cull == "back" else
@@ -213,6 +251,16 @@ def _render(scene, width, height, camera, opts):
                 n_dot_e = -(fn[None] * d[:, None, :]).sum(-1)
             hit = ok_det & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= fp.near) & (t <= fp.far)
             hit &= ~((n_dot_e < 0) & cull_tri[None])
+            if blend.any():                 # transparent: kept aside, not visible surfaces
+                bp, bt = np.nonzero(hit & blend[None])
+                layers.append((bp + a, bt, t[bp, bt], u[bp, bt], v[bp, bt]))
+                hit &= ~blend[None]
+            if cutout.any():                # cut-outs: hit only where the texel is opaque
+                cp, ct = np.nonzero(hit & cutout[None])
+                uc, vc = u[cp, ct], v[cp, ct]
+                alpha = texels_at(cp + a, ct, np.column_stack([1 - uc - vc, uc, vc]))[:, 3]
+                clear = alpha < ALPHA_TEST_THRESHOLD
+                hit[cp[clear], ct[clear]] = False
             tt = np.where(hit, t, np.inf)
             idx = np.argmin(tt, axis=1)                              # first of equal depths
             rows = np.arange(len(o))
@@ -224,23 +272,31 @@ def _render(scene, width, height, camera, opts):
             best_u[sl] = u[rows, idx]
             best_v[sl] = v[rows, idx]
 
-    color = np.zeros((n_px, 3))
-    hit = best_id >= 0
-    if hit.any():
-        ids = best_id[hit]
+    lights, light_ids = view_lights(scene, fp, opts.headlight)
+    mats = scene.materials
+    diffuse = np.array([m.diffuse for m in mats], float)
+    transparency = np.array([material_transparency(m) for m in mats], float)
+
+    def mat_arrays(mat_ids):
+        return {"ambient": np.array([mats[i].ambient for i in mat_ids], float).reshape(-1, 3),
+                "diffuse": np.array([mats[i].diffuse for i in mat_ids], float).reshape(-1, 3),
+                "specular": np.array([mats[i].specular for i in mat_ids], float).reshape(-1, 3),
+                "emissive": np.array([mats[i].emissive for i in mat_ids], float).reshape(-1, 3),
+                "exponent": np.array([mats[i].exponent for i in mat_ids], float)}
+
+    def shade_hits(pix, ids, t_hit, u, v):
+        """(colour (k, 3) in [0, 1], opacity (k,)) of triangles ``ids`` where the rays of
+        pixels ``pix`` hit them, at ray parameters ``t_hit`` and barycentrics (u, v)."""
         t_ = tri[ids]
-        u, v = best_u[hit], best_v[hit]
         bary = np.column_stack([1 - u - v, u, v])
-        p = origins[hit] + dirs[hit] * best_t[hit][:, None]
-        eye = (_unit(cam_pos - p) if fp.projection == "perspective"
-               else np.broadcast_to(-dirs[hit][0], p.shape))
+        p = origins[pix] + dirs[pix] * t_hit[:, None]
+        eye = (_unit(cam_pos - p) if fp.projection == "perspective" else -dirs[pix])
         f_n = fn[ids]
         pp0 = p0[ids]
         n_dot_e = ((f_n * (cam_pos - pp0)).sum(1) if fp.projection == "perspective"
-                   else -(f_n * dirs[hit]).sum(1))
+                   else -(f_n * dirs[pix]).sum(1))
         back = n_dot_e < 0
         sign = np.where(back, -1.0, 1.0)[:, None]
-        lights, light_ids = view_lights(scene, fp, opts.headlight)
         if scene.triangle_lights is not None and light_ids != [None]:
             masks = scene.triangle_lights[ids].astype(np.uint64)
             reach = np.stack([((masks >> np.uint64(i)) & np.uint64(1)).astype(bool) if i < 32
@@ -248,15 +304,6 @@ def _render(scene, width, height, camera, opts):
                 if light_ids else None
         else:
             reach = None
-        mats = scene.materials
-        diffuse = np.array([m.diffuse for m in mats], float)
-
-        def mat_arrays(mat_ids):
-            return {"ambient": np.array([mats[i].ambient for i in mat_ids], float).reshape(-1, 3),
-                    "diffuse": np.array([mats[i].diffuse for i in mat_ids], float).reshape(-1, 3),
-                    "specular": np.array([mats[i].specular for i in mat_ids], float).reshape(-1, 3),
-                    "emissive": np.array([mats[i].emissive for i in mat_ids], float).reshape(-1, 3),
-                    "exponent": np.array([mats[i].exponent for i in mat_ids], float)}
         vert_kd = diffuse[scene.vertex_material[t_]]            # (k, 3 corners, 3)
         if shading == "flat":
             cen = (p0[ids] + p1[ids] + scene.positions[t_[:, 2]]) / 3
@@ -283,31 +330,45 @@ def _render(scene, width, height, camera, opts):
             if scene.per_vertex_material:
                 ma["diffuse"] = (bary[:, :, None] * vert_kd).sum(axis=1)
             c = shade_world(p, n, eye, ma, lights, ambient, attenuation, reach)
-        tex_ids = scene.triangle_texture[ids]
+        # transparency interpolates like the diffuse colour (per vertex materials)
+        opacity = 1 - ((bary * transparency[scene.vertex_material[t_]]).sum(axis=1)
+                       if scene.per_vertex_material else
+                       transparency[scene.triangle_material[ids]])
+        textured = scene.triangle_texture[ids] >= 0
+        if textured.any():
+            texel = texels_at(pix[textured], ids[textured], bary[textured])
+            intensity = np.array([scene.textures[k].components <= 2
+                                  for k in scene.triangle_texture[ids][textured]], bool)
+            c[textured] *= np.where(intensity[:, None], texel[:, :1], texel[:, :3])
+            opacity[textured] *= texel[:, 3]
+        return c, np.clip(opacity, 0.0, 1.0)
 
-        def bary_at(sel, dx, dy):
-            """Barycentrics of the hit triangles for rays through offset image points."""
-            o, d = rays(px_c[hit][sel] + dx, py_c[hit][sel] + dy)
-            a, e1_, e2_ = p0[ids[sel]], (p1 - p0)[ids[sel]], (p2 - p0)[ids[sel]]
-            pv = np.cross(d, e2_)
-            inv = 1.0 / (e1_ * pv).sum(1)
-            tv = o - a
-            u_ = (tv * pv).sum(1) * inv
-            v_ = (d * np.cross(tv, e1_)).sum(1) * inv
-            return np.column_stack([1 - u_ - v_, u_, v_])
-        for k in np.unique(tex_ids[tex_ids >= 0]):
-            sel = tex_ids == k
-            tex = scene.textures[k]
-            uvs = scene.uv[t_[sel]]
-            st = (bary[sel][:, :, None] * uvs).sum(axis=1)
-            st_dx = st_dy = None
-            if texture_filter == "mipmap":          # central differences of exact rays
-                h_ = 1e-3
-                st_dx = ((bary_at(sel, h_, 0) - bary_at(sel, -h_, 0))[:, :, None] * uvs).sum(1) / (2 * h_)
-                st_dy = ((bary_at(sel, 0, h_) - bary_at(sel, 0, -h_))[:, :, None] * uvs).sum(1) / (2 * h_)
-            texel = sample_texture(tex, st, texture_filter, st_dx, st_dy)
-            c[sel] = c[sel] * (texel[:, :1] if tex.components <= 2 else texel[:, :3])
-        color[hit] = c
+    color = np.zeros((n_px, 3))
+    hit = best_id >= 0
+    if hit.any():
+        color[hit] = shade_hits(np.flatnonzero(hit), best_id[hit], best_t[hit], best_u[hit],
+                                best_v[hit])[0]
+    if layers:
+        f_pix, f_tri, f_t, f_u, f_v = (np.concatenate(c) for c in zip(*layers))
+        front = f_t < best_t[f_pix]         # strictly nearer than the opaque surface
+        # per pixel, nearest first, equal depths in triangle (submission) order
+        order = np.lexsort((f_tri, f_t, f_pix))
+        order = order[front[order]]
+        f_pix, f_tri, f_t, f_u, f_v = (x[order] for x in (f_pix, f_tri, f_t, f_u, f_v))
+        if len(f_pix):
+            c_f, a_f = shade_hits(f_pix, f_tri, f_t, f_u, f_v)
+            # blended front to back: C = a c_front + (1 - a) C_behind, layer by layer
+            starts = np.flatnonzero(np.r_[True, f_pix[1:] != f_pix[:-1]])
+            rank = np.arange(len(f_pix)) - np.repeat(starts, np.diff(np.r_[starts,
+                                                                          len(f_pix)]))
+            acc = np.zeros((n_px, 3))
+            transmit = np.ones(n_px)
+            for r in range(int(rank.max()) + 1):
+                sel = rank == r
+                q = f_pix[sel]
+                acc[q] += (transmit[q] * a_f[sel])[:, None] * c_f[sel]
+                transmit[q] *= 1 - a_f[sel]
+            color = np.clip(acc + transmit[:, None] * color, 0.0, 1.0)
     color = color.reshape(height, width, 3)
     return ReferenceFrame(np.floor(color * 255 + 0.5).astype(np.uint8), color,
                           best_t.reshape(height, width),

@@ -118,6 +118,7 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
             counts.append(0)
             continue
         flags = layout.SETUP_FLAG_BACKFACING if back else 0
+        flags |= int(arrays["tri_flags"][i]) & layout.TRI_FLAG_CLASSES
         poly = [(cs[k].astype(np.float32), np.eye(3, dtype=np.float32)[k]) for k in range(3)]
         inside = all(_plane_dist(k, c, gx, gy) >= 0 for k in range(5) for c, _ in poly)
         if not inside:
@@ -193,25 +194,64 @@ def bin_np(tris, tiles_x, tiles_y, bits=layout.SUBPIXEL_BITS):
     return bins
 
 
-def raster_np(tris, width, height, far_key, bits=layout.SUBPIXEL_BITS, depth_steps=0.0):
-    """(depth key (H, W) float32, visible setup index (H, W) int32), all triangles in order.
-    depth_steps > 0: keys quantised to that many integer steps (int24/int16 formats)."""
-    depth = np.zeros((height, width), np.float32)
-    vis = np.full((height, width), -1, np.int32)
+def _key_plane(t, width, height, depth_steps):
+    """(H, W) float32 depth keys of setup triangle t at the pixel centres, as raster.cl."""
     py, px = np.mgrid[0:height, 0:width]
     cx = px.astype(np.float32) + f32(0.5)
     cy = py.astype(np.float32) + f32(0.5)
+    d = (f32(t["plane_c"][3]) + f32(t["plane_dx"][3]) * (cx - f32(t["ref_px"][0]))
+         + f32(t["plane_dy"][3]) * (cy - f32(t["ref_px"][1])))
+    if depth_steps:
+        steps = f32(depth_steps)
+        d = f32(2) - np.floor((f32(2) - d) * steps + f32(0.5)) * (f32(1) / steps)
+    return d
+
+
+def raster_np(tris, width, height, far_key, bits=layout.SUBPIXEL_BITS, depth_steps=0.0):
+    """(depth key (H, W) float32, visible setup index (H, W) int32), all triangles in order
+    but the transparent ones (TRI_FLAG_BLEND: fragment lists); no alpha test.
+    depth_steps > 0: keys quantised to that many integer steps (int24/int16 formats)."""
+    depth = np.zeros((height, width), np.float32)
+    vis = np.full((height, width), -1, np.int32)
     for i, t in enumerate(tris):
+        if int(t["flags"]) & layout.TRI_FLAG_BLEND:
+            continue
         cov = coverage_np(t, width, height, bits)
-        d = (f32(t["plane_c"][3]) + f32(t["plane_dx"][3]) * (cx - f32(t["ref_px"][0]))
-             + f32(t["plane_dy"][3]) * (cy - f32(t["ref_px"][1])))
-        if depth_steps:
-            steps = f32(depth_steps)
-            d = f32(2) - np.floor((f32(2) - d) * steps + f32(0.5)) * (f32(1) / steps)
+        d = _key_plane(t, width, height, depth_steps)
         take = cov & (d > depth) & (d >= f32(far_key))
         depth[take] = d[take]
         vis[take] = i
     return depth, vis
+
+
+def fragments_np(tris, depth_key, far_key, bits=layout.SUBPIXEL_BITS, depth_steps=0.0):
+    """The fragment lists of fragments.cl: (counts (H*W,) uint32 per pixel, FRAGMENT
+    records pixel-major, each pixel's in submission order).  A fragment: a TRI_FLAG_BLEND
+    triangle covering the pixel centre with a key nearer than the opaque ``depth_key``
+    ((H, W) float32, raster's) and not below ``far_key``."""
+    height, width = depth_key.shape
+    lists = [[] for _ in range(width * height)]
+    for i, t in enumerate(tris):
+        if not int(t["flags"]) & layout.TRI_FLAG_BLEND:
+            continue
+        d = _key_plane(t, width, height, depth_steps)
+        take = coverage_np(t, width, height, bits) & (d > depth_key) & (d >= f32(far_key))
+        for p in np.flatnonzero(take):
+            lists[p].append((d.flat[p], i))
+    counts = np.array([len(fr) for fr in lists], np.uint32)
+    frags = np.array([f for fr in lists for f in fr], layout.FRAGMENT)
+    return counts, frags
+
+
+def sort_fragments_np(counts, frags):
+    """Each pixel's fragments as shade.cl leaves them: nearest (largest key) first, equal
+    keys in submission order (a stable sort)."""
+    out = frags.copy()
+    ends = np.cumsum(counts.astype(np.int64))
+    for end, n in zip(ends, counts):
+        part = out[end - n:end]
+        out[end - n:end] = part[np.argsort(-part["depth_key"], kind="stable")]
+    return out
 
 
 def bins_from_device(offsets, bin_tris, n_tiles, n_batches):
@@ -220,4 +260,4 @@ def bins_from_device(offsets, bin_tris, n_tiles, n_batches):
 
 
 __all__ = ["transform_np", "setup_np", "coverage_np", "tile_overlap_np", "bin_np",
-           "raster_np", "bins_from_device"]
+           "raster_np", "fragments_np", "sort_fragments_np", "bins_from_device"]

@@ -59,6 +59,25 @@ class Texture:
     components: int = 3                    # 1, 2: intensity (modulates); 3, 4: colour
     name: str = ""
 
+    @property
+    def alpha_kind(self):
+        """How the texture's alpha draws, decided from its content: "opaque" (1 or 3
+        components, or every alpha 255), "cutout" (alpha only 0 or 255, some 0: an alpha
+        test in the opaque pass) or "blend" (some alpha strictly between: blended in depth
+        order).  Worked out once per image array."""
+        cached = self.__dict__.get("_alpha_kind_cache")
+        if cached is not None and cached[0] is self.image:
+            return cached[1]
+        kind = "opaque"
+        if self.components in (2, 4):
+            alpha = np.asarray(self.image)[..., 3]
+            if ((alpha > 0) & (alpha < 255)).any():
+                kind = "blend"
+            elif (alpha == 0).any():
+                kind = "cutout"
+        self.__dict__["_alpha_kind_cache"] = (self.image, kind)
+        return kind
+
 
 #: the Scene fields that hold arrays (read-only once assigned)
 ARRAY_FIELDS = frozenset(("positions", "normals", "triangles", "triangle_material",

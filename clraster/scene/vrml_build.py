@@ -416,9 +416,6 @@ class Builder:
             self.materials.append(Material(ambient=key[0], diffuse=key[1], specular=key[2],
                                            emissive=key[3], shininess=key[4],
                                            transparency=key[5]))
-            if key[5] > 0:
-                self.log.warn("transparency", f"{node.filename}:{node.line}: Material "
-                              "transparency is drawn opaque")
         return mid
 
     def _color(self, node, name, v, i, default):

@@ -1,0 +1,117 @@
+/* Fragment-list stage: per pixel, the transparent fragments (setup triangles flagged
+   TRI_FLAG_BLEND) in front of the opaque surface raster left, sized by a count pass, in
+   submission order; shade sorts each pixel's list by depth and blends it.
+
+   One work-group per tile, one work-item per row of the tile, walking the tile's bin in
+   submission order exactly as raster.cl does (same coverage, same depth key):
+
+     fragment_count  counts[p] = blend fragments of pixel p nearer than depth_key[p]
+     (scan)          offsets = exclusive scan of counts, offsets[W*H] = the total
+     fragment_fill   the same walk, writing (depth key, setup index) at offsets[p] + k for
+                     the k-th fragment of pixel p; the row's k live in a vector register
+
+   No local memory, no barriers, no atomics: a pixel's list is written by the one
+   work-item that owns its row, in bin order, so it is the same every run.  A fragment is
+   kept when its pixel centre is covered and its key is strictly greater (nearer) than the
+   opaque key and not below the far key, the test by which raster would have drawn it. */
+#include "common.h"
+#include "fixed_point.h"
+
+/* The walk both passes share; with frags given (the fill pass) it writes the fragments at
+   offsets[p] + k, else it writes each pixel's count to offsets[p]. */
+CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint* bin_offsets,
+                              uint n_batches, __global const uint* bin_tris, int tiles_x,
+                              __constant const FrameUniforms* u, __global const float* depth_key,
+                              __global uint* offsets, __global Fragment* frags)
+{
+    int tile = get_group_id(0), row = get_local_id(0);
+    int width = (int)u->viewport.x, height = (int)u->viewport.y;
+    int tx = tile % tiles_x, ty = tile / tiles_x;
+    int y = (ty << TILE_LOG2) + row, x0 = tx << TILE_LOG2;
+    if (y >= height) return;
+    float far_key = u->depth_format.x;
+    uint begin = bin_offsets[tile * n_batches], end = bin_offsets[(tile + 1) * n_batches];
+    int base = y * width + x0, n_lanes = min(TILE_PX, width - x0);
+
+    row_int lane_x = x0 + ROW_LANES;
+    row_int valid = lane_x < width;
+    row_float center_x = convert_row_float(lane_x) + 0.5f;
+    float center_y = (float)y + 0.5f;
+    row_long lane_subpx = convert_row_long(ROW_LANES) * SUBPIXEL_SCALE;
+    long x_subpx = (long)x0 * SUBPIXEL_SCALE + SUBPIXEL_HALF;
+    long y_subpx = (long)y * SUBPIXEL_SCALE + SUBPIXEL_HALF;
+
+    float opaque_l[TILE_PX];
+    uint start_l[TILE_PX];
+    for (int k = 0; k < TILE_PX; ++k) {
+        opaque_l[k] = k < n_lanes ? depth_key[base + k] : 0.0f;
+        start_l[k] = (frags != 0 && k < n_lanes) ? offsets[base + k] : 0u;
+    }
+    row_float opaque = vload_row(0, opaque_l);
+    row_int count = (row_int)(0);
+    for (uint k = begin; k < end; ++k) {
+        uint idx = bin_tris[k];
+        __global const TriSetup* t = &tris[idx];
+        if (!(t->flags & TRI_FLAG_BLEND)) continue;
+        if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
+        long a0 = t->edge_a[0], a1 = t->edge_a[1], a2 = t->edge_a[2];
+        row_long e0 = (a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c.x) + a0 * lane_subpx;
+        row_long e1 = (a1 * x_subpx + (long)t->edge_b[1] * y_subpx + t->edge_c.y) + a1 * lane_subpx;
+        row_long e2 = (a2 * x_subpx + (long)t->edge_b[2] * y_subpx + t->edge_c.z) + a2 * lane_subpx;
+        row_int covered = convert_row_int((e0 | e1 | e2) >= 0) & valid;
+        if (!any(covered)) continue;
+        row_float d = t->plane_c.w + t->plane_dx.w * (center_x - t->ref_px.x)
+                    + t->plane_dy.w * (center_y - t->ref_px.y);
+#if DEPTH_FORMAT == DEPTH_FORMAT_INT24 || DEPTH_FORMAT == DEPTH_FORMAT_INT16
+        float steps = u->depth_format.y;
+        d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);
+#endif
+        row_int pass = covered & (d > opaque) & (d >= far_key);
+        if (!any(pass)) continue;
+        if (frags != 0) {
+            int pass_l[TILE_PX], count_l[TILE_PX];
+            float d_l[TILE_PX];
+            vstore_row(pass, 0, pass_l);
+            vstore_row(count, 0, count_l);
+            vstore_row(d, 0, d_l);
+            for (int j = 0; j < TILE_PX; ++j)
+                if (pass_l[j]) {
+                    Fragment f;
+                    f.depth_key = d_l[j];
+                    f.setup = (int)idx;
+                    frags[start_l[j] + (uint)count_l[j]] = f;
+                }
+        }
+        count -= pass;                      /* pass lanes are -1 */
+    }
+    if (frags == 0) {
+        int count_l[TILE_PX];
+        vstore_row(count, 0, count_l);
+        for (int k = 0; k < n_lanes; ++k) offsets[base + k] = (uint)count_l[k];
+    }
+}
+
+__kernel void fragment_count(__global const TriSetup* tris,
+                             __global const uint* bin_offsets,  /* n_tiles * n_batches + 1 */
+                             const uint n_batches,
+                             __global const uint* bin_tris,
+                             const int tiles_x,
+                             __constant const FrameUniforms* u,
+                             __global const float* depth_key,   /* W*H, raster's opaque key */
+                             __global uint* counts)             /* W*H (+1 for the scan) */
+{
+    fragment_walk(tris, bin_offsets, n_batches, bin_tris, tiles_x, u, depth_key, counts, 0);
+}
+
+__kernel void fragment_fill(__global const TriSetup* tris,
+                            __global const uint* bin_offsets,
+                            const uint n_batches,
+                            __global const uint* bin_tris,
+                            const int tiles_x,
+                            __constant const FrameUniforms* u,
+                            __global const float* depth_key,
+                            __global uint* offsets,             /* W*H + 1, scanned counts */
+                            __global Fragment* frags)           /* offsets[W*H] */
+{
+    fragment_walk(tris, bin_offsets, n_batches, bin_tris, tiles_x, u, depth_key, offsets, frags);
+}
