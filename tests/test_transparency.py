@@ -176,6 +176,17 @@ def test_texture_alpha_kind_from_content_and_kept_by_the_loaders(tmp_path):
     assert tex.alpha_kind == "blend"
     tex.image = np.full((2, 2, 4), 255, np.uint8)                # worked out again
     assert tex.alpha_kind == "opaque"
+    # a cut-out with antialiased borders (a few texels between, as the crown of
+    # kings_head.wrl) is tested, not blended; with more than 1 % between, it blends
+    big = np.full((100, 100, 4), 255, np.uint8)
+    big[:50, :, 3] = 0
+    big[50, :99, 3] = 128
+    assert Texture(big, components=4).alpha_kind == "cutout"
+    big[51, :3, 3] = 3                                            # near 0: clear
+    big[52, :3, 3] = 252                                          # near 255: opaque
+    assert Texture(big, components=4).alpha_kind == "cutout"
+    big[51, :10, 3] = 200
+    assert Texture(big, components=4).alpha_kind == "blend"
     two = sfimage_to_rgba(2, 1, 2, [0xFF80, 0x7F00])
     assert two[..., 3].tolist() == [[128, 0]]
     four = sfimage_to_rgba(1, 1, 4, [0x11223344])

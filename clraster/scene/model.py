@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SceneError
+from .transparency import texture_alpha_kind
 
 
 @dataclass
@@ -61,20 +62,14 @@ class Texture:
 
     @property
     def alpha_kind(self):
-        """How the texture's alpha draws, decided from its content: "opaque" (1 or 3
-        components, or every alpha 255), "cutout" (alpha only 0 or 255, some 0: an alpha
-        test in the opaque pass) or "blend" (some alpha strictly between: blended in depth
-        order).  Worked out once per image array."""
+        """How the texture's alpha draws, decided from its content
+        (:func:`clraster.scene.transparency.texture_alpha_kind`): "opaque", "cutout"
+        (alpha 0 or 255 but for a few texels: an alpha test in the opaque pass) or "blend"
+        (blended in depth order).  Worked out once per image array."""
         cached = self.__dict__.get("_alpha_kind_cache")
         if cached is not None and cached[0] is self.image:
             return cached[1]
-        kind = "opaque"
-        if self.components in (2, 4):
-            alpha = np.asarray(self.image)[..., 3]
-            if ((alpha > 0) & (alpha < 255)).any():
-                kind = "blend"
-            elif (alpha == 0).any():
-                kind = "cutout"
+        kind = texture_alpha_kind(self.image, self.components)
         self.__dict__["_alpha_kind_cache"] = (self.image, kind)
         return kind
 

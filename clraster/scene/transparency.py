@@ -1,17 +1,39 @@
 """Which triangles draw transparent: the one policy the renderer (its tri_flags) and the
 float64 reference (clraster.reference.raycast) both follow.
 
+A texture's alpha is classified from its content, as Castle Game Engine does
+(TCastleImage.AlphaChannel): an alpha within ALPHA_TOLERANCE of 0 or 255 counts as clear or
+opaque; when more than BLEND_TEXEL_FRACTION of the texels lie between, the texture BLENDS;
+else it is a CUT-OUT when some texel is below the test threshold (the few texels between are
+then decided by the test), and OPAQUE otherwise.  One and three component images are opaque.
+
 A triangle BLENDS (drawn in depth order over what lies behind it) when its material's
 transparency is above 0 (under per-vertex materials, any of its vertices' materials: the
-transparency then interpolates like the diffuse colour) or its texture has alpha strictly
-between 0 and 255 (Texture.alpha_kind "blend").  It is ALPHA-TESTED (drawn opaque where its
-texel alpha is at least 1/2, not at all elsewhere) when its texture is a cut-out (alpha only
-0 or 255, some 0) and it does not blend otherwise.  Its opacity at a point is
-(1 - transparency) * texel alpha."""
+transparency then interpolates like the diffuse colour) or its texture blends.  It is
+ALPHA-TESTED (drawn opaque where its texel alpha is at least ALPHA_TEST_THRESHOLD, not at
+all elsewhere) when its texture is a cut-out and it does not blend otherwise.  Its opacity
+at a point is (1 - transparency) * texel alpha."""
 import numpy as np
 
 #: a cut-out texel covers where its alpha (0..1) is at least this
 ALPHA_TEST_THRESHOLD = 0.5
+#: alpha values (0..255) this close to 0 or 255 count as clear or opaque
+ALPHA_TOLERANCE = 5
+#: a texture blends when more than this fraction of its texels lie between
+BLEND_TEXEL_FRACTION = 0.01
+
+
+def texture_alpha_kind(image, components):
+    """"opaque", "cutout" or "blend" for an (H, W, 4) uint8 image of ``components``."""
+    if components not in (2, 4):
+        return "opaque"
+    alpha = np.asarray(image)[..., 3]
+    between = (alpha > ALPHA_TOLERANCE) & (alpha < 255 - ALPHA_TOLERANCE)
+    if between.sum() > BLEND_TEXEL_FRACTION * alpha.size:
+        return "blend"
+    if (alpha < ALPHA_TEST_THRESHOLD * 255).any():
+        return "cutout"
+    return "opaque"
 
 
 def material_transparency(material):
