@@ -77,10 +77,41 @@ def _planes(quick=False):
     return s
 
 
+GLASS_TRANSPARENCY = (0.3, 0.5, 0.7)
+
+
+def _glass(quick=False, transparency=GLASS_TRANSPARENCY):
+    """Three overlapping lit spheres of the given transparencies, both faces drawn (up to
+    six layers at a pixel), before an opaque wall: the cost of the fragment lists."""
+    n = 500 if quick else 700
+    spheres = [meshes.uv_sphere(*meshes.sphere_rings(n), 0.7, c)
+               for c in ((-0.45, 0.0, 0.0), (0.45, 0.1, -0.2), (0.0, -0.35, 0.35))]
+    wall = meshes.grid_mesh(4, 4, size=8.0, z=-1.5)
+    p, nrm, t, which = meshes.merge(wall, *spheres)
+    colours = ((0.9, 0.3, 0.2), (0.2, 0.7, 0.3), (0.2, 0.4, 0.9))
+    mats = [Material(diffuse=(0.8, 0.8, 0.75))] + [
+        Material(diffuse=c, specular=(0.6, 0.6, 0.6), shininess=0.5, transparency=tr)
+        for c, tr in zip(colours, transparency)]
+    s = Scene(p, nrm, t, triangle_material=which, materials=mats)
+    s.cameras = [PerspectiveCamera(position=(0.3, 0.4, 3.2)).look_at((0, 0, 0))]
+    s.lights = [DirectionalLight(direction=(-0.3, -0.5, -1.0)),
+                PointLight(location=(1.5, 1.2, 1.5), color=(0.5, 0.5, 0.6))]
+    return s
+
+
+def _glass_opaque(quick=False):
+    """The glass scene with every material opaque: the baseline of its cost."""
+    return _glass(quick, (0.0,) * len(GLASS_TRANSPARENCY))
+
+
 #: name -> (make scene, extra render options, uses textures)
 SCENES = {"sphere": (_sphere, {}, False),
           "floor": (_floor, {}, True),
-          "planes": (_planes, {"near": 1e-3, "far": 1e5}, False)}
+          "planes": (_planes, {"near": 1e-3, "far": 1e5}, False),
+          "glass": (_glass, {}, False),
+          "glass-opaque": (_glass_opaque, {}, False)}
+#: (transparent scene, the same scene opaque): the cost of transparency, setting by setting
+TRANSPARENCY_PAIRS = (("glass", "glass-opaque"),)
 
 
 @dataclass
@@ -187,11 +218,31 @@ def _table(rows):
     return out + ["| " + " | ".join(_fmt(r)) + " |" for r in rows]
 
 
+def transparency_cost(rows):
+    """(transparent scene, setting, its ms, the opaque scene's ms, ratio) for every setting
+    run on both scenes of a TRANSPARENCY_PAIRS pair."""
+    ms = {(r.scene, r.setting): r.ms for r in rows}
+    out = []
+    for clear, opaque in TRANSPARENCY_PAIRS:
+        for r in rows:
+            if r.scene == clear and (opaque, r.setting) in ms:
+                base = ms[(opaque, r.setting)]
+                out.append((clear, r.setting, r.ms, base, r.ms / base if base > 0 else
+                            float("inf")))
+    return out
+
+
 def markdown(rows, header):
-    """A table per scene, then the summary over all scenes."""
+    """A table per scene, the cost of transparency, then the summary over all scenes."""
     out = [header, ""]
     for name in dict.fromkeys(r.scene for r in rows):
         out += [f"### {name}", ""] + _table([r for r in rows if r.scene == name]) + [""]
+    cost = transparency_cost(rows)
+    if cost:
+        out += ["### transparency: ms against the same scene opaque", "",
+                "| scene | setting | ms | opaque ms | ratio |", "|---|---|---:|---:|---:|"]
+        out += [f"| {c} | {st} | {a:.2f} | {b:.2f} | {q:.2f} |" for c, st, a, b, q in cost]
+        out.append("")
     out += ["### all scenes: total ms, worst PSNR / pixel / fractions", ""]
     out += _table(summary(rows))
     return "\n".join(out) + "\n"

@@ -308,3 +308,17 @@ def test_too_many_fragments_is_a_capacity_error_naming_the_scene(renderer, tmp_p
         renderer.render(scene, W, H, headlight=False)
     monkeypatch.undo()
     assert renderer.render(scene, W, H, headlight=False).stats["n_blended"] > 100
+
+
+def test_bench_has_a_transparency_row_against_the_same_scene_opaque(renderer):
+    from clraster import bench
+    clear, opaque = bench._glass(quick=True), bench._glass_opaque(quick=True)
+    assert np.array_equal(clear.positions, opaque.positions)
+    a, b = renderer.render(clear, 64, 48), renderer.render(opaque, 64, 48)
+    assert a.stats["n_blended"] > 64 * 48 // 2 and b.stats["n_blended"] == 0
+    assert not b.stats["variant"].transparency
+    rows = [bench.Row("glass", "default", 3.0, 1, 40, 1, 0, 0),
+            bench.Row("glass-opaque", "default", 2.0, 1, 40, 1, 0, 0),
+            bench.Row("glass", "flat", 1.0, 1, 30, 9, 0, 0)]
+    assert bench.transparency_cost(rows) == [("glass", "default", 3.0, 2.0, 1.5)]
+    assert "| glass | default | 3.00 | 2.00 | 1.50 |" in bench.markdown(rows, "t")
