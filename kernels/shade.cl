@@ -92,6 +92,53 @@ CLR_INLINE float4 shade_triangle(__global const TriSetup* tris, int s, int x, in
     return (float4)(c, clamp01(opacity));
 }
 
+#if TRANSPARENCY
+/* The order a pixel's fragments blend in: nearer (larger key) first, equal keys by setup
+   index, which is submission order.  A total order, so any sort gives the same list. */
+CLR_INLINE bool fragment_before(Fragment a, Fragment b)
+{
+    return a.depth_key > b.depth_key || (a.depth_key == b.depth_key && a.setup < b.setup);
+}
+
+/* n fragments sorted in place: insertion sort for short lists (they arrive in submission
+   order, often nearly sorted), heapsort past SORT_INSERTION_MAX so that a pixel under
+   thousands of layers costs n log n, not n^2. */
+#define SORT_INSERTION_MAX 32
+CLR_INLINE void sort_fragments(__global Fragment* f, uint n)
+{
+    if (n <= SORT_INSERTION_MAX) {
+        for (uint k = 1; k < n; ++k) {
+            Fragment v = f[k];
+            uint j = k;
+            while (j > 0 && fragment_before(v, f[j - 1])) {
+                f[j] = f[j - 1];
+                --j;
+            }
+            f[j] = v;
+        }
+        return;
+    }
+    /* heapsort: a heap whose root is the fragment that goes last, popped to the end */
+    for (uint end = n, start = n / 2; end > 1;) {
+        if (start > 0) {
+            --start;                                   /* building the heap */
+        } else {
+            --end;                                     /* popping the root to f[end] */
+            Fragment t = f[end]; f[end] = f[0]; f[0] = t;
+        }
+        uint root = start;
+        Fragment v = f[root];
+        for (uint child = 2 * root + 1; child < end; child = 2 * root + 1) {
+            if (child + 1 < end && fragment_before(f[child], f[child + 1])) ++child;
+            if (!fragment_before(v, f[child])) break;
+            f[root] = f[child];
+            root = child;
+        }
+        f[root] = v;
+    }
+}
+#endif
+
 __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
                     __global const VertexOut* verts, __global const int* vert_material,
                     __global const float2* vert_uv, __global const Material* materials,
@@ -132,24 +179,16 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
     }
 #if TRANSPARENCY
     /* The pixel's transparent fragments (fragments.cl: all nearer than the opaque surface,
-       in submission order): a stable insertion sort in place puts them nearest first (the
-       larger key), equal keys in submission order; then front to back
+       in submission order), sorted nearest first, equal keys in submission order; then
+       front to back
          C = a_f c_f + (1 - a_f) C_behind,  a_f = (1 - transparency) * texel alpha,
        accumulated as C = sum_f T_f a_f c_f + T C_opaque with T_f the product of (1 - a)
        of the fragments in front of f.  Depth and triangle id stay the opaque surface's. */
     uint begin = frag_offsets[i], end = frag_offsets[i + 1];
-    for (uint k = begin + 1; k < end; ++k) {
-        Fragment f = frags[k];
-        uint j = k;
-        while (j > begin && frags[j - 1].depth_key < f.depth_key) {
-            frags[j] = frags[j - 1];
-            --j;
-        }
-        frags[j] = f;
-    }
+    sort_fragments(frags + begin, end - begin);
     float3 acc = (float3)(0.0f);
     float transmit = 1.0f;
-    for (uint k = begin; k < end; ++k) {
+    for (uint k = begin; k < end && transmit != 0.0f; ++k) {   /* nothing shows past T = 0 */
         float4 cf = shade_triangle(tris, frags[k].setup, x, y, tri_in, verts, vert_material,
                                    vert_uv, materials, texture_info, texels, u, lights);
         acc += (transmit * cf.w) * cf.xyz;

@@ -10,6 +10,7 @@ import clraster
 from clraster import layout
 from clraster.errors import CapacityError
 from clraster.reference import stages as twin
+from clraster.scene import meshes
 from clraster.scene.model import Material, Scene, Texture
 from clraster.scene.textures import load_image, sfimage_to_rgba
 
@@ -322,3 +323,42 @@ def test_bench_has_a_transparency_row_against_the_same_scene_opaque(renderer):
             bench.Row("glass", "flat", 1.0, 1, 30, 9, 0, 0)]
     assert bench.transparency_cost(rows) == [("glass", "default", 3.0, 2.0, 1.5)]
     assert "| glass | default | 3.00 | 2.00 | 1.50 |" in bench.markdown(rows, "t")
+
+
+def layers_scene(n_layers, seed=0, ties=False):
+    """``n_layers`` screen-filling transparent quads over an opaque one, submitted in a
+    random order; with ``ties``, each depth twice (two quads on the same plane)."""
+    rng = np.random.default_rng(seed)
+    n_planes = n_layers // 2 if ties else n_layers
+    p, nrm, t = meshes.quad_layers(n_planes + 1)
+    quads = [(p[4 * k:4 * k + 4], t[2 * k:2 * k + 2] - 4 * k) for k in range(n_planes + 1)]
+    order = [0] + list(1 + rng.permutation(np.repeat(np.arange(n_planes), 2 if ties else 1)))
+    pos, tris, tri_mat = [], [], []
+    for j, k in enumerate(order):
+        tris += (quads[k][1] + len(pos) * 4).tolist()
+        pos.append(quads[k][0])
+        tri_mat += [0 if j == 0 else 1 + j % 5] * 2
+    mats = [Material(emissive=(0.8, 0.5, 0.2), diffuse=(0, 0, 0), ambient=(0, 0, 0))]
+    mats += [Material(emissive=tuple(rng.uniform(0, 1, 3)), diffuse=(0, 0, 0),
+                      ambient=(0, 0, 0), transparency=0.8 + 0.03 * k) for k in range(5)]
+    pos = np.concatenate(pos)
+    s = Scene(pos, np.tile([0, 0, 1.0], (len(pos), 1)), tris, triangle_material=tri_mat,
+              materials=mats)
+    s.cameras = [clraster.PerspectiveCamera(position=(0, 0, 0))]
+    return s
+
+
+def test_deep_lists_sort_as_the_twin_with_ties_in_submission_order(renderer):
+    s = layers_scene(80, seed=2, ties=True)
+    w, h = 24, 18
+    st, tris, depth_key, offsets, frags = read_stages(renderer, s, w, h)
+    counts, ref_frags = twin.fragments_np(tris, depth_key, st.params.uniforms[0][
+        "depth_format"][0])
+    assert counts.min() == 80                      # past the insertion sort's 32
+    assert np.array_equal(offsets, np.r_[0, np.cumsum(counts)].astype(np.uint32))
+    assert np.array_equal(frags, twin.sort_fragments_np(counts, ref_frags))
+    short = layers_scene(20, seed=2, ties=True)    # the insertion sort, same rule
+    st, tris, depth_key, offsets, frags = read_stages(renderer, short, w, h)
+    counts, ref_frags = twin.fragments_np(tris, depth_key, st.params.uniforms[0][
+        "depth_format"][0])
+    assert np.array_equal(frags, twin.sort_fragments_np(counts, ref_frags))
