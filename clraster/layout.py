@@ -45,10 +45,10 @@ SCAN_CHUNK = 1024                            # elements summed by one work-item 
 
 TRI_FLAG_CULL_BACK = 1                       # TriIn.flags: solid shape with known ordering
 SETUP_FLAG_BACKFACING = 1                    # TriSetup.ids[1]: seen from its back (two-sided)
-TRI_FLAG_BLEND = 2                           # tri_flags: transparent (material or texture
-                                             # alpha strictly between 0 and 1): fragment lists
-TRI_FLAG_ALPHA_TEST = 4                      # tri_flags: cut-out texture (alpha 0 or 1 only),
-                                             # drawn opaque where its texel alpha >= 1/2
+TRI_FLAG_BLEND = 2                           # tri_flags: transparent (clraster.scene.
+                                             # transparency decides): fragment lists
+TRI_FLAG_ALPHA_TEST = 4                      # tri_flags: cut-out texture, drawn opaque where
+                                             # its texel alpha >= ALPHA_TEST_THRESHOLD
 TRI_FLAG_CLASSES = TRI_FLAG_BLEND | TRI_FLAG_ALPHA_TEST   # setup copies these bits into
                                                           # TriSetup.flags at the same places
 MAX_FRAGMENTS_LOG2 = 28                      # transparent fragments of one frame: at most

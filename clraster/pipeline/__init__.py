@@ -3,7 +3,8 @@
     scene arrays --upload--> DeviceScene --transform--> VertexOut[n_vertices]
       --setup (count, scan, emit)--> TriSetup[n_setup]
       --bin (count, scan, fill)--> per-tile lists of setup indices, submission order
-      --raster--> depth key + setup index per pixel (visibility)
-      --shade--> colour, view depth, source triangle id per pixel
+      --raster--> depth key + setup index per pixel (opaque visibility, alpha-tested cut-outs)
+      --fragments (count, scan, fill)--> per pixel, the transparent fragments in front
+      --shade--> colour, view depth, source triangle id per pixel (fragments sorted, blended)
       --resolve--> (antialiasing only) the supersampled frame box-filtered to output pixels
 """
