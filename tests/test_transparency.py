@@ -362,3 +362,12 @@ def test_deep_lists_sort_as_the_twin_with_ties_in_submission_order(renderer):
     counts, ref_frags = twin.fragments_np(tris, depth_key, st.params.uniforms[0][
         "depth_format"][0])
     assert np.array_equal(frags, twin.sort_fragments_np(counts, ref_frags))
+
+
+def test_a_transparency_that_is_not_a_number_is_a_scene_error(renderer):
+    s = Scene([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 0, 1]] * 3, [[0, 1, 2]],
+              materials=[Material(transparency="half")])
+    with pytest.raises(clraster.SceneError, match="transparency 'half'"):
+        renderer.render(s, 8, 8)
+    s.materials = [Material(transparency=float("nan"))]
+    assert not renderer.plan(s, 8, 8).variant.transparency

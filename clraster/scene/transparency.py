@@ -15,6 +15,8 @@ all elsewhere) when its texture is a cut-out and it does not blend otherwise.  I
 at a point is (1 - transparency) * texel alpha."""
 import numpy as np
 
+from ..errors import SceneError
+
 #: a cut-out texel covers where its alpha (0..1) is at least this
 ALPHA_TEST_THRESHOLD = 0.5
 #: alpha values (0..255) this close to 0 or 255 count as clear or opaque
@@ -38,7 +40,11 @@ def texture_alpha_kind(image, components):
 
 def material_transparency(material):
     """A material's transparency as drawn: in [0, 1], 0 for NaN."""
-    t = float(material.transparency)
+    try:
+        t = float(material.transparency)
+    except (TypeError, ValueError, OverflowError):
+        raise SceneError(f"Material transparency {material.transparency!r:.40}: give a "
+                         "number from 0 (opaque) to 1 (clear)") from None
     return min(max(t, 0.0), 1.0) if t == t else 0.0
 
 
