@@ -316,6 +316,7 @@ def test_real_textured_world_matches_reference(renderer, shading):
 def test_real_world_loads_and_renders(renderer, name):
     s = clraster.load(SHARED_VRML / name)
     f = renderer.render(s, 96, 72)
-    if s.n_triangles:
-        assert (f.triangle_id >= 0).any(), "a world with faces came out blank"
+    if s.n_triangles:           # ids are the opaque surfaces': a clear world blends only
+        assert (f.triangle_id >= 0).any() or f.stats["n_blended"] > 0, \
+            "a world with faces came out blank"
     assert np.isfinite(f.depth[f.triangle_id >= 0]).all()
