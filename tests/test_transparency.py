@@ -371,3 +371,30 @@ def test_a_transparency_that_is_not_a_number_is_a_scene_error(renderer):
         renderer.render(s, 8, 8)
     s.materials = [Material(transparency=float("nan"))]
     assert not renderer.plan(s, 8, 8).variant.transparency
+
+
+@pytest.mark.parametrize("binding", ["PER_FACE", "PER_VERTEX"])
+def test_transparency_under_material_bindings_matches_the_reference(renderer, tmp_path,
+                                                                   binding):
+    text = ("#VRML V1.0 ascii\nPerspectiveCamera { position 0 0 2 }\n"
+            "Separator { Material { ambientColor 0 0 0 diffuseColor 0 0 0 "
+            "emissiveColor 0.9 0.9 0.2 }\n"
+            " Coordinate3 { point [ -2 -2 -3, 2 -2 -3, 2 2 -3, -2 2 -3 ] }\n"
+            " IndexedFaceSet { coordIndex [ 0, 1, 2, 3, -1 ] } }\n"
+            "Separator { Material { ambientColor [ 0 0 0, 0 0 0, 0 0 0, 0 0 0 ] "
+            "diffuseColor [ 0 0 0, 0 0 0, 0 0 0, 0 0 0 ] "
+            "emissiveColor [ 1 0 0, 0 1 0, 0 0 1, 1 1 1 ] "
+            "transparency [ 0.1, 0.5, 0.9, 0.3 ] }\n"
+            f" MaterialBinding {{ value {binding} }}\n"
+            " Coordinate3 { point [ -0.8 -0.8 -1, 0.8 -0.8 -1, 0.8 0.8 -1, -0.8 0.8 -1, "
+            "0.031 -0.017 -1.5 ] }\n"
+            " IndexedFaceSet { coordIndex [ 0, 1, 4, -1, 1, 2, 4, -1, 2, 3, 4, -1, "
+            "3, 0, 4, -1 ] } }\n")
+    scene = load_text(tmp_path, text)
+    frame = renderer.render(scene, 96, 72, headlight=False)
+    assert frame.stats["variant"].transparency
+    assert frame.stats["variant"].vertex_materials == (binding == "PER_VERTEX")
+    ref = clraster.reference.render_reference(scene, 96, 72, headlight=False)
+    assert_close_to_reference(f"binding_{binding}", frame, ref)
+    colours = {tuple(c) for c in frame.color[10:62, 20:76].reshape(-1, 3).tolist()}
+    assert len(colours) >= (4 if binding == "PER_FACE" else 50)

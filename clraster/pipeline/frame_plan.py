@@ -64,7 +64,7 @@ class FramePlan:
 
 def kernel_features(options, features):
     """The scene features the variant is compiled for: the scene's own, or all of them for
-    the generic kernel."""
+    the generic kernel (but transparency and the alpha test, which follow the scene)."""
     # transparency and alpha testing follow the scene in the generic kernel too: what they
     # add is a pass over the scene's own transparent and cut-out triangles
     classes = dict(transparency=features.transparency, alpha_test=features.alpha_test)

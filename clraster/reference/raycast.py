@@ -21,6 +21,7 @@ from ..scene.transparency import ALPHA_TEST_THRESHOLD, alpha_classes, material_t
 from ..scene.view import resolve_view, view_lights
 
 _BLOCK = 1 << 22          # pixel x triangle pairs per vectorised block
+_EDGE_EPS = 1e-9          # barycentric (and relative depth) within which a hit is on an edge
 
 
 @dataclass
@@ -355,6 +356,14 @@ def _render(scene, width, height, camera, opts):
         order = np.lexsort((f_tri, f_t, f_pix))
         order = order[front[order]]
         f_pix, f_tri, f_t, f_u, f_v = (x[order] for x in (f_pix, f_tri, f_t, f_u, f_v))
+        # a ray through an edge or corner that triangles share hits each of them at one
+        # point: it counts once (the first triangle), as the rasterizer covers such a pixel
+        # once, so a mesh does not blend twice along its edges
+        on_edge = np.minimum(np.minimum(f_u, f_v), 1 - f_u - f_v) <= _EDGE_EPS
+        same = ((f_pix[1:] == f_pix[:-1]) & (np.abs(f_t[1:] - f_t[:-1]) <= _EDGE_EPS * f_t[1:])
+                & on_edge[1:] & on_edge[:-1])
+        keep = np.r_[True, ~same]
+        f_pix, f_tri, f_t, f_u, f_v = (x[keep] for x in (f_pix, f_tri, f_t, f_u, f_v))
         if len(f_pix):
             c_f, a_f = shade_hits(f_pix, f_tri, f_t, f_u, f_v)
             # blended front to back: C = a c_front + (1 - a) C_behind, layer by layer
