@@ -260,12 +260,13 @@ def test_fragment_lists_match_the_twin_buffer_by_buffer(renderer, depth_format):
     assert np.array_equal(frags, twin.sort_fragments_np(counts, ref_frags))
 
 
-@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
-def test_lit_transparent_scene_matches_the_reference(renderer, shading):
+@pytest.mark.parametrize("shading, samples", [("phong", 1), ("gouraud", 1), ("flat", 1),
+                                              ("phong", 4)])
+def test_lit_transparent_scene_matches_the_reference(renderer, shading, samples):
     s = random_layers_scene(8, seed=11)
-    frame = renderer.render(s, 96, 72, shading=shading)
-    ref = clraster.reference.render_reference(s, 96, 72, shading=shading)
-    assert_close_to_reference(f"transparent_{shading}", frame, ref)
+    frame = renderer.render(s, 96, 72, shading=shading, samples=samples)
+    ref = clraster.reference.render_reference(s, 96, 72, shading=shading, samples=samples)
+    assert_close_to_reference(f"transparent_{shading}_{samples}", frame, ref)
 
 
 def test_texture_alpha_and_per_vertex_transparency_match_the_reference(renderer):
