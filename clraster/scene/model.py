@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import SceneError
+from .transparency import texture_alpha_kind
 
 
 @dataclass
@@ -58,6 +59,19 @@ class Texture:
     wrap_t: str = "REPEAT"
     components: int = 3                    # 1, 2: intensity (modulates); 3, 4: colour
     name: str = ""
+
+    @property
+    def alpha_kind(self):
+        """How the texture's alpha draws, decided from its content
+        (:func:`clraster.scene.transparency.texture_alpha_kind`): "opaque", "cutout"
+        (alpha 0 or 255 but for a few texels: an alpha test in the opaque pass) or "blend"
+        (blended in depth order).  Worked out once per image array."""
+        cached = self.__dict__.get("_alpha_kind_cache")
+        if cached is not None and cached[0] is self.image:
+            return cached[1]
+        kind = texture_alpha_kind(self.image, self.components)
+        self.__dict__["_alpha_kind_cache"] = (self.image, kind)
+        return kind
 
 
 #: the Scene fields that hold arrays (read-only once assigned)
