@@ -44,6 +44,25 @@ SCAN_CHUNK = 1024                            # elements summed by one work-item 
 TRI_FLAG_CULL_BACK = 1                       # TriIn.flags: solid shape with known ordering
 SETUP_FLAG_BACKFACING = 1                    # TriSetup.ids[1]: seen from its back (two-sided)
 
+# Lines and points ride in the triangle records, after the scene's triangles: a segment is
+# TriIn.v = (a, b, b), a point (a, a, a); tri_flags holds the primitive kind, and whether it
+# is drawn unlit (no normals: the material's diffuse colour, VRML 1.0).
+#
+# The coverage rule (setup.cl builds it, raster.cl applies it, reference/ follows it): on
+# snapped endpoints, a segment is x-major when |dx| >= |dy| (else y-major); an x-major
+# segment covers one pixel in each column whose centre x lies in the half-open span
+# [min x, max x) of its endpoints, the pixel holding the segment's point at that centre
+# x: row floor(y_line(x_centre)); a y-major segment likewise per row, with x and y
+# swapped.  The span is the record's pixel box (raster tests it in x and y), the row (column)
+# two edge functions: y_line - y_centre + 1/2 >= 0 and > -1/2.  So segments sharing an
+# endpoint along a chain of the same major axis neither draw that column twice nor leave it
+# out, and a segment covers the same pixels whichever way it runs.  A point covers the pixel
+# holding its snapped position.  Zero-length segments (after snapping) draw nothing.
+TRI_FLAG_LINE = 1 << 4                       # tri_flags: a segment, TriIn.v = (a, b, b)
+TRI_FLAG_POINT = 1 << 5                      # tri_flags: a point, TriIn.v = (a, a, a)
+TRI_FLAG_UNLIT = 1 << 6                      # tri_flags: the material's diffuse colour, unlit
+SETUP_FLAG_UNLIT = 1 << 4                    # TriSetup.flags: shade takes the diffuse colour
+
 if TILE_PX not in (8, 16):
     raise ValueError("TILE_PX must be 8 or 16: a raster row is one OpenCL vector")
 
@@ -145,6 +164,8 @@ def constants():
         "MAX_CLIP_VERTS": MAX_CLIP_VERTS, "SCAN_CHUNK": SCAN_CHUNK,
         "TRI_FLAG_CULL_BACK": TRI_FLAG_CULL_BACK,
         "SETUP_FLAG_BACKFACING": SETUP_FLAG_BACKFACING,
+        "TRI_FLAG_LINE": TRI_FLAG_LINE, "TRI_FLAG_POINT": TRI_FLAG_POINT,
+        "TRI_FLAG_UNLIT": TRI_FLAG_UNLIT, "SETUP_FLAG_UNLIT": SETUP_FLAG_UNLIT,
         "TEXTURE_FLAG_CLAMP_S": TEXTURE_FLAG_CLAMP_S, "TEXTURE_FLAG_CLAMP_T": TEXTURE_FLAG_CLAMP_T,
         "TEXTURE_FLAG_INTENSITY": TEXTURE_FLAG_INTENSITY,
     }

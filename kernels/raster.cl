@@ -60,7 +60,10 @@ __kernel void raster(__global const TriSetup* tris,
         row_long e0 = (a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c.x) + a0 * lane_subpx;
         row_long e1 = (a1 * x_subpx + (long)t->edge_b[1] * y_subpx + t->edge_c.y) + a1 * lane_subpx;
         row_long e2 = (a2 * x_subpx + (long)t->edge_b[2] * y_subpx + t->edge_c.z) + a2 * lane_subpx;
-        row_int covered = convert_row_int((e0 | e1 | e2) >= 0) & valid;
+        /* and inside the pixel box: a line's span (clraster/layout.py); for a triangle
+           the box holds every pixel its edges cover, so the test changes nothing there */
+        row_int covered = convert_row_int((e0 | e1 | e2) >= 0) & valid
+                        & (lane_x >= t->bbox_px.x) & (lane_x <= t->bbox_px.z);
         if (!any(covered)) continue;
         row_float d = t->plane_c.w + t->plane_dx.w * (center_x - t->ref_px.x)
                     + t->plane_dy.w * (center_y - t->ref_px.y);

@@ -1,4 +1,5 @@
-/* Triangle setup stage: cull, clip, snap, canonicalise.  One work-item per input triangle.
+/* Triangle setup stage: cull, clip, snap, canonicalise.  One work-item per input triangle
+   (lines and points, after the triangles, take setup_segment: see there).
 
      setup_count   how many rasterizable triangles each input triangle yields, 0..MAX_SUBTRIS
      (host scan)   exclusive prefix sum of the counts = output offsets, in submission order
@@ -274,6 +275,157 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
     return count;
 }
 
+/* Setup of a line segment or a point (tri_flags TRI_FLAG_LINE / TRI_FLAG_POINT, TriIn.v =
+   (a, b, b) or (a, a, a)): 0 or 1 record, by the coverage rule of clraster/layout.py.
+     1. view-volume culling as for triangles; no facing, so nothing is culled as a back;
+     2. a segment is clipped to the near plane and the guard band (parametrically: the
+        same five planes); a point must lie inside them all;
+     3. the endpoints are snapped; the record's pixel box is the segment's span of pixel
+        centres, half-open, along its major axis (and the rows, or columns, it can reach
+        across), and edges 0 and 1 bound the one pixel per column (row) on the segment;
+        edge 2 is 0 (always inside), so bin.cl's overlap test and raster.cl's coverage
+        need no case of their own;
+     4. the planes of (l0/w, l1/w, l2/w, depth key) vary along the major axis only: each
+        pixel takes the values of the segment's point at its column (row) centre; l2 = 0.
+   A point's box is its pixel; its planes are constant. */
+inline int setup_segment(int i, __global const TriIn* tris, __global const uchar* tri_flags,
+                         __global const VertexOut* verts, __global const int* vert_material,
+                         __global const Material* materials,
+                         __constant const FrameUniforms* u, __constant const Light* lights,
+                         __global TriSetup* out)
+{
+    TriIn tri = tris[i];
+    uchar kind = tri_flags[i];
+    bool is_point = (kind & TRI_FLAG_POINT) != 0;
+    VertexOut v0 = verts[tri.v[0]], v1 = verts[tri.v[1]];
+    float far_key = u->depth.z;
+    if (view_outcode(v0.clip_pos, far_key) & view_outcode(v1.clip_pos, far_key)) return 0;
+
+    /* 2. clip [t0, t1] of c0 + t (c1 - c0) */
+    float guard_x = u->viewport.z, guard_y = u->viewport.w;
+    float4 c0 = v0.clip_pos, c1 = v1.clip_pos;
+    float t0 = 0.0f, t1 = 1.0f;
+    bool near0 = false, near1 = false;    /* endpoint moved onto the near plane */
+    for (int k = 0; k < 5; ++k) {
+        float d0 = clip_plane_distance(k, c0, guard_x, guard_y);
+        float d1 = clip_plane_distance(k, c1, guard_x, guard_y);
+        if (d0 < 0.0f && d1 < 0.0f) return 0;
+        if (is_point) continue;             /* d0 == d1 for a point */
+        if (d0 < 0.0f) {
+            float t = d0 / (d0 - d1);
+            if (t > t0) { t0 = t; near0 = k == 0; }
+        } else if (d1 < 0.0f) {
+            float t = d0 / (d0 - d1);
+            if (t < t1) { t1 = t; near1 = k == 0; }
+        }
+    }
+    if (t0 > t1) return 0;
+    ClipVertex e[2];
+    e[0].clip = t0 > 0.0f ? c0 + t0 * (c1 - c0) : c0;
+    e[1].clip = t1 < 1.0f ? c0 + t1 * (c1 - c0) : c1;
+    if (near0) e[0].clip.z = e[0].clip.w;  /* exactly on the near plane */
+    if (near1) e[1].clip.z = e[1].clip.w;
+    e[0].bary = (float4)(1.0f - t0, t0, 0.0f, 0.0f);
+    e[1].bary = (float4)(1.0f - t1, t1, 0.0f, 0.0f);
+
+    /* 3. snap; order the endpoints along the major axis */
+    float width_px = u->viewport.x, height_px = u->viewport.y;
+    int2 s0 = snap_to_subpixel(e[0].clip, width_px, height_px);
+    int2 s1 = snap_to_subpixel(e[1].clip, width_px, height_px);
+    int dx = s1.x - s0.x, dy = s1.y - s0.y;
+    bool x_major = abs(dx) >= abs(dy);
+    if (!is_point && (x_major ? dx : dy) < 0) {
+        ClipVertex te = e[0]; e[0] = e[1]; e[1] = te;
+        int2 ts = s0; s0 = s1; s1 = ts;
+        dx = -dx; dy = -dy;
+    }
+    int x0, x1, y0, y1;
+    long ea0 = 0, eb0 = 0, ec0 = 0, ea1 = 0, eb1 = 0, ec1 = 0;
+    long H = SUBPIXEL_HALF;
+    if (is_point) {
+        x0 = x1 = (int)floor_div_subpx((long)s0.x);
+        y0 = y1 = (int)floor_div_subpx((long)s0.y);
+    } else if (dx == 0 && dy == 0) {
+        return 0;
+    } else if (x_major) {       /* columns with centre in [s0.x, s1.x); row floor(y_line) */
+        x0 = (int)(-floor_div_subpx(H - (long)s0.x));
+        x1 = (int)floor_div_subpx((long)s1.x - 1 - H);
+        y0 = (int)floor_div_subpx((long)min(s0.y, s1.y));
+        y1 = (int)floor_div_subpx((long)max(s0.y, s1.y));
+        ea0 = dy; eb0 = -dx; ec0 = -(long)dy * s0.x + ((long)s0.y + H) * dx;
+        ea1 = -dy; eb1 = dx; ec1 = (long)dy * s0.x + (H - (long)s0.y) * dx - 1;
+    } else {                    /* rows with centre in [s0.y, s1.y); column floor(x_line) */
+        y0 = (int)(-floor_div_subpx(H - (long)s0.y));
+        y1 = (int)floor_div_subpx((long)s1.y - 1 - H);
+        x0 = (int)floor_div_subpx((long)min(s0.x, s1.x));
+        x1 = (int)floor_div_subpx((long)max(s0.x, s1.x));
+        ea0 = -dy; eb0 = dx; ec0 = -(long)dx * s0.y + ((long)s0.x + H) * dy;
+        ea1 = dy; eb1 = -dx; ec1 = (long)dx * s0.y + (H - (long)s0.x) * dy - 1;
+    }
+    x0 = max(x0, 0); y0 = max(y0, 0);
+    x1 = min(x1, (int)width_px - 1); y1 = min(y1, (int)height_px - 1);
+    if (x0 > x1 || y0 > y1) return 0;
+    if (out == 0) return 1;
+
+    TriSetup t;
+    t.src_tri = i;
+    t.flags = (kind & TRI_FLAG_UNLIT) ? SETUP_FLAG_UNLIT : 0;
+    t.edge_a[0] = (int)ea0; t.edge_b[0] = (int)eb0;
+    t.edge_a[1] = (int)ea1; t.edge_b[1] = (int)eb1;
+    t.edge_a[2] = 0; t.edge_b[2] = 0;
+    t.edge_c = (long4)(ec0, ec1, 0, 0);
+    t.bbox_px = (int4)(x0, y0, x1, y1);
+
+    /* 4. planes along the major axis, through the two snapped endpoints */
+    real inv_scale = (real)1.0 / (real)SUBPIXEL_SCALE;
+    real f[2][4];
+    for (int k = 0; k < 2; ++k) {
+#if INTERPOLATION == INTERPOLATION_PERSPECTIVE
+        real inv_w = (real)1.0 / (real)e[k].clip.w;
+#else
+        real inv_w = (real)1.0;
+#endif
+        f[k][0] = (real)e[k].bary.x * inv_w;
+        f[k][1] = (real)e[k].bary.y * inv_w;
+        f[k][2] = (real)0.0;
+        f[k][3] = depth_key_at_vertex(e[k].clip, u);
+    }
+    real run_px = is_point ? (real)1.0 : (real)(x_major ? dx : dy) * inv_scale;
+    float g_d[4], g_c[4];
+    for (int j = 0; j < 4; ++j) {
+        g_d[j] = is_point ? 0.0f : (float)((f[1][j] - f[0][j]) / run_px);
+        g_c[j] = (float)f[0][j];
+    }
+    float4 grad = (float4)(g_d[0], g_d[1], g_d[2], g_d[3]);
+    t.plane_dx = x_major ? grad : (float4)(0.0f);
+    t.plane_dy = x_major ? (float4)(0.0f) : grad;
+    t.plane_c = (float4)(g_c[0], g_c[1], g_c[2], g_c[3]);
+    t.ref_px = (float4)((float)((real)s0.x * inv_scale), (float)((real)s0.y * inv_scale),
+                        0.0f, 0.0f);
+
+    float4 flat_color = (float4)(0.0f);
+#if SHADING == SHADING_FLAT     /* one colour: at the midpoint, the mean of the normals */
+    Material mat = materials[tri.material];
+#if VERTEX_MATERIALS
+    float3 kd = (materials[vert_material[tri.v[0]]].diffuse.xyz
+                 + materials[vert_material[tri.v[1]]].diffuse.xyz) * 0.5f;
+#else
+    float3 kd = mat.diffuse.xyz;
+#endif
+    if (kind & TRI_FLAG_UNLIT) {
+        flat_color = (float4)(clamp01_3(kd), 1.0f);
+    } else {
+        float3 mid = (v0.view_pos.xyz + v1.view_pos.xyz) * 0.5f;
+        float3 nrm = safe_normalize(v0.view_normal.xyz + v1.view_normal.xyz);
+        flat_color = (float4)(shade_point(mid, nrm, kd, mat, lights, u->depth.w,
+                                          tri.light_mask), 1.0f);
+    }
+#endif
+    t.flat_color = flat_color;
+    *out = t;
+    return 1;
+}
+
 __kernel void setup_count(__global const TriIn* tris, __global const uchar* tri_flags,
                           const int n_tris, __global const VertexOut* verts,
                           __global const int* vert_material,
@@ -283,7 +435,9 @@ __kernel void setup_count(__global const TriIn* tris, __global const uchar* tri_
 {
     int i = get_global_id(0);
     if (i >= n_tris) return;
-    counts[i] = setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights, 0);
+    counts[i] = (tri_flags[i] & (TRI_FLAG_LINE | TRI_FLAG_POINT))
+        ? setup_segment(i, tris, tri_flags, verts, vert_material, materials, u, lights, 0)
+        : setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights, 0);
 }
 
 __kernel void setup_emit(__global const TriIn* tris, __global const uchar* tri_flags,
@@ -297,6 +451,10 @@ __kernel void setup_emit(__global const TriIn* tris, __global const uchar* tri_f
     int i = get_global_id(0);
     if (i >= n_tris) return;
     if (offsets[i + 1] == offsets[i]) return;
-    setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights,
-                   out + offsets[i]);
+    if (tri_flags[i] & (TRI_FLAG_LINE | TRI_FLAG_POINT))
+        setup_segment(i, tris, tri_flags, verts, vert_material, materials, u, lights,
+                      out + offsets[i]);
+    else
+        setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights,
+                       out + offsets[i]);
 }

@@ -151,6 +151,16 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
 #endif
     float3 c = shade_point(pos, n, kd, mat, lights, u->depth.w, src.light_mask);
 #endif
+    /* lines and points without normals: the material's diffuse colour, unlit (VRML 1.0) */
+    if (t->flags & SETUP_FLAG_UNLIT) {
+#if VERTEX_MATERIALS
+        c = clamp01_3(l0 * materials[vert_material[src.v[0]]].diffuse.xyz
+                      + l1 * materials[vert_material[src.v[1]]].diffuse.xyz
+                      + l2 * materials[vert_material[src.v[2]]].diffuse.xyz);
+#else
+        c = clamp01_3(materials[src.material].diffuse.xyz);
+#endif
+    }
 #endif
 #if TEXTURES
     if (src.texture >= 0) {

@@ -12,13 +12,17 @@ ALL_LIGHTS = 0xFFFFFFFF         # the mask of a triangle every light reaches
 
 
 def light_masks(scene):
-    """(T,) uint32 masks over the light table, or None when every light reaches every
-    triangle (or the table is too long to mask: then every light reaches everything)."""
+    """(T + L + P,) uint32 masks over the light table of the triangles, then the lines, then
+    the points, or None when every light reaches every one (or the table is too long to
+    mask: then every light reaches everything)."""
     order = light_table_order(scene)
-    if scene.triangle_lights is None or not order or len(order) > MAX_MASKED_LIGHTS:
+    given = (scene.triangle_lights, scene.line_lights, scene.point_lights)
+    if all(m is None for m in given) or not order or len(order) > MAX_MASKED_LIGHTS:
         return None
-    src = scene.triangle_lights.astype(np.uint64)
-    out = np.zeros(scene.n_triangles, np.uint64)
+    counts = (scene.n_triangles, scene.n_lines, scene.n_points)
+    src = np.concatenate([np.full(n, ALL_LIGHTS, np.uint64) if m is None else
+                          m.astype(np.uint64) for m, n in zip(given, counts)])
+    out = np.zeros(len(src), np.uint64)
     for j, i in enumerate(order):
         bit = (src >> np.uint64(i)) & np.uint64(1) if i < 32 else np.ones_like(src)
         out |= bit << np.uint64(j)
@@ -85,18 +89,29 @@ def host_arrays(scene):
     nrm = np.zeros((n_v, 4), np.float32)
     nrm[:, :3] = scene.normals
     masks = light_masks(scene)
-    tri_in = np.zeros(scene.n_triangles, layout.TRI_IN)
-    tri_in["v"] = scene.triangles
-    tri_in["material"] = scene.triangle_material
-    tri_in["texture"] = scene.triangle_texture
+    n_t, n_l = scene.n_triangles, scene.n_lines
+    # the triangles, then the segments (a, b, b), then the points (a, a, a): drawn in
+    # that order (the scene's primitive ids, Frame.triangle_id)
+    tri_in = np.zeros(n_t + n_l + scene.n_points, layout.TRI_IN)
+    tri_in["v"][:n_t] = scene.triangles
+    tri_in["v"][n_t:n_t + n_l] = scene.lines[:, [0, 1, 1]]
+    tri_in["v"][n_t + n_l:] = scene.points[:, None]
+    tri_in["material"] = np.concatenate([scene.triangle_material, scene.line_material,
+                                         scene.point_material])
+    tri_in["texture"][:n_t] = scene.triangle_texture
+    tri_in["texture"][n_t:] = -1
     tri_in["light_mask"] = ALL_LIGHTS if masks is None else masks
     vert_mask = np.full(n_v, ALL_LIGHTS, np.uint32)
     if masks is not None:
-        vert_mask[scene.triangles.reshape(-1)] = np.repeat(masks, 3)
+        vert_mask[tri_in["v"].reshape(-1)] = np.repeat(masks, 3)
     uv = np.zeros((n_v, 2), np.float32)
     if scene.uv is not None:
         uv[:] = scene.uv
-    flags = np.where(scene.triangle_cull, layout.TRI_FLAG_CULL_BACK, 0).astype(np.uint8)
+    flags = np.concatenate([
+        np.where(scene.triangle_cull, layout.TRI_FLAG_CULL_BACK, 0),
+        np.where(scene.line_lit, 0, layout.TRI_FLAG_UNLIT) | layout.TRI_FLAG_LINE,
+        np.where(scene.point_lit, 0, layout.TRI_FLAG_UNLIT) | layout.TRI_FLAG_POINT,
+    ]).astype(np.uint8)
     tex_info, texels = texture_tables(scene.textures)
     return {"pos_local": pos, "normal_local": nrm,
             "vert_material": scene.vertex_material.astype(np.int32), "vert_light_mask": vert_mask,
@@ -109,6 +124,8 @@ class DeviceScene:
     def __init__(self, context, scene):
         self.n_vertices = scene.n_vertices
         self.n_triangles = scene.n_triangles
+        #: records of tri_in: the triangles, then the lines and the points
+        self.n_primitives = scene.n_triangles + scene.n_lines + scene.n_points
         self.origin = scene.origin
         self.any_two_sided = bool(self.n_triangles and not scene.triangle_cull.all())
         arrays = host_arrays(scene)
@@ -116,8 +133,9 @@ class DeviceScene:
         # exactly when all masks are ALL_LIGHTS)
         self.light_masks = bool((arrays["tri_in"]["light_mask"] != ALL_LIGHTS).any())
         self.textures = bool((scene.triangle_texture >= 0).any())
-        self.vertex_materials = bool(scene.per_vertex_material and self.n_triangles and (
-            scene.vertex_material[scene.triangles] != scene.triangle_material[:, None]).any())
+        prims = arrays["tri_in"]
+        self.vertex_materials = bool(scene.per_vertex_material and self.n_primitives and (
+            scene.vertex_material[prims["v"]] != prims["material"][:, None]).any())
         for name, arr in arrays.items():
             setattr(self, name, upload(context, arr))
         self._context = context

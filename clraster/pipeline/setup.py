@@ -19,8 +19,8 @@ class SetupStage:
         self.pool = BufferPool(context)
 
     def run(self, queue, variant, dscene, verts, uniforms, lights):
-        """Returns (TriSetup buffer, n_setup)."""
-        n = dscene.n_triangles
+        """Returns (TriSetup buffer, n_setup): the triangles', then the lines' and points'."""
+        n = dscene.n_primitives
         # setup_count -> scan: n + 1 uint, counts then offsets (offsets[n] = n_setup)
         offsets = self.pool.get("offsets", (n + 1) * 4)
         if n == 0:

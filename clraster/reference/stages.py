@@ -106,6 +106,12 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
     for i, t in enumerate(arrays["tri_in"]):
         vi = t["v"]
         cs = [clip[k] for k in vi]
+        if arrays["tri_flags"][i] & (layout.TRI_FLAG_LINE | layout.TRI_FLAG_POINT):
+            rec = segment_setup_np(i, arrays["tri_flags"][i], cs[0], cs[1], u, projection,
+                                   subpixel_bits, depth_format, interpolation == "affine")
+            counts.append(0 if rec is None else 1)
+            out += [] if rec is None else [rec]
+            continue
         if _outcode(cs[0], far_key) & _outcode(cs[1], far_key) & _outcode(cs[2], far_key):
             counts.append(0)
             continue
@@ -149,6 +155,82 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
     return np.array(counts, np.uint32), tris
 
 
+def segment_setup_np(i, kind, c0, c1, u, projection, bits, depth_format, affine):
+    """The TriSetup record of line segment or point ``i`` (tri_flags ``kind``) with clip
+    positions c0, c1 (equal for a point), or None: the twin of setup.cl's setup_segment,
+    the coverage rule of clraster/layout.py."""
+    w_px, h_px, gx, gy = (f32(v) for v in u["viewport"])
+    far_key = f32(u["depth"][2])
+    c0, c1 = c0.astype(np.float32), c1.astype(np.float32)
+    is_point = bool(kind & layout.TRI_FLAG_POINT)
+    if _outcode(c0, far_key) & _outcode(c1, far_key):
+        return None
+    t0, t1, near0, near1 = f32(0), f32(1), False, False
+    for k in range(5):
+        d0, d1 = _plane_dist(k, c0, gx, gy), _plane_dist(k, c1, gx, gy)
+        if d0 < 0 and d1 < 0:
+            return None
+        if is_point:
+            continue
+        if d0 < 0:
+            t = f32(d0 / (d0 - d1))
+            if t > t0:
+                t0, near0 = t, k == 0
+        elif d1 < 0:
+            t = f32(d0 / (d0 - d1))
+            if t < t1:
+                t1, near1 = t, k == 0
+    if t0 > t1:
+        return None
+    e = [c0 + t0 * (c1 - c0) if t0 > 0 else c0.copy(),
+         c0 + t1 * (c1 - c0) if t1 < 1 else c1.copy()]
+    for k, on_near in enumerate((near0, near1)):
+        if on_near:
+            e[k][2] = e[k][3]
+    bary = [(f32(1) - t0, t0), (f32(1) - t1, t1)]
+    s0, s1 = _snap(e[0], w_px, h_px, bits), _snap(e[1], w_px, h_px, bits)
+    dx, dy = s1[0] - s0[0], s1[1] - s0[1]
+    x_major = abs(dx) >= abs(dy)
+    if not is_point and (dx if x_major else dy) < 0:
+        e, bary, s0, s1, dx, dy = e[::-1], bary[::-1], s1, s0, -dx, -dy
+    S, H = 1 << bits, 1 << (bits - 1)
+    edges = [(0, 0, 0), (0, 0, 0)]
+    if is_point:
+        x0 = x1 = s0[0] // S
+        y0 = y1 = s0[1] // S
+    elif dx == 0 and dy == 0:
+        return None
+    elif x_major:
+        x0, x1 = -((H - s0[0]) // S), (s1[0] - 1 - H) // S
+        y0, y1 = min(s0[1], s1[1]) // S, max(s0[1], s1[1]) // S
+        edges = [(dy, -dx, -dy * s0[0] + (s0[1] + H) * dx),
+                 (-dy, dx, dy * s0[0] + (H - s0[1]) * dx - 1)]
+    else:
+        y0, y1 = -((H - s0[1]) // S), (s1[1] - 1 - H) // S
+        x0, x1 = min(s0[0], s1[0]) // S, max(s0[0], s1[0]) // S
+        edges = [(-dy, dx, -dx * s0[1] + (s0[0] + H) * dy),
+                 (dy, -dx, dx * s0[1] + (H - s0[0]) * dy - 1)]
+    x0, y0 = max(x0, 0), max(y0, 0)
+    x1, y1 = min(x1, int(w_px) - 1), min(y1, int(h_px) - 1)
+    if x0 > x1 or y0 > y1:
+        return None
+    rec = np.zeros((), layout.TRI_SETUP)
+    rec["src_tri"] = i
+    rec["flags"] = layout.SETUP_FLAG_UNLIT if kind & layout.TRI_FLAG_UNLIT else 0
+    for k, (ea, eb, ec) in enumerate(edges):
+        rec["edge_a"][k], rec["edge_b"][k], rec["edge_c"][k] = ea, eb, ec
+    rec["bbox_px"] = (x0, y0, x1, y1)
+    f = [[float(b[0]) if affine else float(b[0]) / float(c[3]),
+          float(b[1]) if affine else float(b[1]) / float(c[3]), 0.0,
+          _depth_key(c, u, projection, depth_format)] for c, b in zip(e, bary)]
+    run = 1.0 if is_point else (dx if x_major else dy) / S
+    grad = [0.0 if is_point else (f[1][j] - f[0][j]) / run for j in range(4)]
+    rec["plane_dx" if x_major else "plane_dy"] = grad
+    rec["plane_c"] = f[0]
+    rec["ref_px"][:2] = (s0[0] / S, s0[1] / S)
+    return rec
+
+
 def _edge_values(t, px, py, bits=layout.SUBPIXEL_BITS):
     """int64 edge functions (3, ...) at pixel centres px, py (integer arrays)."""
     S, H = 1 << bits, 1 << (bits - 1)
@@ -159,10 +241,13 @@ def _edge_values(t, px, py, bits=layout.SUBPIXEL_BITS):
 
 
 def coverage_np(t, width, height, bits=layout.SUBPIXEL_BITS):
-    """(H, W) bool: pixel centres inside setup triangle t (exact, fill rule included)."""
+    """(H, W) bool: pixel centres inside setup record t (exact, fill rule included) and
+    its pixel box (a line's span; every pixel a triangle's edges cover lies in its box)."""
     py, px = np.mgrid[0:height, 0:width]
     e = _edge_values(t, px, py, bits)
-    return (e >= 0).all(axis=0)
+    b = t["bbox_px"]
+    return ((e >= 0).all(axis=0) & (px >= b[0]) & (px <= b[2]) & (py >= b[1])
+            & (py <= b[3]))
 
 
 def tile_overlap_np(t, tx, ty, bits=layout.SUBPIXEL_BITS):
@@ -219,5 +304,5 @@ def bins_from_device(offsets, bin_tris, n_tiles, n_batches):
             for t in range(n_tiles)]
 
 
-__all__ = ["transform_np", "setup_np", "coverage_np", "tile_overlap_np", "bin_np",
+__all__ = ["transform_np", "setup_np", "segment_setup_np", "coverage_np", "tile_overlap_np", "bin_np",
            "raster_np", "bins_from_device"]

@@ -63,7 +63,9 @@ class Texture:
 #: the Scene fields that hold arrays (read-only once assigned)
 ARRAY_FIELDS = frozenset(("positions", "normals", "triangles", "triangle_material",
                           "vertex_material", "triangle_cull", "uv", "triangle_texture",
-                          "triangle_lights"))
+                          "triangle_lights", "lines", "line_material", "line_lit",
+                          "line_lights", "points", "point_material", "point_lit",
+                          "point_lights"))
 
 
 @dataclass(eq=False)
@@ -77,6 +79,12 @@ class Scene:
     Optional: uv (V, 2) texture coordinates, triangle_texture (T,) int32 index into textures
     or -1, triangle_lights (T,) uint32 bit mask of the lights (bit i: scene.lights[i]) that
     reach the triangle (None: every light reaches every triangle; at most 32 lights then).
+    Lines and points share the vertices: lines (L, 2) int32 vertex indices (1 px wide
+    segments), line_material (L,) int32, line_lit (L,) bool (True: lit with the vertex
+    normals; False, the default: drawn in the material's diffuse colour, unlit, as VRML 1.0
+    draws lines without normals), line_lights (L,) uint32 masks as triangle_lights; points
+    (P,) int32 vertex indices (one pixel each), point_material, point_lit, point_lights
+    likewise.  The renderer draws them after the triangles, depth-tested against them.
 
     The arrays are read-only (``flags.writeable`` is False; arrays assigned later are made
     read-only too): renderers cache a scene's bounds and device buffers per Scene object.
@@ -97,6 +105,14 @@ class Scene:
     triangle_texture: np.ndarray = None
     textures: list = field(default_factory=list)
     triangle_lights: np.ndarray = None
+    lines: np.ndarray = None
+    line_material: np.ndarray = None
+    line_lit: np.ndarray = None
+    line_lights: np.ndarray = None
+    points: np.ndarray = None
+    point_material: np.ndarray = None
+    point_lit: np.ndarray = None
+    point_lights: np.ndarray = None
 
     def __post_init__(self):
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
@@ -110,6 +126,7 @@ class Scene:
         if self.triangle_material is None:
             self.triangle_material = np.zeros(n_t, np.int32)
         self.triangle_material = np.ascontiguousarray(self.triangle_material, np.int32)
+        self._check_lines_points(n_v)
         #: True when vertex_material was given: the diffuse colour then varies per vertex
         self.per_vertex_material = self.vertex_material is not None
         if self.vertex_material is None:
@@ -139,6 +156,8 @@ class Scene:
             if len(self.triangle_lights) != n_t:
                 raise SceneError("triangle_lights: one mask per triangle")
         for name, arr, n in (("triangle_material", self.triangle_material, n_t),
+                             ("line_material", self.line_material, len(self.lines)),
+                             ("point_material", self.point_material, len(self.points)),
                              ("vertex_material", self.vertex_material, n_v)):
             if len(arr) != n or (n and (arr.min() < 0 or arr.max() >= len(self.materials))):
                 raise SceneError(f"{name}: wrong length or index past the {len(self.materials)}"
@@ -154,15 +173,47 @@ class Scene:
         for name, value in state.items():
             setattr(self, name, value)
 
+    def _check_lines_points(self, n_v):
+        """lines, points and their per-primitive arrays: shapes, lengths and vertex indices
+        checked, defaults filled in (material 0, unlit)."""
+        self.lines = np.ascontiguousarray(
+            np.zeros((0, 2)) if self.lines is None else self.lines, np.int32)
+        self.points = np.ascontiguousarray(
+            np.zeros(0) if self.points is None else self.points, np.int32)
+        if self.lines.ndim != 2 or self.lines.shape[1] != 2 or self.points.ndim != 1:
+            raise SceneError("lines: give (L, 2) vertex indices; points: (P,) vertex indices")
+        for kind, idx in (("line", self.lines), ("point", self.points)):
+            n = len(idx)
+            if idx.size and (idx.min() < 0 or idx.max() >= n_v):
+                raise SceneError(f"{kind} vertex index out of range 0..{n_v - 1}")
+            mat = getattr(self, f"{kind}_material")
+            lit = getattr(self, f"{kind}_lit")
+            masks = getattr(self, f"{kind}_lights")
+            mat = np.zeros(n, np.int32) if mat is None else np.ascontiguousarray(mat, np.int32)
+            lit = np.zeros(n, bool) if lit is None else np.ascontiguousarray(lit, bool)
+            if mat.shape != (n,) or lit.shape != (n,):
+                raise SceneError(f"{kind}_material, {kind}_lit: one value per {kind}")
+            if masks is not None:
+                masks = np.ascontiguousarray(masks, np.uint32)
+                if masks.shape != (n,):
+                    raise SceneError(f"{kind}_lights: one mask per {kind}")
+            setattr(self, f"{kind}_material", mat)
+            setattr(self, f"{kind}_lit", lit)
+            setattr(self, f"{kind}_lights", masks)
+
     def _split_vertices_by_material(self):
-        """Give each vertex one material: vertices shared by triangles of different
-        materials are duplicated (per-vertex lighting needs one material per vertex)."""
-        n_t = len(self.triangles)
-        corner_v = self.triangles.reshape(-1).astype(np.int64)
-        corner_m = np.repeat(self.triangle_material.astype(np.int64), 3)
+        """Give each vertex one material: vertices shared by primitives (triangles, lines,
+        points) of different materials are duplicated (per-vertex lighting needs one
+        material per vertex)."""
+        n_t, n_l = len(self.triangles), len(self.lines)
+        corner_v = np.concatenate([self.triangles.reshape(-1), self.lines.reshape(-1),
+                                   self.points]).astype(np.int64)
+        corner_m = np.concatenate([np.repeat(self.triangle_material.astype(np.int64), 3),
+                                   np.repeat(self.line_material.astype(np.int64), 2),
+                                   self.point_material.astype(np.int64)])
         vm = np.full(len(self.positions), -1, np.int64)
         vm[corner_v] = corner_m
-        if n_t == 0 or (vm[corner_v] == corner_m).all():
+        if len(corner_v) == 0 or (vm[corner_v] == corner_m).all():
             self.vertex_material = np.maximum(vm, 0).astype(np.int32)
             return
         key = corner_v * (int(corner_m.max()) + 1) + corner_m
@@ -173,7 +224,10 @@ class Scene:
         if self.uv is not None:
             self.uv = np.asarray(self.uv)[src]
         self.vertex_material = (uniq % (int(corner_m.max()) + 1)).astype(np.int32)
-        self.triangles = inverse.reshape(-1, 3).astype(np.int32)
+        inverse = inverse.reshape(-1).astype(np.int32)
+        self.triangles = inverse[:3 * n_t].reshape(-1, 3)
+        self.lines = inverse[3 * n_t:3 * n_t + 2 * n_l].reshape(-1, 2)
+        self.points = inverse[3 * n_t + 2 * n_l:]
 
     @property
     def n_triangles(self):
@@ -183,20 +237,31 @@ class Scene:
     def n_vertices(self):
         return len(self.positions)
 
+    @property
+    def n_lines(self):
+        return len(self.lines)
+
+    @property
+    def n_points(self):
+        return len(self.points)
+
     def bounds(self):
-        """(min xyz, max xyz) of the vertices used by triangles, float64; None if empty.
-        Computed once per positions and triangles array (they are read-only)."""
+        """(min xyz, max xyz) of the vertices used by triangles, lines and points, float64;
+        None if empty.  Computed once per positions and index arrays (they are read-only)."""
         cached = self.__dict__.get("_bounds_cache")
-        if cached is not None and cached[0] is self.positions and cached[1] is self.triangles:
-            return cached[2]
-        if self.n_triangles == 0:
+        key = (self.positions, self.triangles, self.lines, self.points)
+        if cached is not None and all(a is b for a, b in zip(cached[0], key)):
+            return cached[1]
+        if self.n_triangles + self.n_lines + self.n_points == 0:
             result = None
         else:
             used = np.zeros(self.n_vertices, bool)
             used[self.triangles.reshape(-1)] = True
+            used[self.lines.reshape(-1)] = True
+            used[self.points] = True
             pts = self.positions[used]
             result = (pts.min(axis=0), pts.max(axis=0))
-        self.__dict__["_bounds_cache"] = (self.positions, self.triangles, result)
+        self.__dict__["_bounds_cache"] = (key, result)
         return result
 
     @property

@@ -60,6 +60,7 @@ from .normals import crease_vertices
 from .primitives import cone, cube, cylinder, max_triangles, sphere
 from .textures import TextureLoadError, load_image, sfimage_to_rgba
 from .triangulate import triangulate
+from .line_sets import LineSetBuilder, join_lines_points, line_point_bound
 
 MAX_SCOPED_LIGHTS = 32          # bits of Scene.triangle_lights
 #: coordIndex entries from which a face set USE'd under the same state is built once and
@@ -228,6 +229,7 @@ class Builder:
         self.limits = limits                  # clraster.limits.LoadLimits
         self.load_inline = load_inline        # path -> root Node (raises ClrasterError)
         self.records = []                     # (node, state snapshot) of every shape, in order
+        self.line_records = []                # the same of every IndexedLineSet and PointSet
         self.materials = []
         self._material_ids = {}
         self._material_of = {}                # (id(Material node), index) -> scene material
@@ -285,6 +287,8 @@ class Builder:
                 bound = 0
         elif k in _PRIMITIVES:
             bound = max_triangles(k)
+        elif k == "IndexedLineSet":         # segments (a PointSet's count needs its state)
+            bound = line_point_bound(node, None)
         else:
             return 0
         self._own_triangles[id(node)] = bound
@@ -640,6 +644,12 @@ class Builder:
                     self._budget("max_triangles", self._triangles, "triangles")
                 records.append((node, st))
                 owned = False
+            elif k == "IndexedLineSet" or k == "PointSet":
+                self._triangles += line_point_bound(node, st)
+                if self._triangles > max_tris:
+                    self._budget("max_triangles", self._triangles, "triangles")
+                self.line_records.append((node, st))
+                owned = False
             elif k == "Separator" or k == "WWWAnchor":
                 push(("restore", st))
                 owned = False
@@ -716,7 +726,7 @@ class Builder:
             self.camera(node, st)
         elif k in ("DirectionalLight", "PointLight", "SpotLight"):
             self.light(node, st)
-        elif k in ("IndexedLineSet", "PointSet", "AsciiText"):
+        elif k == "AsciiText":
             self.log.warn(("skipped", k), f"{node.filename}:{node.line}: {k} is not drawn "
                           "(clraster draws faces only)")
 
@@ -1288,19 +1298,25 @@ class Builder:
 
     def _scene(self, name):
         blocks, instances, templates, prim_parts = self._blocks()
+        # lines and points after the triangles' materials, in the traversal's order
+        line_builder = LineSetBuilder(self)
+        line_parts = [p for p in (line_builder.part(node, st) for node, st in self.line_records)
+                      if p is not None]
         common = dict(materials=self.materials or [Material()], lights=self.lights,
                       cameras=self.cameras, textures=self.textures, name=name)
         uses = [(chunk, st, templates[key]) for chunk, key, st in instances
                 if templates[key] is not None]
-        if not blocks and not uses and not prim_parts:
+        if not blocks and not uses and not prim_parts and not line_parts:
             return Scene(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3), np.int32),
                          warnings=self.log.messages(), **common)
         n_tris = (sum(len(b.tris) for b in blocks) + sum(len(t.tris) for _, _, t in uses)
-                  + sum(len(p["triangles"]) for p in prim_parts))
+                  + sum(len(p["triangles"]) for p in prim_parts)
+                  + sum(len(p["prims"]) for p in line_parts))
         self._budget("max_triangles", n_tris, "triangles")
         masks = ({int(b.tri_mask[0]) for b in blocks} | {self._light_mask(st)
                                                           for _, st, _ in uses}
-                 | {int(p["tri_mask"][0]) for p in prim_parts})
+                 | {int(p["tri_mask"][0]) for p in prim_parts}
+                 | {int(p["mask"][0]) for p in line_parts})
         scoped = len(masks) > 1 or any(
             m != (1 << min(len(self.lights), MAX_SCOPED_LIGHTS)) - 1 for m in masks)
         if len(self.lights) > MAX_SCOPED_LIGHTS and scoped:
@@ -1319,7 +1335,13 @@ class Builder:
             if done is None:
                 done = finished[id(tmpl)] = self._finish([tmpl], textured)
             parts.append(self._instance(chunk, st, done))
-        if len(parts) == 1:
+        if not parts:                              # lines and points only
+            out = dict(positions=np.zeros((0, 3)), normals=np.zeros((0, 3)),
+                       vertex_material=np.zeros(0, np.int64), uv=None,
+                       triangles=np.zeros((0, 3), np.int32), tri_material=np.zeros(0, np.int64),
+                       tri_cull=np.zeros(0, bool), tri_texture=np.zeros(0, np.int64),
+                       tri_mask=np.zeros(0, np.uint64))
+        elif len(parts) == 1:
             out = parts[0]
         else:
             # shapes in the traversal's order: triangles and vertices sorted by chunk
@@ -1343,13 +1365,24 @@ class Builder:
                     out[k] = out[k][t_perm]
                 tris = tris[t_perm]
             out["triangles"] = tris
+        lp = {}
+        if line_parts:                  # their vertices follow the triangles'
+            lp = join_lines_points(line_parts, len(out["positions"]))
+            for k in ("positions", "normals", "vertex_material"):
+                out[k] = np.concatenate([out[k], lp.pop(k)])
+            if textured:
+                out["uv"] = np.concatenate([out["uv"], np.zeros((len(out["positions"])
+                                                                 - len(out["uv"]), 2))])
+            for kind in ("line", "point"):
+                mask = lp.pop(f"{kind}_mask")
+                lp[f"{kind}_lights"] = mask.astype(np.uint32) if scoped else None
         return Scene(out["positions"], out["normals"], out["triangles"],
                      triangle_material=out["tri_material"],
                      vertex_material=out["vertex_material"].astype(np.int32),
                      triangle_cull=out["tri_cull"], uv=out["uv"] if textured else None,
                      triangle_texture=out["tri_texture"],
                      triangle_lights=(out["tri_mask"].astype(np.uint32) if scoped else None),
-                     warnings=self.log.messages(), **common)
+                     warnings=self.log.messages(), **lp, **common)
 
     def _instance(self, chunk, st, done):
         """One use of an instanced face set: its finished object-space arrays moved by the

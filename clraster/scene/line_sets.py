@@ -1,0 +1,246 @@
+"""VRML 1.0 IndexedLineSet and PointSet as Scene lines and points.
+
+The builder records each line set and point set with its traversal state (the current
+Coordinate3, Normal, Material, bindings, transform and lights) and turns them into arrays
+here, after its triangles: every segment end and every point is a vertex of its own, in
+world space, with its material and normal.  VRML 1.0 draws them lit only when the state has
+the normals its NormalBinding asks for; otherwise (no Normal node, too few normals, an index
+past them) they take the material's diffuse colour unlit.
+
+Bindings of an IndexedLineSet: PER_PART binds per segment, PER_FACE per polyline (a run of
+coordIndex between -1s with at least one index), PER_VERTEX per vertex by its coordIndex value (as
+IndexedFaceSet), the _INDEXED forms through materialIndex / normalIndex (a default [-1]
+index list falls back to OVERALL for materials, to coordIndex for per-vertex normals);
+DEFAULT is OVERALL for materials and PER_VERTEX_INDEXED for normals.  Of a PointSet: every
+binding but OVERALL (and DEFAULT for materials) binds per point, entry startIndex + i."""
+import numpy as np
+
+from .. import math3d
+from ..errors import quote
+
+_NO_INDEX = np.array([-1], np.int64)
+_PER_PART = ("PER_PART", "PER_PART_INDEXED")
+_PER_FACE = ("PER_FACE", "PER_FACE_INDEXED")
+_PER_VERTEX = ("PER_VERTEX", "PER_VERTEX_INDEXED")
+
+
+def _index_list(fields, name):
+    """(the field's int64 index list, True when it is the default [-1] or empty)."""
+    idx = np.asarray(fields.get(name, _NO_INDEX), np.int64).reshape(-1)
+    return idx, len(idx) == 0 or (len(idx) == 1 and idx[0] < 0)
+
+
+def _coords_ok(world):
+    ok = np.abs(world) <= math3d.MAX_COORDINATE           # False for NaN too
+    return ok[:, 0] & ok[:, 1] & ok[:, 2]
+
+
+def line_point_bound(node, st):
+    """Upper bound of the primitives an IndexedLineSet or PointSet adds under state ``st``
+    (counted in the triangle budget)."""
+    if (node.is_a or node.type) == "IndexedLineSet":
+        ci = node.fields.get("coordIndex")
+        return 1 if ci is None else len(ci)
+    start, num = _point_range(node)
+    return max(0, len(st.coords) - start) if num < 0 else num
+
+
+def _point_range(node):
+    """(startIndex, numPoints) as ints (numPoints -1: all from startIndex on)."""
+    def whole(name, default):
+        v = node.fields.get(name, default)
+        try:
+            v = float(v)
+        except (TypeError, ValueError):
+            return default
+        return int(v) if np.isfinite(v) and abs(v) < 2**62 else default
+    return max(whole("startIndex", 0), 0), whole("numPoints", -1)
+
+
+class LineSetBuilder:
+    """Builds the lines and points of a VRML builder's records (``builder`` gives the
+    materials, light masks and the warning log)."""
+
+    def __init__(self, builder):
+        self.b = builder
+
+    def part(self, node, st):
+        """One IndexedLineSet or PointSet as a dict of arrays (positions, normals,
+        vertex_material, prims, prim_material, lit, mask, kind), or None when it draws
+        nothing."""
+        if (node.is_a or node.type) == "IndexedLineSet":
+            return self._line_set(node, st)
+        return self._point_set(node, st)
+
+    # -- IndexedLineSet ------------------------------------------------------------------
+    def _line_set(self, node, st):
+        where = f"{node.filename}:{node.line}"
+        f = node.fields
+        ci, _ = _index_list(f, "coordIndex")
+        if "coordIndex" not in f:
+            ci = np.array([0], np.int64)
+        n_co = len(st.coords)
+        bad = (ci >= n_co) | (ci < -1)
+        if bad.any():
+            self.b.log.warn("lineindex", f"{where}: IndexedLineSet coordIndex "
+                            f"{int(ci[bad][0])} out of range (there are {n_co} points); "
+                            "its segments skipped")
+        valid = (ci >= 0) & ~bad
+        # polyline number of every entry: runs of valid indices, numbered from 0
+        starts = valid & ~np.r_[False, valid[:-1]]
+        poly = np.cumsum(starts) - 1
+        a = np.flatnonzero(valid[:-1] & valid[1:])         # segment k: entries a, a + 1
+        if len(a) == 0:
+            return None
+        corners = np.stack([a, a + 1], axis=1)             # (L, 2) into coordIndex
+        seg = np.arange(len(a))
+        seg_poly = poly[a]
+        coord = ci[corners]                                 # (L, 2) coordinate indices
+        world = math3d.transform_points(st.matrix, st.coords)
+        ok = _coords_ok(world)[coord].all(axis=1)
+        if not ok.all():
+            self.b.log.warn("nonfinite", f"{where}: coordinates that are NaN, infinite or "
+                            f"beyond {math3d.MAX_COORDINATE:g}; {int((~ok).sum())} segments "
+                            "dropped")
+            keep = np.flatnonzero(ok)
+            if len(keep) == 0:
+                return None
+            corners, seg, seg_poly, coord = corners[keep], seg[keep], seg_poly[keep], coord[keep]
+        mat = self._line_materials(f, st, corners, seg, seg_poly, coord)
+        normals = self._line_normals(f, st, corners, seg, seg_poly, coord, where)
+        return self._finish("line", world[coord.reshape(-1)], normals, mat, st)
+
+    def _line_materials(self, f, st, corners, seg, seg_poly, coord):
+        """(L, 2) scene material of each segment end, by the MaterialBinding."""
+        binding = st.material_binding
+        n_mat = self.b.material_count(st.material)
+        mi, mi_default = _index_list(f, "materialIndex")
+        pick = np.zeros(corners.shape, np.int64)
+        if n_mat > 1:
+            if binding == "PER_PART":
+                pick = np.repeat(seg[:, None], 2, axis=1)
+            elif binding == "PER_FACE":
+                pick = np.repeat(seg_poly[:, None], 2, axis=1)
+            elif binding == "PER_VERTEX":
+                pick = coord
+            elif not mi_default and binding == "PER_PART_INDEXED":
+                pick = np.repeat(mi[np.minimum(seg, len(mi) - 1)][:, None], 2, axis=1)
+            elif not mi_default and binding == "PER_FACE_INDEXED":
+                pick = np.repeat(mi[np.minimum(seg_poly, len(mi) - 1)][:, None], 2, axis=1)
+            elif not mi_default and binding == "PER_VERTEX_INDEXED":
+                pick = mi[np.minimum(corners, len(mi) - 1)]
+        return self._scene_materials(st, np.clip(pick, 0, n_mat - 1))
+
+    def _line_normals(self, f, st, corners, seg, seg_poly, coord, where):
+        """(2L, 3) world normals of the segment ends, or None: drawn unlit."""
+        if st.normals is None or len(st.normals) == 0:
+            return None
+        nb = st.normal_binding
+        ni, ni_default = _index_list(f, "normalIndex")
+        if nb in ("DEFAULT", "PER_VERTEX_INDEXED"):
+            sel = coord if ni_default else ni[np.minimum(corners, len(ni) - 1)]
+        elif nb == "PER_VERTEX":
+            sel = coord
+        elif nb in _PER_PART:
+            sel = seg if nb == "PER_PART" or ni_default else ni[np.minimum(seg, len(ni) - 1)]
+            sel = np.repeat(sel[:, None], 2, axis=1)
+        elif nb in _PER_FACE:
+            sel = (seg_poly if nb == "PER_FACE" or ni_default
+                   else ni[np.minimum(seg_poly, len(ni) - 1)])
+            sel = np.repeat(sel[:, None], 2, axis=1)
+        else:                                              # OVERALL
+            sel = np.zeros(corners.shape, np.int64)
+        return self._given_normals(st, sel.reshape(-1), "IndexedLineSet", where)
+
+    # -- PointSet ------------------------------------------------------------------------
+    def _point_set(self, node, st):
+        where = f"{node.filename}:{node.line}"
+        start, num = _point_range(node)
+        n_co = len(st.coords)
+        end = n_co if num < 0 else start + num
+        if end > n_co:
+            self.b.log.warn("pointset", f"{where}: PointSet startIndex {start} numPoints "
+                            f"{num} past the {n_co} points; those that exist are drawn")
+            end = n_co
+        idx = np.arange(start, max(end, start), dtype=np.int64)
+        if len(idx) == 0:
+            return None
+        world = math3d.transform_points(st.matrix, st.coords[idx])
+        ok = _coords_ok(world)
+        if not ok.all():
+            self.b.log.warn("nonfinite", f"{where}: coordinates that are NaN, infinite or "
+                            f"beyond {math3d.MAX_COORDINATE:g}; {int((~ok).sum())} points "
+                            "dropped")
+            idx, world = idx[ok], world[ok]
+            if len(idx) == 0:
+                return None
+        n_mat = self.b.material_count(st.material)
+        per_point = st.material_binding not in ("DEFAULT", "OVERALL")
+        pick = np.clip(idx, 0, n_mat - 1) if per_point and n_mat > 1 else np.zeros_like(idx)
+        mat = self._scene_materials(st, pick)
+        normals = None
+        if st.normals is not None and len(st.normals):
+            sel = idx if st.normal_binding != "OVERALL" else np.zeros_like(idx)
+            normals = self._given_normals(st, sel, "PointSet", where)
+        return self._finish("point", world, normals, mat, st)
+
+    # -- shared --------------------------------------------------------------------------
+    def _scene_materials(self, st, pick):
+        """Scene material ids of the Material node's entries ``pick`` (any shape)."""
+        ids = {int(m): self.b._material(st.material, int(m)) for m in np.unique(pick)}
+        lut = np.zeros(int(pick.max()) + 1, np.int64)
+        for k, v in ids.items():
+            lut[k] = v
+        return lut[pick]
+
+    def _given_normals(self, st, sel, kind, where):
+        """World normals st.normals[sel], or None (unlit) when there are not enough of them
+        or they are not finite, with a warning."""
+        n = len(st.normals)
+        if sel.min() < 0 or sel.max() >= n:
+            self.b.log.warn(("line-normals", kind), f"{where}: {kind} asks for normal "
+                            f"{int(sel.max())} of {n} (NormalBinding "
+                            f"{quote(st.normal_binding)}); drawn unlit")
+            return None
+        normals = math3d.transform_normals(st.matrix, st.normals[sel])
+        if not np.isfinite(normals).all():
+            self.b.log.warn(("line-normals", kind), f"{where}: {kind} normals that are NaN "
+                            "or infinite; drawn unlit")
+            return None
+        return normals
+
+    def _finish(self, kind, positions, normals, corner_mat, st):
+        n_v = len(positions)
+        lit = normals is not None
+        per = 2 if kind == "line" else 1
+        corner_mat = corner_mat.reshape(-1)
+        return dict(kind=kind, positions=positions,
+                    normals=normals if lit else np.zeros((n_v, 3)),
+                    vertex_material=corner_mat,
+                    prims=np.arange(n_v).reshape(-1, per) if per == 2 else np.arange(n_v),
+                    prim_material=corner_mat[::per], lit=np.full(n_v // per, lit),
+                    mask=np.full(n_v // per, self.b._light_mask(st), np.uint64))
+
+
+def join_lines_points(parts, n_vertices):
+    """The Scene arrays of ``parts`` (from :meth:`LineSetBuilder.part`, traversal order)
+    with vertex indices from ``n_vertices`` on (their vertices follow the triangles')."""
+    out = {}
+    offset = n_vertices
+    for p in parts:
+        p["first"] = offset
+        offset += len(p["positions"])
+    out["positions"] = np.concatenate([p["positions"] for p in parts])
+    out["normals"] = np.concatenate([p["normals"] for p in parts])
+    out["vertex_material"] = np.concatenate([p["vertex_material"] for p in parts])
+    for kind, width in (("line", (-1, 2)), ("point", (-1,))):
+        mine = [p for p in parts if p["kind"] == kind]
+        out[f"{kind}s"] = (np.concatenate([p["prims"] + p["first"] for p in mine])
+                           if mine else np.zeros((0, 2) if kind == "line" else 0,
+                                                 np.int64)).reshape(width)
+        out[f"{kind}_material"] = np.concatenate(
+            [p["prim_material"] for p in mine] + [np.zeros(0, np.int64)])
+        out[f"{kind}_lit"] = np.concatenate([p["lit"] for p in mine] + [np.zeros(0, bool)])
+        out[f"{kind}_mask"] = np.concatenate([p["mask"] for p in mine]
+                                             + [np.zeros(0, np.uint64)])
+    return out
