@@ -16,6 +16,9 @@ from conftest import SHARED_VRML, ROOT
 PINS = ROOT / "tests" / "data" / "world_arrays.json"
 ARRAYS = ("positions", "normals", "triangles", "triangle_material", "vertex_material",
           "triangle_cull", "uv", "triangle_texture", "triangle_lights")
+#: hashed too for the worlds that hold lines or points (the others keep their pins)
+LINE_ARRAYS = ("lines", "line_material", "line_lit", "line_lights", "points",
+               "point_material", "point_lit", "point_lights")
 
 
 def world_files():
@@ -28,7 +31,8 @@ def world_files():
 def scene_digest(scene):
     """sha256 of everything a Scene holds that a render reads."""
     h = hashlib.sha256()
-    for name in ARRAYS:
+    names = ARRAYS + (LINE_ARRAYS if scene.n_lines or scene.n_points else ())
+    for name in names:
         a = getattr(scene, name)
         h.update(name.encode())
         if a is None:

@@ -6,7 +6,9 @@ the lighting equations; it imports nothing of the device pipeline.  No fixed poi
 clipping, no interpolation planes.  Where it may legally differ
 from the rasterizer: pixels whose centre lies on (or within float error of) a triangle edge —
 the rasterizer decides those by the top-left rule on snapped vertices — and silhouettes moved
-by the subpixel snap (at most 1/512 px per vertex)."""
+by the subpixel snap (at most 1/512 px per vertex).  Lines and points follow the coverage rule
+of :mod:`clraster.layout` on their exact (unsnapped) projections, clipped at the near plane
+in camera space."""
 from dataclasses import dataclass
 
 import numpy as np
@@ -308,7 +310,171 @@ def _render(scene, width, height, camera, opts):
             texel = sample_texture(tex, st, texture_filter, st_dx, st_dy)
             c[sel] = c[sel] * (texel[:, :1] if tex.components <= 2 else texel[:, :3])
         color[hit] = c
+    if scene.n_lines or scene.n_points:
+        _draw_lines_points(scene, fp, opts, width, height, color, best_t, best_id)
     color = color.reshape(height, width, 3)
     return ReferenceFrame(np.floor(color * 255 + 0.5).astype(np.uint8), color,
                           best_t.reshape(height, width),
                           best_id.reshape(height, width).astype(np.int32))
+
+
+def _screen(fp, width, height, p_world):
+    """(x_px, y_px, view depth) of world points (k, 3), float64, by the view's projection."""
+    w2c = fp.world_from_camera
+    p_cam = (p_world - w2c[:3, 3]) @ w2c[:3, :3]
+    depth = -p_cam[:, 2]
+    aspect = width / height
+    if fp.projection == "perspective":
+        th = np.tan(fp.height_angle / 2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            gx, gy = p_cam[:, 0] / (depth * th * aspect), p_cam[:, 1] / (depth * th)
+    else:
+        vh = fp.view_height
+        gx, gy = p_cam[:, 0] / (vh / 2 * aspect), p_cam[:, 1] / (vh / 2)
+    return (gx + 1) / 2 * width, (1 - gy) / 2 * height, depth
+
+
+def _line_point_fragments(scene, fp, width, height):
+    """Every pixel a line or point covers by the coverage rule, in drawing order: (pixel
+    index, view depth, primitive id, vertex a, vertex b, t), the covered point being
+    (1 - t) a + t b in world space."""
+    frags = []
+    near = fp.near
+    n_t = scene.n_triangles
+    for j, (a, b) in enumerate(scene.lines):
+        pa, pb = scene.positions[a], scene.positions[b]
+        _, _, (da, db) = _screen(fp, width, height, np.stack([pa, pb]))
+        ta, tb = 0.0, 1.0                       # the part in front of the near plane
+        if da < near and db < near:
+            continue
+        if da < near:
+            ta = (near - da) / (db - da)
+        elif db < near:
+            tb = (near - da) / (db - da)
+        ends = np.stack([pa + ta * (pb - pa), pa + tb * (pb - pa)])
+        x, y, d = _screen(fp, width, height, ends)
+        dx, dy = x[1] - x[0], y[1] - y[0]
+        if dx == 0 and dy == 0:
+            continue
+        major, minor = (x, y) if abs(dx) >= abs(dy) else (y, x)
+        k0, k1 = (0, 1) if major[1] > major[0] else (1, 0)
+        lo, hi = major[k0], major[k1]
+        centres = np.arange(np.ceil(lo - 0.5), np.ceil(hi - 0.5)) + 0.5  # in [lo, hi)
+        s = (centres - lo) / (hi - lo)                       # screen parameter from k0
+        across = np.floor(minor[k0] + s * (minor[k1] - minor[k0]))
+        along = np.floor(centres)
+        px, py = (along, across) if abs(dx) >= abs(dy) else (across, along)
+        d0, d1 = d[k0], d[k1]
+        if fp.projection == "perspective":       # 1/depth is affine on the screen
+            t3 = s / d1 / ((1 - s) / d0 + s / d1)
+        else:
+            t3 = s
+        depth = d0 + t3 * (d1 - d0)
+        t_e = (ta, tb) if k0 == 0 else (tb, ta)
+        t = t_e[0] + t3 * (t_e[1] - t_e[0])
+        inside = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+        frags.append((py[inside] * width + px[inside], depth[inside],
+                      np.full(inside.sum(), n_t + j), np.full(inside.sum(), a),
+                      np.full(inside.sum(), b), t[inside]))
+    if scene.n_points:
+        v = scene.points
+        x, y, d = _screen(fp, width, height, scene.positions[v])
+        px, py = np.floor(x), np.floor(y)
+        inside = (d >= near) & (px >= 0) & (px < width) & (py >= 0) & (py < height)
+        ids = n_t + scene.n_lines + np.arange(len(v))
+        frags.append(((py * width + px)[inside], d[inside], ids[inside], v[inside],
+                      v[inside], np.zeros(inside.sum())))
+    if not frags:
+        return None
+    return [np.concatenate([f[k] for f in frags]) for k in range(6)]
+
+
+def _draw_lines_points(scene, fp, opts, width, height, color, best_t, best_id):
+    """Lines and points drawn over the triangles' frame (in place): a pixel takes the first
+    fragment of least depth, when it is nearer than the triangle there (triangles are
+    drawn first: they win ties) and within [near, far]."""
+    frags = _line_point_fragments(scene, fp, width, height)
+    if frags is None:
+        return
+    pix, depth, prim, va, vb, t = frags
+    pix = pix.astype(np.int64)
+    ok = (depth >= fp.near) & (depth <= fp.far)
+    order = np.arange(len(pix))
+    sel = np.lexsort((order, depth, pix))
+    sel = sel[ok[sel]]
+    first = np.r_[True, pix[sel][1:] != pix[sel][:-1]]
+    sel = sel[first]
+    sel = sel[depth[sel] < best_t[pix[sel]]]
+    if len(sel) == 0:
+        return
+    pix, depth, prim, va, vb, t = (a[sel] for a in (pix, depth, prim, va, vb, t))
+    n_t, n_l = scene.n_triangles, scene.n_lines
+    is_line = prim < n_t + n_l
+    mat = np.where(is_line, scene.line_material[np.minimum(prim - n_t, max(n_l - 1, 0))]
+                   if n_l else 0,
+                   scene.point_material[np.maximum(prim - n_t - n_l, 0)]
+                   if scene.n_points else 0)
+    lit = np.where(is_line, scene.line_lit[np.minimum(prim - n_t, max(n_l - 1, 0))]
+                   if n_l else False,
+                   scene.point_lit[np.maximum(prim - n_t - n_l, 0)]
+                   if scene.n_points else False)
+    mats = scene.materials
+    diffuse = np.array([m.diffuse for m in mats], float)
+    wa, wb = (1 - t)[:, None], t[:, None]
+    if scene.per_vertex_material:
+        kd = wa * diffuse[scene.vertex_material[va]] + wb * diffuse[scene.vertex_material[vb]]
+    else:
+        kd = diffuse[mat]
+    c = np.clip(kd, 0, 1)
+    if lit.any():
+        c[lit] = _lit_line_colors(scene, fp, opts, prim[lit], mat[lit], va[lit], vb[lit],
+                                  t[lit], kd[lit])
+    color[pix] = c
+    best_t[pix] = depth
+    best_id[pix] = prim
+
+
+def _lit_line_colors(scene, fp, opts, prim, mat, va, vb, t, kd):
+    """Colours of the covered points of lit lines and points (with normals), by the
+    shading model: flat at the midpoint, Gouraud between the lit ends, Phong at the point."""
+    mats = scene.materials
+    cam_pos = fp.world_from_camera[:3, 3]
+    lights, light_ids = view_lights(scene, fp, opts.headlight)
+    masks = np.concatenate([
+        np.full(scene.n_triangles, 0xFFFFFFFF, np.uint64) if scene.triangle_lights is None
+        else scene.triangle_lights.astype(np.uint64),
+        np.full(scene.n_lines, 0xFFFFFFFF, np.uint64) if scene.line_lights is None
+        else scene.line_lights.astype(np.uint64),
+        np.full(scene.n_points, 0xFFFFFFFF, np.uint64) if scene.point_lights is None
+        else scene.point_lights.astype(np.uint64)])[prim]
+    reach = (np.stack([((masks >> np.uint64(i)) & np.uint64(1)).astype(bool) if i is not None
+                       and i < 32 else np.ones(len(prim), bool) for i in light_ids], axis=1)
+             if light_ids else None)
+    diffuse = np.array([m.diffuse for m in mats], float)
+
+    def material(ids, kd_):
+        return {"ambient": np.array([mats[i].ambient for i in ids], float).reshape(-1, 3),
+                "diffuse": kd_,
+                "specular": np.array([mats[i].specular for i in ids], float).reshape(-1, 3),
+                "emissive": np.array([mats[i].emissive for i in ids], float).reshape(-1, 3),
+                "exponent": np.array([mats[i].exponent for i in ids], float)}
+
+    def eye(p):
+        if fp.projection == "perspective":
+            return _unit(cam_pos - p)
+        return np.broadcast_to(fp.world_from_camera[:3, 2], p.shape)
+    vn = _unit(scene.normals)
+    pos = scene.positions
+    shade = lambda p, n, ids, kd_: shade_world(p, n, eye(p), material(ids, kd_), lights,
+                                               opts.ambient, opts.attenuation, reach)
+    if opts.shading == "flat":
+        p = (pos[va] + pos[vb]) / 2
+        kd_mid = ((diffuse[scene.vertex_material[va]] + diffuse[scene.vertex_material[vb]]) / 2
+                  if scene.per_vertex_material else kd)
+        return shade(p, _unit(vn[va] + vn[vb]), mat, kd_mid)
+    wa, wb = (1 - t)[:, None], t[:, None]
+    if opts.shading == "gouraud":
+        ca = shade(pos[va], vn[va], scene.vertex_material[va], diffuse[scene.vertex_material[va]])
+        cb = shade(pos[vb], vn[vb], scene.vertex_material[vb], diffuse[scene.vertex_material[vb]])
+        return np.clip(wa * ca + wb * cb, 0, 1)
+    return shade(wa * pos[va] + wb * pos[vb], _unit(wa * vn[va] + wb * vn[vb]), mat, kd)
