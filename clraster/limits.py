@@ -20,7 +20,8 @@ from .errors import RenderOptionError, printable
 @dataclass(frozen=True)
 class LoadLimits:
     #: triangles a scene may expand to, counted while building (DEF/USE and inlines
-    #: included), before the arrays that would hold them are made.  A load peaks at about
+    #: included; each segment of an IndexedLineSet and point of a PointSet counts as
+    #: one), before the arrays that would hold them are made.  A load peaks at about
     #: 350-550 bytes a triangle (measured on meshes and on instanced primitives), so the
     #: default keeps a file of a few bytes from asking for more than ~5 GB; bigger worlds
     #: raise it (--max-triangles, max_triangles=)

@@ -33,7 +33,9 @@ class Frame:
 
     color (H, W, 3) uint8, row 0 at the top; depth (H, W) float32 distance along the view
     axis, inf where nothing was drawn; triangle_id (H, W) int32 index into the scene's
-    triangles, -1 where nothing was drawn; stats: counts from the pipeline stages."""
+    triangles, -1 where nothing was drawn (a line reports n_triangles + its index into
+    scene.lines, a point n_triangles + n_lines + its index into scene.points); stats:
+    counts from the pipeline stages."""
     color: np.ndarray
     depth: np.ndarray
     triangle_id: np.ndarray

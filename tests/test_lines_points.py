@@ -127,6 +127,30 @@ def test_bad_line_index_warns_and_the_rest_is_drawn(tmp_path):
     assert any("coordIndex 9 out of range" in w for w in s.warnings)
 
 
+@pytest.mark.parametrize("text, n_lines, n_points, warning", [
+    ("PointSet { startIndex -5 numPoints 3 }", 0, 1, "past the 1 points"),
+    ("Coordinate3 { point [] } PointSet {} IndexedLineSet { coordIndex [0, 1] }", 0, 0,
+     "out of range"),
+    ("Normal { vector [0 0 1] } NormalBinding { value PER_PART_INDEXED }"
+     " IndexedLineSet { coordIndex [0, 0, -1, 0] normalIndex [3] }", 1, 0, "drawn unlit"),
+    ("MaterialBinding { value PER_VERTEX_INDEXED } Material { diffuseColor [1 0 0, 0 1 0] }"
+     " IndexedLineSet { coordIndex [0, 0] materialIndex [-9, 99] }", 1, 0, None),
+    ("Coordinate3 { point [0 0 0, 1e39 0 0] } IndexedLineSet { coordIndex [0, 1] }"
+     " PointSet {}", 0, 1, "beyond"),
+    ("IndexedLineSet { coordIndex [] } PointSet { numPoints 0 }", 0, 0, None),
+])
+def test_odd_line_and_point_sets_warn_and_draw_the_rest(renderer, tmp_path, text, n_lines,
+                                                        n_points, warning):
+    s = load_text(tmp_path, text)
+    assert (s.n_lines, s.n_points) == (n_lines, n_points)
+    if warning is None:
+        assert not s.warnings
+    else:
+        assert any(warning in w for w in s.warnings), s.warnings
+    if n_lines + n_points:
+        renderer.render(s, 16, 12)
+
+
 def test_lines_count_in_the_triangle_budget(tmp_path):
     text = ("Coordinate3 { point [0 0 0, 1 0 0] } DEF A Separator { "
             + "IndexedLineSet { coordIndex [" + ", ".join(["0, 1"] * 50) + "] } }"

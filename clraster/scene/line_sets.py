@@ -42,7 +42,8 @@ def line_point_bound(node, st):
         ci = node.fields.get("coordIndex")
         return 1 if ci is None else len(ci)
     start, num = _point_range(node)
-    return max(0, len(st.coords) - start) if num < 0 else num
+    left = max(0, len(st.coords) - start)
+    return left if num < 0 else min(num, left)
 
 
 def _point_range(node):
@@ -99,7 +100,7 @@ class LineSetBuilder:
         world = math3d.transform_points(st.matrix, st.coords)
         ok = _coords_ok(world)[coord].all(axis=1)
         if not ok.all():
-            self.b.log.warn("nonfinite", f"{where}: coordinates that are NaN, infinite or "
+            self.b.log.warn(("nonfinite", "lines"), f"{where}: coordinates that are NaN, infinite or "
                             f"beyond {math3d.MAX_COORDINATE:g}; {int((~ok).sum())} segments "
                             "dropped")
             keep = np.flatnonzero(ok)
@@ -168,7 +169,7 @@ class LineSetBuilder:
         world = math3d.transform_points(st.matrix, st.coords[idx])
         ok = _coords_ok(world)
         if not ok.all():
-            self.b.log.warn("nonfinite", f"{where}: coordinates that are NaN, infinite or "
+            self.b.log.warn(("nonfinite", "points"), f"{where}: coordinates that are NaN, infinite or "
                             f"beyond {math3d.MAX_COORDINATE:g}; {int((~ok).sum())} points "
                             "dropped")
             idx, world = idx[ok], world[ok]
