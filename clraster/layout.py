@@ -57,7 +57,11 @@ SETUP_FLAG_BACKFACING = 1                    # TriSetup.ids[1]: seen from its ba
 # two edge functions: y_line - y_centre + 1/2 >= 0 and > -1/2.  So segments sharing an
 # endpoint along a chain of the same major axis neither draw that column twice nor leave it
 # out, and a segment covers the same pixels whichever way it runs.  A point covers the pixel
-# holding its snapped position.  Zero-length segments (after snapping) draw nothing.
+# holding its snapped position.  Zero-length segments (after snapping) draw nothing.  Where two
+# segments of different major axes meet, the rule does not decide the shared end for both:
+# its pixel may be drawn by both or by neither (a diagonal step).  Supersampled by F per axis, lines and points stay one
+# output pixel wide: F rendered pixels across (a point F x F), those whose centres lie in
+# (p - F/2, p + F/2] of the segment's point p.
 TRI_FLAG_LINE = 1 << 4                       # tri_flags: a segment, TriIn.v = (a, b, b)
 TRI_FLAG_POINT = 1 << 5                      # tri_flags: a point, TriIn.v = (a, a, a)
 TRI_FLAG_UNLIT = 1 << 6                      # tri_flags: the material's diffuse colour, unlit

@@ -17,7 +17,8 @@
         and gets its edge functions with the top-left fill rule folded into C, and its
         interpolation planes for l_i/w (perspective-correct barycentrics of the *source*
         triangle) and the depth key z/w, which are affine in screen space.
-   Plane and area arithmetic is in double where the device has it (SETUP_FP64).           */
+   Plane and area arithmetic is in double where the device has it (SETUP_FP64).
+   SSAA_FACTOR (supersampling per axis) sets the width of lines and points.                */
 #include "lighting.h"
 #include "fixed_point.h"
 
@@ -287,7 +288,9 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
         need no case of their own;
      4. the planes of (l0/w, l1/w, l2/w, depth key) vary along the major axis only: each
         pixel takes the values of the segment's point at its column (row) centre; l2 = 0.
-   A point's box is its pixel; its planes are constant. */
+   A point's box is its pixel; its planes are constant.  Supersampled (SSAA_FACTOR F > 1),
+   both are one output pixel wide: F rendered pixels across (a point F x F), the pixels whose
+   centres lie in (p - F/2, p + F/2] of the segment's point p (F = 1: the rule above). */
 inline int setup_segment(int i, __global const TriIn* tris, __global const uchar* tri_flags,
                          __global const VertexOut* verts, __global const int* vert_material,
                          __global const Material* materials,
@@ -342,25 +345,28 @@ inline int setup_segment(int i, __global const TriIn* tris, __global const uchar
     int x0, x1, y0, y1;
     long ea0 = 0, eb0 = 0, ec0 = 0, ea1 = 0, eb1 = 0, ec1 = 0;
     long H = SUBPIXEL_HALF;
+    long W = SUBPIXEL_HALF * SSAA_FACTOR;     /* half the width, in subpixels */
     if (is_point) {
-        x0 = x1 = (int)floor_div_subpx((long)s0.x);
-        y0 = y1 = (int)floor_div_subpx((long)s0.y);
+        x0 = (int)(-floor_div_subpx(W + H - 1 - (long)s0.x));
+        x1 = (int)floor_div_subpx((long)s0.x + W - H);
+        y0 = (int)(-floor_div_subpx(W + H - 1 - (long)s0.y));
+        y1 = (int)floor_div_subpx((long)s0.y + W - H);
     } else if (dx == 0 && dy == 0) {
         return 0;
     } else if (x_major) {       /* columns with centre in [s0.x, s1.x); row floor(y_line) */
         x0 = (int)(-floor_div_subpx(H - (long)s0.x));
         x1 = (int)floor_div_subpx((long)s1.x - 1 - H);
-        y0 = (int)floor_div_subpx((long)min(s0.y, s1.y));
-        y1 = (int)floor_div_subpx((long)max(s0.y, s1.y));
-        ea0 = dy; eb0 = -dx; ec0 = -(long)dy * s0.x + ((long)s0.y + H) * dx;
-        ea1 = -dy; eb1 = dx; ec1 = (long)dy * s0.x + (H - (long)s0.y) * dx - 1;
+        y0 = (int)floor_div_subpx((long)min(s0.y, s1.y) - W);
+        y1 = (int)floor_div_subpx((long)max(s0.y, s1.y) + W);
+        ea0 = dy; eb0 = -dx; ec0 = -(long)dy * s0.x + ((long)s0.y + W) * dx;
+        ea1 = -dy; eb1 = dx; ec1 = (long)dy * s0.x + (W - (long)s0.y) * dx - 1;
     } else {                    /* rows with centre in [s0.y, s1.y); column floor(x_line) */
         y0 = (int)(-floor_div_subpx(H - (long)s0.y));
         y1 = (int)floor_div_subpx((long)s1.y - 1 - H);
-        x0 = (int)floor_div_subpx((long)min(s0.x, s1.x));
-        x1 = (int)floor_div_subpx((long)max(s0.x, s1.x));
-        ea0 = -dy; eb0 = dx; ec0 = -(long)dx * s0.y + ((long)s0.x + H) * dy;
-        ea1 = dy; eb1 = -dx; ec1 = (long)dx * s0.y + (H - (long)s0.x) * dy - 1;
+        x0 = (int)floor_div_subpx((long)min(s0.x, s1.x) - W);
+        x1 = (int)floor_div_subpx((long)max(s0.x, s1.x) + W);
+        ea0 = -dy; eb0 = dx; ec0 = -(long)dx * s0.y + ((long)s0.x + W) * dy;
+        ea1 = dy; eb1 = -dx; ec1 = (long)dx * s0.y + (W - (long)s0.x) * dy - 1;
     }
     x0 = max(x0, 0); y0 = max(y0, 0);
     x1 = min(x1, (int)width_px - 1); y1 = min(y1, (int)height_px - 1);

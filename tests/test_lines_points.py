@@ -376,3 +376,29 @@ def test_lines_only_world_is_framed_and_drawn(renderer, tmp_path):
     assert (f.color[drawn] == [255, 255, 0]).all()
     rows, cols = np.nonzero(drawn)
     assert rows.min() > 0 and cols.min() > 0 and rows.max() < 47 and cols.max() < 63
+
+
+@pytest.mark.parametrize("samples", [4, 16])
+def test_supersampled_lines_and_points_stay_one_output_pixel_wide(renderer, samples):
+    k = {4: 2, 16: 4}[samples]
+    w, h = 40, 30
+    s = line_scene([[-3, -0.4, 0], [3, 0.3, 0], [0.31, 0.52, 0]], lines=[[0, 1]], points=[2],
+                   point_material=[1], materials=[RED, GREEN], camera=ortho(2.0))
+    st, verts, got = read_stages(renderer, s, w, h, samples=samples)
+    counts, ref = twin.setup_np(host_arrays(s), verts["clip_pos"], verts["view_pos"],
+                                st.params.uniforms, projection=st.params.projection,
+                                ssaa_factor=k)
+    for f in ("src_tri", "flags", "edge_a", "edge_b", "bbox_px"):
+        assert np.array_equal(got[f], ref[f]), f
+    assert np.array_equal(got["edge_c"][:, :3], ref["edge_c"][:, :3])
+    line = twin.coverage_np(got[0], w * k, h * k)
+    assert line.sum(axis=0).tolist() == [k] * (w * k)      # k rendered pixels a column
+    assert twin.coverage_np(got[1], w * k, h * k).sum() == k * k
+    f = renderer.render(s, w, h, samples=samples)
+    red = f.color[:, :, 0].astype(int)
+    # each output column holds one pixel's worth of the line (rounding per pixel aside)
+    assert np.abs(red.sum(axis=0) - 255).max() <= 2 * k
+    assert abs(int(f.color[:, :, 1].astype(int).sum()) - 255) <= 2   # the point: one pixel
+    ref_frame = render_reference(s, w, h, samples=samples)
+    assert np.abs(ref_frame.color.astype(int) - f.color.astype(int)).max() <= 128
+    assert np.abs(ref_frame.color.astype(int) - f.color.astype(int)).mean() < 1.0

@@ -11,7 +11,8 @@ class SetupStage:
     FILE = "setup.cl"
     OPTIONS = ("SHADING", "PROJECTION", "CULL", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS",
                "NUM_SPOT_LIGHTS", "LIGHT_MASKS", "VERTEX_MATERIALS", "ATTENUATION",
-               "SETUP_FP64", "SUBPIXEL_BITS", "INTERPOLATION", "DEPTH_FORMAT", "FAST_MATH")
+               "SETUP_FP64", "SUBPIXEL_BITS", "INTERPOLATION", "DEPTH_FORMAT", "FAST_MATH",
+               "SSAA_FACTOR")
 
     def __init__(self, context, programs, scan):
         self.programs = programs

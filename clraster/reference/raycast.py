@@ -143,11 +143,12 @@ def render_reference(scene, width, height, options=None, **overrides):
     return _render(scene, int(width), int(height), camera, opts)
 
 
-def _render(scene, width, height, camera, opts):
+def _render(scene, width, height, camera, opts, line_px=1):
+    """The frame at ``width`` x ``height``; lines and points ``line_px`` pixels wide."""
     samples = opts.samples
     if samples != 1:
         k = {4: 2, 16: 4}[samples]
-        big = _render(scene, width * k, height * k, camera, opts.with_(samples=1))
+        big = _render(scene, width * k, height * k, camera, opts.with_(samples=1), k)
         col = big.color_float.reshape(height, k, width, k, 3).mean(axis=(1, 3))
         byte = big.color.astype(np.int64).reshape(height, k, width, k, 3).sum(axis=(1, 3))
         dep = big.depth.reshape(height, k, width, k).transpose(0, 2, 1, 3).reshape(height, width, -1)
@@ -311,7 +312,7 @@ def _render(scene, width, height, camera, opts):
             c[sel] = c[sel] * (texel[:, :1] if tex.components <= 2 else texel[:, :3])
         color[hit] = c
     if scene.n_lines or scene.n_points:
-        _draw_lines_points(scene, fp, opts, width, height, color, best_t, best_id)
+        _draw_lines_points(scene, fp, opts, width, height, color, best_t, best_id, line_px)
     color = color.reshape(height, width, 3)
     return ReferenceFrame(np.floor(color * 255 + 0.5).astype(np.uint8), color,
                           best_t.reshape(height, width),
@@ -334,10 +335,16 @@ def _screen(fp, width, height, p_world):
     return (gx + 1) / 2 * width, (1 - gy) / 2 * height, depth
 
 
-def _line_point_fragments(scene, fp, width, height):
-    """Every pixel a line or point covers by the coverage rule, in drawing order: (pixel
-    index, view depth, primitive id, vertex a, vertex b, t), the covered point being
-    (1 - t) a + t b in world space."""
+def _across(p, line_px):
+    """(k, line_px) pixel indices whose centres lie in (p - line_px/2, p + line_px/2]."""
+    first = np.floor(p - line_px / 2 - 0.5) + 1
+    return first[:, None] + np.arange(line_px)[None, :]
+
+
+def _line_point_fragments(scene, fp, width, height, line_px=1):
+    """Every pixel a line or point covers by the coverage rule, ``line_px`` pixels wide, in
+    drawing order: (pixel index, view depth, primitive id, vertex a, vertex b, t), the
+    covered point being (1 - t) a + t b in world space."""
     frags = []
     near = fp.near
     n_t = scene.n_triangles
@@ -361,8 +368,9 @@ def _line_point_fragments(scene, fp, width, height):
         lo, hi = major[k0], major[k1]
         centres = np.arange(np.ceil(lo - 0.5), np.ceil(hi - 0.5)) + 0.5  # in [lo, hi)
         s = (centres - lo) / (hi - lo)                       # screen parameter from k0
-        across = np.floor(minor[k0] + s * (minor[k1] - minor[k0]))
-        along = np.floor(centres)
+        across = _across(minor[k0] + s * (minor[k1] - minor[k0]), line_px).reshape(-1)
+        along = np.repeat(np.floor(centres), line_px)
+        s = np.repeat(s, line_px)
         px, py = (along, across) if abs(dx) >= abs(dy) else (across, along)
         d0, d1 = d[k0], d[k1]
         if fp.projection == "perspective":       # 1/depth is affine on the screen
@@ -379,9 +387,12 @@ def _line_point_fragments(scene, fp, width, height):
     if scene.n_points:
         v = scene.points
         x, y, d = _screen(fp, width, height, scene.positions[v])
-        px, py = np.floor(x), np.floor(y)
+        n = line_px * line_px                     # a block of line_px x line_px pixels
+        px = np.repeat(_across(x, line_px), line_px, axis=1).reshape(-1)
+        py = np.tile(_across(y, line_px), (1, line_px)).reshape(-1)
+        v, d = np.repeat(v, n), np.repeat(d, n)
         inside = (d >= near) & (px >= 0) & (px < width) & (py >= 0) & (py < height)
-        ids = n_t + scene.n_lines + np.arange(len(v))
+        ids = n_t + scene.n_lines + np.repeat(np.arange(scene.n_points), n)
         frags.append(((py * width + px)[inside], d[inside], ids[inside], v[inside],
                       v[inside], np.zeros(inside.sum())))
     if not frags:
@@ -389,11 +400,11 @@ def _line_point_fragments(scene, fp, width, height):
     return [np.concatenate([f[k] for f in frags]) for k in range(6)]
 
 
-def _draw_lines_points(scene, fp, opts, width, height, color, best_t, best_id):
+def _draw_lines_points(scene, fp, opts, width, height, color, best_t, best_id, line_px=1):
     """Lines and points drawn over the triangles' frame (in place): a pixel takes the first
     fragment of least depth, when it is nearer than the triangle there (triangles are
     drawn first: they win ties) and within [near, far]."""
-    frags = _line_point_fragments(scene, fp, width, height)
+    frags = _line_point_fragments(scene, fp, width, height, line_px)
     if frags is None:
         return
     pix, depth, prim, va, vb, t = frags

@@ -97,8 +97,10 @@ def _subtri(verts, src, flags, w_px, h_px, bits, u, projection, depth_format, af
 
 
 def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective",
-             subpixel_bits=layout.SUBPIXEL_BITS, depth_format="reversed", interpolation="perspective"):
-    """(counts per input triangle, TriSetup records in output order)."""
+             subpixel_bits=layout.SUBPIXEL_BITS, depth_format="reversed", interpolation="perspective",
+             ssaa_factor=1):
+    """(counts per input triangle, TriSetup records in output order); ssaa_factor: the
+    supersampling per axis (lines and points are that many rendered pixels wide)."""
     u = uniforms[0]
     w_px, h_px, gx, gy = (f32(v) for v in u["viewport"])
     far_key = f32(u["depth"][2])
@@ -108,7 +110,8 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
         cs = [clip[k] for k in vi]
         if arrays["tri_flags"][i] & (layout.TRI_FLAG_LINE | layout.TRI_FLAG_POINT):
             rec = segment_setup_np(i, arrays["tri_flags"][i], cs[0], cs[1], u, projection,
-                                   subpixel_bits, depth_format, interpolation == "affine")
+                                   subpixel_bits, depth_format, interpolation == "affine",
+                                   ssaa_factor)
             counts.append(0 if rec is None else 1)
             out += [] if rec is None else [rec]
             continue
@@ -155,10 +158,11 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
     return np.array(counts, np.uint32), tris
 
 
-def segment_setup_np(i, kind, c0, c1, u, projection, bits, depth_format, affine):
+def segment_setup_np(i, kind, c0, c1, u, projection, bits, depth_format, affine,
+                     ssaa_factor=1):
     """The TriSetup record of line segment or point ``i`` (tri_flags ``kind``) with clip
     positions c0, c1 (equal for a point), or None: the twin of setup.cl's setup_segment,
-    the coverage rule of clraster/layout.py."""
+    the coverage rule of clraster/layout.py (``ssaa_factor`` rendered pixels wide)."""
     w_px, h_px, gx, gy = (f32(v) for v in u["viewport"])
     far_key = f32(u["depth"][2])
     c0, c1 = c0.astype(np.float32), c1.astype(np.float32)
@@ -194,22 +198,23 @@ def segment_setup_np(i, kind, c0, c1, u, projection, bits, depth_format, affine)
     if not is_point and (dx if x_major else dy) < 0:
         e, bary, s0, s1, dx, dy = e[::-1], bary[::-1], s1, s0, -dx, -dy
     S, H = 1 << bits, 1 << (bits - 1)
+    W = H * ssaa_factor
     edges = [(0, 0, 0), (0, 0, 0)]
     if is_point:
-        x0 = x1 = s0[0] // S
-        y0 = y1 = s0[1] // S
+        x0, x1 = -((W + H - 1 - s0[0]) // S), (s0[0] + W - H) // S
+        y0, y1 = -((W + H - 1 - s0[1]) // S), (s0[1] + W - H) // S
     elif dx == 0 and dy == 0:
         return None
     elif x_major:
         x0, x1 = -((H - s0[0]) // S), (s1[0] - 1 - H) // S
-        y0, y1 = min(s0[1], s1[1]) // S, max(s0[1], s1[1]) // S
-        edges = [(dy, -dx, -dy * s0[0] + (s0[1] + H) * dx),
-                 (-dy, dx, dy * s0[0] + (H - s0[1]) * dx - 1)]
+        y0, y1 = (min(s0[1], s1[1]) - W) // S, (max(s0[1], s1[1]) + W) // S
+        edges = [(dy, -dx, -dy * s0[0] + (s0[1] + W) * dx),
+                 (-dy, dx, dy * s0[0] + (W - s0[1]) * dx - 1)]
     else:
         y0, y1 = -((H - s0[1]) // S), (s1[1] - 1 - H) // S
-        x0, x1 = min(s0[0], s1[0]) // S, max(s0[0], s1[0]) // S
-        edges = [(-dy, dx, -dx * s0[1] + (s0[0] + H) * dy),
-                 (dy, -dx, dx * s0[1] + (H - s0[0]) * dy - 1)]
+        x0, x1 = (min(s0[0], s1[0]) - W) // S, (max(s0[0], s1[0]) + W) // S
+        edges = [(-dy, dx, -dx * s0[1] + (s0[0] + W) * dy),
+                 (dy, -dx, dx * s0[1] + (W - s0[0]) * dy - 1)]
     x0, y0 = max(x0, 0), max(y0, 0)
     x1, y1 = min(x1, int(w_px) - 1), min(y1, int(h_px) - 1)
     if x0 > x1 or y0 > y1:
