@@ -69,6 +69,8 @@ def scene_info(scene):
                       "wrap": [t.wrap_s, t.wrap_t], "triangles": int(n)}
                      for t, n in zip(scene.textures, textured)],
         "two_sided_triangles": int((~scene.triangle_cull).sum()),
+        "lines": int(scene.n_lines),
+        "points": int(scene.n_points),
         "warnings": list(scene.warnings),
     }
 
@@ -93,6 +95,8 @@ def format_info(info, max_items=12):
     lines = [f"scene      {info['name']}",
              f"triangles  {info['triangles']:,} ({info['two_sided_triangles']:,} two-sided)",
              f"vertices   {info['vertices']:,}"]
+    if info["lines"] or info["points"]:
+        lines.append(f"lines      {info['lines']:,} segments, {info['points']:,} points")
     b = info["bounds"]
     lines.append("bounds     empty" if b is None else
                  f"bounds     min {_fmt(b['min'])}  max {_fmt(b['max'])}  size {_fmt(b['size'])}")

@@ -402,3 +402,12 @@ def test_supersampled_lines_and_points_stay_one_output_pixel_wide(renderer, samp
     ref_frame = render_reference(s, w, h, samples=samples)
     assert np.abs(ref_frame.color.astype(int) - f.color.astype(int)).max() <= 128
     assert np.abs(ref_frame.color.astype(int) - f.color.astype(int)).mean() < 1.0
+
+
+def test_info_counts_lines_and_points(tmp_path):
+    from clraster.info import format_info, scene_info
+    s = load_text(tmp_path, "Coordinate3 { point [0 0 0, 1 0 0, 1 1 0] }"
+                  " IndexedLineSet { coordIndex [0, 1, 2] } PointSet { }")
+    info = scene_info(s)
+    assert (info["triangles"], info["lines"], info["points"]) == (0, 2, 3)
+    assert "2 segments, 3 points" in format_info(info)
