@@ -411,3 +411,30 @@ def test_info_counts_lines_and_points(tmp_path):
     info = scene_info(s)
     assert (info["triangles"], info["lines"], info["points"]) == (0, 2, 3)
     assert "2 segments, 3 points" in format_info(info)
+
+
+@pytest.mark.parametrize("shading", ["flat", "phong"])
+def test_per_vertex_colours_interpolate_along_a_line(renderer, tmp_path, shading):
+    s = load_text(tmp_path, """
+        Material { diffuseColor [1 0 0, 0 0 1] }
+        MaterialBinding { value PER_VERTEX }
+        Coordinate3 { point [-2 -0.5 0, 2 0.5 0] }
+        IndexedLineSet { coordIndex [0, 1] }
+        PerspectiveCamera { position 0 0 4 }
+    """)
+    assert s.vertex_material[s.lines[0]].tolist() == [0, 1]
+    w, h = 96, 72
+    f = renderer.render(s, w, h, shading=shading)
+    ref = render_reference(s, w, h, shading=shading)
+    drawn = f.triangle_id == 0
+    assert drawn.sum(axis=0).max() == 1 and drawn.sum() > 60
+    assert (drawn != (ref.triangle_id == 0)).sum() <= 2
+    both = drawn & (ref.triangle_id == 0)
+    c, rc = f.color[both].astype(int), ref.color[both].astype(int)
+    if shading == "flat":                # one colour: the mean of the ends'
+        assert (np.abs(c - [128, 0, 128]) <= 1).all()
+        assert np.array_equal(c, rc)
+    else:                                # red at the left end to blue at the right
+        cols = np.nonzero(both)[1]
+        assert c[np.argmin(cols), 0] > 240 and c[np.argmax(cols), 2] > 240
+        assert np.abs(c - rc).max() <= 2

@@ -432,6 +432,8 @@ def _draw_lines_points(scene, fp, opts, width, height, color, best_t, best_id, l
     mats = scene.materials
     diffuse = np.array([m.diffuse for m in mats], float)
     wa, wb = (1 - t)[:, None], t[:, None]
+    if opts.shading == "flat":           # one colour per primitive: at its midpoint
+        wa = wb = np.full((len(t), 1), 0.5)
     if scene.per_vertex_material:
         kd = wa * diffuse[scene.vertex_material[va]] + wb * diffuse[scene.vertex_material[vb]]
     else:
@@ -479,10 +481,8 @@ def _lit_line_colors(scene, fp, opts, prim, mat, va, vb, t, kd):
     shade = lambda p, n, ids, kd_: shade_world(p, n, eye(p), material(ids, kd_), lights,
                                                opts.ambient, opts.attenuation, reach)
     if opts.shading == "flat":
-        p = (pos[va] + pos[vb]) / 2
-        kd_mid = ((diffuse[scene.vertex_material[va]] + diffuse[scene.vertex_material[vb]]) / 2
-                  if scene.per_vertex_material else kd)
-        return shade(p, _unit(vn[va] + vn[vb]), mat, kd_mid)
+        p = (pos[va] + pos[vb]) / 2       # kd: already the mean of the ends' (flat)
+        return shade(p, _unit(vn[va] + vn[vb]), mat, kd)
     wa, wb = (1 - t)[:, None], t[:, None]
     if opts.shading == "gouraud":
         ca = shade(pos[va], vn[va], scene.vertex_material[va], diffuse[scene.vertex_material[va]])
