@@ -49,19 +49,23 @@ SETUP_FLAG_BACKFACING = 1                    # TriSetup.ids[1]: seen from its ba
 # is drawn unlit (no normals: the material's diffuse colour, VRML 1.0).
 #
 # The coverage rule (setup.cl builds it, raster.cl applies it, reference/ follows it): on
-# snapped endpoints, a segment is x-major when |dx| >= |dy| (else y-major); an x-major
-# segment covers one pixel in each column whose centre x lies in the half-open span
-# [min x, max x) of its endpoints, the pixel holding the segment's point at that centre
-# x: row floor(y_line(x_centre)); a y-major segment likewise per row, with x and y
-# swapped.  The span is the record's pixel box (raster tests it in x and y), the row (column)
-# two edge functions: y_line - y_centre + 1/2 >= 0 and > -1/2.  So segments sharing an
-# endpoint along a chain of the same major axis neither draw that column twice nor leave it
-# out, and a segment covers the same pixels whichever way it runs.  A point covers the pixel
-# holding its snapped position.  Zero-length segments (after snapping) draw nothing.  Where two
-# segments of different major axes meet, the rule does not decide the shared end for both:
-# its pixel may be drawn by both or by neither (a diagonal step).  Supersampled by F per axis, lines and points stay one
-# output pixel wide: F rendered pixels across (a point F x F), those whose centres lie in
-# (p - F/2, p + F/2] of the segment's point p.
+# snapped endpoints, a segment from its start v[0] to its end v[1] is x-major when
+# |dx| >= |dy| (else y-major); an x-major segment covers one pixel in each column whose
+# centre x lies in the half-open span from its start (included) to its end (excluded), the
+# pixel holding the segment's point at that centre x: row floor(y_line(x_centre)); a
+# y-major segment likewise per row, with x and y swapped.  Its ends follow the diamond-exit
+# rule (as OpenGL): a start inside the diamond |x - x_centre| + |y - y_centre| < 1/2 of a
+# pixel whose centre lies behind it adds that pixel (the segment leaves the diamond), an end
+# inside the diamond of a pixel whose centre it has passed drops that pixel (the segment
+# stops inside).  So in a polyline (each segment starting where the one before ends),
+# whatever the axes of its segments, the pixel whose diamond holds a shared end is drawn
+# exactly once, by the later segment, and segments of one major axis draw each column of
+# the chain once, with no gap.  The span is the record's pixel box (raster tests it in x and
+# y), the row (column) two edge functions: y_line - y_centre + 1/2 >= 0 and > -1/2.  A point
+# covers the pixel holding its snapped position.  Zero-length segments (after snapping),
+# and segments inside one diamond, draw nothing.  Supersampled by F per axis, lines and
+# points stay one output pixel wide: F rendered pixels across (a point F x F), those whose
+# centres lie in (p - F/2, p + F/2] of the segment's point p.
 TRI_FLAG_LINE = 1 << 4                       # tri_flags: a segment, TriIn.v = (a, b, b)
 TRI_FLAG_POINT = 1 << 5                      # tri_flags: a point, TriIn.v = (a, a, a)
 TRI_FLAG_UNLIT = 1 << 6                      # tri_flags: the material's diffuse colour, unlit

@@ -276,14 +276,49 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
     return count;
 }
 
+/* Where snapped point p lies in the diamond |x - cx| + |y - cy| < 1/2 of the pixel holding
+   it, along the major axis (x or y): -1 inside, the centre below p; +1 inside, the centre
+   above p; 0 outside it or on the centre (the diamond-exit ends of the coverage rule,
+   clraster/layout.py) */
+inline int diamond_side(int2 p, bool x_major)
+{
+    long cx = (floor_div_subpx((long)p.x) << SUBPIXEL_BITS) + SUBPIXEL_HALF;
+    long cy = (floor_div_subpx((long)p.y) << SUBPIXEL_BITS) + SUBPIXEL_HALF;
+    long ax = (long)p.x - cx, ay = (long)p.y - cy;
+    if ((ax < 0 ? -ax : ax) + (ay < 0 ? -ay : ay) >= SUBPIXEL_HALF) return 0;
+    long along = x_major ? ax : ay;
+    return along > 0 ? -1 : (along < 0 ? 1 : 0);
+}
+
+/* The columns (rows) [*c0, *c1] a segment with ends s_lo, s_hi ordered along its major axis
+   covers: those whose centres lie in [lo, hi) when it runs from lo to hi, in (lo, hi]
+   when it runs from hi to lo (flipped); then, diamond exit, a start inside the diamond of
+   a pixel whose centre lies behind it adds that pixel's column (the segment leaves the
+   diamond), an end inside the diamond of a pixel whose centre it has passed drops that
+   column (the segment stops inside). */
+inline void major_span(int2 s_lo, int2 s_hi, bool x_major, bool flipped, int* c0, int* c1)
+{
+    long lo = x_major ? s_lo.x : s_lo.y, hi = x_major ? s_hi.x : s_hi.y;
+    long H = SUBPIXEL_HALF;
+    int side_lo = diamond_side(s_lo, x_major), side_hi = diamond_side(s_hi, x_major);
+    if (!flipped) {             /* start lo (closed), end hi (open) */
+        *c0 = (int)(-floor_div_subpx(H - lo)) - (side_lo < 0);
+        *c1 = (int)floor_div_subpx(hi - 1 - H) - (side_hi < 0);
+    } else {                    /* start hi (closed), end lo (open) */
+        *c0 = (int)floor_div_subpx(lo - H) + 1 + (side_lo > 0);
+        *c1 = (int)floor_div_subpx(hi - H) + (side_hi > 0);
+    }
+}
+
 /* Setup of a line segment or a point (tri_flags TRI_FLAG_LINE / TRI_FLAG_POINT, TriIn.v =
    (a, b, b) or (a, a, a)): 0 or 1 record, by the coverage rule of clraster/layout.py.
      1. view-volume culling as for triangles; no facing, so nothing is culled as a back;
      2. a segment is clipped to the near plane and the guard band (parametrically: the
         same five planes); a point must lie inside them all;
      3. the endpoints are snapped; the record's pixel box is the segment's span of pixel
-        centres, half-open, along its major axis (and the rows, or columns, it can reach
-        across), and edges 0 and 1 bound the one pixel per column (row) on the segment;
+        centres along its major axis, half-open from its start (v[0]) to its end (v[1]),
+        with the diamond-exit ends (and the rows, or columns, it can reach across), and
+        edges 0 and 1 bound the one pixel per column (row) on the segment;
         edge 2 is 0 (always inside), so bin.cl's overlap test and raster.cl's coverage
         need no case of their own;
      4. the planes of (l0/w, l1/w, l2/w, depth key) vary along the major axis only: each
@@ -337,7 +372,8 @@ inline int setup_segment(int i, __global const TriIn* tris, __global const uchar
     int2 s1 = snap_to_subpixel(e[1].clip, width_px, height_px);
     int dx = s1.x - s0.x, dy = s1.y - s0.y;
     bool x_major = abs(dx) >= abs(dy);
-    if (!is_point && (x_major ? dx : dy) < 0) {
+    bool flipped = !is_point && (x_major ? dx : dy) < 0;     /* runs towards lower x (y) */
+    if (flipped) {
         ClipVertex te = e[0]; e[0] = e[1]; e[1] = te;
         int2 ts = s0; s0 = s1; s1 = ts;
         dx = -dx; dy = -dy;
@@ -353,16 +389,14 @@ inline int setup_segment(int i, __global const TriIn* tris, __global const uchar
         y1 = (int)floor_div_subpx((long)s0.y + W - H);
     } else if (dx == 0 && dy == 0) {
         return 0;
-    } else if (x_major) {       /* columns with centre in [s0.x, s1.x); row floor(y_line) */
-        x0 = (int)(-floor_div_subpx(H - (long)s0.x));
-        x1 = (int)floor_div_subpx((long)s1.x - 1 - H);
+    } else if (x_major) {       /* columns of the span; row floor(y_line) */
+        major_span(s0, s1, true, flipped, &x0, &x1);
         y0 = (int)floor_div_subpx((long)min(s0.y, s1.y) - W);
         y1 = (int)floor_div_subpx((long)max(s0.y, s1.y) + W);
         ea0 = dy; eb0 = -dx; ec0 = -(long)dy * s0.x + ((long)s0.y + W) * dx;
         ea1 = -dy; eb1 = dx; ec1 = (long)dy * s0.x + (W - (long)s0.y) * dx - 1;
-    } else {                    /* rows with centre in [s0.y, s1.y); column floor(x_line) */
-        y0 = (int)(-floor_div_subpx(H - (long)s0.y));
-        y1 = (int)floor_div_subpx((long)s1.y - 1 - H);
+    } else {                    /* rows of the span; column floor(x_line) */
+        major_span(s0, s1, false, flipped, &y0, &y1);
         x0 = (int)floor_div_subpx((long)min(s0.x, s1.x) - W);
         x1 = (int)floor_div_subpx((long)max(s0.x, s1.x) + W);
         ea0 = -dy; eb0 = dx; ec0 = -(long)dx * s0.y + ((long)s0.x + W) * dy;

@@ -266,8 +266,7 @@ def test_segment_crossing_the_camera_plane_is_clipped(renderer):
 @pytest.mark.parametrize("axis", ["x", "y"])
 def test_shared_endpoints_neither_double_draw_nor_gap(renderer, axis):
     """A polyline of segments of one major axis and varying slope: every column (row) of
-    its span is drawn exactly once, the shared ends included; reversed segments draw the
-    same pixels."""
+    its span is drawn exactly once, the shared ends included, run either way."""
     xs = np.array([-1.3, -0.71, -0.2, 0.137, 0.52, 1.3])
     ys = np.array([-0.2, 0.3, 0.05, -0.2, 0.1, 0.4])
     if axis == "y":
@@ -275,7 +274,7 @@ def test_shared_endpoints_neither_double_draw_nor_gap(renderer, axis):
     pos = np.column_stack([xs, ys, np.zeros(len(xs))])
     chain = [[k, k + 1] for k in range(len(xs) - 1)]
     w, h = 90, 70
-    for lines in (chain, [[b, a] if k % 2 else [a, b] for k, (a, b) in enumerate(chain)]):
+    for lines in (chain, [[b, a] for a, b in reversed(chain)]):
         s = line_scene(pos, lines=lines, camera=ortho(2.0))
         st, verts, tris = read_stages(renderer, s, w, h)
         count = np.zeros((h, w), int)
@@ -287,10 +286,50 @@ def test_shared_endpoints_neither_double_draw_nor_gap(renderer, axis):
         assert len(span) == span[-1] - span[0] + 1, "a gap at a shared end"
         f = renderer.render(s, w, h)
         assert np.array_equal(f.triangle_id >= 0, count > 0)
-        if lines is chain:
-            first = f.triangle_id
-        else:
-            assert np.array_equal(f.triangle_id >= 0, first >= 0)
+
+
+def diamond_pixel(x, y):
+    """The pixel whose diamond |x - cx| + |y - cy| < 1/2 holds (x, y), or None."""
+    px, py = int(np.floor(x)), int(np.floor(y))
+    return (py, px) if abs(x - px - 0.5) + abs(y - py - 0.5) < 0.5 else None
+
+
+def test_polyline_of_mixed_axes_draws_each_shared_end_once(renderer):
+    """Diamond exit: where segments of any axes meet, the pixel whose diamond holds the
+    shared end is drawn by exactly one of them; a pixel is drawn twice only beside a
+    corner, where both segments cross its diamond (as OpenGL's rule)."""
+    w, h = 64, 64
+    rng = np.random.default_rng(2)
+    found = twice = 0
+    for trial in range(12):
+        # a convex outline: vertices on an ellipse, in pixel units, some inside diamonds
+        ang = np.linspace(0, 2 * np.pi, 7, endpoint=False) + rng.uniform(0, 0.6, 7)
+        px = 32 + 22 * np.cos(ang) + rng.uniform(-0.5, 0.5, 7)
+        py = 32 + 15 * np.sin(ang) + rng.uniform(-0.5, 0.5, 7)
+        px, py = np.round(px * 256) / 256, np.round(py * 256) / 256    # on the grid
+        pos = np.column_stack([(px / w * 2 - 1), (1 - py / h * 2), np.zeros(7)])
+        loop = [[k, (k + 1) % 7] for k in range(7)]
+        s = line_scene(pos, lines=loop, camera=ortho(2.0))
+        st, verts, tris = read_stages(renderer, s, w, h)
+        assert len(tris) == 7
+        count = np.zeros((h, w), int)
+        for r in tris:
+            count += twin.coverage_np(r, w, h)
+        for y, x in zip(*np.nonzero(count > 1)):
+            assert (np.maximum(abs(px - x - 0.5), abs(py - y - 0.5)) < 1.5).any(), \
+                f"trial {trial}: pixel {x, y} drawn twice away from the corners"
+        twice += int((count > 1).sum())
+        for x, y in zip(px, py):
+            d = diamond_pixel(x, y)
+            if d is not None:
+                found += 1
+                assert count[d] == 1, f"trial {trial}: the end's diamond pixel not drawn"
+        f = renderer.render(s, w, h)
+        assert np.array_equal(f.triangle_id >= 0, count > 0)
+        ref = render_reference(s, w, h)
+        assert ((ref.triangle_id >= 0) != (count > 0)).sum() <= 2
+    assert found > 10
+    assert twice <= 12
 
 
 def mixed_scene(projection="perspective"):

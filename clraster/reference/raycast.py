@@ -335,6 +335,16 @@ def _screen(fp, width, height, p_world):
     return (gx + 1) / 2 * width, (1 - gy) / 2 * height, depth
 
 
+def _diamond_side(x, y, x_major):
+    """-1 / +1 when point (x, y) lies inside the diamond |x - cx| + |y - cy| < 1/2 of the
+    pixel holding it with that pixel's centre below / above it along the major axis."""
+    ax, ay = x - (np.floor(x) + 0.5), y - (np.floor(y) + 0.5)
+    if abs(ax) + abs(ay) >= 0.5:
+        return 0
+    along = ax if x_major else ay
+    return -1 if along > 0 else (1 if along < 0 else 0)
+
+
 def _across(p, line_px):
     """(k, line_px) pixel indices whose centres lie in (p - line_px/2, p + line_px/2]."""
     first = np.floor(p - line_px / 2 - 0.5) + 1
@@ -366,7 +376,17 @@ def _line_point_fragments(scene, fp, width, height, line_px=1):
         major, minor = (x, y) if abs(dx) >= abs(dy) else (y, x)
         k0, k1 = (0, 1) if major[1] > major[0] else (1, 0)
         lo, hi = major[k0], major[k1]
-        centres = np.arange(np.ceil(lo - 0.5), np.ceil(hi - 0.5)) + 0.5  # in [lo, hi)
+        # centres in [start, end) along the way it runs, the diamond-exit ends
+        x_major = abs(dx) >= abs(dy)
+        side_lo = _diamond_side(x[k0], y[k0], x_major)
+        side_hi = _diamond_side(x[k1], y[k1], x_major)
+        if k0 == 0:                              # runs from lo to hi: [lo, hi)
+            first = np.ceil(lo - 0.5) - (side_lo < 0)
+            last = np.ceil(hi - 0.5) - (side_hi < 0)
+        else:                                    # from hi to lo: (lo, hi]
+            first = np.floor(lo - 0.5) + 1 + (side_lo > 0)
+            last = np.floor(hi - 0.5) + 1 + (side_hi > 0)
+        centres = np.arange(first, last) + 0.5
         s = (centres - lo) / (hi - lo)                       # screen parameter from k0
         across = _across(minor[k0] + s * (minor[k1] - minor[k0]), line_px).reshape(-1)
         along = np.repeat(np.floor(centres), line_px)

@@ -158,6 +158,29 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
     return np.array(counts, np.uint32), tris
 
 
+def _diamond_side(p, x_major, bits):
+    """-1 / +1 when snapped point p lies inside the diamond of the pixel holding it with
+    that pixel's centre below / above p along the major axis, else 0 (setup.cl's
+    diamond_side)."""
+    S, H = 1 << bits, 1 << (bits - 1)
+    ax, ay = p[0] - ((p[0] // S) * S + H), p[1] - ((p[1] // S) * S + H)
+    if abs(ax) + abs(ay) >= H:
+        return 0
+    along = ax if x_major else ay
+    return -1 if along > 0 else (1 if along < 0 else 0)
+
+
+def _major_span(s_lo, s_hi, x_major, flipped, bits):
+    """setup.cl's major_span: the columns (rows) (c0, c1) of an ordered segment."""
+    S, H = 1 << bits, 1 << (bits - 1)
+    k = 0 if x_major else 1
+    lo, hi = s_lo[k], s_hi[k]
+    side_lo, side_hi = _diamond_side(s_lo, x_major, bits), _diamond_side(s_hi, x_major, bits)
+    if not flipped:
+        return -((H - lo) // S) - (side_lo < 0), (hi - 1 - H) // S - (side_hi < 0)
+    return (lo - H) // S + 1 + (side_lo > 0), (hi - H) // S + (side_hi > 0)
+
+
 def segment_setup_np(i, kind, c0, c1, u, projection, bits, depth_format, affine,
                      ssaa_factor=1):
     """The TriSetup record of line segment or point ``i`` (tri_flags ``kind``) with clip
@@ -195,7 +218,8 @@ def segment_setup_np(i, kind, c0, c1, u, projection, bits, depth_format, affine,
     s0, s1 = _snap(e[0], w_px, h_px, bits), _snap(e[1], w_px, h_px, bits)
     dx, dy = s1[0] - s0[0], s1[1] - s0[1]
     x_major = abs(dx) >= abs(dy)
-    if not is_point and (dx if x_major else dy) < 0:
+    flipped = not is_point and (dx if x_major else dy) < 0
+    if flipped:
         e, bary, s0, s1, dx, dy = e[::-1], bary[::-1], s1, s0, -dx, -dy
     S, H = 1 << bits, 1 << (bits - 1)
     W = H * ssaa_factor
@@ -206,12 +230,12 @@ def segment_setup_np(i, kind, c0, c1, u, projection, bits, depth_format, affine,
     elif dx == 0 and dy == 0:
         return None
     elif x_major:
-        x0, x1 = -((H - s0[0]) // S), (s1[0] - 1 - H) // S
+        x0, x1 = _major_span(s0, s1, True, flipped, bits)
         y0, y1 = (min(s0[1], s1[1]) - W) // S, (max(s0[1], s1[1]) + W) // S
         edges = [(dy, -dx, -dy * s0[0] + (s0[1] + W) * dx),
                  (-dy, dx, dy * s0[0] + (W - s0[1]) * dx - 1)]
     else:
-        y0, y1 = -((H - s0[1]) // S), (s1[1] - 1 - H) // S
+        y0, y1 = _major_span(s0, s1, False, flipped, bits)
         x0, x1 = (min(s0[0], s1[0]) - W) // S, (max(s0[0], s1[0]) + W) // S
         edges = [(-dy, dx, -dx * s0[1] + (s0[0] + W) * dy),
                  (dy, -dx, dx * s0[1] + (W - s0[0]) * dy - 1)]
