@@ -477,3 +477,17 @@ def test_per_vertex_colours_interpolate_along_a_line(renderer, tmp_path, shading
         cols = np.nonzero(both)[1]
         assert c[np.argmin(cols), 0] > 240 and c[np.argmax(cols), 2] > 240
         assert np.abs(c - rc).max() <= 2
+
+
+@pytest.mark.parametrize("opts", [dict(cull="back"), dict(depth_format="int16"),
+                                  dict(depth_format="view_z", projection="perspective"),
+                                  dict(generic=True), dict(interpolation="affine"),
+                                  dict(subpixel_bits=4)])
+def test_lines_and_points_under_every_variant(renderer, opts):
+    w, h = 64, 48
+    s = line_scene([[-3, -0.4, 0.2], [3, 0.55, -0.3], [0.2, -0.7, 0]], lines=[[0, 1]],
+                   points=[2], materials=[RED], camera=ortho(2.0))
+    f = renderer.render(s, w, h, **opts)
+    assert (f.triangle_id == 0).sum(axis=0).tolist() == [1] * w
+    assert (f.triangle_id == 1).sum() == 1
+    assert (f.color[f.triangle_id >= 0] == [255, 0, 0]).all()
