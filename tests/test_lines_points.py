@@ -138,6 +138,7 @@ def test_bad_line_index_warns_and_the_rest_is_drawn(tmp_path):
     ("Coordinate3 { point [0 0 0, 1e39 0 0] } IndexedLineSet { coordIndex [0, 1] }"
      " PointSet {}", 0, 1, "beyond"),
     ("IndexedLineSet { coordIndex [] } PointSet { numPoints 0 }", 0, 0, None),
+    ("Texture2 { image 1 1 3 0xff0000 } PointSet { }", 0, 1, "without the current texture"),
 ])
 def test_odd_line_and_point_sets_warn_and_draw_the_rest(renderer, tmp_path, text, n_lines,
                                                         n_points, warning):

@@ -68,8 +68,12 @@ class LineSetBuilder:
     def part(self, node, st):
         """One IndexedLineSet or PointSet as a dict of arrays (positions, normals,
         vertex_material, prims, prim_material, lit, mask, kind), or None when it draws
-        nothing."""
-        if (node.is_a or node.type) == "IndexedLineSet":
+        nothing.  Lines and points are drawn untextured (a warning says so)."""
+        kind = node.is_a or node.type
+        if st.texture >= 0:
+            self.b.log.warn(("untextured", kind), f"{node.filename}:{node.line}: {kind} is "
+                            "drawn without the current texture")
+        if kind == "IndexedLineSet":
             return self._line_set(node, st)
         return self._point_set(node, st)
 
