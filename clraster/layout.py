@@ -55,6 +55,33 @@ MAX_FRAGMENTS_LOG2 = 28                      # transparent fragments of one fram
 MAX_FRAGMENTS = 1 << MAX_FRAGMENTS_LOG2      # 2 GiB of FRAGMENT records (and never more than
                                              # the device allocates in one buffer)
 
+# Lines and points ride in the triangle records, after the scene's triangles: a segment is
+# TriIn.v = (a, b, b), a point (a, a, a); tri_flags holds the primitive kind, and whether it
+# is drawn unlit (no normals: the material's diffuse colour, VRML 1.0).
+#
+# The coverage rule (setup.cl builds it, raster.cl applies it, reference/ follows it): on
+# snapped endpoints, a segment from its start v[0] to its end v[1] is x-major when
+# |dx| >= |dy| (else y-major); an x-major segment covers one pixel in each column whose
+# centre x lies in the half-open span from its start (included) to its end (excluded), the
+# pixel holding the segment's point at that centre x: row floor(y_line(x_centre)); a
+# y-major segment likewise per row, with x and y swapped.  Its ends follow the diamond-exit
+# rule (as OpenGL): a start inside the diamond |x - x_centre| + |y - y_centre| < 1/2 of a
+# pixel whose centre lies behind it adds that pixel (the segment leaves the diamond), an end
+# inside the diamond of a pixel whose centre it has passed drops that pixel (the segment
+# stops inside).  So in a polyline (each segment starting where the one before ends),
+# whatever the axes of its segments, the pixel whose diamond holds a shared end is drawn
+# exactly once, by the later segment, and segments of one major axis draw each column of
+# the chain once, with no gap.  The span is the record's pixel box (raster tests it in x and
+# y), the row (column) two edge functions: y_line - y_centre + 1/2 >= 0 and > -1/2.  A point
+# covers the pixel holding its snapped position.  Zero-length segments (after snapping),
+# and segments inside one diamond, draw nothing.  Supersampled by F per axis, lines and
+# points stay one output pixel wide: F rendered pixels across (a point F x F), those whose
+# centres lie in (p - F/2, p + F/2] of the segment's point p.
+TRI_FLAG_LINE = 1 << 4                       # tri_flags: a segment, TriIn.v = (a, b, b)
+TRI_FLAG_POINT = 1 << 5                      # tri_flags: a point, TriIn.v = (a, a, a)
+TRI_FLAG_UNLIT = 1 << 6                      # tri_flags: the material's diffuse colour, unlit
+SETUP_FLAG_UNLIT = 1 << 4                    # TriSetup.flags: shade takes the diffuse colour
+
 if TILE_PX not in (8, 16):
     raise ValueError("TILE_PX must be 8 or 16: a raster row is one OpenCL vector")
 
@@ -165,6 +192,8 @@ def constants():
         "TRI_FLAG_BLEND": TRI_FLAG_BLEND, "TRI_FLAG_ALPHA_TEST": TRI_FLAG_ALPHA_TEST,
         "TRI_FLAG_CLASSES": TRI_FLAG_CLASSES,
         "ALPHA_TEST_THRESHOLD": f"{ALPHA_TEST_THRESHOLD!r}f",   # scene.transparency's
+        "TRI_FLAG_LINE": TRI_FLAG_LINE, "TRI_FLAG_POINT": TRI_FLAG_POINT,
+        "TRI_FLAG_UNLIT": TRI_FLAG_UNLIT, "SETUP_FLAG_UNLIT": SETUP_FLAG_UNLIT,
         "TEXTURE_FLAG_CLAMP_S": TEXTURE_FLAG_CLAMP_S, "TEXTURE_FLAG_CLAMP_T": TEXTURE_FLAG_CLAMP_T,
         "TEXTURE_FLAG_INTENSITY": TEXTURE_FLAG_INTENSITY,
     }

@@ -11,7 +11,8 @@ class SetupStage:
     FILE = "setup.cl"
     OPTIONS = ("SHADING", "PROJECTION", "CULL", "NUM_DIR_LIGHTS", "NUM_POINT_LIGHTS",
                "NUM_SPOT_LIGHTS", "LIGHT_MASKS", "VERTEX_MATERIALS", "ATTENUATION",
-               "SETUP_FP64", "SUBPIXEL_BITS", "INTERPOLATION", "DEPTH_FORMAT", "FAST_MATH")
+               "SETUP_FP64", "SUBPIXEL_BITS", "INTERPOLATION", "DEPTH_FORMAT", "FAST_MATH",
+               "SSAA_FACTOR")
 
     def __init__(self, context, programs, scan):
         self.programs = programs
@@ -19,8 +20,8 @@ class SetupStage:
         self.pool = BufferPool(context)
 
     def run(self, queue, variant, dscene, verts, uniforms, lights):
-        """Returns (TriSetup buffer, n_setup)."""
-        n = dscene.n_triangles
+        """Returns (TriSetup buffer, n_setup): the triangles', then the lines' and points'."""
+        n = dscene.n_primitives
         # setup_count -> scan: n + 1 uint, counts then offsets (offsets[n] = n_setup)
         offsets = self.pool.get("offsets", (n + 1) * 4)
         if n == 0:
