@@ -1016,7 +1016,7 @@ class Builder:
         vertices, found once, are those _finish's sharing would find for each use."""
         st, mesh, tri_mat = group[0].state, group[0].mesh, group[0].tri_material
         n, n_tri = len(group), len(mesh.tris)
-        # primitives are solid and counter-clockwise whatever ShapeHints say
+        # primitives are counter-clockwise whatever ShapeHints say, solid with all parts
         local = mesh.tris[:, [0, 2, 1]] if self._mirrors(st) else mesh.tris
         corner_vertex = local.reshape(-1)
         uniq, inverse = _unique_rows(np.column_stack([corner_vertex, np.repeat(tri_mat, 3)])
@@ -1039,7 +1039,7 @@ class Builder:
                     tri_chunk=np.repeat(chunks, n_tri), tri_material=np.tile(tri_mat, n),
                     tri_texture=np.full(t, st.texture),
                     tri_mask=np.full(t, self._light_mask(st), np.uint64),
-                    tri_cull=np.full(t, True))
+                    tri_cull=np.full(t, _primitive_solid(mesh.key)))
 
     def _primitive_block(self, use, world, normals):
         """A _Block of one primitive use, for _finish (a use past the device's range drops
@@ -1047,7 +1047,8 @@ class Builder:
         st, tris, tri_mat = use.state, use.mesh.tris, use.tri_material
         return self._chunk(use.chunk, st, world, tris, normals[tris],
                            use.mesh.uv[tris] if st.texture >= 0 else None,
-                           np.repeat(tri_mat[:, None], 3, axis=1), tri_mat, True,
+                           np.repeat(tri_mat[:, None], 3, axis=1), tri_mat,
+                           _primitive_solid(use.mesh.key),
                            np.arange(len(tris)), _At(use.node), ordering="COUNTERCLOCKWISE")
 
     # -- many small face sets at once ----------------------------------------------------
@@ -1602,6 +1603,20 @@ def _similarity(matrix):
 
 
 _KNOWN_ORDERINGS = ("CLOCKWISE", "COUNTERCLOCKWISE")
+
+
+#: the parts that close a Cone or Cylinder (VRML 1.0 ``parts``; ALL stands for them all)
+_ALL_PARTS = {"Cone": frozenset(("SIDES", "BOTTOM")),
+              "Cylinder": frozenset(("SIDES", "TOP", "BOTTOM"))}
+
+
+def _primitive_solid(key):
+    """True when a primitive of ``key`` (kind, sizes, parts) is closed, so back faces may be
+    culled: a Cube, a Sphere, a Cone or Cylinder with all its parts; one with only some
+    parts is seen through its open side."""
+    kind, _, parts = key
+    closes = _ALL_PARTS.get(kind)
+    return closes is None or "ALL" in parts or closes <= set(parts)
 
 
 def _culls(st):
