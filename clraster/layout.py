@@ -42,6 +42,7 @@ BIN_BATCH_MAX = 256                          # ordered binning: triangles split 
 SCAN_CHUNK = 1024                            # elements summed by one work-item in a scan pass
 
 TRI_FLAG_CULL_BACK = 1                       # TriIn.flags: solid shape with known ordering
+TRI_FLAG_HIDDEN = 2                          # TriIn.flags: in an LOD level this view does not draw
 SETUP_FLAG_BACKFACING = 1                    # TriSetup.ids[1]: seen from its back (two-sided)
 
 if TILE_PX not in (8, 16):
@@ -143,7 +144,7 @@ def constants():
     return {
         "TILE_LOG2": TILE_LOG2, "TILE_PX": TILE_PX,
         "MAX_CLIP_VERTS": MAX_CLIP_VERTS, "SCAN_CHUNK": SCAN_CHUNK,
-        "TRI_FLAG_CULL_BACK": TRI_FLAG_CULL_BACK,
+        "TRI_FLAG_CULL_BACK": TRI_FLAG_CULL_BACK, "TRI_FLAG_HIDDEN": TRI_FLAG_HIDDEN,
         "SETUP_FLAG_BACKFACING": SETUP_FLAG_BACKFACING,
         "TEXTURE_FLAG_CLAMP_S": TEXTURE_FLAG_CLAMP_S, "TEXTURE_FLAG_CLAMP_T": TEXTURE_FLAG_CLAMP_T,
         "TEXTURE_FLAG_INTENSITY": TEXTURE_FLAG_INTENSITY,

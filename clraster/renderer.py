@@ -24,7 +24,7 @@ from .scene.model import Scene
 
 #: the statistics a Frame carries (``Frame.stats``), read from the stage buffers
 FRAME_STATS = ("n_triangles", "n_setup", "n_bin_entries", "n_batches", "near", "far",
-               "variant")
+               "variant", "lod_levels")
 
 
 @dataclass
@@ -139,7 +139,8 @@ class Renderer:
         plan = self.plan(scene, width, height, camera, options, **overrides)
         variant, params = plan.variant, plan.params
         width, height = plan.width, plan.height
-        ds = self.device_scene(scene)
+        # the LOD levels this view draws (their own flags), then the light slots
+        ds = self.device_scene(scene).with_lod_levels(plan.lod_levels)
         if plan.light_slots is not None:        # the generic kernel's padded light table
             ds = ds.with_light_slots(plan.light_slots)
         q = self.queue
@@ -215,6 +216,11 @@ class StageBuffers:
     @property
     def n_batches(self) -> int:
         return self.bins.n_batches
+
+    @property
+    def lod_levels(self):
+        """The child each LOD of the scene draws (-1: in a level not drawn); see FramePlan."""
+        return self.plan.lod_levels
 
     @property
     def near(self) -> float:

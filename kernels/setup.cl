@@ -184,6 +184,7 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
                           __constant const FrameUniforms* u, __constant const Light* lights,
                           __global TriSetup* out)
 {
+    if (tri_flags[i] & TRI_FLAG_HIDDEN) return 0;      /* an LOD level this view does not draw */
     TriIn tri = tris[i];
     VertexOut v0 = verts[tri.v[0]], v1 = verts[tri.v[1]], v2 = verts[tri.v[2]];
     float far_key = u->depth.z;

@@ -124,7 +124,8 @@ def test_switch_lod_transform_separator_wwwanchor():
         USE lib""", "x.wrl")
     n_cube, n_sphere = 12, len(clraster.scene.primitives.sphere()[3])
     n_cone = len(clraster.scene.primitives.cone()[3])
-    assert s.n_triangles == 3 * n_cube + 2 * n_sphere + n_cone
+    # the LOD builds both its levels (a view draws one)
+    assert s.n_triangles == 4 * n_cube + 2 * n_sphere + n_cone
     assert np.isclose(s.positions[:, 0].max(), 1.0)             # TransformSeparator restored
 
 

@@ -3,6 +3,7 @@ import copy
 
 import numpy as np
 
+from ..scene.lod import hidden_primitives
 from ..scene.view import light_table_order
 from .. import layout
 from .buffers import upload
@@ -76,8 +77,23 @@ def texture_tables(textures):
     return info, np.ascontiguousarray(texels, np.uint8)
 
 
-def host_arrays(scene):
-    """The arrays uploaded for ``scene`` (also what the numpy twins of the stages read)."""
+def primitive_branches(scene):
+    """(N,) int32 LOD branch of each primitive in tri_flags order (-1: under no LOD)."""
+    return scene.triangle_branch
+
+
+def lod_flags(flags, branches, lods, lod_levels):
+    """``flags`` (tri_flags) with TRI_FLAG_HIDDEN set on the primitives (of LOD branches
+    ``branches``, as primitive_branches gives) in the levels of ``lods`` that ``lod_levels``
+    (clraster.scene.lod.select_levels) does not draw."""
+    hidden = hidden_primitives(branches, lods, lod_levels)
+    return flags | np.where(hidden, layout.TRI_FLAG_HIDDEN, 0).astype(np.uint8)
+
+
+def host_arrays(scene, lod_levels=()):
+    """The arrays uploaded for ``scene`` (also what the numpy twins of the stages read);
+    with ``lod_levels``, tri_flags hides the LOD levels not drawn (as
+    DeviceScene.with_lod_levels uploads them)."""
     n_v = scene.n_vertices
     pos = np.zeros((n_v, 4), np.float32)
     pos[:, :3] = scene.positions - scene.origin        # float64 difference, then float32
@@ -97,6 +113,8 @@ def host_arrays(scene):
     if scene.uv is not None:
         uv[:] = scene.uv
     flags = np.where(scene.triangle_cull, layout.TRI_FLAG_CULL_BACK, 0).astype(np.uint8)
+    if lod_levels:
+        flags = lod_flags(flags, primitive_branches(scene), scene.lods, lod_levels)
     tex_info, texels = texture_tables(scene.textures)
     return {"pos_local": pos, "normal_local": nrm,
             "vert_material": scene.vertex_material.astype(np.int32), "vert_light_mask": vert_mask,
@@ -125,6 +143,31 @@ class DeviceScene:
         self._host_masks = ((arrays["tri_in"], arrays["vert_light_mask"]) if self.light_masks
                             else None)
         self._slot_views = {}
+        # LOD: the flags, branches and LOD records, kept when the scene has LODs, to hide
+        # the levels a view does not draw (with_lod_levels; not the scene itself: renderers
+        # cache these buffers in a dictionary weakly keyed by the scene)
+        self._lod_source = ((arrays["tri_flags"], primitive_branches(scene), tuple(scene.lods))
+                            if scene.lods else None)
+        self._lod_views = {}
+        #: tri_flags buffers uploaded for LOD selections (one per distinct selection)
+        self.lod_uploads = 0
+
+    def with_lod_levels(self, lod_levels):
+        """These buffers with tri_flags hiding the triangles of the LOD levels that
+        ``lod_levels`` (clraster.scene.lod.select_levels) does not draw; ``self`` for a
+        scene without LODs.  Uploaded once per distinct selection: a turntable that
+        switches between two levels uploads twice."""
+        if self._lod_source is None or not lod_levels:
+            return self
+        view = self._lod_views.get(lod_levels)
+        if view is None:
+            flags, branches, lods = self._lod_source
+            view = copy.copy(self)
+            view._slot_views, view._lod_views, view._lod_source = {}, {}, None
+            view.tri_flags = upload(self._context, lod_flags(flags, branches, lods, lod_levels))
+            self._lod_views[lod_levels] = view
+            self.lod_uploads += 1
+        return view
 
     def with_light_slots(self, slots):
         """These buffers with light masks that address a light table in which table light j

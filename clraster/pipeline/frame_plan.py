@@ -9,6 +9,7 @@ import numpy as np
 from .. import math3d
 from ..errors import RenderOptionError
 from ..options import RenderOptions
+from ..scene.lod import select_levels
 from ..scene.model import DirectionalLight, SpotLight
 from ..scene.view import LIGHT_KINDS, count_kinds, resolve_view, view_lights
 from .. import layout
@@ -58,6 +59,9 @@ class FramePlan:
     out_width: int
     out_height: int
     light_slots: Optional[Tuple[int, ...]] = None   # generic: slot of each table light
+    #: the child each of the scene's LODs draws from this view, -1 for an LOD in a level
+    #: not drawn (clraster.scene.lod.select_levels); () without LODs
+    lod_levels: Tuple[int, ...] = ()
 
 
 def kernel_features(options, features):
@@ -107,7 +111,8 @@ def plan_frame(options, scene, features, width, height, camera=None, setup_fp64=
     params = FrameParams(_uniforms(variant, view, scene, w, h, options.ambient),
                          _light_table(lights, view.view_from_world), n_dir, n_point, n_spot,
                          view.projection, view.near, view.far, copy.copy(view.camera))
-    return FramePlan(options, variant, params, w, h, width, height, light_slots)
+    lod_levels = select_levels(scene.lods, view.world_from_camera[:3, 3])
+    return FramePlan(options, variant, params, w, h, width, height, light_slots, lod_levels)
 
 
 def padded_lights(lights, slots):

@@ -14,6 +14,7 @@ import numpy as np
 from ..errors import RenderOptionError
 from ..options import RenderOptions
 from ..scene.model import DirectionalLight, SpotLight
+from ..scene.lod import hidden_primitives, select_levels
 from ..scene.view import resolve_view, view_lights
 
 _BLOCK = 1 << 22          # pixel x triangle pairs per vectorised block
@@ -195,6 +196,9 @@ def _render(scene, width, height, camera, opts):
     if n_t:
         cull_tri = (np.ones(n_t, bool) if cull == "back" else
                     scene.triangle_cull if cull == "auto" else np.zeros(n_t, bool))
+        # the LOD levels this view draws: the renderer's policy (clraster.scene.lod)
+        drawn = ~hidden_primitives(scene.triangle_branch, scene.lods,
+                                   select_levels(scene.lods, cam_pos))
         step = max(1, _BLOCK // n_t)
         for a in range(0, n_px, step):
             o, d = origins[a:a + step], dirs[a:a + step]
@@ -213,6 +217,7 @@ def _render(scene, width, height, camera, opts):
                 n_dot_e = -(fn[None] * d[:, None, :]).sum(-1)
             hit = ok_det & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= fp.near) & (t <= fp.far)
             hit &= ~((n_dot_e < 0) & cull_tri[None])
+            hit &= drawn[None]
             tt = np.where(hit, t, np.inf)
             idx = np.argmin(tt, axis=1)                              # first of equal depths
             rows = np.arange(len(o))

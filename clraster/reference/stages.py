@@ -104,6 +104,9 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
     far_key = f32(u["depth"][2])
     out, counts = [], []
     for i, t in enumerate(arrays["tri_in"]):
+        if arrays["tri_flags"][i] & layout.TRI_FLAG_HIDDEN:     # an LOD level not drawn
+            counts.append(0)
+            continue
         vi = t["v"]
         cs = [clip[k] for k in vi]
         if _outcode(cs[0], far_key) & _outcode(cs[1], far_key) & _outcode(cs[2], far_key):

@@ -2,11 +2,12 @@
 
 Built by a loader (VRML) or by hand; knows nothing of OpenCL.  Every triangle is wound
 counter-clockwise seen from its front (loaders flip CLOCKWISE shapes)."""
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import SceneError
+from .lod import check_lods
 
 
 @dataclass
@@ -63,7 +64,7 @@ class Texture:
 #: the Scene fields that hold arrays (read-only once assigned)
 ARRAY_FIELDS = frozenset(("positions", "normals", "triangles", "triangle_material",
                           "vertex_material", "triangle_cull", "uv", "triangle_texture",
-                          "triangle_lights"))
+                          "triangle_lights", "triangle_branch"))
 
 
 @dataclass(eq=False)
@@ -77,6 +78,9 @@ class Scene:
     Optional: uv (V, 2) texture coordinates, triangle_texture (T,) int32 index into textures
     or -1, triangle_lights (T,) uint32 bit mask of the lights (bit i: scene.lights[i]) that
     reach the triangle (None: every light reaches every triangle; at most 32 lights then).
+    LOD: lods, a list of :class:`clraster.scene.lod.Lod` records, and triangle_branch (T,)
+    int32, the LOD branch of each triangle (-1: under no LOD); a view draws the triangles of
+    the branches :func:`clraster.scene.lod.select_levels` picks, and the untagged ones.
 
     The arrays are read-only (``flags.writeable`` is False; arrays assigned later are made
     read-only too): renderers cache a scene's bounds and device buffers per Scene object.
@@ -97,6 +101,8 @@ class Scene:
     triangle_texture: np.ndarray = None
     textures: list = field(default_factory=list)
     triangle_lights: np.ndarray = None
+    triangle_branch: np.ndarray = None
+    lods: list = field(default_factory=list)
 
     def __post_init__(self):
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
@@ -143,6 +149,17 @@ class Scene:
             if len(arr) != n or (n and (arr.min() < 0 or arr.max() >= len(self.materials))):
                 raise SceneError(f"{name}: wrong length or index past the {len(self.materials)}"
                                  " materials")
+        self._check_lod_branches(n_t)
+
+    def _check_lod_branches(self, n_t):
+        """triangle_branch as (T,) int32 (-1 everywhere by default), checked against lods."""
+        if self.triangle_branch is None:
+            self.triangle_branch = np.full(n_t, -1, np.int32)
+        self.triangle_branch = np.ascontiguousarray(self.triangle_branch, np.int32)
+        if self.triangle_branch.shape != (n_t,) or (n_t and self.triangle_branch.min() < -1):
+            raise SceneError("triangle_branch: one LOD branch (or -1) per triangle")
+        self.lods = list(self.lods)
+        check_lods(self.lods, int(self.triangle_branch.max()) + 1 if n_t else 0)
 
     def __setattr__(self, name, value):
         if name in ARRAY_FIELDS and isinstance(value, np.ndarray):
@@ -217,4 +234,6 @@ class Scene:
             attr = "location" if isinstance(obj, (PointLight, SpotLight)) else "position"
             if hasattr(obj, attr):
                 setattr(obj, attr, tuple(np.asarray(getattr(obj, attr), float) + off))
+        out.lods = [replace(lod, center=tuple(np.asarray(lod.center, float) + off))
+                    for lod in out.lods]
         return out

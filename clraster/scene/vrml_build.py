@@ -31,6 +31,12 @@ space like any other shape (creases could differ there), and so are smaller shap
 batch their rebuild is cheap, and it gives them bit for bit the arrays of a shape written
 out in place.
 
+LOD.  An LOD with a range has every level built (n ranges: n + 1 levels, at most one per
+child), each from the state the LOD is met in, and its shapes' triangles tagged with the
+level's branch (scene/lod.py; an LOD USE'd twice is two records); each view draws the levels
+its distance picks.  The state the first level leaves goes on after the LOD, as when that
+level alone is drawn.  Without a range, the first level alone is built, as a Group.
+
 Budgets (:class:`clraster.limits.LoadLimits`).  Before traversing, one memoised pass over
 the node graph (every distinct node once, inline files once) bounds the expanded tree's
 triangles and nodes, so files that double a DEF/USE or an inline forty times are refused at
@@ -55,6 +61,7 @@ from ..errors import BudgetError, ClrasterError, quote
 from ..limits import DEFAULT_LIMITS
 from .files import FileRefused, is_url, resolve_reference
 from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
+from .lod import Lod
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
 from .normals import crease_vertices
 from .primitives import cone, cube, cylinder, max_triangles, sphere
@@ -94,6 +101,7 @@ class _State:
     tex_matrix: np.ndarray = None
     lights: tuple = ()
     identity: bool = True                    # matrix is the identity (no transform above)
+    branch: int = -1                         # LOD branch of the shapes (scene/lod.py), -1 none
 
     def copy(self):
         """A snapshot: matrices are replaced by the traversal, never changed in place, so
@@ -245,6 +253,8 @@ class Builder:
         self._primitive_materials = {}        # (material node, binding, mesh key) -> ids
         self._normal_matrices = {}            # matrix bytes -> 3x3 normal matrix
         self._shares_nodes = True             # False: the parser found no USE nor inline
+        self.lods = []                        # scene.lod.Lod per LOD with a range met
+        self._n_branches = 0                  # LOD branches numbered so far
 
     # -- budgets -------------------------------------------------------------------------
     def _children(self, node, active=None):
@@ -259,7 +269,7 @@ class Builder:
                 return node.children
             return [node.children[which]] if 0 <= which < len(node.children) else []
         if k == "LOD":
-            return node.children[:1]
+            return node.children[:_lod_levels_built(node)]
         if k == "WWWInline":
             root, path = self.inline(node)
             if root is None or (active is not None and path in active):
@@ -625,6 +635,16 @@ class Builder:
                     if not owned:
                         st, owned = st.copy(), True
                     st.matrix, st.identity = arg
+                elif op == "lod_branch":        # entering a level of an LOD (_lod_ops)
+                    if not owned:
+                        st, owned = st.copy(), True
+                    st.branch = arg
+                elif op == "lod_hold":          # leaving the first level: its state goes on
+                    arg[0], owned = st, False
+                elif op == "lod_release":       # after the last level: the held state
+                    held, parent = arg
+                    st, owned = held[0].copy(), True
+                    st.branch = parent
                 else:                           # end_inline
                     active_inlines.pop()
                 continue
@@ -663,7 +683,14 @@ class Builder:
             elif k == "TransformSeparator":
                 push(("restore_matrix", (st.matrix, st.identity)))
                 extend(reversed(node.children))
-            elif k == "Switch" or k == "LOD":
+            elif k == "LOD":
+                ops = self._lod_ops(node, st)
+                if ops is None:             # no range: the first level, as a Group
+                    extend(reversed(node.children[:1]))
+                else:
+                    extend(reversed(ops))
+                    owned = False
+            elif k == "Switch":
                 extend(reversed(self._children(node)))
             elif k == "WWWInline":          # read as if it were a Separator here
                 root, path = self.inline(node)
@@ -684,6 +711,35 @@ class Builder:
                 if not owned:
                     st, owned = st.copy(), True
                 self._state_node(k, node, st)
+
+    def _lod_ops(self, node, st):
+        """What the traversal runs for an LOD node with a range: every level built, each
+        from the LOD's state and tagged with its own branch; the state the first level
+        leaves goes on after the LOD (as when the first level alone is drawn).  None when
+        the LOD has no range, or one that cannot be used (warned): its first level only."""
+        if not node.children or "range" not in node.fields:
+            return None
+        ranges = _lod_ranges(node)
+        center = np.asarray(node.fields.get("center", (0.0, 0.0, 0.0)), np.float64)
+        world = math3d.transform_points(st.matrix, center.reshape(1, 3))[0] \
+            if center.shape == (3,) else center
+        if ranges is None or world.shape != (3,) or not _finite(world):
+            self.log.warn(("lod-range", node.filename), f"{_At(node)}: LOD range or center "
+                          "that is not finite, or ranges that decrease; its first level is "
+                          "drawn from every distance")
+            return None
+        built = _lod_levels_built(node)
+        if built < 2:                       # one level drawn from every distance
+            return None
+        branches = tuple(range(self._n_branches, self._n_branches + built))
+        self._n_branches += built
+        self.lods.append(Lod(tuple(float(v) for v in world), ranges, st.branch, branches))
+        held = [None]
+        ops = [("lod_branch", branches[0]), node.children[0], ("lod_hold", held)]
+        for b, child in zip(branches[1:], node.children[1:built]):
+            ops += [("restore", st), ("lod_branch", b), child]
+        ops.append(("lod_release", (held, st.branch)))
+        return ops
 
     def _state_node(self, k, node, st):
         """The traversal's visit of a node that is neither a shape, a group nor a transform:
@@ -1295,7 +1351,7 @@ class Builder:
                 if templates[key] is not None]
         if not blocks and not uses and not prim_parts:
             return Scene(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3), np.int32),
-                         warnings=self.log.messages(), **common)
+                         lods=self.lods, warnings=self.log.messages(), **common)
         n_tris = (sum(len(b.tris) for b in blocks) + sum(len(t.tris) for _, _, t in uses)
                   + sum(len(p["triangles"]) for p in prim_parts))
         self._budget("max_triangles", n_tris, "triangles")
@@ -1340,7 +1396,7 @@ class Builder:
                 tris = new_index[tris]
             if (np.diff(out["tri_chunk"]) < 0).any():
                 t_perm = np.argsort(out["tri_chunk"], kind="stable")
-                for k in ("tri_material", "tri_texture", "tri_mask", "tri_cull"):
+                for k in ("tri_material", "tri_texture", "tri_mask", "tri_cull", "tri_chunk"):
                     out[k] = out[k][t_perm]
                 tris = tris[t_perm]
             out["triangles"] = tris
@@ -1350,7 +1406,17 @@ class Builder:
                      triangle_cull=out["tri_cull"], uv=out["uv"] if textured else None,
                      triangle_texture=out["tri_texture"],
                      triangle_lights=(out["tri_mask"].astype(np.uint32) if scoped else None),
+                     triangle_branch=self._triangle_branch(out["tri_chunk"]), lods=self.lods,
                      warnings=self.log.messages(), **common)
+
+    def _triangle_branch(self, tri_chunk):
+        """(T,) int32 LOD branch of each triangle from its chunk (record); None (all -1)
+        when the scene has no LOD with a range."""
+        if not self.lods:
+            return None
+        record_branch = np.fromiter((st.branch for _, st in self.records), np.int32,
+                                    len(self.records))
+        return record_branch[tri_chunk]
 
     def _instance(self, chunk, st, done):
         """One use of an instanced face set: its finished object-space arrays moved by the
@@ -1617,6 +1683,25 @@ def _primitive_solid(key):
     kind, _, parts = key
     closes = _ALL_PARTS.get(kind)
     return closes is None or "ALL" in parts or closes <= set(parts)
+
+
+def _lod_ranges(node):
+    """An LOD's ``range`` as a tuple of floats, or None when a value is not finite or the
+    ranges decrease."""
+    ranges = np.asarray(node.fields.get("range", ()), np.float64).reshape(-1)
+    if not np.isfinite(ranges).all() or (np.diff(ranges) < 0).any():
+        return None
+    return tuple(float(r) for r in ranges)
+
+
+def _lod_levels_built(node):
+    """How many children of an LOD node are built: one per level its ranges give (n
+    ranges: n + 1 levels), at most one per child; the first child alone without a usable
+    range."""
+    ranges = _lod_ranges(node)
+    if not ranges:
+        return min(len(node.children), 1)
+    return min(len(node.children), len(ranges) + 1)
 
 
 def _culls(st):
