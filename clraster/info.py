@@ -69,8 +69,20 @@ def scene_info(scene):
                       "wrap": [t.wrap_s, t.wrap_t], "triangles": int(n)}
                      for t, n in zip(scene.textures, textured)],
         "two_sided_triangles": int((~scene.triangle_cull).sum()),
+        "lods": _lods(scene),
         "warnings": list(scene.warnings),
     }
+
+
+def _lods(scene):
+    """Each LOD record: world centre, ranges, the branch it lies in and its levels'
+    triangle counts (every level is built; a view draws one)."""
+    per_branch = np.bincount(scene.triangle_branch[scene.triangle_branch >= 0],
+                             minlength=sum(len(lod.branches) for lod in scene.lods))
+    return [{"center": _vec(lod.center), "ranges": [float(r) for r in lod.ranges],
+             "parent_branch": int(lod.parent),
+             "level_triangles": [int(per_branch[b]) for b in lod.branches]}
+            for lod in scene.lods]
 
 
 def info_json(info):
@@ -115,6 +127,10 @@ def format_info(info, max_items=12):
     section("textures", info["textures"], lambda t: f"{t['name'] or '(inline)'} "
             f"{t['width']}x{t['height']}, {t['components']} components: "
             f"{t['triangles']:,} triangles")
+    if info.get("lods"):
+        section("LODs", info["lods"], lambda d: f"centre {_fmt(d['center'])}, ranges "
+                + ", ".join(f"{r:g}" for r in d["ranges"]) + ": levels of "
+                + ", ".join(f"{n:,}" for n in d["level_triangles"]) + " triangles")
     section("warnings", info["warnings"], str)
     return "\n".join(printable(line) for line in lines)
 

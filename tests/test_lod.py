@@ -219,3 +219,13 @@ def test_generic_kernel_with_scoped_lights_draws_the_same_levels(renderer):
         generic = renderer.render(s, 24, 24, camera=cam, generic=True)
         assert np.array_equal(plain.triangle_id, generic.triangle_id)
         assert np.array_equal(plain.color, generic.color)
+
+
+def test_info_lists_each_lod_with_its_ranges_and_levels():
+    from clraster.info import format_info, scene_info
+    s = loads(HEADER + "LOD { range [10, 20] center 1 2 3 Cube {} Cube {} Cube {} }\n")
+    info = scene_info(s)
+    assert info["lods"] == [{"center": [1.0, 2.0, 3.0], "ranges": [10.0, 20.0],
+                             "parent_branch": -1, "level_triangles": [12, 12, 12]}]
+    assert "ranges 10, 20: levels of 12, 12, 12 triangles" in format_info(info)
+    assert "LODs" not in format_info(scene_info(loads(HEADER + "Cube {}")))
