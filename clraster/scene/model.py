@@ -152,10 +152,12 @@ class Scene:
         self._check_lod_branches(n_t)
 
     def _check_lod_branches(self, n_t):
-        """triangle_branch as (T,) int32 (-1 everywhere by default), checked against lods."""
+        """triangle_branch as (T,) int32 (by default -1 everywhere: one broadcast value, no
+        memory per triangle), checked against lods."""
         if self.triangle_branch is None:
-            self.triangle_branch = np.full(n_t, -1, np.int32)
-        self.triangle_branch = np.ascontiguousarray(self.triangle_branch, np.int32)
+            self.triangle_branch = np.broadcast_to(np.int32(-1), (n_t,))
+        else:
+            self.triangle_branch = np.ascontiguousarray(self.triangle_branch, np.int32)
         if self.triangle_branch.shape != (n_t,) or (n_t and self.triangle_branch.min() < -1):
             raise SceneError("triangle_branch: one LOD branch (or -1) per triangle")
         self.lods = list(self.lods)
