@@ -229,3 +229,22 @@ def test_info_lists_each_lod_with_its_ranges_and_levels():
                              "parent_branch": -1, "level_triangles": [12, 12, 12]}]
     assert "ranges 10, 20: levels of 12, 12, 12 triangles" in format_info(info)
     assert "LODs" not in format_info(scene_info(loads(HEADER + "Cube {}")))
+
+
+def test_flag_buffers_are_kept_for_the_recent_selections_only(renderer):
+    from clraster.pipeline.device_scene import LOD_FLAG_VIEWS
+    # four uses of one LOD: 16 selections
+    s = loads(HEADER + "DEF L LOD { range [1] Cube {} Cube {} }\n"
+              + "Translation { translation 3 0 0 } USE L\n" * 3)
+    ds = renderer.device_scene(s)
+    selections = [tuple((k >> i) & 1 for i in range(4)) for k in range(16)]
+    views = [ds.with_lod_levels(sel) for sel in selections]
+    assert ds.lod_uploads == 16
+    assert ds.with_lod_levels(selections[-1]) is views[-1]          # recent: kept
+    assert ds.with_lod_levels(selections[16 - LOD_FLAG_VIEWS]) is views[16 - LOD_FLAG_VIEWS]
+    assert ds.lod_uploads == 16
+    assert ds.with_lod_levels(selections[0]) is not views[0]        # dropped: uploaded again
+    assert ds.lod_uploads == 17
+    flags = renderer.read(views[5].tri_flags, np.uint8, s.n_triangles)
+    assert ((flags & layout.TRI_FLAG_HIDDEN) != 0).tolist() == \
+        hidden_primitives(s.triangle_branch, s.lods, selections[5]).tolist()

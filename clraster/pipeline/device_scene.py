@@ -10,6 +10,10 @@ from .buffers import upload
 
 MAX_MASKED_LIGHTS = 32          # bits of TriIn.light_mask
 ALL_LIGHTS = 0xFFFFFFFF         # the mask of a triangle every light reaches
+#: LOD selections whose tri_flags buffers a DeviceScene keeps (the most recently used): a
+#: turntable crossing ranges back and forth reuses them; many LODs on a long orbit could
+#: otherwise keep a buffer of one byte per triangle for every frame
+LOD_FLAG_VIEWS = 8
 
 
 def light_masks(scene):
@@ -156,17 +160,19 @@ class DeviceScene:
         """These buffers with tri_flags hiding the triangles of the LOD levels that
         ``lod_levels`` (clraster.scene.lod.select_levels) does not draw; ``self`` for a
         scene without LODs.  Uploaded once per distinct selection: a turntable that
-        switches between two levels uploads twice."""
+        switches between two levels uploads twice (at most LOD_FLAG_VIEWS kept)."""
         if self._lod_source is None or not lod_levels:
             return self
-        view = self._lod_views.get(lod_levels)
+        view = self._lod_views.pop(lod_levels, None)
         if view is None:
             flags, branches, lods = self._lod_source
             view = copy.copy(self)
             view._slot_views, view._lod_views, view._lod_source = {}, {}, None
             view.tri_flags = upload(self._context, lod_flags(flags, branches, lods, lod_levels))
-            self._lod_views[lod_levels] = view
             self.lod_uploads += 1
+            if len(self._lod_views) >= LOD_FLAG_VIEWS:         # the least recently used
+                del self._lod_views[next(iter(self._lod_views))]
+        self._lod_views[lod_levels] = view                      # now the most recent
         return view
 
     def with_light_slots(self, slots):
