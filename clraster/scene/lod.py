@@ -12,6 +12,7 @@ VRML 1.0: the distance d from the viewer to the LOD's ``center`` (in the LOD's l
 transformed to world space, as a world-space distance) picks level i where
 range[i-1] <= d < range[i]; n ranges give n + 1 levels; a level past the last child draws the
 last child."""
+from bisect import bisect_right
 from dataclasses import dataclass
 from typing import Tuple
 
@@ -63,8 +64,7 @@ def check_lods(lods, n_branches_used=0):
 
 def level_child(lod, distance):
     """The child of ``lod`` drawn at ``distance`` (world units) from its centre."""
-    level = int(np.searchsorted(np.asarray(lod.ranges, np.float64), distance, side="right"))
-    return min(level, len(lod.branches) - 1)
+    return min(bisect_right(lod.ranges, distance), len(lod.branches) - 1)
 
 
 def select_levels(lods, eye_world):
@@ -74,14 +74,16 @@ def select_levels(lods, eye_world):
     if not lods:
         return ()
     eye = np.asarray(eye_world, np.float64).reshape(3)
-    active = np.zeros(sum(len(lod.branches) for lod in lods), bool)
+    distances = np.linalg.norm(eye - np.array([lod.center for lod in lods], np.float64),
+                               axis=1).tolist()
+    active = set()
     out = []
-    for lod in lods:
-        if lod.parent >= 0 and not active[lod.parent]:
+    for lod, distance in zip(lods, distances):
+        if lod.parent >= 0 and lod.parent not in active:
             out.append(-1)
             continue
-        child = level_child(lod, float(np.linalg.norm(eye - np.asarray(lod.center))))
-        active[lod.branches[child]] = True
+        child = level_child(lod, distance)
+        active.add(lod.branches[child])
         out.append(child)
     return tuple(out)
 
