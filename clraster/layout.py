@@ -44,6 +44,7 @@ BIN_BATCH_MAX = 256                          # ordered binning: triangles split 
 SCAN_CHUNK = 1024                            # elements summed by one work-item in a scan pass
 
 TRI_FLAG_CULL_BACK = 1                       # TriIn.flags: solid shape with known ordering
+TRI_FLAG_HIDDEN = 1 << 3                     # tri_flags: in an LOD level this view does not draw
 SETUP_FLAG_BACKFACING = 1                    # TriSetup.ids[1]: seen from its back (two-sided)
 TRI_FLAG_BLEND = 2                           # tri_flags: transparent (clraster.scene.
                                              # transparency decides): fragment lists
@@ -187,7 +188,7 @@ def constants():
     return {
         "TILE_LOG2": TILE_LOG2, "TILE_PX": TILE_PX,
         "MAX_CLIP_VERTS": MAX_CLIP_VERTS, "SCAN_CHUNK": SCAN_CHUNK,
-        "TRI_FLAG_CULL_BACK": TRI_FLAG_CULL_BACK,
+        "TRI_FLAG_CULL_BACK": TRI_FLAG_CULL_BACK, "TRI_FLAG_HIDDEN": TRI_FLAG_HIDDEN,
         "SETUP_FLAG_BACKFACING": SETUP_FLAG_BACKFACING,
         "TRI_FLAG_BLEND": TRI_FLAG_BLEND, "TRI_FLAG_ALPHA_TEST": TRI_FLAG_ALPHA_TEST,
         "TRI_FLAG_CLASSES": TRI_FLAG_CLASSES,

@@ -4,12 +4,17 @@ import copy
 import numpy as np
 
 from ..scene.transparency import alpha_classes, material_transparency
+from ..scene.lod import hidden_primitives
 from ..scene.view import light_table_order
 from .. import layout
 from .buffers import upload
 
 MAX_MASKED_LIGHTS = 32          # bits of TriIn.light_mask
 ALL_LIGHTS = 0xFFFFFFFF         # the mask of a triangle every light reaches
+#: LOD selections whose tri_flags buffers a DeviceScene keeps (the most recently used): a
+#: turntable crossing ranges back and forth reuses them; many LODs on a long orbit could
+#: otherwise keep a buffer of one byte per triangle for every frame
+LOD_FLAG_VIEWS = 8
 
 
 def light_masks(scene):
@@ -91,8 +96,24 @@ def texture_tables(textures):
     return info, np.ascontiguousarray(texels, np.uint8)
 
 
-def host_arrays(scene):
-    """The arrays uploaded for ``scene`` (also what the numpy twins of the stages read)."""
+def primitive_branches(scene):
+    """(N,) int32 LOD branch of each primitive in tri_flags order (-1: under no LOD):
+    triangles, then segments, then points."""
+    return np.concatenate([scene.triangle_branch, scene.line_branch, scene.point_branch])
+
+
+def lod_flags(flags, branches, lods, lod_levels):
+    """``flags`` (tri_flags) with TRI_FLAG_HIDDEN set on the primitives (of LOD branches
+    ``branches``, as primitive_branches gives) in the levels of ``lods`` that ``lod_levels``
+    (clraster.scene.lod.select_levels) does not draw."""
+    hidden = hidden_primitives(branches, lods, lod_levels)
+    return flags | np.where(hidden, layout.TRI_FLAG_HIDDEN, 0).astype(np.uint8)
+
+
+def host_arrays(scene, lod_levels=()):
+    """The arrays uploaded for ``scene`` (also what the numpy twins of the stages read);
+    with ``lod_levels``, tri_flags hides the LOD levels not drawn (as
+    DeviceScene.with_lod_levels uploads them)."""
     n_v = scene.n_vertices
     pos = np.zeros((n_v, 4), np.float32)
     pos[:, :3] = scene.positions - scene.origin        # float64 difference, then float32
@@ -123,6 +144,8 @@ def host_arrays(scene):
         np.where(scene.line_lit, 0, layout.TRI_FLAG_UNLIT) | layout.TRI_FLAG_LINE,
         np.where(scene.point_lit, 0, layout.TRI_FLAG_UNLIT) | layout.TRI_FLAG_POINT,
     ]).astype(np.uint8)
+    if lod_levels:
+        flags = lod_flags(flags, primitive_branches(scene), scene.lods, lod_levels)
     tex_info, texels = texture_tables(scene.textures)
     return {"pos_local": pos, "normal_local": nrm,
             "vert_material": scene.vertex_material.astype(np.int32), "vert_light_mask": vert_mask,
@@ -159,6 +182,33 @@ class DeviceScene:
         self._host_masks = ((arrays["tri_in"], arrays["vert_light_mask"]) if self.light_masks
                             else None)
         self._slot_views = {}
+        # LOD: the flags, branches and LOD records, kept when the scene has LODs, to hide
+        # the levels a view does not draw (with_lod_levels; not the scene itself: renderers
+        # cache these buffers in a dictionary weakly keyed by the scene)
+        self._lod_source = ((arrays["tri_flags"], primitive_branches(scene), tuple(scene.lods))
+                            if scene.lods else None)
+        self._lod_views = {}
+        #: tri_flags buffers uploaded for LOD selections (one per distinct selection)
+        self.lod_uploads = 0
+
+    def with_lod_levels(self, lod_levels):
+        """These buffers with tri_flags hiding the triangles of the LOD levels that
+        ``lod_levels`` (clraster.scene.lod.select_levels) does not draw; ``self`` for a
+        scene without LODs.  Uploaded once per distinct selection: a turntable that
+        switches between two levels uploads twice (at most LOD_FLAG_VIEWS kept)."""
+        if self._lod_source is None or not lod_levels:
+            return self
+        view = self._lod_views.pop(lod_levels, None)
+        if view is None:
+            flags, branches, lods = self._lod_source
+            view = copy.copy(self)
+            view._slot_views, view._lod_views, view._lod_source = {}, {}, None
+            view.tri_flags = upload(self._context, lod_flags(flags, branches, lods, lod_levels))
+            self.lod_uploads += 1
+            if len(self._lod_views) >= LOD_FLAG_VIEWS:         # the least recently used
+                del self._lod_views[next(iter(self._lod_views))]
+        self._lod_views[lod_levels] = view                      # now the most recent
+        return view
 
     def with_light_slots(self, slots):
         """These buffers with light masks that address a light table in which table light j

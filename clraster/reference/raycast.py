@@ -20,6 +20,7 @@ from ..errors import RenderOptionError
 from ..options import RenderOptions
 from ..scene.model import DirectionalLight, SpotLight
 from ..scene.transparency import ALPHA_TEST_THRESHOLD, alpha_classes, material_transparency
+from ..scene.lod import hidden_primitives, select_levels
 from ..scene.view import resolve_view, view_lights
 
 _BLOCK = 1 << 22          # pixel x triangle pairs per vectorised block
@@ -237,6 +238,9 @@ def _render(scene, width, height, camera, opts, line_px=1):
     if n_t:
         cull_tri = (np.ones(n_t, bool) if cull == "back" else
                     scene.triangle_cull if cull == "auto" else np.zeros(n_t, bool))
+        # the LOD levels this view draws: the renderer's policy (clraster.scene.lod)
+        drawn = ~hidden_primitives(scene.triangle_branch, scene.lods,
+                                   select_levels(scene.lods, cam_pos))
         step = max(1, _BLOCK // n_t)
         for a in range(0, n_px, step):
             o, d = origins[a:a + step], dirs[a:a + step]
@@ -255,6 +259,7 @@ def _render(scene, width, height, camera, opts, line_px=1):
                 n_dot_e = -(fn[None] * d[:, None, :]).sum(-1)
             hit = ok_det & (u >= 0) & (v >= 0) & (u + v <= 1) & (t >= fp.near) & (t <= fp.far)
             hit &= ~((n_dot_e < 0) & cull_tri[None])
+            hit &= drawn[None]
             if blend.any():                 # transparent: kept aside, not visible surfaces
                 bp, bt = np.nonzero(hit & blend[None])
                 layers.append((bp + a, bt, t[bp, bt], u[bp, bt], v[bp, bt]))
@@ -499,7 +504,10 @@ def _draw_lines_points(scene, fp, opts, width, height, color, best_t, best_id, l
         return
     pix, depth, prim, va, vb, t = frags
     pix = pix.astype(np.int64)
-    ok = (depth >= fp.near) & (depth <= fp.far)
+    # the LOD levels this view draws, as for the triangles
+    drawn = ~hidden_primitives(np.concatenate([scene.line_branch, scene.point_branch]),
+                               scene.lods, select_levels(scene.lods, fp.world_from_camera[:3, 3]))
+    ok = (depth >= fp.near) & (depth <= fp.far) & drawn[prim - scene.n_triangles]
     order = np.arange(len(pix))
     sel = np.lexsort((order, depth, pix))
     sel = sel[ok[sel]]

@@ -106,6 +106,9 @@ def setup_np(arrays, clip, view, uniforms, cull="auto", projection="perspective"
     far_key = f32(u["depth"][2])
     out, counts = [], []
     for i, t in enumerate(arrays["tri_in"]):
+        if arrays["tri_flags"][i] & layout.TRI_FLAG_HIDDEN:     # an LOD level not drawn
+            counts.append(0)
+            continue
         vi = t["v"]
         cs = [clip[k] for k in vi]
         if arrays["tri_flags"][i] & (layout.TRI_FLAG_LINE | layout.TRI_FLAG_POINT):

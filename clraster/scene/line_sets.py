@@ -224,7 +224,8 @@ class LineSetBuilder:
                     vertex_material=corner_mat,
                     prims=np.arange(n_v).reshape(-1, per) if per == 2 else np.arange(n_v),
                     prim_material=corner_mat[::per], lit=np.full(n_v // per, lit),
-                    mask=np.full(n_v // per, self.b._light_mask(st), np.uint64))
+                    mask=np.full(n_v // per, self.b._light_mask(st), np.uint64),
+                    branch=np.full(n_v // per, st.branch, np.int32))
 
 
 def join_lines_points(parts, n_vertices):
@@ -248,4 +249,6 @@ def join_lines_points(parts, n_vertices):
         out[f"{kind}_lit"] = np.concatenate([p["lit"] for p in mine] + [np.zeros(0, bool)])
         out[f"{kind}_mask"] = np.concatenate([p["mask"] for p in mine]
                                              + [np.zeros(0, np.uint64)])
+        out[f"{kind}_branch"] = np.concatenate([p["branch"] for p in mine]
+                                               + [np.zeros(0, np.int32)])
     return out

@@ -2,12 +2,13 @@
 
 Built by a loader (VRML) or by hand; knows nothing of OpenCL.  Every triangle is wound
 counter-clockwise seen from its front (loaders flip CLOCKWISE shapes)."""
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..errors import SceneError
 from .transparency import texture_alpha_kind
+from .lod import check_lods
 
 
 @dataclass
@@ -79,7 +80,8 @@ ARRAY_FIELDS = frozenset(("positions", "normals", "triangles", "triangle_materia
                           "vertex_material", "triangle_cull", "uv", "triangle_texture",
                           "triangle_lights", "lines", "line_material", "line_lit",
                           "line_lights", "points", "point_material", "point_lit",
-                          "point_lights"))
+                          "point_lights", "triangle_branch", "line_branch",
+                          "point_branch"))
 
 
 @dataclass(eq=False)
@@ -99,6 +101,10 @@ class Scene:
     draws lines without normals), line_lights (L,) uint32 masks as triangle_lights; points
     (P,) int32 vertex indices (one pixel each), point_material, point_lit, point_lights
     likewise.  The renderer draws them after the triangles, depth-tested against them.
+    LOD: lods, a list of :class:`clraster.scene.lod.Lod` records, and triangle_branch (T,)
+    int32, the LOD branch of each triangle (-1: under no LOD), line_branch (L,) and
+    point_branch (P,) likewise; a view draws the primitives of the branches
+    :func:`clraster.scene.lod.select_levels` picks, and the untagged ones.
 
     The arrays are read-only (``flags.writeable`` is False; arrays assigned later are made
     read-only too): renderers cache a scene's bounds and device buffers per Scene object.
@@ -127,6 +133,10 @@ class Scene:
     point_material: np.ndarray = None
     point_lit: np.ndarray = None
     point_lights: np.ndarray = None
+    triangle_branch: np.ndarray = None
+    lods: list = field(default_factory=list)
+    line_branch: np.ndarray = None
+    point_branch: np.ndarray = None
 
     def __post_init__(self):
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float64).reshape(-1, 3)
@@ -176,6 +186,27 @@ class Scene:
             if len(arr) != n or (n and (arr.min() < 0 or arr.max() >= len(self.materials))):
                 raise SceneError(f"{name}: wrong length or index past the {len(self.materials)}"
                                  " materials")
+        self._check_lod_branches(n_t)
+
+    def _check_lod_branches(self, n_t):
+        """triangle_branch, line_branch, point_branch as int32 arrays, one per primitive (by
+        default -1 everywhere: one broadcast value, no memory per primitive), checked
+        against lods."""
+        n_branches = 0
+        for name, kind, n in (("triangle_branch", "triangle", n_t),
+                              ("line_branch", "line", len(self.lines)),
+                              ("point_branch", "point", len(self.points))):
+            arr = getattr(self, name)
+            if arr is None:
+                arr = np.broadcast_to(np.int32(-1), (n,))
+            else:
+                arr = np.ascontiguousarray(arr, np.int32)
+            if arr.shape != (n,) or (n and arr.min() < -1):
+                raise SceneError(f"{name}: one LOD branch (or -1) per {kind}")
+            setattr(self, name, arr)
+            n_branches = max(n_branches, int(arr.max()) + 1 if n else 0)
+        self.lods = list(self.lods)
+        check_lods(self.lods, n_branches)
 
     def __setattr__(self, name, value):
         if name in ARRAY_FIELDS and isinstance(value, np.ndarray):
@@ -296,4 +327,6 @@ class Scene:
             attr = "location" if isinstance(obj, (PointLight, SpotLight)) else "position"
             if hasattr(obj, attr):
                 setattr(obj, attr, tuple(np.asarray(getattr(obj, attr), float) + off))
+        out.lods = [replace(lod, center=tuple(np.asarray(lod.center, float) + off))
+                    for lod in out.lods]
         return out
