@@ -38,10 +38,13 @@ CLR_INLINE float dot3(float3 a, float3 b)
     return a.x * b.x + a.y * b.y + a.z * b.z;
 }
 
-/* each component clamped to [0, 1]; NaN -> 0 as the clamp builtin */
+/* x clamped to [0, 1]; NaN -> 0 (maxnum returns the number).  The llvm.maxnum/minnum
+   intrinsics rather than compares and selects: LLVM's SLP vectorizer packs the three
+   colour channels' compares into a <2 x i1> vector, and a vector value in the body stops
+   PoCL's vectorizer across work-items (see lighting.h). */
 CLR_INLINE float clamp01(float x)
 {
-    return x > 0.0f ? (x < 1.0f ? x : 1.0f) : 0.0f;
+    return __builtin_fminf(__builtin_fmaxf(x, 0.0f), 1.0f);
 }
 
 CLR_INLINE float3 clamp01_3(float3 c)

@@ -42,29 +42,61 @@ CLR_INLINE float exp2_approx(float y)
     return p * as_float((k + 127) << 23);
 }
 
+/* The lighting model below is written on scalars (x, y, z), branch-free, with every struct
+   field read as a scalar (GLOBAL_SCALAR_OF, CONSTANT_SCALAR_OF): PoCL's work-group vectorizer
+   (LLVM 14's loop vectorizer over work-items) gives up on a kernel body that holds a
+   vector-typed value (float3/float4 arithmetic or a float4 field load), a value returned as
+   a struct, a call left in the loop, or a divergent branch around a store ("loop not
+   vectorized: instruction return type cannot be vectorized" under
+   POCL_VECTORIZER_REMARKS=1).  Shade calls the
+   scalar form per pixel and is vectorized; transform and setup call shade_point, its float3
+   wrapper.  Each result is computed in the same operation order as the float3 form, so both
+   give the same bits. */
+
 /* x^m for x in [0,1] as exp2(m log2 x) (the power builtin is slow and scalar on PoCL);
    x^0 = 1 for x > 0; 0 for x <= 0 */
 CLR_INLINE float specular_power(float x, float m)
 {
-    if (x <= 0.0f) return 0.0f;
 #if FAST_MATH   /* Schlick (1994): x^m ~ x / (m - m x + x), no transcendental at all */
-    return m > 0.0f ? x / (m - m * x + x) : 1.0f;
+    float p = x / (m - m * x + x);
 #else
     float xs = x > 1.17549435e-38f ? x : 1.17549435e-38f;          /* FLT_MIN */
-    return m > 0.0f ? exp2_approx(m * log2_approx(xs)) : 1.0f;
+    float p = exp2_approx(m * log2_approx(xs));
 #endif
+    return x <= 0.0f ? 0.0f : (m > 0.0f ? p : 1.0f);
 }
 
-/* The contribution of one light (course text eq. 15-17): diffuse max(0,n.l) kd I, specular
-   max(0,n.s)^m ks I with s = normalize(e + l) (= (e - i)/|e - i|, i = -l), none where n.l <= 0. */
-CLR_INLINE float3 light_term(float3 n, float3 l, float3 e, float3 intensity, float3 kd,
-                             Material mat)
+/* component k of a float4 field of the struct at ptr, read as one scalar */
+#define GLOBAL_SCALAR_OF(ptr, field, k) (((__global const float*)&(ptr)->field)[k])
+#define CONSTANT_SCALAR_OF(ptr, field, k) (((__constant const float*)&(ptr)->field)[k])
+
+/* (x, y, z) scaled to unit length in place; zero stays zero (never NaN) */
+CLR_INLINE void normalize_xyz(float* x, float* y, float* z)
 {
-    float ndl = dot3(n, l);
-    if (ndl <= 0.0f) return (float3)(0.0f);
-    float3 s = safe_normalize(e + l);
-    float spec = specular_power(dot3(n, s), mat.emissive.w);
-    return intensity * (ndl * kd + spec * mat.specular.xyz);
+    float len2 = *x * *x + *y * *y + *z * *z;
+    float inv = len2 > 0.0f ? 1.0f / SQRT_F(len2) : 0.0f;
+    *x *= inv;
+    *y *= inv;
+    *z *= inv;
+}
+
+/* The contribution of one light (course text eq. 15-17) added to (c_r, c_g, c_b): diffuse
+   max(0,n.l) kd I, specular max(0,n.s)^m ks I with s = normalize(e + l) (= (e - i)/|e - i|,
+   i = -l); nothing where n.l <= 0 or where the light does not reach (reach false). */
+CLR_INLINE void add_light_term(float n_x, float n_y, float n_z, float l_x, float l_y, float l_z,
+                               float e_x, float e_y, float e_z, float i_r, float i_g, float i_b,
+                               float kd_r, float kd_g, float kd_b, float ks_r, float ks_g,
+                               float ks_b, float m, bool reach, float* c_r, float* c_g,
+                               float* c_b)
+{
+    float ndl = n_x * l_x + n_y * l_y + n_z * l_z;
+    float s_x = e_x + l_x, s_y = e_y + l_y, s_z = e_z + l_z;
+    normalize_xyz(&s_x, &s_y, &s_z);
+    float spec = specular_power(n_x * s_x + n_y * s_y + n_z * s_z, m);
+    bool lit = reach && ndl > 0.0f;
+    *c_r += lit ? i_r * (ndl * kd_r + spec * ks_r) : 0.0f;
+    *c_g += lit ? i_g * (ndl * kd_g + spec * ks_g) : 0.0f;
+    *c_b += lit ? i_b * (ndl * kd_b + spec * ks_b) : 0.0f;
 }
 
 #if LIGHT_MASKS
@@ -73,58 +105,99 @@ CLR_INLINE float3 light_term(float3 n, float3 l, float3 e, float3 intensity, flo
 #define LIGHT_REACHES(mask, i) 1
 #endif
 
-/* A positional light (point or spot): intensity reaching view_pos and the unit vector to the
-   light; zero when the light lies on the surface itself (no direction) or, for a spot, when
-   the point is outside its cone (spot factor cos^(128 dropOffRate) inside, as OpenGL). */
-CLR_INLINE float3 positional_light(__constant const Light* li, float3 view_pos, bool spot,
-                                   float3* l_out)
+/* A positional light (point or spot) seen from (p_x, p_y, p_z): the intensity reaching it and
+   the unit vector to the light; zero when the light lies on the surface itself (no
+   direction) or, for a spot, when the point is outside its cone (spot factor
+   cos^(128 dropOffRate) inside, as OpenGL). */
+CLR_INLINE void positional_light(__constant const Light* li, float p_x, float p_y, float p_z,
+                                 bool spot, float* l_x, float* l_y, float* l_z,
+                                 float* i_r, float* i_g, float* i_b)
 {
-    float3 to_light = li->vector.xyz - view_pos;
-    float dist2 = dot3(to_light, to_light);
-    *l_out = (float3)(0.0f);
-    if (dist2 <= 0.0f) return (float3)(0.0f);
-    float3 l = to_light * (1.0f / SQRT_F(dist2));
-    *l_out = l;
-    float3 intensity = li->color.xyz;
+    float t_x = CONSTANT_SCALAR_OF(li, vector, 0) - p_x;
+    float t_y = CONSTANT_SCALAR_OF(li, vector, 1) - p_y;
+    float t_z = CONSTANT_SCALAR_OF(li, vector, 2) - p_z;
+    float dist2 = t_x * t_x + t_y * t_y + t_z * t_z;
+    bool has_dir = dist2 > 0.0f;
+    float inv = has_dir ? 1.0f / SQRT_F(dist2) : 0.0f;
+    *l_x = t_x * inv;
+    *l_y = t_y * inv;
+    *l_z = t_z * inv;
+    float r = CONSTANT_SCALAR_OF(li, color, 0), g = CONSTANT_SCALAR_OF(li, color, 1);
+    float b = CONSTANT_SCALAR_OF(li, color, 2);
 #if ATTENUATION
-    intensity *= 1.0f / dist2;
+    float fall = 1.0f / dist2;
+    r *= fall;
+    g *= fall;
+    b *= fall;
 #endif
     if (spot) {                     /* a compile-time constant once the light loop unrolls */
-        float cos_angle = -dot3(l, li->spot.xyz);
-        if (cos_angle < li->spot.w) return (float3)(0.0f);
-        intensity *= specular_power(cos_angle, li->color.w);
+        float cos_angle = -(*l_x * CONSTANT_SCALAR_OF(li, spot, 0)
+                            + *l_y * CONSTANT_SCALAR_OF(li, spot, 1)
+                            + *l_z * CONSTANT_SCALAR_OF(li, spot, 2));
+        float f = specular_power(cos_angle, CONSTANT_SCALAR_OF(li, color, 3));
+        has_dir = has_dir && !(cos_angle < CONSTANT_SCALAR_OF(li, spot, 3));
+        r *= f;
+        g *= f;
+        b *= f;
     }
-    return intensity;
+    *i_r = has_dir ? r : 0.0f;
+    *i_g = has_dir ? g : 0.0f;
+    *i_b = has_dir ? b : 0.0f;
 }
 
-/* Lit colour of a point in camera space, clamped to [0,1] (course text 8.2.4), with diffuse
-   colour kd (the material's, or interpolated per vertex).  Run by transform (Gouraud, per
-   vertex), setup (flat, per triangle) and shade (Phong, per pixel).  Light loops have
-   compile-time trip counts and unroll. */
-CLR_INLINE float3 shade_point(float3 view_pos, float3 n, float3 kd, Material mat,
-                              __constant const Light* lights, float ambient, uint light_mask)
+/* Lit colour (c_r, c_g, c_b) of a point p in camera space with normal n, clamped to [0,1]
+   (course text 8.2.4): emissive ke + I_a ka + the lights, with diffuse colour kd (the
+   material's, or interpolated per vertex), specular ks and exponent m.  Run by shade (Phong,
+   per pixel) directly and through shade_point by transform (Gouraud, per vertex) and setup
+   (flat, per triangle).  Light loops have compile-time trip counts and unroll. */
+CLR_INLINE void shade_point_xyz(float p_x, float p_y, float p_z, float n_x, float n_y,
+                                float n_z, float kd_r, float kd_g, float kd_b, float ka_r,
+                                float ka_g, float ka_b, float ks_r, float ks_g, float ks_b,
+                                float ke_r, float ke_g, float ke_b, float m,
+                                __constant const Light* lights, float ambient, uint light_mask,
+                                float* c_r, float* c_g, float* c_b)
 {
 #if PROJECTION == PROJECTION_PERSPECTIVE
-    float3 e = safe_normalize(-view_pos);
+    float e_x = -p_x, e_y = -p_y, e_z = -p_z;
+    normalize_xyz(&e_x, &e_y, &e_z);
 #else
-    float3 e = (float3)(0.0f, 0.0f, 1.0f);
+    float e_x = 0.0f, e_y = 0.0f, e_z = 1.0f;
 #endif
-    float3 c = mat.emissive.xyz + ambient * mat.ambient.xyz;
+    float r = ke_r + ambient * ka_r, g = ke_g + ambient * ka_g, b = ke_b + ambient * ka_b;
 #if NUM_DIR_LIGHTS > 0
     for (int i = 0; i < NUM_DIR_LIGHTS; ++i)
-        if (LIGHT_REACHES(light_mask, i))
-            c += light_term(n, lights[i].vector.xyz, e, lights[i].color.xyz, kd, mat);
+        add_light_term(n_x, n_y, n_z, CONSTANT_SCALAR_OF(&lights[i], vector, 0),
+                       CONSTANT_SCALAR_OF(&lights[i], vector, 1),
+                       CONSTANT_SCALAR_OF(&lights[i], vector, 2), e_x, e_y, e_z,
+                       CONSTANT_SCALAR_OF(&lights[i], color, 0),
+                       CONSTANT_SCALAR_OF(&lights[i], color, 1),
+                       CONSTANT_SCALAR_OF(&lights[i], color, 2), kd_r, kd_g, kd_b, ks_r, ks_g,
+                       ks_b, m, LIGHT_REACHES(light_mask, i), &r, &g, &b);
 #endif
 #if NUM_POINT_LIGHTS + NUM_SPOT_LIGHTS > 0
     for (int i = NUM_DIR_LIGHTS; i < NUM_DIR_LIGHTS + NUM_POINT_LIGHTS + NUM_SPOT_LIGHTS; ++i) {
-        if (!LIGHT_REACHES(light_mask, i)) continue;
-        float3 l;
-        float3 intensity = positional_light(&lights[i], view_pos,
-                                            i >= NUM_DIR_LIGHTS + NUM_POINT_LIGHTS, &l);
-        c += light_term(n, l, e, intensity, kd, mat);
+        float l_x, l_y, l_z, i_r, i_g, i_b;
+        positional_light(&lights[i], p_x, p_y, p_z, i >= NUM_DIR_LIGHTS + NUM_POINT_LIGHTS,
+                         &l_x, &l_y, &l_z, &i_r, &i_g, &i_b);
+        add_light_term(n_x, n_y, n_z, l_x, l_y, l_z, e_x, e_y, e_z, i_r, i_g, i_b, kd_r, kd_g,
+                       kd_b, ks_r, ks_g, ks_b, m, LIGHT_REACHES(light_mask, i), &r, &g, &b);
     }
 #endif
-    return clamp01_3(c);
+    *c_r = clamp01(r);
+    *c_g = clamp01(g);
+    *c_b = clamp01(b);
+}
+
+/* shade_point_xyz on float3 values and a private Material (transform, setup) */
+CLR_INLINE float3 shade_point(float3 view_pos, float3 n, float3 kd, Material mat,
+                              __constant const Light* lights, float ambient, uint light_mask)
+{
+    float r, g, b;
+    shade_point_xyz(view_pos.x, view_pos.y, view_pos.z, n.x, n.y, n.z, kd.x, kd.y, kd.z,
+                    mat.ambient.x, mat.ambient.y, mat.ambient.z, mat.specular.x,
+                    mat.specular.y, mat.specular.z, mat.emissive.x, mat.emissive.y,
+                    mat.emissive.z, mat.emissive.w, lights, ambient, light_mask, &r, &g, &b);
+    return (float3)(r, g, b);
 }
 
 #endif

@@ -1,11 +1,25 @@
-/* Shading stage: one work-item per pixel, run after raster resolved visibility, so each pixel
-   is shaded exactly once.  Writes the three outputs of a frame:
+/* Shading stage, run after raster resolved visibility, so each pixel is shaded exactly once.
+   Writes the three outputs of a frame:
      color      RGBA8, byte = floor(255 c + 0.5) of the clamped colour; black where empty
      depth_view distance along the view axis; +inf where empty
      tri_id     the scene's (source) triangle index; -1 where empty
    Interpolation is perspective-correct: q_i = l_i/w are affine in screen space (planes from
-   setup), l_i = q_i / (q0 + q1 + q2).  PoCL runs it as a scalar loop over the
-   work-group's pixels: LLVM 14's loop vectorizer refuses its float3 code (see common.h).
+   setup), l_i = q_i / (q0 + q1 + q2).
+
+   One work-item per run of TILE_PX pixels of an image row (a raster tile row):
+
+       row y:  | x0 .. x0+TILE_PX-1 |  vis_tri of the run
+                 one triangle, no transparent fragment -> a uniform run: the triangle's
+                     data is read once and LLVM vectorizes the loop over the run's pixels
+                     (one SIMD lane per pixel, no gathers; the lighting model is scalar and
+                     branch-free for this, see lighting.h)
+                 nothing covers it                      -> the run is cleared
+                 otherwise                              -> each pixel on its own (scalar)
+
+   Both paths run the same shade_triangle, so they give the same bits.  Large triangles
+   make most runs uniform; a run across triangle edges costs what per-pixel shading costs.
+   Textured triangles sample in loops and branches (mip levels, wrap modes), so their runs
+   stay scalar loops.
    Variant options read here:
      TEXTURES          1: textured triangles modulate their lit colour by a texel (course
                        text 8.4; VRML 1.0 modulates); the texture coordinates interpolate
@@ -20,76 +34,147 @@
 #include "texture.h"
 #endif
 
-/* The colour of setup triangle s at pixel (x, y), lit and textured, clamped to [0, 1]; .w
-   its opacity (1 - transparency) * texel alpha, which only the blend of transparent
-   fragments reads.  Run once for the opaque surface and once per transparent fragment. */
-CLR_INLINE float4 shade_triangle(__global const TriSetup* tris, int s, int x, int y,
-                                 __global const TriIn* tri_in,
-                                 __global const VertexOut* verts,
-                                 __global const int* vert_material,
-                                 __global const float2* vert_uv,
-                                 __global const Material* materials,
-                                 __global const TextureInfo* texture_info,
-                                 __global const uchar4* texels,
-                                 __constant const FrameUniforms* u,
-                                 __constant const Light* lights)
+/* The colour (c_r, c_g, c_b) of setup triangle t at pixel (x, y), lit and textured, clamped
+   to [0, 1], and its opacity (1 - transparency) * texel alpha, which only the blend of
+   transparent fragments reads.  Run once for the opaque surface and once per transparent
+   fragment. */
+CLR_INLINE void shade_triangle(__global const TriSetup* t, int x, int y,
+                               __global const TriIn* tri_in, __global const VertexOut* verts,
+                               __global const int* vert_material,
+                               __global const float2* vert_uv,
+                               __global const Material* materials,
+                               __global const TextureInfo* texture_info,
+                               __global const uchar4* texels,
+                               __constant const FrameUniforms* u,
+                               __constant const Light* lights, float* c_r, float* c_g,
+                               float* c_b, float* opacity)
 {
-    __global const TriSetup* t = &tris[s];
-    TriIn src = tri_in[t->src_tri];
+    __global const TriIn* src = &tri_in[t->src_tri];
 #if SHADING != SHADING_FLAT || TEXTURES || (TRANSPARENCY && VERTEX_MATERIALS)
-    float dx = (float)x + 0.5f - t->ref_px.x;
-    float dy = (float)y + 0.5f - t->ref_px.y;
-    float4 q = t->plane_c + t->plane_dx * dx + t->plane_dy * dy;
-    float inv_sum = 1.0f / (q.x + q.y + q.z);
-    float l0 = q.x * inv_sum, l1 = q.y * inv_sum, l2 = q.z * inv_sum;
+    float dx = (float)x + 0.5f - GLOBAL_SCALAR_OF(t, ref_px, 0);
+    float dy = (float)y + 0.5f - GLOBAL_SCALAR_OF(t, ref_px, 1);
+    float q0 = GLOBAL_SCALAR_OF(t, plane_c, 0) + GLOBAL_SCALAR_OF(t, plane_dx, 0) * dx
+               + GLOBAL_SCALAR_OF(t, plane_dy, 0) * dy;
+    float q1 = GLOBAL_SCALAR_OF(t, plane_c, 1) + GLOBAL_SCALAR_OF(t, plane_dx, 1) * dx
+               + GLOBAL_SCALAR_OF(t, plane_dy, 1) * dy;
+    float q2 = GLOBAL_SCALAR_OF(t, plane_c, 2) + GLOBAL_SCALAR_OF(t, plane_dx, 2) * dx
+               + GLOBAL_SCALAR_OF(t, plane_dy, 2) * dy;
+    float inv_sum = 1.0f / (q0 + q1 + q2);
+    float l0 = q0 * inv_sum, l1 = q1 * inv_sum, l2 = q2 * inv_sum;
 #endif
 #if SHADING == SHADING_FLAT
-    float3 c = t->flat_color.xyz;
+    float r = GLOBAL_SCALAR_OF(t, flat_color, 0), g = GLOBAL_SCALAR_OF(t, flat_color, 1);
+    float b = GLOBAL_SCALAR_OF(t, flat_color, 2);
 #else
     bool back = (t->flags & SETUP_FLAG_BACKFACING) != 0;
-    __global const VertexOut* v0 = &verts[src.v[0]];
-    __global const VertexOut* v1 = &verts[src.v[1]];
-    __global const VertexOut* v2 = &verts[src.v[2]];
+    __global const VertexOut* v0 = &verts[src->v[0]];
+    __global const VertexOut* v1 = &verts[src->v[1]];
+    __global const VertexOut* v2 = &verts[src->v[2]];
 #if SHADING == SHADING_GOURAUD
-    float4 c4 = back ? l0 * v0->color_back + l1 * v1->color_back + l2 * v2->color_back
-                     : l0 * v0->color_front + l1 * v1->color_front + l2 * v2->color_front;
-    float3 c = clamp01_3(c4.xyz);
+    __global const float* g0 = back ? &GLOBAL_SCALAR_OF(v0, color_back, 0)
+                                    : &GLOBAL_SCALAR_OF(v0, color_front, 0);
+    __global const float* g1 = back ? &GLOBAL_SCALAR_OF(v1, color_back, 0)
+                                    : &GLOBAL_SCALAR_OF(v1, color_front, 0);
+    __global const float* g2 = back ? &GLOBAL_SCALAR_OF(v2, color_back, 0)
+                                    : &GLOBAL_SCALAR_OF(v2, color_front, 0);
+    float r = clamp01(l0 * g0[0] + l1 * g1[0] + l2 * g2[0]);
+    float g = clamp01(l0 * g0[1] + l1 * g1[1] + l2 * g2[1]);
+    float b = clamp01(l0 * g0[2] + l1 * g1[2] + l2 * g2[2]);
 #else
-    float3 pos = l0 * v0->view_pos.xyz + l1 * v1->view_pos.xyz + l2 * v2->view_pos.xyz;
-    float3 n = safe_normalize(l0 * v0->view_normal.xyz + l1 * v1->view_normal.xyz
-                              + l2 * v2->view_normal.xyz);
-    if (back) n = -n;
-    Material mat = materials[src.material];
+    float p_x = l0 * GLOBAL_SCALAR_OF(v0, view_pos, 0) + l1 * GLOBAL_SCALAR_OF(v1, view_pos, 0)
+                + l2 * GLOBAL_SCALAR_OF(v2, view_pos, 0);
+    float p_y = l0 * GLOBAL_SCALAR_OF(v0, view_pos, 1) + l1 * GLOBAL_SCALAR_OF(v1, view_pos, 1)
+                + l2 * GLOBAL_SCALAR_OF(v2, view_pos, 1);
+    float p_z = l0 * GLOBAL_SCALAR_OF(v0, view_pos, 2) + l1 * GLOBAL_SCALAR_OF(v1, view_pos, 2)
+                + l2 * GLOBAL_SCALAR_OF(v2, view_pos, 2);
+    float n_x = l0 * GLOBAL_SCALAR_OF(v0, view_normal, 0)
+                + l1 * GLOBAL_SCALAR_OF(v1, view_normal, 0)
+                + l2 * GLOBAL_SCALAR_OF(v2, view_normal, 0);
+    float n_y = l0 * GLOBAL_SCALAR_OF(v0, view_normal, 1)
+                + l1 * GLOBAL_SCALAR_OF(v1, view_normal, 1)
+                + l2 * GLOBAL_SCALAR_OF(v2, view_normal, 1);
+    float n_z = l0 * GLOBAL_SCALAR_OF(v0, view_normal, 2)
+                + l1 * GLOBAL_SCALAR_OF(v1, view_normal, 2)
+                + l2 * GLOBAL_SCALAR_OF(v2, view_normal, 2);
+    normalize_xyz(&n_x, &n_y, &n_z);
+    n_x = back ? -n_x : n_x;
+    n_y = back ? -n_y : n_y;
+    n_z = back ? -n_z : n_z;
+    __global const Material* mat = &materials[src->material];
 #if VERTEX_MATERIALS
-    float3 kd = l0 * materials[vert_material[src.v[0]]].diffuse.xyz
-              + l1 * materials[vert_material[src.v[1]]].diffuse.xyz
-              + l2 * materials[vert_material[src.v[2]]].diffuse.xyz;
+    __global const Material* m0 = &materials[vert_material[src->v[0]]];
+    __global const Material* m1 = &materials[vert_material[src->v[1]]];
+    __global const Material* m2 = &materials[vert_material[src->v[2]]];
+    float kd_r = l0 * GLOBAL_SCALAR_OF(m0, diffuse, 0) + l1 * GLOBAL_SCALAR_OF(m1, diffuse, 0)
+                 + l2 * GLOBAL_SCALAR_OF(m2, diffuse, 0);
+    float kd_g = l0 * GLOBAL_SCALAR_OF(m0, diffuse, 1) + l1 * GLOBAL_SCALAR_OF(m1, diffuse, 1)
+                 + l2 * GLOBAL_SCALAR_OF(m2, diffuse, 1);
+    float kd_b = l0 * GLOBAL_SCALAR_OF(m0, diffuse, 2) + l1 * GLOBAL_SCALAR_OF(m1, diffuse, 2)
+                 + l2 * GLOBAL_SCALAR_OF(m2, diffuse, 2);
 #else
-    float3 kd = mat.diffuse.xyz;
+    float kd_r = GLOBAL_SCALAR_OF(mat, diffuse, 0), kd_g = GLOBAL_SCALAR_OF(mat, diffuse, 1);
+    float kd_b = GLOBAL_SCALAR_OF(mat, diffuse, 2);
 #endif
-    float3 c = shade_point(pos, n, kd, mat, lights, u->depth.w, src.light_mask);
+    float r, g, b;
+    shade_point_xyz(p_x, p_y, p_z, n_x, n_y, n_z, kd_r, kd_g, kd_b,
+                    GLOBAL_SCALAR_OF(mat, ambient, 0), GLOBAL_SCALAR_OF(mat, ambient, 1),
+                    GLOBAL_SCALAR_OF(mat, ambient, 2), GLOBAL_SCALAR_OF(mat, specular, 0),
+                    GLOBAL_SCALAR_OF(mat, specular, 1), GLOBAL_SCALAR_OF(mat, specular, 2),
+                    GLOBAL_SCALAR_OF(mat, emissive, 0), GLOBAL_SCALAR_OF(mat, emissive, 1),
+                    GLOBAL_SCALAR_OF(mat, emissive, 2), GLOBAL_SCALAR_OF(mat, emissive, 3),
+                    lights, CONSTANT_SCALAR_OF(u, depth, 3), src->light_mask, &r, &g, &b);
 #endif
 #endif
-    float opacity = 1.0f;
+    float op = 1.0f;
 #if TRANSPARENCY      /* diffuse.w: the transparency, interpolated as the diffuse colour */
 #if VERTEX_MATERIALS
-    opacity = 1.0f - (l0 * materials[vert_material[src.v[0]]].diffuse.w
-                      + l1 * materials[vert_material[src.v[1]]].diffuse.w
-                      + l2 * materials[vert_material[src.v[2]]].diffuse.w);
+    op = 1.0f - (l0 * GLOBAL_SCALAR_OF(&materials[vert_material[src->v[0]]], diffuse, 3)
+                 + l1 * GLOBAL_SCALAR_OF(&materials[vert_material[src->v[1]]], diffuse, 3)
+                 + l2 * GLOBAL_SCALAR_OF(&materials[vert_material[src->v[2]]], diffuse, 3));
 #else
-    opacity = 1.0f - materials[src.material].diffuse.w;
+    op = 1.0f - GLOBAL_SCALAR_OF(&materials[src->material], diffuse, 3);
 #endif
 #endif
 #if TEXTURES
-    if (src.texture >= 0) {
-        float4 texel = triangle_texel(t, src, vert_uv, texture_info, texels, l0, l1, l2,
+    if (src->texture >= 0) {
+        float4 texel = triangle_texel(t, *src, vert_uv, texture_info, texels, l0, l1, l2,
                                       inv_sum);
-        c *= (texture_info[src.texture].flags & TEXTURE_FLAG_INTENSITY) ? texel.xxx
-                                                                         : texel.xyz;
-        opacity *= texel.w;
+        bool intensity = (texture_info[src->texture].flags & TEXTURE_FLAG_INTENSITY) != 0;
+        r *= texel.x;
+        g *= intensity ? texel.x : texel.y;
+        b *= intensity ? texel.x : texel.z;
+        op *= texel.w;
     }
 #endif
-    return (float4)(c, clamp01(opacity));
+    *c_r = r;
+    *c_g = g;
+    *c_b = b;
+    *opacity = clamp01(op);
+}
+
+/* The distance along the view axis that a depth key of the variant's DEPTH_FORMAT holds */
+CLR_INLINE float view_distance(float key, __constant const FrameUniforms* u)
+{
+    float near = CONSTANT_SCALAR_OF(u, depth, 0), far = CONSTANT_SCALAR_OF(u, depth, 1);
+#if DEPTH_FORMAT == DEPTH_FORMAT_VIEW_Z
+    return (1.0f - key) * far;
+#elif PROJECTION == PROJECTION_PERSPECTIVE && DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
+    return near / key;
+#elif DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
+    return near + (1.0f - key) * (far - near);
+#elif PROJECTION == PROJECTION_PERSPECTIVE
+    return far * near / (far - (2.0f - key) * (far - near));
+#else
+    return near + (2.0f - key) * (far - near);
+#endif
+}
+
+/* c in [0, 1] as RGBA8 in one uint, bytes r, g, b, 255 in memory order (little-endian
+   devices): truncation is floor(255 c + 0.5) */
+CLR_INLINE uint pack_rgba8(float r, float g, float b)
+{
+    return (uint)(int)(r * 255.0f + 0.5f) | ((uint)(int)(g * 255.0f + 0.5f) << 8)
+           | ((uint)(int)(b * 255.0f + 0.5f) << 16) | 0xff000000u;
 }
 
 #if TRANSPARENCY
@@ -139,43 +224,32 @@ CLR_INLINE void sort_fragments(__global Fragment* f, uint n)
 }
 #endif
 
-__kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
-                    __global const VertexOut* verts, __global const int* vert_material,
-                    __global const float2* vert_uv, __global const Material* materials,
-                    __global const TextureInfo* texture_info, __global const uchar4* texels,
-                    __constant const FrameUniforms* u, __constant const Light* lights,
-                    __global const float* depth_key, __global const int* vis_tri,
-                    __global const uint* frag_offsets,  /* W*H + 1 (TRANSPARENCY) */
-                    __global Fragment* frags,           /* frag_offsets[W*H], sorted here */
-                    __global uchar4* color, __global float* depth_view, __global int* tri_id)
+/* Pixel i at (x, y) on setup triangle s (-1: nothing covers it), with its transparent
+   fragments blended when the variant has them: the general path */
+CLR_INLINE void shade_any_pixel(int i, int x, int y, __global const TriSetup* tris,
+                                __global const TriIn* tri_in, __global const VertexOut* verts,
+                                __global const int* vert_material,
+                                __global const float2* vert_uv,
+                                __global const Material* materials,
+                                __global const TextureInfo* texture_info,
+                                __global const uchar4* texels,
+                                __constant const FrameUniforms* u,
+                                __constant const Light* lights,
+                                __global const float* depth_key, __global const int* vis_tri,
+                                __global const uint* frag_offsets, __global Fragment* frags,
+                                __global uint* color, __global float* depth_view,
+                                __global int* tri_id)
 {
-    int i = get_global_id(0);
-    int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    if (i >= width * height) return;
-    int x = i % width, y = i / width;
     int s = vis_tri[i];
-    float3 c = (float3)(0.0f);                  /* the background: black */
+    float r = 0.0f, g = 0.0f, b = 0.0f, opacity;        /* the background: black */
     if (s < 0) {
         depth_view[i] = INFINITY;
         tri_id[i] = -1;
     } else {
-        float key = depth_key[i];
-        float near = u->depth.x, far = u->depth.y;
-        /* the distance the depth buffer holds, decoded from the variant's DEPTH_FORMAT */
-#if DEPTH_FORMAT == DEPTH_FORMAT_VIEW_Z
-        depth_view[i] = (1.0f - key) * far;
-#elif PROJECTION == PROJECTION_PERSPECTIVE && DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
-        depth_view[i] = near / key;
-#elif DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
-        depth_view[i] = near + (1.0f - key) * (far - near);
-#elif PROJECTION == PROJECTION_PERSPECTIVE
-        depth_view[i] = far * near / (far - (2.0f - key) * (far - near));
-#else
-        depth_view[i] = near + (2.0f - key) * (far - near);
-#endif
+        depth_view[i] = view_distance(depth_key[i], u);
         tri_id[i] = tris[s].src_tri;
-        c = shade_triangle(tris, s, x, y, tri_in, verts, vert_material, vert_uv, materials,
-                           texture_info, texels, u, lights).xyz;
+        shade_triangle(&tris[s], x, y, tri_in, verts, vert_material, vert_uv, materials,
+                       texture_info, texels, u, lights, &r, &g, &b, &opacity);
     }
 #if TRANSPARENCY
     /* The pixel's transparent fragments (fragments.cl: all nearer than the opaque surface,
@@ -186,17 +260,74 @@ __kernel void shade(__global const TriSetup* tris, __global const TriIn* tri_in,
        of the fragments in front of f.  Depth and triangle id stay the opaque surface's. */
     uint begin = frag_offsets[i], end = frag_offsets[i + 1];
     sort_fragments(frags + begin, end - begin);
-    float3 acc = (float3)(0.0f);
-    float transmit = 1.0f;
+    float acc_r = 0.0f, acc_g = 0.0f, acc_b = 0.0f, transmit = 1.0f;
     for (uint k = begin; k < end && transmit != 0.0f; ++k) {   /* nothing shows past T = 0 */
-        float4 cf = shade_triangle(tris, frags[k].setup, x, y, tri_in, verts, vert_material,
-                                   vert_uv, materials, texture_info, texels, u, lights);
-        acc += (transmit * cf.w) * cf.xyz;
-        transmit *= 1.0f - cf.w;
+        float f_r, f_g, f_b, f_a;
+        shade_triangle(&tris[frags[k].setup], x, y, tri_in, verts, vert_material, vert_uv,
+                       materials, texture_info, texels, u, lights, &f_r, &f_g, &f_b, &f_a);
+        float w = transmit * f_a;
+        acc_r += w * f_r;
+        acc_g += w * f_g;
+        acc_b += w * f_b;
+        transmit *= 1.0f - f_a;
     }
-    c = clamp01_3(acc + transmit * c);
+    r = clamp01(acc_r + transmit * r);
+    g = clamp01(acc_g + transmit * g);
+    b = clamp01(acc_b + transmit * b);
 #endif
-    /* c is in [0, 1]: truncation is floor(255 c + 0.5) */
-    color[i] = (uchar4)((uchar)(int)(c.x * 255.0f + 0.5f), (uchar)(int)(c.y * 255.0f + 0.5f),
-                        (uchar)(int)(c.z * 255.0f + 0.5f), (uchar)255);
+    color[i] = pack_rgba8(r, g, b);
+}
+
+__kernel void shade(__global const TriSetup* restrict tris,
+                    __global const TriIn* restrict tri_in,
+                    __global const VertexOut* restrict verts,
+                    __global const int* restrict vert_material,
+                    __global const float2* restrict vert_uv,
+                    __global const Material* restrict materials,
+                    __global const TextureInfo* restrict texture_info,
+                    __global const uchar4* restrict texels,
+                    __constant const FrameUniforms* u, __constant const Light* lights,
+                    __global const float* restrict depth_key,
+                    __global const int* restrict vis_tri,
+                    __global const uint* restrict frag_offsets,  /* W*H + 1 (TRANSPARENCY) */
+                    __global Fragment* restrict frags,  /* frag_offsets[W*H], sorted here */
+                    __global uint* restrict color,      /* RGBA8 (pack_rgba8) */
+                    __global float* restrict depth_view, __global int* restrict tri_id)
+{
+    int width = (int)u->viewport.x, height = (int)u->viewport.y;
+    int runs_x = (width + TILE_PX - 1) >> TILE_LOG2;
+    int run = get_global_id(0);
+    int y = run / runs_x, x0 = (run % runs_x) << TILE_LOG2;
+    if (y >= height) return;
+    int n = min(TILE_PX, width - x0), base = y * width + x0;
+    int first = vis_tri[base];
+    bool uniform = true;
+    for (int k = 1; k < n; ++k)
+        uniform = uniform && vis_tri[base + k] == first;
+#if TRANSPARENCY
+    uniform = uniform && frag_offsets[base] == frag_offsets[base + n];
+#endif
+    if (uniform && first < 0) {
+        for (int k = 0; k < n; ++k) {
+            color[base + k] = 0xff000000u;
+            depth_view[base + k] = INFINITY;
+            tri_id[base + k] = -1;
+        }
+    } else if (uniform) {           /* one triangle: its loads hoisted, the loop vectorized */
+        __global const TriSetup* t = &tris[first];
+        int src_tri = t->src_tri;
+        for (int k = 0; k < n; ++k) {
+            float r, g, b, opacity;
+            shade_triangle(t, x0 + k, y, tri_in, verts, vert_material, vert_uv, materials,
+                           texture_info, texels, u, lights, &r, &g, &b, &opacity);
+            color[base + k] = pack_rgba8(r, g, b);
+            depth_view[base + k] = view_distance(depth_key[base + k], u);
+            tri_id[base + k] = src_tri;
+        }
+    } else {
+        for (int k = 0; k < n; ++k)
+            shade_any_pixel(base + k, x0 + k, y, tris, tri_in, verts, vert_material, vert_uv,
+                            materials, texture_info, texels, u, lights, depth_key, vis_tri,
+                            frag_offsets, frags, color, depth_view, tri_id);
+    }
 }

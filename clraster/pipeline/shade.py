@@ -1,7 +1,8 @@
 """Shade stage (kernels/shade.cl): colour, view depth and triangle id, once per pixel."""
+from .. import layout
 from .buffers import BufferPool, round_up
 
-LOCAL = 64
+LOCAL = 8                       # work-items (runs of TILE_PX pixels) per work-group
 
 
 class ShadeStage:
@@ -24,7 +25,8 @@ class ShadeStage:
         depth = self.pool.get("depth", n_px * 4)
         tri_id = self.pool.get("tri_id", n_px * 4)
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
-        prog.shade(queue, (round_up(n_px, LOCAL),), (LOCAL,), tris, dscene.tri_in, verts,
+        n_runs = -(-width // layout.TILE_PX) * height      # one work-item per run of a row
+        prog.shade(queue, (round_up(n_runs, LOCAL),), (LOCAL,), tris, dscene.tri_in, verts,
                    dscene.vert_material, dscene.vert_uv, dscene.materials, dscene.texture_info,
                    dscene.texels, uniforms, lights, depth_key, vis_tri, fragments.offsets,
                    fragments.frags, color, depth, tri_id)
