@@ -125,15 +125,29 @@ CLR_INLINE void shade_triangle(__global const TriSetup* t, int x, int y,
                     lights, CONSTANT_SCALAR_OF(u, depth, 3), src->light_mask, &r, &g, &b);
 #endif
     /* lines and points without normals: the material's diffuse colour, unlit (VRML 1.0) */
-    if (t->flags & SETUP_FLAG_UNLIT) {
+    bool unlit = (t->flags & SETUP_FLAG_UNLIT) != 0;
 #if VERTEX_MATERIALS
-        c = clamp01_3(l0 * materials[vert_material[src.v[0]]].diffuse.xyz
-                      + l1 * materials[vert_material[src.v[1]]].diffuse.xyz
-                      + l2 * materials[vert_material[src.v[2]]].diffuse.xyz);
+    __global const Material* d0 = &materials[vert_material[src->v[0]]];
+    __global const Material* d1 = &materials[vert_material[src->v[1]]];
+    __global const Material* d2 = &materials[vert_material[src->v[2]]];
+    float d_r = clamp01(l0 * GLOBAL_SCALAR_OF(d0, diffuse, 0)
+                        + l1 * GLOBAL_SCALAR_OF(d1, diffuse, 0)
+                        + l2 * GLOBAL_SCALAR_OF(d2, diffuse, 0));
+    float d_g = clamp01(l0 * GLOBAL_SCALAR_OF(d0, diffuse, 1)
+                        + l1 * GLOBAL_SCALAR_OF(d1, diffuse, 1)
+                        + l2 * GLOBAL_SCALAR_OF(d2, diffuse, 1));
+    float d_b = clamp01(l0 * GLOBAL_SCALAR_OF(d0, diffuse, 2)
+                        + l1 * GLOBAL_SCALAR_OF(d1, diffuse, 2)
+                        + l2 * GLOBAL_SCALAR_OF(d2, diffuse, 2));
 #else
-        c = clamp01_3(materials[src.material].diffuse.xyz);
+    __global const Material* d0 = &materials[src->material];
+    float d_r = clamp01(GLOBAL_SCALAR_OF(d0, diffuse, 0));
+    float d_g = clamp01(GLOBAL_SCALAR_OF(d0, diffuse, 1));
+    float d_b = clamp01(GLOBAL_SCALAR_OF(d0, diffuse, 2));
 #endif
-    }
+    r = unlit ? d_r : r;
+    g = unlit ? d_g : g;
+    b = unlit ? d_b : b;
 #endif
     float op = 1.0f;
 #if TRANSPARENCY      /* diffuse.w: the transparency, interpolated as the diffuse colour */
