@@ -25,6 +25,13 @@ GALLERY = [
     "-o docs/castle.png --size 480x300 --samples 4",
     "clraster render ../shared/vrml1/vrml_1/kings_head.wrl -o docs/kings_head.png "
     "--size 320x240 --camera-position 3,1,5 --fit --samples 4",
+    "clraster render ../shared/vrml1/text/vrml_1/text.wrl -o docs/text.png --size 480x360 --fit",
+    "clraster render ../shared/vrml1/vrml_1/points.wrl -o docs/points.png --size 160x120",
+    "clraster render ../shared/vrml1/lights_materials/vrml_1/normals.wrl "
+    "-o docs/normals_lines.png --size 320x240",
+    "clraster render ../shared/vrml1/vrml_1/kings_head_transparent.wrl "
+    "-o docs/kings_head_transparent.png --size 320x240 --camera-position 3,1,5 --fit "
+    "--samples 4",
 ]
 
 
