@@ -4,10 +4,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import layout
+from ..errors import RenderOptionError
 from .buffers import BufferPool, round_up
 
 LOCAL = 8
 TRIS_PER_BATCH_MIN = 64
+#: tile mode: work-items per work-group along the tiles (each takes TILE_PX tiles)
+LOCAL_TILES = 4
+#: the most (triangle, tile group) box tests the tile mode may spend on a frame (see bin_mode)
+TILE_MODE_BOX_TESTS_MAX = 1 << 19
 
 
 def batch_layout(n_setup):
@@ -15,6 +20,26 @@ def batch_layout(n_setup):
     n_batches = max(1, min(layout.BIN_BATCH_MAX, -(-n_setup // TRIS_PER_BATCH_MIN)))
     batch_size = max(1, -(-n_setup // n_batches))
     return n_batches, batch_size
+
+
+def bin_mode(n_setup, n_tiles):
+    """"tiles" or "batches": how the bin stage walks ``n_setup`` triangles over ``n_tiles``.
+
+    The cost model.  The batch mode's work is the tiles in each triangle's box, done by one
+    work-item per batch of TRIS_PER_BATCH_MIN or more triangles: with few triangles there are
+    few batches, one work-group of LOCAL batches runs on one core, and big triangles make it
+    slow (the 64 full-screen layers: 128 triangles x 8,160 tiles on 2 work-items, about
+    15 ms).  The tile mode gives every group of TILE_PX tiles its own work-item per batch, so
+    it fills the device, but each work-item box-tests every triangle of its batch: a fixed
+    n_setup x n_tiles / TILE_PX box tests (about 5 ns each on one core) plus a vector test
+    per tile group a triangle's box meets.  Without reading the triangles back the host does
+    not know their sizes, so the tile mode is taken while its fixed cost stays small (at most
+    TILE_MODE_BOX_TESTS_MAX box tests, about 1 ms on two cores): that is where it wins big
+    when the triangles are large and loses at most that much when they are small.  Measured
+    at 1920x1080: 64 layers 4 ms (batches 15 ms); a 256-triangle sphere 1.1 ms (0.5 ms); a
+    2,400-triangle sphere, past the budget, 5.8 ms (1.1 ms)."""
+    n_groups = -(-n_tiles // layout.TILE_PX)
+    return "tiles" if n_setup * n_groups <= TILE_MODE_BOX_TESTS_MAX else "batches"
 
 
 @dataclass(frozen=True)
@@ -27,6 +52,7 @@ class Bins:
     tris: object
     n_batches: int
     n_entries: int
+    mode: str = "batches"         # how they were walked (see bin_mode): the same bins either way
 
 
 class BinStage:
@@ -38,26 +64,46 @@ class BinStage:
         self.scan = scan
         self.pool = BufferPool(context)
 
-    def run(self, queue, variant, tris, n_setup, tiles_x, tiles_y):
-        """Returns the :class:`Bins` of the ``n_setup`` triangles in ``tris``."""
+    def run(self, queue, variant, tris, n_setup, tiles_x, tiles_y, mode=None):
+        """Returns the :class:`Bins` of the ``n_setup`` triangles in ``tris``.  mode:
+        "batches" or "tiles" (the same bins either way), None: :func:`bin_mode` picks."""
         import pyopencl as cl
         n_tiles = tiles_x * tiles_y
         n_batches, batch_size = batch_layout(n_setup)
+        if mode is None:
+            mode = bin_mode(n_setup, n_tiles)
+        elif mode not in ("tiles", "batches"):
+            raise RenderOptionError(f"bin mode {mode!r:.40}: use tiles or batches")
         n_slots = n_tiles * n_batches
         # bin_count -> scan: (tile, batch) counters, then offsets; n_slots + 1 uint
         offsets = self.pool.get("offsets", (n_slots + 1) * 4)
-        cursors = self.pool.get("cursors", n_slots * 4)
         cl.enqueue_fill_buffer(queue, offsets, np.uint32(0), 0, (n_slots + 1) * 4)
         if n_setup == 0:
             return Bins(offsets, self.pool.get("bin_tris", 4), n_batches, 0)
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
-        g = (round_up(n_batches, LOCAL),)
         common = (tris, np.uint32(n_setup), np.uint32(batch_size), np.uint32(n_batches),
                   np.int32(tiles_x))
+        if mode == "tiles":
+            return self._run_tiles(queue, variant, prog, common, n_tiles, n_batches, offsets)
+        g = (round_up(n_batches, LOCAL),)
         prog.bin_count(queue, g, (LOCAL,), *common, offsets)
         n_entries = self.scan.run(queue, variant, offsets, n_slots, "bin entries")
         # bin_fill -> n_entries uint: setup-triangle indices, tile-major, submission order
         bin_tris = self.pool.get("bin_tris", n_entries * 4)
+        cursors = self.pool.get("cursors", n_slots * 4)
         cl.enqueue_fill_buffer(queue, cursors, np.uint32(0), 0, n_slots * 4)
         prog.bin_fill(queue, g, (LOCAL,), *common, offsets, cursors, bin_tris)
-        return Bins(offsets, bin_tris, n_batches, n_entries)
+        return Bins(offsets, bin_tris, n_batches, n_entries, "batches")
+
+    def _run_tiles(self, queue, variant, prog, common, n_tiles, n_batches, offsets):
+        """The tile mode: work-item (g, b) tests tiles g * TILE_PX ... against batch b; its
+        count pass writes every (tile, batch) counter, so nothing needs zeroing."""
+        n_slots = n_tiles * n_batches
+        n_groups = -(-n_tiles // layout.TILE_PX)
+        g, local = (round_up(n_groups, LOCAL_TILES), n_batches), (LOCAL_TILES, 1)
+        prog.bin_count_tiles(queue, g, local, *common, np.uint32(n_tiles), offsets)
+        n_entries = self.scan.run(queue, variant, offsets, n_slots, "bin entries")
+        # bin_fill_tiles -> n_entries uint, the same order as bin_fill's
+        bin_tris = self.pool.get("bin_tris", n_entries * 4)
+        prog.bin_fill_tiles(queue, g, local, *common, np.uint32(n_tiles), offsets, bin_tris)
+        return Bins(offsets, bin_tris, n_batches, n_entries, "tiles")
