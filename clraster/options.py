@@ -93,6 +93,10 @@ class RenderOptions:
         False, "one kernel that handles every scene feature at run time instead of one "
         "specialised to the scene (measures what specialisation saves)",
         kind=bool, role="quality", bench="generic-kernel")
+    profile: bool = _option(
+        False, "time each pipeline stage with OpenCL profiling events (frame.stats['ms']; "
+        "clraster render prints the table); the image is the same",
+        kind=bool, role="quality")
 
     def __post_init__(self):
         for f in fields(self):

@@ -1,4 +1,6 @@
 """The public renderer: device selection, cached programs and scene buffers, one render call."""
+import functools
+import time
 import weakref
 from dataclasses import dataclass
 from typing import Any, Dict, Optional
@@ -27,17 +29,40 @@ FRAME_STATS = ("n_triangles", "n_setup", "n_bin_entries", "n_batches", "near", "
                "variant")
 
 
-@dataclass
 class Frame:
     """A rendered image.
 
     color (H, W, 3) uint8, row 0 at the top; depth (H, W) float32 distance along the view
     axis, inf where nothing was drawn; triangle_id (H, W) int32 index into the scene's
-    triangles, -1 where nothing was drawn; stats: counts from the pipeline stages."""
-    color: np.ndarray
-    depth: np.ndarray
-    triangle_id: np.ndarray
-    stats: Dict[str, Any]
+    triangles, -1 where nothing was drawn; stats: counts from the pipeline stages, and with
+    the ``profile`` option ``stats["ms"]``: {stage: milliseconds} from OpenCL profiling
+    events.  A frame from :meth:`Renderer.render` reads depth and triangle_id from the device
+    when they are first used (its own device buffers: later renders do not touch them)."""
+
+    def __init__(self, color, depth, triangle_id, stats: Dict[str, Any]):
+        self._color, self._depth, self._triangle_id = color, depth, triangle_id
+        self.stats = stats
+
+    @property
+    def color(self) -> np.ndarray:
+        if isinstance(self._color, _PendingRead):
+            self._color = self._color.result()
+        return self._color
+
+    @property
+    def depth(self) -> np.ndarray:
+        if isinstance(self._depth, _PendingRead):
+            self._depth = self._depth.result()
+        return self._depth
+
+    @property
+    def triangle_id(self) -> np.ndarray:
+        if isinstance(self._triangle_id, _PendingRead):
+            self._triangle_id = self._triangle_id.result()
+        return self._triangle_id
+
+    def __repr__(self):
+        return f"Frame(stats={self.stats!r})"
 
     def save(self, path: str, depth_out: Optional[str] = None, id_out: Optional[str] = None,
              ascii: bool = False) -> None:
@@ -50,6 +75,59 @@ class Frame:
         """Notebooks (IPython, Jupyter) display a Frame as its image."""
         from .images.png import encode_png
         return encode_png(self.color)
+
+
+class _PendingRead:
+    """An image of a Frame still on the device: the colour copy already enqueued (``event``
+    into ``host``), or a buffer handed over by its stage's pool (``buf``), read when first
+    asked for and then given back to the pool (also when the frame goes unread)."""
+
+    def __init__(self, queue, shape, dtype, event=None, host=None, buf=None, release=None):
+        self.queue, self.shape, self.dtype = queue, shape, dtype
+        self.event, self.host, self.buf = event, host, buf
+        self._release = weakref.finalize(self, release, buf) if release else None
+
+    def result(self) -> np.ndarray:
+        import pyopencl as cl
+        if self.event is not None:
+            self.event.wait()
+            return np.ascontiguousarray(self.host[:, :, :3])
+        out = np.empty(self.shape, self.dtype)
+        cl.enqueue_copy(self.queue, out, self.buf)
+        self._release()
+        self.buf = None
+        return out
+
+
+class StageClock:
+    """Per-stage device times of one frame from OpenCL profiling events: a marker enqueued
+    after each stage; a stage's time runs from the previous marker's end to its own (on an
+    in-order queue: its commands, and the waits on the host between them)."""
+
+    def __init__(self, queue, enabled):
+        import pyopencl as cl
+        self.queue = queue
+        self.marks = [("start", cl.enqueue_marker(queue))] if enabled else None
+
+    def stage(self, name):
+        """Mark the end of stage ``name`` (run by run_stages and render after each stage)."""
+        import pyopencl as cl
+        if self.marks is not None:
+            self.marks.append((name, cl.enqueue_marker(self.queue)))
+
+    def ms(self) -> Optional[Dict[str, float]]:
+        """{stage: ms} in pipeline order (waits for the marked commands); None when off."""
+        import pyopencl as cl
+        if self.marks is None:
+            return None
+        cl.wait_for_events([ev for _, ev in self.marks])
+        out = {}
+        prev = self.marks[0][1].profile.end
+        for name, ev in self.marks[1:]:
+            end = ev.profile.end
+            out[name] = out.get(name, 0.0) + (end - prev) * 1e-6
+            prev = end
+        return out
 
 
 class Renderer:
@@ -67,7 +145,10 @@ class Renderer:
         except cl.Error as exc:
             raise DeviceError(f"cannot open OpenCL device {dev.name!r}: {exc}") from None
         self.device = dev
-        self.queue = cl.CommandQueue(self.context)
+        # profiling on: the ``profile`` option reads marker times (StageClock); in order, so
+        # a frame's pending colour copy completes before the next frame's kernels run
+        self.queue = cl.CommandQueue(
+            self.context, properties=cl.command_queue_properties.PROFILING_ENABLE)
         self.programs = ProgramCache(self.context)
         self.programs.check_layout(self.queue)
         self.fp64 = "cl_khr_fp64" in dev.extensions
@@ -119,18 +200,38 @@ class Renderer:
         ``options`` (or of the defaults).  Every setting, its choices and its default:
         ``clraster.RenderOptions`` and ``clraster render --help``."""
         import pyopencl as cl
+        t0 = time.perf_counter()
         st = self.run_stages(scene, width, height, camera=camera, options=options,
                              **overrides)
         height, width = st.plan.out_height, st.plan.out_width
         rgba = np.empty((height, width, 4), np.uint8)
-        depth = np.empty((height, width), np.float32)
-        tri_id = np.empty((height, width), np.int32)
-        cl.enqueue_copy(self.queue, rgba, st.color)
-        cl.enqueue_copy(self.queue, depth, st.depth)
-        cl.enqueue_copy(self.queue, tri_id, st.tri_id)
-        self.queue.finish()
+        # colour: copied now without waiting (Frame.color waits); depth and ids: read when
+        # first used, from buffers the frame takes over from their stage's pool
+        copied = cl.enqueue_copy(self.queue, rgba, st.color, is_blocking=False)
+        st.clock.stage("read colour")
+        color = _PendingRead(self.queue, rgba.shape, np.uint8, event=copied, host=rgba)
+        depth = self._keep(st.depth, (height, width), np.float32)
+        tri_id = self._keep(st.tri_id, (height, width), np.int32)
         stats = {k: getattr(st, k) for k in FRAME_STATS}
-        return Frame(np.ascontiguousarray(rgba[:, :, :3]), depth, tri_id, stats)
+        ms = st.clock.ms()
+        if ms is not None:
+            ms["frame (host)"] = 1e3 * (time.perf_counter() - t0)
+            stats["ms"] = ms
+        return Frame(color, depth, tri_id, stats)
+
+    def _keep(self, buf, shape, dtype):
+        """A pending read of ``buf``, a final image buffer of this frame: taken from the
+        pool of the stage that wrote it so that later frames write elsewhere, or, when no
+        such pool owns it, read now."""
+        import pyopencl as cl
+        for stage in (self.shade, self.resolve):
+            name = stage.pool.take(buf)
+            if name is not None:
+                return _PendingRead(self.queue, shape, dtype, buf=buf,
+                                    release=functools.partial(stage.pool.give_back, name))
+        out = np.empty(shape, dtype)
+        cl.enqueue_copy(self.queue, out, buf)
+        return out
 
     def run_stages(self, scene, width, height, *, camera=None, options=None,
                    **overrides) -> "StageBuffers":
@@ -147,19 +248,26 @@ class Renderer:
         lights = upload(self.context, params.lights)
         tiles_x = -(-width // layout.TILE_PX)
         tiles_y = -(-height // layout.TILE_PX)
+        clock = StageClock(q, plan.options.profile)
 
         verts = self.transform.run(q, variant, ds, uniforms, lights)
+        clock.stage("transform")
         tris, n_setup = self.setup.run(q, variant, ds, verts, uniforms, lights)
+        clock.stage("setup")
         bins = self.bin.run(q, variant, tris, n_setup, tiles_x, tiles_y)
+        clock.stage("bin")
         depth_key, vis_tri = self.raster.run(q, variant, tris, bins, tiles_x, tiles_y,
                                              width, height, uniforms)
+        clock.stage("raster")
         color_b, depth_b, id_b = self.shade.run(q, variant, ds, tris, verts, uniforms, lights,
                                                 depth_key, vis_tri, width, height)
+        clock.stage("shade")
         if plan.out_width != width or plan.out_height != height:
             color_b, depth_b, id_b = self.resolve.run(q, variant, color_b, depth_b, id_b,
                                                       plan.out_width, plan.out_height)
+            clock.stage("resolve")
         return StageBuffers(plan, ds, uniforms, lights, verts, tris, n_setup, bins, depth_key,
-                            vis_tri, color_b, depth_b, id_b, tiles_x, tiles_y)
+                            vis_tri, color_b, depth_b, id_b, tiles_x, tiles_y, clock)
 
     def read(self, buf, dtype, count):
         """Copy ``count`` elements of ``dtype`` from a device buffer (tests, debugging)."""
@@ -179,7 +287,8 @@ class StageBuffers:
     n_setup: TriSetup records (setup); bins: :class:`Bins` (bin); depth_key, vis_tri: float32
     key and int32 setup index per rendered pixel (raster); color, depth, tri_id: RGBA8, view
     depth and source triangle per output pixel (shade, then resolve when supersampled);
-    tiles_x, tiles_y: the tile grid of the rendered (supersampled) size."""
+    tiles_x, tiles_y: the tile grid of the rendered (supersampled) size; clock: the
+    :class:`StageClock` of the frame."""
     plan: FramePlan
     scene_buffers: DeviceScene
     uniforms: Any
@@ -195,6 +304,7 @@ class StageBuffers:
     tri_id: Any
     tiles_x: int
     tiles_y: int
+    clock: Optional[StageClock] = None     # per-stage marker events (the profile option)
 
     @property
     def params(self):

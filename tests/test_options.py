@@ -26,7 +26,7 @@ from conftest import ROOT, SCENES, cli
 
 NAMES = ("shading", "projection", "near", "far", "ambient", "cull", "attenuation",
          "headlight", "texture_filter", "samples", "interpolation", "depth_format",
-         "subpixel_bits", "fast_math", "generic")
+         "subpixel_bits", "fast_math", "generic", "profile")
 STAGES = (TransformStage, SetupStage, BinStage, RasterStage, ShadeStage, ResolveStage,
           ScanStage)
 

@@ -32,4 +32,14 @@ def run(args):
                                          camera=spec.resolve(scene, w / h),
                                          **render_options(args))
     write_files(frame_files(frame, args.output, args.depth_out, args.id_out, args.ascii))
+    if args.profile:
+        print(profile_table(frame.stats["ms"]))
     return 0
+
+
+def profile_table(ms):
+    """The per-stage times of ``frame.stats["ms"]`` as a text table, one stage a line."""
+    width = max(len(name) for name in ms)
+    lines = [f"{'stage':<{width}}  {'ms':>9}"]
+    lines += [f"{name:<{width}}  {value:9.2f}" for name, value in ms.items()]
+    return "\n".join(lines)

@@ -23,6 +23,23 @@ class BufferPool:
             self._bufs[name] = buf
         return buf
 
+    def take(self, buf):
+        """Hand ``buf`` (one of this pool's buffers) over to a caller that keeps it past the
+        next frame (a Frame's unread depth): the pool makes a new one when next asked, unless
+        it is given back.  Returns its name, or None (not this pool's: nothing changes)."""
+        for name, mine in self._bufs.items():
+            if mine is buf:
+                del self._bufs[name]
+                return name
+        return None
+
+    def give_back(self, name, buf):
+        """Take a buffer handed out by :meth:`take` back for reuse, unless the pool has made
+        a buffer of that name as large since."""
+        mine = self._bufs.get(name)
+        if mine is None or mine.size < buf.size:
+            self._bufs[name] = buf
+
 
 def upload(context, array):
     import pyopencl as cl
