@@ -69,6 +69,29 @@ class Kernels:
         return k
 
 
+def _built(context, src, flags):
+    """The program of ``src`` built with ``flags``, through pyopencl's binary cache (on disk,
+    keyed by source, options, device and driver): PoCL's own cache still runs the C
+    preprocessor over the OpenCL headers on every build (about 30 ms a program), while a
+    program made from its cached binary builds in a few ms.  PYOPENCL_NO_CACHE=1, a cache
+    that cannot be used, or a source that does not build, builds from source as pyopencl
+    does (so that a build error carries the compiler's log)."""
+    import os
+    import warnings
+    import pyopencl as cl
+    from pyopencl.cache import create_built_program_from_source_cached
+    if os.environ.get("PYOPENCL_NO_CACHE", "").lower() not in ("1", "true", "yes", "on"):
+        try:
+            with warnings.catch_warnings():      # pyopencl warns when its cache fails
+                warnings.simplefilter("error")
+                prog, _ = create_built_program_from_source_cached(
+                    context, src, " ".join(flags).encode(), context.devices)
+            return cl.Program(prog)
+        except Exception:     # noqa: BLE001 - any trouble of the cache: build from source
+            pass
+    return cl.Program(context, src).build(options=flags)
+
+
 class ProgramCache:
     """Builds each (kernel file, options) once per context."""
 
@@ -96,7 +119,7 @@ class ProgramCache:
         src = header + load_source(filename)
         try:
             flags = ["-cl-std=CL1.2"] + (["-cl-fast-relaxed-math"] if opts.get("FAST_MATH") else [])
-            prog = cl.Program(self.context, src).build(options=flags)
+            prog = _built(self.context, src, flags)
         except cl.RuntimeError as exc:
             raise KernelBuildError(f"building kernels/{filename} failed:\n{exc}") from None
         self.builds += 1
