@@ -26,6 +26,7 @@ def timed(r, scene, w, h, runs=5):
     for _ in range(runs):
         t0 = time.perf_counter()
         frame = r.render(scene, w, h)
+        frame.color                     # the colour read-back is part of a frame's time
         ts.append(time.perf_counter() - t0)
     return 1e3 * statistics.median(ts), frame
 

@@ -107,6 +107,7 @@ def _time(renderer, scene, w, h, kw, runs):
     for _ in range(runs):
         t0 = time.perf_counter()
         frame = renderer.render(scene, w, h, **kw)
+        frame.color                     # the colour read-back is part of a frame's time
         times.append(time.perf_counter() - t0)
     return statistics.median(times), frame
 
