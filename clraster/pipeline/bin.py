@@ -12,7 +12,7 @@ TRIS_PER_BATCH_MIN = 64
 #: tile mode: work-items per work-group along the tiles (each takes TILE_PX tiles)
 LOCAL_TILES = 4
 #: the most (triangle, tile group) box tests the tile mode may spend on a frame (see bin_mode)
-TILE_MODE_BOX_TESTS_MAX = 1 << 19
+TILE_MODE_BOX_TESTS_MAX = 1 << 18
 
 
 def batch_layout(n_setup):
@@ -28,16 +28,17 @@ def bin_mode(n_setup, n_tiles):
     The cost model.  The batch mode's work is the tiles in each triangle's box, done by one
     work-item per batch of TRIS_PER_BATCH_MIN or more triangles: with few triangles there are
     few batches, one work-group of LOCAL batches runs on one core, and big triangles make it
-    slow (the 64 full-screen layers: 128 triangles x 8,160 tiles on 2 work-items, about
-    15 ms).  The tile mode gives every group of TILE_PX tiles its own work-item per batch, so
-    it fills the device, but each work-item box-tests every triangle of its batch: a fixed
-    n_setup x n_tiles / TILE_PX box tests (about 5 ns each on one core) plus a vector test
-    per tile group a triangle's box meets.  Without reading the triangles back the host does
-    not know their sizes, so the tile mode is taken while its fixed cost stays small (at most
-    TILE_MODE_BOX_TESTS_MAX box tests, about 1 ms on two cores): that is where it wins big
-    when the triangles are large and loses at most that much when they are small.  Measured
-    at 1920x1080: 64 layers 4 ms (batches 15 ms); a 256-triangle sphere 1.1 ms (0.5 ms); a
-    2,400-triangle sphere, past the budget, 5.8 ms (1.1 ms)."""
+    slow (the 64 full-screen layers at 1920x1080: 128 triangles x 8,160 tiles on 2
+    work-items).  The tile mode gives every group of TILE_PX tiles its own work-item per
+    batch, so it fills the device, but each work-item box-tests every triangle of its batch:
+    a fixed n_setup x n_tiles / TILE_PX box tests (5-10 ns each on one core) plus a vector
+    test per tile group a triangle's box meets.  Without reading the triangles back the host
+    does not know their sizes, so the tile mode is taken while its fixed cost stays small,
+    at most TILE_MODE_BOX_TESTS_MAX box tests (about 1 ms on two cores): it wins by 4x when
+    the triangles are large and loses at most that when they are small.  Measured on a
+    loaded 2-core machine, tile mode against batch mode: 64 layers 8.6 against 32 ms at
+    1920x1080 and 24 against 104 ms at 3840x2160; a 256-triangle sphere at 1920x1080 (in
+    budget) 1.0 against 0.8 ms; a 960-triangle one (past it) 2.5 against 1.0 ms."""
     n_groups = -(-n_tiles // layout.TILE_PX)
     return "tiles" if n_setup * n_groups <= TILE_MODE_BOX_TESTS_MAX else "batches"
 
