@@ -103,3 +103,23 @@ def test_unknown_mode_is_an_option_error(renderer):
     with pytest.raises(clraster.RenderOptionError):
         renderer.bin.run(renderer.queue, st.variant, st.tris, st.n_setup, st.tiles_x,
                          st.tiles_y, mode="diagonal")
+
+
+@pytest.mark.parametrize("seed, w, h", [(1, 47, 29), (2, 250, 33), (3, 130, 130)])
+def test_random_triangles_of_every_size_bin_alike(renderer, seed, w, h):
+    """Triangles from slivers to several screens wide, some reaching past the edges and
+    behind the camera (clipped), in random order."""
+    rng = np.random.default_rng(seed)
+    n = 300
+    centre = rng.uniform(-1.5, 1.5, (n, 1, 3)) * (1, 1, 0.3)
+    size = np.exp(rng.uniform(np.log(0.01), np.log(4.0), (n, 1, 1)))
+    pos = (centre + size * rng.normal(size=(n, 3, 3))).reshape(-1, 3)
+    tri = np.arange(3 * n, dtype=np.int32).reshape(n, 3)
+    s = _scene((pos, np.tile([0, 0, 1.0], (3 * n, 1)), tri), position=(0.0, 0.0, 2.5))
+    st, out = _both_modes(renderer, s, w, h)
+    assert st.n_setup > 100
+    for k in range(2):
+        assert np.array_equal(out["batches"][k], out["tiles"][k])
+    tris = renderer.read(st.tris, layout.TRI_SETUP, st.n_setup)
+    assert twin.bins_from_device(out["tiles"][0], out["tiles"][1], st.tiles_x * st.tiles_y,
+                                 out["tiles"][2]) == twin.bin_np(tris, st.tiles_x, st.tiles_y)
