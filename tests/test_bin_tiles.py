@@ -9,6 +9,8 @@ from clraster.pipeline import bin as bin_stage
 from clraster.reference import stages as twin
 from clraster.scene import meshes
 
+from conftest import SHARED_VRML
+
 
 def _scene(mesh, position=(0.0, 0.0, 2.6)):
     p, n, t = mesh[:3]
@@ -123,3 +125,24 @@ def test_random_triangles_of_every_size_bin_alike(renderer, seed, w, h):
     tris = renderer.read(st.tris, layout.TRI_SETUP, st.n_setup)
     assert twin.bins_from_device(out["tiles"][0], out["tiles"][1], st.tiles_x * st.tiles_y,
                                  out["tiles"][2]) == twin.bin_np(tris, st.tiles_x, st.tiles_y)
+
+
+def _real_worlds():
+    lst = SHARED_VRML / "LIST.txt"
+    return lst.read_text().split() if lst.is_file() else []
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not _real_worlds(), reason="../shared/vrml1 not present")
+def test_real_worlds_bin_alike_in_both_walks(renderer):
+    """Every third real world, at a size where the cost model may pick either walk."""
+    checked = 0
+    for name in _real_worlds()[::3]:
+        s = clraster.load(SHARED_VRML / name)
+        if not s.n_triangles:
+            continue
+        st, out = _both_modes(renderer, s, 160, 120)
+        for k in range(2):
+            assert np.array_equal(out["batches"][k], out["tiles"][k]), name
+        checked += 1
+    assert checked > 5
