@@ -38,13 +38,15 @@ def test_profile_of_a_supersampled_frame_has_the_resolve_stage(renderer):
 
 
 def test_profile_time_grows_with_the_pixels(renderer):
-    """Shade work is per pixel: 16x the pixels take clearly longer (by growth, not absolute)."""
+    """Shade work is per pixel: 64x the pixels take clearly longer (by growth, not absolute;
+    the least of 3 renders, so that a pause of the host between markers does not count)."""
     s = _scene()
+
     def shade_ms(w, h):
         renderer.render(s, w, h, profile=True)
         return min(renderer.render(s, w, h, profile=True).stats["ms"]["shade"]
                    for _ in range(3))
-    assert shade_ms(640, 480) > 3 * shade_ms(160, 120)
+    assert shade_ms(1280, 960) > 4 * shade_ms(160, 120)
 
 
 def test_cli_render_profile_prints_the_table(tmp_path):

@@ -35,10 +35,10 @@ def bin_mode(n_setup, n_tiles):
     test per tile group a triangle's box meets.  Without reading the triangles back the host
     does not know their sizes, so the tile mode is taken while its fixed cost stays small,
     at most TILE_MODE_BOX_TESTS_MAX box tests (about 1 ms on two cores): it wins by 4x when
-    the triangles are large and loses at most that when they are small.  Measured on a
-    loaded 2-core machine, tile mode against batch mode: 64 layers 8.6 against 32 ms at
-    1920x1080 and 24 against 104 ms at 3840x2160; a 256-triangle sphere at 1920x1080 (in
-    budget) 1.0 against 0.8 ms; a 960-triangle one (past it) 2.5 against 1.0 ms."""
+    the triangles are large and loses at most that when they are small.  Measured on the
+    shared 2-core machine, tile mode against batch mode: 64 layers 6.5 against 28.5 ms at
+    1920x1080 and 26 against 115 ms at 3840x2160; a sphere of 256 setup triangles (in
+    budget) 1.7 against 1.0 ms; one of 960 (past it) 3.9 against 1.3 ms, both at 1920x1080."""
     n_groups = -(-n_tiles // layout.TILE_PX)
     return "tiles" if n_setup * n_groups <= TILE_MODE_BOX_TESTS_MAX else "batches"
 
