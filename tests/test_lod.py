@@ -248,3 +248,18 @@ def test_flag_buffers_are_kept_for_the_recent_selections_only(renderer):
     flags = renderer.read(views[5].tri_flags, np.uint8, s.n_triangles)
     assert ((flags & layout.TRI_FLAG_HIDDEN) != 0).tolist() == \
         hidden_primitives(s.triangle_branch, s.lods, selections[5]).tolist()
+
+
+def test_lines_and_points_in_lod_levels_switch_with_them(renderer):
+    lines = ("Coordinate3 { point [ -1 0 0, 1 0 0 ] } IndexedLineSet { coordIndex [ 0, 1 ] } "
+             "PointSet {}")
+    s = loads(HEADER + "LOD { range [10] " + solid(RED, lines) + solid(GREEN, lines) + "}\n")
+    assert (s.n_lines, s.n_points) == (2, 4)
+    assert list(s.line_branch) == [0, 1] and list(s.point_branch) == [0, 0, 1, 1]
+    for z, colour in ((5.0, RED), (20.0, GREEN)):
+        cam = camera_at(0, 0, z)
+        frame = renderer.render(s, 48, 48, camera=cam)
+        ref = render_reference(s, 48, 48, camera=cam)
+        assert np.array_equal(frame.color, ref.color), z
+        drawn = {tuple(int(c) for c in px) for px in frame.color.reshape(-1, 3)} - {(0, 0, 0)}
+        assert drawn == {colour}, z
