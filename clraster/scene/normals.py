@@ -36,6 +36,11 @@ def face_normals(positions, triangles, faces_of_tri=None):
     return _normalized(n, out=n)
 
 
+#: vertices of up to this many corners go through _pairwise's blocks; those of more through
+#: its passes over a prefix of corners ordered by degree
+BLOCK_MAX_DEGREE = 12
+
+
 def _pairwise(own, own_face, first, starts, lengths, cos_crease):
     """Per corner (sorted by vertex, groups given by starts/lengths), the sum of the unit
     normals of the faces at its vertex within the crease angle (its own face always; each
@@ -43,15 +48,49 @@ def _pairwise(own, own_face, first, starts, lengths, cos_crease):
     vertex's faces in the same (group) order, so corners taking the same faces get
     bit-identical normals and merge into one vertex later.
 
-    Pass k adds the k-th corner of each vertex to the corners of vertices of degree > k;
-    corners are kept ordered by degree (descending) so each pass reads a prefix.  Work is
-    the sum over vertices of degree**2."""
+    Vertices of the same degree d (up to BLOCK_MAX_DEGREE) go as one (vertices, d) block:
+    pass k adds the k-th corner of each vertex to every corner of it, over views of the
+    block, without gathering; higher degrees go through :func:`_pairwise_prefix`.  Work is
+    the sum over vertices of degree**2; a face that is not taken adds nothing (rather than
+    0.0, which leaves a sum that starts at +0.0 as it is)."""
+    acc = np.zeros_like(own)
+    per_corner = np.ndim(cos_crease) > 0
+    degrees = np.unique(lengths) if len(lengths) else lengths
+    for d in degrees.tolist():
+        if d > BLOCK_MAX_DEGREE:
+            break
+        of_d = lengths == d
+        corners = (starts[of_d][:, None] + np.arange(d)).reshape(-1)
+        normals = np.take(own, corners, axis=0).reshape(-1, d, 3)
+        face = own_face[corners].reshape(-1, d)
+        counts = first[corners].reshape(-1, d)
+        limit = cos_crease[corners].reshape(-1, d) if per_corner else cos_crease
+        sums = np.zeros_like(normals)
+        for k in range(d):
+            near = np.einsum("glc,gc->gl", normals, normals[:, k]) > limit
+            take = (near | (face == face[:, k:k + 1])) & counts[:, k:k + 1]
+            np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, None])
+        acc[corners] = sums.reshape(-1, 3)
+    high = lengths > BLOCK_MAX_DEGREE
+    if high.any():
+        _pairwise_prefix(own, own_face, first, starts[high], lengths[high], cos_crease, acc)
+    return acc
+
+
+def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease, acc):
+    """_pairwise's sums for the corners of the vertices given by starts/lengths, into
+    ``acc``.  Pass k adds the k-th corner of each vertex to the corners of vertices of
+    degree > k; corners are kept ordered by degree (descending) so each pass reads a
+    prefix."""
     group_start = np.repeat(starts, lengths)
     group_len = np.repeat(lengths, lengths)
+    corners = np.arange(len(group_start)) - np.repeat(np.cumsum(lengths) - lengths, lengths) \
+        + group_start
     by_len = np.argsort(-group_len, kind="stable")
     neg_len = -group_len[by_len]                       # ascending
-    own_d, face_d, start_d = own[by_len], own_face[by_len], group_start[by_len]
-    cos_d = cos_crease[by_len] if np.ndim(cos_crease) else None   # one per corner: a batch
+    corner_d = corners[by_len]
+    own_d, face_d, start_d = own[corner_d], own_face[corner_d], group_start[by_len]
+    cos_d = cos_crease[corner_d] if np.ndim(cos_crease) else None
     acc_d = np.zeros_like(own_d)
     for k in range(int(lengths.max()) if len(lengths) else 0):
         cnt = int(np.searchsorted(neg_len, -k, side="left"))   # corners with degree > k
@@ -61,9 +100,7 @@ def _pairwise(own, own_face, first, starts, lengths, cos_crease):
                                | (np.einsum("ij,ij->i", own_d[:cnt], other_n)
                                   > (cos_crease if cos_d is None else cos_d[:cnt])))
         acc_d[:cnt] += np.where(take[:, None], other_n, 0.0)
-    acc = np.empty_like(acc_d)
-    acc[by_len] = acc_d
-    return acc
+    acc[corner_d] = acc_d
 
 
 def _first_corners(corner_vertex, tri_face, shared):

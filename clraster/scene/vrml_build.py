@@ -71,6 +71,11 @@ _TRANSFORMS = frozenset(("Transform", "Translation", "Rotation", "Scale", "Matri
 _PRIMITIVES = frozenset(("Cube", "Sphere", "Cone", "Cylinder"))
 _DEFAULT_COORD_INDEX = np.array([0], np.int64)
 _ZERO_RGB = (0.0, 0.0, 0.0)
+#: the values of a Material's key: (field, width, default, largest value kept unclamped)
+_MATERIAL_VALUES = (("ambientColor", 3, (0.2, 0.2, 0.2), 1.0),
+                    ("diffuseColor", 3, (0.8, 0.8, 0.8), 1.0),
+                    ("specularColor", 3, _ZERO_RGB, 1.0), ("emissiveColor", 3, _ZERO_RGB, 1.0),
+                    ("shininess", 1, 0.2, math3d.MAX_COORDINATE), ("transparency", 1, 0.0, 1.0))
 #: coordIndex length from which a face set's triangle bound counts every face exactly
 _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
@@ -231,6 +236,7 @@ class Builder:
         self.materials = []
         self._material_ids = {}
         self._material_of = {}                # (id(Material node), index) -> scene material
+        self._plain_keys = {}                 # (id(Material node), 0) -> key, by numpy
         self.lights, self.cameras = [], []
         self.textures = []
         self._texture_ids = {}
@@ -393,23 +399,11 @@ class Builder:
             arr = np.clip(arr, lo, np.inf if hi is None else hi)
         return arr
 
-    def material_id(self, node, i):
-        f = node.fields if node is not None else {}
-        get = f.get
-        amb, dif, spe = get("ambientColor"), get("diffuseColor"), get("specularColor")
-        if (amb is not None and dif is not None and spe is not None
-                and len(amb) == 0 and len(dif) == 0 and len(spe) == 0):
-            amb = dif = spe = _ZERO_RGB               # "pre-lit": emissive colour only
-        else:
-            amb = self._color(node, "ambientColor", amb, i, (0.2, 0.2, 0.2))
-            dif = self._color(node, "diffuseColor", dif, i, (0.8, 0.8, 0.8))
-            spe = self._color(node, "specularColor", spe, i, _ZERO_RGB)
-        key = (amb, dif, spe, self._color(node, "emissiveColor", get("emissiveColor"), i,
-                                          _ZERO_RGB),
-               # shininess past [0, 1] is clamped where it is used (Material.exponent); here
-               # only to what the device's float32 holds
-               self._factor(node, "shininess", get("shininess"), i, 0.2, math3d.MAX_COORDINATE),
-               self._factor(node, "transparency", get("transparency"), i, 0.0, 1.0))
+    def material_id(self, node, i, key=None):
+        """The scene material of entry ``i`` of a Material node (None: the default), made
+        when first met; ``key``: its key, when :meth:`_plain_material_keys` gave it."""
+        if key is None:
+            key = self._material_key(node, i)
         mid = self._material_ids.get(key)     # (a key's hash is worked out each time)
         if mid is None:
             mid = self._material_ids[key] = len(self.materials)
@@ -420,6 +414,27 @@ class Builder:
                 self.log.warn("transparency", f"{node.filename}:{node.line}: Material "
                               "transparency is drawn opaque")
         return mid
+
+    def _material_key(self, node, i):
+        """(ambient, diffuse, specular, emissive, shininess, transparency) of entry ``i``
+        of a Material node, checked (each value out of range a warning, clamped)."""
+        f = node.fields if node is not None else {}
+        get = f.get
+        amb, dif, spe = get("ambientColor"), get("diffuseColor"), get("specularColor")
+        if (amb is not None and dif is not None and spe is not None
+                and len(amb) == 0 and len(dif) == 0 and len(spe) == 0):
+            amb = dif = spe = _ZERO_RGB               # "pre-lit": emissive colour only
+        else:
+            amb = self._color(node, "ambientColor", amb, i, (0.2, 0.2, 0.2))
+            dif = self._color(node, "diffuseColor", dif, i, (0.8, 0.8, 0.8))
+            spe = self._color(node, "specularColor", spe, i, _ZERO_RGB)
+        return (amb, dif, spe, self._color(node, "emissiveColor", get("emissiveColor"), i,
+                                           _ZERO_RGB),
+                # shininess past [0, 1] is clamped where it is used (Material.exponent); here
+                # only to what the device's float32 holds
+                self._factor(node, "shininess", get("shininess"), i, 0.2,
+                             math3d.MAX_COORDINATE),
+                self._factor(node, "transparency", get("transparency"), i, 0.0, 1.0))
 
     def _color(self, node, name, v, i, default):
         """Entry ``i`` of colour field ``name`` (value ``v``) as floats in [0, 1]."""
@@ -444,8 +459,53 @@ class Builder:
         key = (id(node), i)
         mid = self._material_of.get(key)
         if mid is None:
-            mid = self._material_of[key] = self.material_id(node, i)
+            mid = self._material_of[key] = self.material_id(node, i,
+                                                            self._plain_keys.get(key))
         return mid
+
+    def _plain_material_keys(self, nodes):
+        """The keys of entry 0 of many Material nodes ``nodes`` (:meth:`_material_key`'s),
+        worked out by numpy over all of them, into ``self._plain_keys``: for the nodes whose
+        values are plain float64 arrays within range (as exporters write them), so that
+        nothing is clamped and no warning is due; the others are left to _material_key."""
+        nodes = [n for n in nodes if n is not None]
+        if not nodes:
+            return
+        fields = [n.fields for n in nodes]
+        plain = np.ones(len(nodes), bool)
+        columns = []
+        for name, width, default, hi in _MATERIAL_VALUES:
+            values = [f.get(name) for f in fields]
+            at = [k for k, v in enumerate(values) if v is not None]
+            out = np.empty((len(nodes), width))
+            out[:] = default
+            if at:
+                given = [values[k] for k in at]
+                if not all(type(v) is np.ndarray for v in given):
+                    return
+                try:
+                    joined = np.concatenate(given)
+                except ValueError:            # of different dimensions: left to each node
+                    return
+                if joined.dtype != np.float64 or joined.ndim != (1 if width == 1 else 2) \
+                        or (width > 1 and joined.shape[1] != width):
+                    return
+                lengths = np.fromiter(map(len, given), np.int64, len(given))
+                at = np.array(at)
+                plain[at[lengths == 0]] = False   # empty: a default, or "pre-lit"
+                first = np.cumsum(lengths) - lengths
+                rows = joined[np.minimum(first, max(len(joined) - 1, 0))] if len(joined) \
+                    else np.zeros((len(at), width)) if width > 1 else np.zeros(len(at))
+                out[at] = rows.reshape(len(at), width)
+            ok = (out >= 0.0) & (out <= hi)       # False for NaN
+            plain &= ok.all(axis=1)
+            columns.append(out)
+        keys = self._plain_keys
+        colours = [list(map(tuple, c.tolist())) for c in columns[:4]]
+        factors = [c[:, 0].tolist() for c in columns[4:]]
+        for k in np.flatnonzero(plain).tolist():
+            keys[(id(nodes[k]), 0)] = (colours[0][k], colours[1][k], colours[2][k],
+                                       colours[3][k], factors[0][k], factors[1][k])
 
     def material_count(self, node):
         if node is None:
@@ -1197,6 +1257,8 @@ class Builder:
         """Every shape as _Blocks, chunk number = record number (the traversal's order)."""
         batch, alone = [], []
         instanced = self._instanced()
+        self._plain_material_keys({id(st.material): st.material
+                                   for _, st in self.records}.values())
         for chunk, (node, st) in enumerate(self.records):
             if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
                 if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
@@ -1622,17 +1684,35 @@ def _unique_rows(key):
         for j in range(bits.shape[1]):
             h = (h ^ bits[:, j]) * np.uint64(0x9E3779B97F4A7C15)
             h ^= h >> np.uint64(29)
-    _, first, inverse = np.unique(h, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
+    first, inverse = _first_seen(h)
     if not np.array_equal(bits, bits[first[inverse]]):          # a collision: exact path
         view = np.ascontiguousarray(key).view(
             np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).reshape(-1)
-        _, first, inverse = np.unique(view, return_index=True, return_inverse=True)
-        inverse = inverse.reshape(-1)
-    order = np.argsort(first, kind="stable")
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return key[first[order]], rank[inverse]
+        first, inverse = _first_seen(view)
+    return key[first], inverse
+
+
+def _first_seen(values):
+    """(first, inverse) of the distinct entries of ``values`` in the order they first
+    appear: ``first[g]`` is where the g-th distinct entry first appears, ``inverse[i]`` the
+    g of entry i.  One unstable sort (several times faster than a stable one); the first
+    index of each run of equal entries is then its smallest, found by a reduction."""
+    n = len(values)
+    if n == 0:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    order = np.argsort(values)
+    ordered = values[order]
+    new = np.empty(n, bool)
+    new[0] = True
+    new[1:] = ordered[1:] != ordered[:-1]
+    runs = np.flatnonzero(new)
+    run_first = np.minimum.reduceat(order, runs)            # runs in sorted order
+    by_first = np.argsort(run_first)                         # distinct: any sort is stable
+    rank = np.empty(len(runs), np.intp)
+    rank[by_first] = np.arange(len(runs))
+    inverse = np.empty(n, np.intp)
+    inverse[order] = rank[np.cumsum(new) - 1]
+    return run_first[by_first], inverse
 
 
 def _default_uv(coords, tris):
