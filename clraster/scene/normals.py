@@ -55,10 +55,9 @@ def _pairwise(own, own_face, first, starts, lengths, cos_crease):
     0.0, which leaves a sum that starts at +0.0 as it is)."""
     acc = np.zeros_like(own)
     per_corner = np.ndim(cos_crease) > 0
-    degrees = np.unique(lengths) if len(lengths) else lengths
-    for d in degrees.tolist():
-        if d > BLOCK_MAX_DEGREE:
-            break
+    # (np.unique would import numpy.ma on its first call: 15 ms of a first load)
+    degrees = np.flatnonzero(np.bincount(np.minimum(lengths, BLOCK_MAX_DEGREE + 1)))
+    for d in degrees[degrees <= BLOCK_MAX_DEGREE].tolist():
         of_d = lengths == d
         corners = (starts[of_d][:, None] + np.arange(d)).reshape(-1)
         normals = np.take(own, corners, axis=0).reshape(-1, d, 3)

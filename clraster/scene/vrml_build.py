@@ -71,11 +71,6 @@ _TRANSFORMS = frozenset(("Transform", "Translation", "Rotation", "Scale", "Matri
 _PRIMITIVES = frozenset(("Cube", "Sphere", "Cone", "Cylinder"))
 _DEFAULT_COORD_INDEX = np.array([0], np.int64)
 _ZERO_RGB = (0.0, 0.0, 0.0)
-#: the values of a Material's key: (field, width, default, largest value kept unclamped)
-_MATERIAL_VALUES = (("ambientColor", 3, (0.2, 0.2, 0.2), 1.0),
-                    ("diffuseColor", 3, (0.8, 0.8, 0.8), 1.0),
-                    ("specularColor", 3, _ZERO_RGB, 1.0), ("emissiveColor", 3, _ZERO_RGB, 1.0),
-                    ("shininess", 1, 0.2, math3d.MAX_COORDINATE), ("transparency", 1, 0.0, 1.0))
 #: coordIndex length from which a face set's triangle bound counts every face exactly
 _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
@@ -236,7 +231,6 @@ class Builder:
         self.materials = []
         self._material_ids = {}
         self._material_of = {}                # (id(Material node), index) -> scene material
-        self._plain_keys = {}                 # (id(Material node), 0) -> key, by numpy
         self.lights, self.cameras = [], []
         self.textures = []
         self._texture_ids = {}
@@ -399,25 +393,7 @@ class Builder:
             arr = np.clip(arr, lo, np.inf if hi is None else hi)
         return arr
 
-    def material_id(self, node, i, key=None):
-        """The scene material of entry ``i`` of a Material node (None: the default), made
-        when first met; ``key``: its key, when :meth:`_plain_material_keys` gave it."""
-        if key is None:
-            key = self._material_key(node, i)
-        mid = self._material_ids.get(key)     # (a key's hash is worked out each time)
-        if mid is None:
-            mid = self._material_ids[key] = len(self.materials)
-            self.materials.append(Material(ambient=key[0], diffuse=key[1], specular=key[2],
-                                           emissive=key[3], shininess=key[4],
-                                           transparency=key[5]))
-            if key[5] > 0:
-                self.log.warn("transparency", f"{node.filename}:{node.line}: Material "
-                              "transparency is drawn opaque")
-        return mid
-
-    def _material_key(self, node, i):
-        """(ambient, diffuse, specular, emissive, shininess, transparency) of entry ``i``
-        of a Material node, checked (each value out of range a warning, clamped)."""
+    def material_id(self, node, i):
         f = node.fields if node is not None else {}
         get = f.get
         amb, dif, spe = get("ambientColor"), get("diffuseColor"), get("specularColor")
@@ -428,13 +404,22 @@ class Builder:
             amb = self._color(node, "ambientColor", amb, i, (0.2, 0.2, 0.2))
             dif = self._color(node, "diffuseColor", dif, i, (0.8, 0.8, 0.8))
             spe = self._color(node, "specularColor", spe, i, _ZERO_RGB)
-        return (amb, dif, spe, self._color(node, "emissiveColor", get("emissiveColor"), i,
-                                           _ZERO_RGB),
-                # shininess past [0, 1] is clamped where it is used (Material.exponent); here
-                # only to what the device's float32 holds
-                self._factor(node, "shininess", get("shininess"), i, 0.2,
-                             math3d.MAX_COORDINATE),
-                self._factor(node, "transparency", get("transparency"), i, 0.0, 1.0))
+        key = (amb, dif, spe, self._color(node, "emissiveColor", get("emissiveColor"), i,
+                                          _ZERO_RGB),
+               # shininess past [0, 1] is clamped where it is used (Material.exponent); here
+               # only to what the device's float32 holds
+               self._factor(node, "shininess", get("shininess"), i, 0.2, math3d.MAX_COORDINATE),
+               self._factor(node, "transparency", get("transparency"), i, 0.0, 1.0))
+        mid = self._material_ids.get(key)     # (a key's hash is worked out each time)
+        if mid is None:
+            mid = self._material_ids[key] = len(self.materials)
+            self.materials.append(Material(ambient=key[0], diffuse=key[1], specular=key[2],
+                                           emissive=key[3], shininess=key[4],
+                                           transparency=key[5]))
+            if key[5] > 0:
+                self.log.warn("transparency", f"{node.filename}:{node.line}: Material "
+                              "transparency is drawn opaque")
+        return mid
 
     def _color(self, node, name, v, i, default):
         """Entry ``i`` of colour field ``name`` (value ``v``) as floats in [0, 1]."""
@@ -459,53 +444,8 @@ class Builder:
         key = (id(node), i)
         mid = self._material_of.get(key)
         if mid is None:
-            mid = self._material_of[key] = self.material_id(node, i,
-                                                            self._plain_keys.get(key))
+            mid = self._material_of[key] = self.material_id(node, i)
         return mid
-
-    def _plain_material_keys(self, nodes):
-        """The keys of entry 0 of many Material nodes ``nodes`` (:meth:`_material_key`'s),
-        worked out by numpy over all of them, into ``self._plain_keys``: for the nodes whose
-        values are plain float64 arrays within range (as exporters write them), so that
-        nothing is clamped and no warning is due; the others are left to _material_key."""
-        nodes = [n for n in nodes if n is not None]
-        if not nodes:
-            return
-        fields = [n.fields for n in nodes]
-        plain = np.ones(len(nodes), bool)
-        columns = []
-        for name, width, default, hi in _MATERIAL_VALUES:
-            values = [f.get(name) for f in fields]
-            at = [k for k, v in enumerate(values) if v is not None]
-            out = np.empty((len(nodes), width))
-            out[:] = default
-            if at:
-                given = [values[k] for k in at]
-                if not all(type(v) is np.ndarray for v in given):
-                    return
-                try:
-                    joined = np.concatenate(given)
-                except ValueError:            # of different dimensions: left to each node
-                    return
-                if joined.dtype != np.float64 or joined.ndim != (1 if width == 1 else 2) \
-                        or (width > 1 and joined.shape[1] != width):
-                    return
-                lengths = np.fromiter(map(len, given), np.int64, len(given))
-                at = np.array(at)
-                plain[at[lengths == 0]] = False   # empty: a default, or "pre-lit"
-                first = np.cumsum(lengths) - lengths
-                rows = joined[np.minimum(first, max(len(joined) - 1, 0))] if len(joined) \
-                    else np.zeros((len(at), width)) if width > 1 else np.zeros(len(at))
-                out[at] = rows.reshape(len(at), width)
-            ok = (out >= 0.0) & (out <= hi)       # False for NaN
-            plain &= ok.all(axis=1)
-            columns.append(out)
-        keys = self._plain_keys
-        colours = [list(map(tuple, c.tolist())) for c in columns[:4]]
-        factors = [c[:, 0].tolist() for c in columns[4:]]
-        for k in np.flatnonzero(plain).tolist():
-            keys[(id(nodes[k]), 0)] = (colours[0][k], colours[1][k], colours[2][k],
-                                       colours[3][k], factors[0][k], factors[1][k])
 
     def material_count(self, node):
         if node is None:
@@ -1257,8 +1197,6 @@ class Builder:
         """Every shape as _Blocks, chunk number = record number (the traversal's order)."""
         batch, alone = [], []
         instanced = self._instanced()
-        self._plain_material_keys({id(st.material): st.material
-                                   for _, st in self.records}.values())
         for chunk, (node, st) in enumerate(self.records):
             if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
                 if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
