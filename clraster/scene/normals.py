@@ -37,59 +37,62 @@ def face_normals(positions, triangles, faces_of_tri=None):
 
 
 #: vertices of up to this many corners go through _pairwise's blocks; those of more through
-#: its passes over a prefix of corners ordered by degree
+#: the passes of _pairwise_prefix
 BLOCK_MAX_DEGREE = 12
 
 
-def _pairwise(own, own_face, first, starts, lengths, cos_crease):
-    """Per corner (sorted by vertex, groups given by starts/lengths), the sum of the unit
-    normals of the faces at its vertex within the crease angle (its own face always; each
-    face once); ``cos_crease`` is one cosine or one per corner.  Every corner sums its
-    vertex's faces in the same (group) order, so corners taking the same faces get
-    bit-identical normals and merge into one vertex later.
+def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, dest):
+    """Normals of the corners at creased vertices, into ``out[dest]``.  The corners are
+    sorted by vertex (groups given by starts/lengths; ``tri_of``: each one's triangle,
+    ``counts``: whether it counts its face at its vertex); a corner's normal is the
+    normalised sum of the unit normals ``fn`` of the faces at its vertex within the crease
+    angle (its own face always; each face once); ``cos_crease`` is one cosine or one per
+    corner.  Every corner sums its vertex's faces in the same (group) order, so corners
+    taking the same faces get bit-identical normals and merge into one vertex later.
 
     Vertices of the same degree d (up to BLOCK_MAX_DEGREE) go as one (vertices, d) block:
-    pass k adds the k-th corner of each vertex to every corner of it, over views of the
-    block, without gathering; higher degrees go through :func:`_pairwise_prefix`.  Work is
-    the sum over vertices of degree**2; a face that is not taken adds nothing (rather than
-    0.0, which leaves a sum that starts at +0.0 as it is)."""
-    acc = np.zeros_like(own)
+    the (vertices, d, d) angles and face matches at once, then d masked additions; higher
+    degrees go through :func:`_pairwise_prefix`.  Work is the sum over vertices of
+    degree**2; a face that is not taken adds nothing (rather than 0.0, which leaves a sum
+    that starts at +0.0 as it is)."""
     per_corner = np.ndim(cos_crease) > 0
     # (np.unique would import numpy.ma on its first call: 15 ms of a first load)
     degrees = np.flatnonzero(np.bincount(np.minimum(lengths, BLOCK_MAX_DEGREE + 1)))
     for d in degrees[degrees <= BLOCK_MAX_DEGREE].tolist():
-        of_d = lengths == d
-        corners = (starts[of_d][:, None] + np.arange(d)).reshape(-1)
-        normals = np.take(own, corners, axis=0).reshape(-1, d, 3)
-        face = own_face[corners].reshape(-1, d)
-        counts = first[corners].reshape(-1, d)
-        limit = cos_crease[corners].reshape(-1, d) if per_corner else cos_crease
+        rows = (starts[lengths == d][:, None] + np.arange(d)).reshape(-1)
+        tris = tri_of[rows]
+        normals = np.take(fn, tris, axis=0).reshape(-1, d, 3)
+        face = face_id[tris].reshape(-1, d)
+        limit = cos_crease[rows].reshape(-1, d, 1) if per_corner else cos_crease
+        # [g, j, k]: corner j of vertex g takes the face of its corner k
+        take = np.einsum("gjc,gkc->gjk", normals, normals) > limit
+        take |= face[:, :, None] == face[:, None, :]
+        take &= counts[rows].reshape(-1, 1, d)
         sums = np.zeros_like(normals)
         for k in range(d):
-            near = np.einsum("glc,gc->gl", normals, normals[:, k]) > limit
-            take = (near | (face == face[:, k:k + 1])) & counts[:, k:k + 1]
-            np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, None])
-        acc[corners] = sums.reshape(-1, 3)
+            np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, k:k + 1])
+        out[dest[rows]] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3))
     high = lengths > BLOCK_MAX_DEGREE
     if high.any():
-        _pairwise_prefix(own, own_face, first, starts[high], lengths[high], cos_crease, acc)
-    return acc
+        h_len = lengths[high]
+        h_start = np.cumsum(h_len) - h_len
+        rows = np.repeat(starts[high] - h_start, h_len) + np.arange(int(h_len.sum()))
+        tris = tri_of[rows]
+        sums = _pairwise_prefix(np.take(fn, tris, axis=0), face_id[tris], counts[rows],
+                                h_start, h_len, cos_crease[rows] if per_corner else cos_crease)
+        out[dest[rows]] = _normalized(sums, out=sums)
 
 
-def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease, acc):
-    """_pairwise's sums for the corners of the vertices given by starts/lengths, into
-    ``acc``.  Pass k adds the k-th corner of each vertex to the corners of vertices of
-    degree > k; corners are kept ordered by degree (descending) so each pass reads a
-    prefix."""
+def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease):
+    """The sums of :func:`_pairwise` (not normalised) for corners ``own`` sorted by vertex.
+    Pass k adds the k-th corner of each vertex to the corners of vertices of degree > k;
+    corners are kept ordered by degree (descending) so each pass reads a prefix."""
     group_start = np.repeat(starts, lengths)
     group_len = np.repeat(lengths, lengths)
-    corners = np.arange(len(group_start)) - np.repeat(np.cumsum(lengths) - lengths, lengths) \
-        + group_start
     by_len = np.argsort(-group_len, kind="stable")
     neg_len = -group_len[by_len]                       # ascending
-    corner_d = corners[by_len]
-    own_d, face_d, start_d = own[corner_d], own_face[corner_d], group_start[by_len]
-    cos_d = cos_crease[corner_d] if np.ndim(cos_crease) else None
+    own_d, face_d, start_d = own[by_len], own_face[by_len], group_start[by_len]
+    cos_d = cos_crease[by_len] if np.ndim(cos_crease) else None   # one per corner: a batch
     acc_d = np.zeros_like(own_d)
     for k in range(int(lengths.max()) if len(lengths) else 0):
         cnt = int(np.searchsorted(neg_len, -k, side="left"))   # corners with degree > k
@@ -99,7 +102,9 @@ def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease, acc):
                                | (np.einsum("ij,ij->i", own_d[:cnt], other_n)
                                   > (cos_crease if cos_d is None else cos_d[:cnt])))
         acc_d[:cnt] += np.where(take[:, None], other_n, 0.0)
-    acc[corner_d] = acc_d
+    acc = np.empty_like(acc_d)
+    acc[by_len] = acc_d
+    return acc
 
 
 def _first_corners(corner_vertex, tri_face, shared):
@@ -268,8 +273,11 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         creased vertex's triangles must all be in it."""
         sub = np.arange(n_t) if subset is None else np.asarray(subset)
         corner_vertex = tri[sub].reshape(-1).astype(np.intp)
-        acc = np.take(mean, corner_vertex, axis=0)   # normalised; the others are set below
         slow = np.flatnonzero(creased[corner_vertex])
+        if len(slow) == len(corner_vertex):          # every corner is set below
+            acc = np.empty((len(corner_vertex), 3))
+        else:                                         # normalised; the others set below
+            acc = np.take(mean, corner_vertex, axis=0)
         if len(slow):
             order = slow[np.argsort(corner_vertex[slow], kind="stable")]
             sorted_v = corner_vertex[order]
@@ -279,9 +287,8 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
             cos_full = _per_triangle_cos(crease_angle, n_t, False)
             if np.ndim(cos_full):
                 cos_full = cos_full[tri_of]
-            acc[order] = _normalized(_pairwise(fn[tri_of], face_id[tri_of],
-                                               first[sub].reshape(-1)[order], starts,
-                                               lengths, cos_full))
+            _pairwise(fn, face_id, tri_of, first[sub].reshape(-1)[order], starts, lengths,
+                      cos_full, acc, order)
         return acc.reshape(len(sub), 3, 3)
     return mean, creased, corner_normals
 
