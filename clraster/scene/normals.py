@@ -50,28 +50,22 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
     corner.  Every corner sums its vertex's faces in the same (group) order, so corners
     taking the same faces get bit-identical normals and merge into one vertex later.
 
-    Vertices of the same degree d (up to BLOCK_MAX_DEGREE) go as one (vertices, d) block:
-    the (vertices, d, d) angles and face matches at once, then d masked additions; higher
-    degrees go through :func:`_pairwise_prefix`.  Work is the sum over vertices of
-    degree**2; a face that is not taken adds nothing (rather than 0.0, which leaves a sum
-    that starts at +0.0 as it is)."""
+    Vertices of the same degree d (up to BLOCK_MAX_DEGREE) go as (vertices, d) blocks (see
+    :func:`_pairwise_block`), ROWS_PER_SLICE corners at a time; higher degrees go through
+    :func:`_pairwise_prefix`.  Work is the sum over vertices of degree**2; a face that is
+    not taken adds nothing (rather than 0.0, which leaves a sum that starts at +0.0 as it
+    is)."""
     per_corner = np.ndim(cos_crease) > 0
     # (np.unique would import numpy.ma on its first call: 15 ms of a first load)
     degrees = np.flatnonzero(np.bincount(np.minimum(lengths, BLOCK_MAX_DEGREE + 1)))
     for d in degrees[degrees <= BLOCK_MAX_DEGREE].tolist():
-        rows = (starts[lengths == d][:, None] + np.arange(d)).reshape(-1)
-        tris = tri_of[rows]
-        normals = np.take(fn, tris, axis=0).reshape(-1, d, 3)
-        face = face_id[tris].reshape(-1, d)
-        limit = cos_crease[rows].reshape(-1, d, 1) if per_corner else cos_crease
-        # [g, j, k]: corner j of vertex g takes the face of its corner k
-        take = np.einsum("gjc,gkc->gjk", normals, normals) > limit
-        take |= face[:, :, None] == face[:, None, :]
-        take &= counts[rows].reshape(-1, 1, d)
-        sums = np.zeros_like(normals)
-        for k in range(d):
-            np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, k:k + 1])
-        out[dest[rows]] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3))
+        of_d = starts[lengths == d]
+        step = max(1, ROWS_PER_SLICE // d)            # vertices a slice: small temporaries
+        for at in range(0, len(of_d), step):
+            rows = (of_d[at:at + step, None] + np.arange(d)).reshape(-1)
+            _pairwise_block(fn, face_id, tri_of[rows], counts[rows], d,
+                            cos_crease[rows].reshape(-1, d, 1) if per_corner else cos_crease,
+                            out, dest[rows])
     high = lengths > BLOCK_MAX_DEGREE
     if high.any():
         h_len = lengths[high]
@@ -81,6 +75,23 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
         sums = _pairwise_prefix(np.take(fn, tris, axis=0), face_id[tris], counts[rows],
                                 h_start, h_len, cos_crease[rows] if per_corner else cos_crease)
         out[dest[rows]] = _normalized(sums, out=sums)
+
+
+def _pairwise_block(fn, face_id, tris, counts, d, limit, out, dest):
+    """_pairwise for the corners of vertices of degree ``d``, each vertex's d corners in a
+    row (``tris``: each corner's triangle; ``limit``: the cosine, or one per corner shaped
+    (vertices, d, 1)): the (vertices, d, d) angles and face matches at once, then d masked
+    additions."""
+    normals = np.take(fn, tris, axis=0).reshape(-1, d, 3)
+    face = face_id[tris].reshape(-1, d)
+    # [g, j, k]: corner j of vertex g takes the face of its corner k
+    take = np.einsum("gjc,gkc->gjk", normals, normals) > limit
+    take |= face[:, :, None] == face[:, None, :]
+    take &= counts.reshape(-1, 1, d)
+    sums = np.zeros_like(normals)
+    for k in range(d):
+        np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, k:k + 1])
+    out[dest] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3))
 
 
 def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease):
