@@ -17,10 +17,11 @@ Cases (files written into a temp folder, or into --keep DIR):
                Translations (10M triangles)
 
 For each case: the file's size and triangle count; the first load in a new process (a fresh
-python per measurement: the seconds of the clraster.load call inside it, its MB/s, and the
-whole process's wall time, interpreter start and imports included); the best of --runs loads
-in one process; and for the mesh cases the peak memory traced during a load (tracemalloc)
-against the final arrays.  A load past --timeout seconds is stopped and shown as "> S s"."""
+python per measurement: the seconds of the clraster.load call inside it, its MB/s, its CPU
+seconds, and the whole process's wall time, interpreter start and imports included); the
+best of --runs loads in one process (wall and CPU seconds: on a shared machine the CPU
+seconds are the steadier figure); and for the mesh cases the peak memory traced during a
+load (tracemalloc) against the final arrays.  A load past --timeout seconds is stopped and shown as "> S s"."""
 import argparse
 import json
 import os
@@ -174,12 +175,12 @@ def child(path, runs, trace):
     JSON line per load as it ends, so that a load stopped by the timeout keeps the others."""
     import clraster
     for _ in range(runs):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         scene = clraster.load(path)
-        seconds = time.perf_counter() - t0
+        seconds, cpu = time.perf_counter() - t0, time.process_time() - c0
         final = sum(getattr(scene, n).nbytes for n in SCENE_ARRAYS
                     if getattr(scene, n) is not None)
-        print(json.dumps({"load_s": seconds, "triangles": int(scene.n_triangles),
+        print(json.dumps({"load_s": seconds, "cpu_s": cpu, "triangles": int(scene.n_triangles),
                           "final_bytes": int(final)}), flush=True)
         del scene
     if trace:
@@ -221,8 +222,8 @@ def measure(name, path, args):
     row = {"case": name, "what": CASES[name][1], "mb": size_mb, "timeout": args.timeout}
     first, wall, failure = run_child(path, 1, False, args.timeout + STARTUP_MARGIN_S)
     if first and first[0]["load_s"] <= args.timeout:
-        row.update(first_s=first[0]["load_s"], process_s=wall, triangles=first[0]["triangles"],
-                   final_bytes=first[0]["final_bytes"])
+        row.update(first_s=first[0]["load_s"], first_cpu_s=first[0]["cpu_s"], process_s=wall,
+                   triangles=first[0]["triangles"], final_bytes=first[0]["final_bytes"])
     else:
         row.update(first_s=None, process_s=None, failure=failure if not first else None)
         return row
@@ -230,6 +231,8 @@ def measure(name, path, args):
     recs, _, _ = run_child(path, args.runs, trace, args.timeout * loads_n + STARTUP_MARGIN_S)
     times = [r["load_s"] for r in recs if "load_s" in r]
     row["best_s"] = min(times) if len(times) == args.runs else None
+    cpus = [r["cpu_s"] for r in recs if "cpu_s" in r]
+    row["best_cpu_s"] = min(cpus) if len(cpus) == args.runs else None
     row["runs_done"] = len(times)
     peaks = [r["peak_traced_bytes"] for r in recs if "peak_traced_bytes" in r]
     row["peak_bytes"] = peaks[0] if peaks else None
@@ -244,8 +247,9 @@ def _speed(seconds, size_mb, timeout, failure=None):
     return f"{seconds:.2f}", f"{size_mb / seconds:.3g}"
 
 
-COLUMNS = ("case", "file MB", "triangles", "first load s", "first MB/s", "process wall s",
-           "best of N s", "best MB/s", "peak traced / final arrays")
+COLUMNS = ("case", "file MB", "triangles", "first load s", "first MB/s", "first CPU s",
+           "process wall s", "best of N s", "best MB/s", "best CPU s",
+           "peak traced / final arrays")
 
 
 def table_rows(rows, runs):
@@ -265,8 +269,10 @@ def table_rows(rows, runs):
                     f"{r['peak_bytes'] / r['final_bytes']:.1f}x")
         tris = f"{r['triangles']:,}" if r.get("triangles") is not None else "-"
         wall = f"{r['process_s']:.2f}" if r.get("process_s") is not None else "-"
+        first_cpu = f"{r['first_cpu_s']:.2f}" if r.get("first_cpu_s") is not None else "-"
+        best_cpu = f"{r['best_cpu_s']:.2f}" if r.get("best_cpu_s") is not None else "-"
         out.append((f"{r['case']}: {r['what']}", f"{r['mb']:.2f}", tris, first_s, first_mbs,
-                    wall, best_s, best_mbs, peak))
+                    first_cpu, wall, best_s, best_mbs, best_cpu, peak))
     return out
 
 
