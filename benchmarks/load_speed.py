@@ -21,7 +21,8 @@ python per measurement: the seconds of the clraster.load call inside it, its MB/
 seconds, and the whole process's wall time, interpreter start and imports included); the
 best of --runs loads in one process (wall and CPU seconds: on a shared machine the CPU
 seconds are the steadier figure); and for the mesh cases the peak memory traced during a
-load (tracemalloc) against the final arrays.  A load past --timeout seconds is stopped and shown as "> S s"."""
+load (tracemalloc) against the final arrays.  A load past --timeout seconds is stopped and
+shown as "> S s"."""
 import argparse
 import json
 import os
