@@ -141,3 +141,39 @@ def test_crease_normals_of_many_small_shapes_grow_linearly():
     t1, t10 = corner_seconds(2000), corner_seconds(20_000)
     # linear: ~10x; a cost per vertex that grew with the number of vertices would be ~100x
     assert t10 / max(t1, 1e-3) < 25, (t1, t10)
+
+
+def quad_grid(n, seed):
+    """An n x n grid of bumpy quads, each two triangles of one face (adjacent)."""
+    rng = np.random.default_rng(seed)
+    y, x = np.mgrid[0:n + 1, 0:n + 1]
+    positions = np.column_stack([x.ravel(), y.ravel(), rng.normal(0, 0.4, (n + 1) ** 2)])
+    at = (y[:-1, :-1] * (n + 1) + x[:-1, :-1]).ravel()
+    quads = np.column_stack([at, at + 1, at + n + 2, at + n + 1])
+    tris = np.stack([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]], axis=1).reshape(-1, 3)
+    return positions, tris, np.repeat(np.arange(len(quads)), 2)
+
+
+@pytest.mark.parametrize("angle", [0.2, 0.6, "per triangle", "one per triangle"])
+def test_later_corners_of_a_polygon_copy_its_first_corner(monkeypatch, angle):
+    positions, tris, faces = quad_grid(12, seed=4)
+    if angle == "per triangle":          # a face's triangles differ: every corner summed
+        angle = np.random.default_rng(5).uniform(0.1, 1.0, len(tris))
+    elif angle == "one per triangle":    # given per triangle, the same for all
+        angle = np.full(len(tris), 0.5)
+    copied = crease_normals(positions, tris, angle, faces)
+    monkeypatch.setattr(normals, "_later_corners", lambda *args: None)
+    summed = crease_normals(positions, tris, angle, faces)
+    assert np.array_equal(copied.view(np.uint64), summed.view(np.uint64))
+    if np.ndim(angle) == 0 or (angle == angle[0]).all():
+        # (a vertex whose faces differ in angle is not what the definition below covers)
+        assert np.allclose(copied, reference_corner_normals(positions, tris, angle, faces),
+                           atol=1e-12)
+
+
+def test_faces_whose_triangles_are_apart_are_summed_corner_by_corner():
+    positions, tris, faces = quad_grid(6, seed=8)
+    order = np.random.default_rng(9).permutation(len(tris))    # a face's triangles apart
+    tris, faces = tris[order], faces[order]
+    got = crease_normals(positions, tris, 0.4, faces)
+    assert np.allclose(got, reference_corner_normals(positions, tris, 0.4, faces), atol=1e-12)

@@ -291,17 +291,47 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
             acc = np.take(mean, corner_vertex, axis=0)
         if len(slow):
             order = slow[np.argsort(corner_vertex[slow], kind="stable")]
-            sorted_v = corner_vertex[order]
-            starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
-            lengths = np.diff(np.r_[starts, len(sorted_v)])
+            counts = first[sub].reshape(-1)[order]
             tri_of = sub[order // 3]
             cos_full = _per_triangle_cos(crease_angle, n_t, False)
             if np.ndim(cos_full):
                 cos_full = cos_full[tri_of]
-            _pairwise(fn, face_id, tri_of, first[sub].reshape(-1)[order], starts, lengths,
-                      cos_full, acc, order)
+            copies = _later_corners(order, counts, corner_vertex, face_id[tri_of], cos_full)
+            if copies is not None:              # only the first corners are summed
+                keep = counts
+                order, tri_of, counts = order[keep], tri_of[keep], counts[keep]
+                if np.ndim(cos_full):
+                    cos_full = cos_full[keep]
+            sorted_v = corner_vertex[order]
+            starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
+            lengths = np.diff(np.r_[starts, len(sorted_v)])
+            _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_full, acc, order)
+            if copies is not None:
+                acc[copies[0]] = acc[copies[1]]
         return acc.reshape(len(sub), 3, 3)
     return mean, creased, corner_normals
+
+
+def _later_corners(order, counts, corner_vertex, face, cos):
+    """(corners, their sources) for the corners ``order`` (sorted by vertex; ``face``: each
+    one's face, ``cos``: the cosine, or each one's) that do not count their face at their
+    vertex (``counts`` False): such a corner takes the faces that the first corner of its
+    face there takes (with the same face normal, face and angle: the same numbers), so its
+    sum is that corner's, bit for bit.  The source is the last
+    counting corner before it, which is that first corner when a face's triangles are
+    adjacent (as the builder gives them); None when every corner counts, or when a source
+    differs in vertex, face or angle (then every corner is summed)."""
+    if counts.all():
+        return None
+    later = np.flatnonzero(~counts)
+    src = np.maximum.accumulate(np.where(counts, np.arange(len(order)), 0))[later]
+    same = face[src] == face[later]
+    same &= corner_vertex[order[src]] == corner_vertex[order[later]]
+    if np.ndim(cos):
+        same &= cos[src] == cos[later]
+    if not same.all():
+        return None
+    return order[later], order[src]
 
 
 def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_vertex=False):
