@@ -36,16 +36,68 @@ def face_normals(positions, triangles, faces_of_tri=None):
     return _normalized(n, out=n)
 
 
-def _pairwise(own, own_face, first, starts, lengths, cos_crease):
-    """Per corner (sorted by vertex, groups given by starts/lengths), the sum of the unit
-    normals of the faces at its vertex within the crease angle (its own face always; each
-    face once); ``cos_crease`` is one cosine or one per corner.  Every corner sums its
-    vertex's faces in the same (group) order, so corners taking the same faces get
-    bit-identical normals and merge into one vertex later.
+#: vertices of up to this many corners go through _pairwise's blocks; those of more through
+#: the passes of _pairwise_prefix
+BLOCK_MAX_DEGREE = 12
 
+
+def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, dest):
+    """Normals of the corners at creased vertices, into ``out[dest]``.  The corners are
+    sorted by vertex (groups given by starts/lengths; ``tri_of``: each one's triangle,
+    ``counts``: whether it counts its face at its vertex); a corner's normal is the
+    normalised sum of the unit normals ``fn`` of the faces at its vertex within the crease
+    angle (its own face always; each face once); ``cos_crease`` is one cosine or one per
+    corner.  Every corner sums its vertex's faces in the same (group) order, so corners
+    taking the same faces get bit-identical normals and merge into one vertex later.
+
+    Vertices of the same degree d (up to BLOCK_MAX_DEGREE) go as (vertices, d) blocks (see
+    :func:`_pairwise_block`), ROWS_PER_SLICE corners at a time; higher degrees go through
+    :func:`_pairwise_prefix`.  Work is the sum over vertices of degree**2; a face that is
+    not taken adds nothing (rather than 0.0, which leaves a sum that starts at +0.0 as it
+    is)."""
+    per_corner = np.ndim(cos_crease) > 0
+    # (np.unique would import numpy.ma on its first call: 15 ms of a first load)
+    degrees = np.flatnonzero(np.bincount(np.minimum(lengths, BLOCK_MAX_DEGREE + 1)))
+    for d in degrees[degrees <= BLOCK_MAX_DEGREE].tolist():
+        of_d = starts[lengths == d]
+        step = max(1, ROWS_PER_SLICE // d)            # vertices a slice: small temporaries
+        for at in range(0, len(of_d), step):
+            rows = (of_d[at:at + step, None] + np.arange(d)).reshape(-1)
+            _pairwise_block(fn, face_id, tri_of[rows], counts[rows], d,
+                            cos_crease[rows].reshape(-1, d, 1) if per_corner else cos_crease,
+                            out, dest[rows])
+    high = lengths > BLOCK_MAX_DEGREE
+    if high.any():
+        h_len = lengths[high]
+        h_start = np.cumsum(h_len) - h_len
+        rows = np.repeat(starts[high] - h_start, h_len) + np.arange(int(h_len.sum()))
+        tris = tri_of[rows]
+        sums = _pairwise_prefix(np.take(fn, tris, axis=0), face_id[tris], counts[rows],
+                                h_start, h_len, cos_crease[rows] if per_corner else cos_crease)
+        out[dest[rows]] = _normalized(sums, out=sums)
+
+
+def _pairwise_block(fn, face_id, tris, counts, d, limit, out, dest):
+    """_pairwise for the corners of vertices of degree ``d``, each vertex's d corners in a
+    row (``tris``: each corner's triangle; ``limit``: the cosine, or one per corner shaped
+    (vertices, d, 1)): the (vertices, d, d) angles and face matches at once, then d masked
+    additions."""
+    normals = np.take(fn, tris, axis=0).reshape(-1, d, 3)
+    face = face_id[tris].reshape(-1, d)
+    # [g, j, k]: corner j of vertex g takes the face of its corner k
+    take = np.einsum("gjc,gkc->gjk", normals, normals) > limit
+    take |= face[:, :, None] == face[:, None, :]
+    take &= counts.reshape(-1, 1, d)
+    sums = np.zeros_like(normals)
+    for k in range(d):
+        np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, k:k + 1])
+    out[dest] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3))
+
+
+def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease):
+    """The sums of :func:`_pairwise` (not normalised) for corners ``own`` sorted by vertex.
     Pass k adds the k-th corner of each vertex to the corners of vertices of degree > k;
-    corners are kept ordered by degree (descending) so each pass reads a prefix.  Work is
-    the sum over vertices of degree**2."""
+    corners are kept ordered by degree (descending) so each pass reads a prefix."""
     group_start = np.repeat(starts, lengths)
     group_len = np.repeat(lengths, lengths)
     by_len = np.argsort(-group_len, kind="stable")
@@ -232,22 +284,54 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         creased vertex's triangles must all be in it."""
         sub = np.arange(n_t) if subset is None else np.asarray(subset)
         corner_vertex = tri[sub].reshape(-1).astype(np.intp)
-        acc = np.take(mean, corner_vertex, axis=0)   # normalised; the others are set below
         slow = np.flatnonzero(creased[corner_vertex])
+        if len(slow) == len(corner_vertex):          # every corner is set below
+            acc = np.empty((len(corner_vertex), 3))
+        else:                                         # normalised; the others set below
+            acc = np.take(mean, corner_vertex, axis=0)
         if len(slow):
             order = slow[np.argsort(corner_vertex[slow], kind="stable")]
-            sorted_v = corner_vertex[order]
-            starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
-            lengths = np.diff(np.r_[starts, len(sorted_v)])
+            counts = first[sub].reshape(-1)[order]
             tri_of = sub[order // 3]
             cos_full = _per_triangle_cos(crease_angle, n_t, False)
             if np.ndim(cos_full):
                 cos_full = cos_full[tri_of]
-            acc[order] = _normalized(_pairwise(fn[tri_of], face_id[tri_of],
-                                               first[sub].reshape(-1)[order], starts,
-                                               lengths, cos_full))
+            copies = _later_corners(order, counts, corner_vertex, face_id[tri_of], cos_full)
+            if copies is not None:              # only the first corners are summed
+                keep = counts
+                order, tri_of, counts = order[keep], tri_of[keep], counts[keep]
+                if np.ndim(cos_full):
+                    cos_full = cos_full[keep]
+            sorted_v = corner_vertex[order]
+            starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
+            lengths = np.diff(np.r_[starts, len(sorted_v)])
+            _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_full, acc, order)
+            if copies is not None:
+                acc[copies[0]] = acc[copies[1]]
         return acc.reshape(len(sub), 3, 3)
     return mean, creased, corner_normals
+
+
+def _later_corners(order, counts, corner_vertex, face, cos):
+    """(corners, their sources) for the corners ``order`` (sorted by vertex; ``face``: each
+    one's face, ``cos``: the cosine, or each one's) that do not count their face at their
+    vertex (``counts`` False): such a corner takes the faces that the first corner of its
+    face there takes (with the same face normal, face and angle: the same numbers), so its
+    sum is that corner's, bit for bit.  The source is the last
+    counting corner before it, which is that first corner when a face's triangles are
+    adjacent (as the builder gives them); None when every corner counts, or when a source
+    differs in vertex, face or angle (then every corner is summed)."""
+    if counts.all():
+        return None
+    later = np.flatnonzero(~counts)
+    src = np.maximum.accumulate(np.where(counts, np.arange(len(order)), 0))[later]
+    same = face[src] == face[later]
+    same &= corner_vertex[order[src]] == corner_vertex[order[later]]
+    if np.ndim(cos):
+        same &= cos[src] == cos[later]
+    if not same.all():
+        return None
+    return order[later], order[src]
 
 
 def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_vertex=False):

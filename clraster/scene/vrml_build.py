@@ -1881,17 +1881,35 @@ def _unique_rows(key):
         for j in range(bits.shape[1]):
             h = (h ^ bits[:, j]) * np.uint64(0x9E3779B97F4A7C15)
             h ^= h >> np.uint64(29)
-    _, first, inverse = np.unique(h, return_index=True, return_inverse=True)
-    inverse = inverse.reshape(-1)
+    first, inverse = _first_seen(h)
     if not np.array_equal(bits, bits[first[inverse]]):          # a collision: exact path
         view = np.ascontiguousarray(key).view(
             np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).reshape(-1)
-        _, first, inverse = np.unique(view, return_index=True, return_inverse=True)
-        inverse = inverse.reshape(-1)
-    order = np.argsort(first, kind="stable")
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-    return key[first[order]], rank[inverse]
+        first, inverse = _first_seen(view)
+    return key[first], inverse
+
+
+def _first_seen(values):
+    """(first, inverse) of the distinct entries of ``values`` in the order they first
+    appear: ``first[g]`` is where the g-th distinct entry first appears, ``inverse[i]`` the
+    g of entry i.  One unstable sort (several times faster than a stable one); the first
+    index of each run of equal entries is then its smallest, found by a reduction."""
+    n = len(values)
+    if n == 0:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    order = np.argsort(values)
+    ordered = values[order]
+    new = np.empty(n, bool)
+    new[0] = True
+    new[1:] = ordered[1:] != ordered[:-1]
+    runs = np.flatnonzero(new)
+    run_first = np.minimum.reduceat(order, runs)            # runs in sorted order
+    by_first = np.argsort(run_first)                         # distinct: any sort is stable
+    rank = np.empty(len(runs), np.intp)
+    rank[by_first] = np.arange(len(runs))
+    inverse = np.empty(n, np.intp)
+    inverse[order] = rank[np.cumsum(new) - 1]
+    return run_first[by_first], inverse
 
 
 def _default_uv(coords, tris):
