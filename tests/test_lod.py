@@ -253,7 +253,10 @@ def test_flag_buffers_are_kept_for_the_recent_selections_only(renderer):
 def test_lines_and_points_in_lod_levels_switch_with_them(renderer):
     lines = ("Coordinate3 { point [ -1 0 0, 1 0 0 ] } IndexedLineSet { coordIndex [ 0, 1 ] } "
              "PointSet {}")
-    s = loads(HEADER + "LOD { range [10] " + solid(RED, lines) + solid(GREEN, lines) + "}\n")
+    # lines and points without normals take the diffuse colour, unlit
+    level = "Separator { Material { diffuseColor RGB } " + lines + " }"
+    s = loads(HEADER + "LOD { range [10] " + level.replace("RGB", "1 0 0")
+              + level.replace("RGB", "0 1 0") + "}\n")
     assert (s.n_lines, s.n_points) == (2, 4)
     assert list(s.line_branch) == [0, 1] and list(s.point_branch) == [0, 0, 1, 1]
     for z, colour in ((5.0, RED), (20.0, GREEN)):
