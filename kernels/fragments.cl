@@ -14,8 +14,7 @@
    work-item that owns its row, in bin order, so it is the same every run.  A fragment is
    kept when its pixel centre is covered and its key is strictly greater (nearer) than the
    opaque key and not below the far key, the test by which raster would have drawn it. */
-#include "common.h"
-#include "fixed_point.h"
+#include "coverage.h"
 
 /* The walk both passes share; with frags given (the fill pass) it writes the fragments at
    offsets[p] + k, else it writes each pixel's count to offsets[p]. */
@@ -54,18 +53,9 @@ CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint
         __global const TriSetup* t = &tris[idx];
         if (!(t->flags & TRI_FLAG_BLEND)) continue;
         if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
-        long a0 = t->edge_a[0], a1 = t->edge_a[1], a2 = t->edge_a[2];
-        row_long e0 = (a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c.x) + a0 * lane_subpx;
-        row_long e1 = (a1 * x_subpx + (long)t->edge_b[1] * y_subpx + t->edge_c.y) + a1 * lane_subpx;
-        row_long e2 = (a2 * x_subpx + (long)t->edge_b[2] * y_subpx + t->edge_c.z) + a2 * lane_subpx;
-        row_int covered = convert_row_int((e0 | e1 | e2) >= 0) & valid;
+        row_int covered = row_coverage(t, x_subpx, y_subpx, lane_subpx, lane_x, valid);
         if (!any(covered)) continue;
-        row_float d = t->plane_c.w + t->plane_dx.w * (center_x - t->ref_px.x)
-                    + t->plane_dy.w * (center_y - t->ref_px.y);
-#if DEPTH_FORMAT == DEPTH_FORMAT_INT24 || DEPTH_FORMAT == DEPTH_FORMAT_INT16
-        float steps = u->depth_format.y;
-        d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);
-#endif
+        row_float d = row_depth_key(t, center_x, center_y, u);
         row_int pass = covered & (d > opaque) & (d >= far_key);
         if (!any(pass)) continue;
         if (frags != 0) {

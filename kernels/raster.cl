@@ -22,8 +22,7 @@
      int24, int16  as zw, quantised to 24- or 16-bit integers (hardware Z-buffers of the course text)
      view_z  1 - distance / far interpolated affinely: the course text's naive view-space Z-buffer,
         wrong under perspective                                                           */
-#include "common.h"
-#include "fixed_point.h"
+#include "coverage.h"
 
 /* Transparent and cut-out triangles (variant options TRANSPARENCY, ALPHA_TEST; the classes
    come from setup in TriSetup.flags):
@@ -95,21 +94,9 @@ __kernel void raster(__global const TriSetup* tris,
 #if TRANSPARENCY
         if (t->flags & TRI_FLAG_BLEND) continue;
 #endif
-        long a0 = t->edge_a[0], a1 = t->edge_a[1], a2 = t->edge_a[2];
-        row_long e0 = (a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c.x) + a0 * lane_subpx;
-        row_long e1 = (a1 * x_subpx + (long)t->edge_b[1] * y_subpx + t->edge_c.y) + a1 * lane_subpx;
-        row_long e2 = (a2 * x_subpx + (long)t->edge_b[2] * y_subpx + t->edge_c.z) + a2 * lane_subpx;
-        /* and inside the pixel box: a line's span (clraster/layout.py); for a triangle
-           the box holds every pixel its edges cover, so the test changes nothing there */
-        row_int covered = convert_row_int((e0 | e1 | e2) >= 0) & valid
-                        & (lane_x >= t->bbox_px.x) & (lane_x <= t->bbox_px.z);
+        row_int covered = row_coverage(t, x_subpx, y_subpx, lane_subpx, lane_x, valid);
         if (!any(covered)) continue;
-        row_float d = t->plane_c.w + t->plane_dx.w * (center_x - t->ref_px.x)
-                    + t->plane_dy.w * (center_y - t->ref_px.y);
-#if DEPTH_FORMAT == DEPTH_FORMAT_INT24 || DEPTH_FORMAT == DEPTH_FORMAT_INT16
-        float steps = u->depth_format.y;
-        d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);
-#endif
+        row_float d = row_depth_key(t, center_x, center_y, u);
         row_int pass = covered & (d > depth) & (d >= far_key);
 #if ALPHA_TEST
         if ((t->flags & TRI_FLAG_ALPHA_TEST) && any(pass))

@@ -1,0 +1,49 @@
+/* The coverage and depth key of one setup record on one tile row, shared by raster (opaque
+   visibility) and fragments (the transparent lists), so both passes take exactly the same
+   pixels.  Variant options read here: DEPTH_FORMAT (the integer formats quantise the key). */
+#ifndef CLRASTER_COVERAGE_H
+#define CLRASTER_COVERAGE_H
+#include "common.h"
+#include "fixed_point.h"
+
+/* The lanes of the row at y_subpx (lanes from x_subpx on, lane_subpx apart; pixel columns
+   lane_x) whose pixel centre t covers: all three edge functions >= 0 (the fill rule is
+   already in C), within the image (valid) and the record's pixel box (a line's span,
+   clraster/layout.py; for a triangle the box holds every pixel its edges cover).  Each edge function is linear in x,
+   so its least and greatest over the row lie at the row's ends: a row that one edge leaves
+   entirely negative is none, and a row that every edge covers entirely is all of the lanes
+   in the image and the box, without the per-lane values. */
+CLR_INLINE row_int row_coverage(__global const TriSetup* t, long x_subpx, long y_subpx,
+                                row_long lane_subpx, row_int lane_x, row_int valid)
+{
+    row_int lane_mask = valid & (lane_x >= t->bbox_px.x) & (lane_x <= t->bbox_px.z);
+    const long row_span_subpx = (long)(TILE_PX - 1) * SUBPIXEL_SCALE;   /* lane 0 -> last */
+    long a0 = t->edge_a[0], a1 = t->edge_a[1], a2 = t->edge_a[2];
+    long s0 = a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c.x;
+    long s1 = a1 * x_subpx + (long)t->edge_b[1] * y_subpx + t->edge_c.y;
+    long s2 = a2 * x_subpx + (long)t->edge_b[2] * y_subpx + t->edge_c.z;
+    long f0 = s0 + a0 * row_span_subpx, f1 = s1 + a1 * row_span_subpx;
+    long f2 = s2 + a2 * row_span_subpx;
+    if ((s0 < 0 && f0 < 0) || (s1 < 0 && f1 < 0) || (s2 < 0 && f2 < 0)) return (row_int)(0);
+    if ((s0 | f0 | s1 | f1 | s2 | f2) >= 0) return lane_mask;
+    row_long e0 = s0 + a0 * lane_subpx;
+    row_long e1 = s1 + a1 * lane_subpx;
+    row_long e2 = s2 + a2 * lane_subpx;
+    return convert_row_int((e0 | e1 | e2) >= 0) & lane_mask;
+}
+
+/* The depth key of t at the row's pixel centres (center_x, center_y), in the variant's
+   DEPTH_FORMAT (larger is nearer; see raster.cl) */
+CLR_INLINE row_float row_depth_key(__global const TriSetup* t, row_float center_x,
+                                   float center_y, __constant const FrameUniforms* u)
+{
+    row_float d = t->plane_c.w + t->plane_dx.w * (center_x - t->ref_px.x)
+                + t->plane_dy.w * (center_y - t->ref_px.y);
+#if DEPTH_FORMAT == DEPTH_FORMAT_INT24 || DEPTH_FORMAT == DEPTH_FORMAT_INT16
+    float steps = u->depth_format.y;
+    d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);
+#endif
+    return d;
+}
+
+#endif
