@@ -6,17 +6,45 @@
 #include "common.h"
 #include "fixed_point.h"
 
-/* The lanes of the row at y_subpx (lanes from x_subpx on, lane_subpx apart; pixel columns
-   lane_x) whose pixel centre t covers: all three edge functions >= 0 (the fill rule is
+/* One tile row as raster and fragments walk it: work-item `row` of work-group `tile`, its
+   pixel y and first column x0, its lanes' columns and pixel centres, and the same in
+   subpixels (the grid of fixed_point.h) */
+typedef struct {
+    int y, x0;
+    row_int lane_x;                 /* the lanes' pixel columns */
+    row_int valid;                  /* lanes inside the image */
+    row_float center_x;             /* pixel centres, px */
+    float center_y;
+    row_long lane_subpx;            /* lane k at k * SUBPIXEL_SCALE from lane 0 */
+    long x_subpx, y_subpx;          /* lane 0's pixel centre, subpx */
+} TileRow;
+
+CLR_INLINE TileRow tile_row(int tile, int row, int tiles_x, int width)
+{
+    TileRow r;
+    r.y = ((tile / tiles_x) << TILE_LOG2) + row;
+    r.x0 = (tile % tiles_x) << TILE_LOG2;
+    r.lane_x = r.x0 + ROW_LANES;
+    r.valid = r.lane_x < width;
+    r.center_x = convert_row_float(r.lane_x) + 0.5f;
+    r.center_y = (float)r.y + 0.5f;
+    r.lane_subpx = convert_row_long(ROW_LANES) * SUBPIXEL_SCALE;
+    r.x_subpx = (long)r.x0 * SUBPIXEL_SCALE + SUBPIXEL_HALF;
+    r.y_subpx = (long)r.y * SUBPIXEL_SCALE + SUBPIXEL_HALF;
+    return r;
+}
+
+/* The lanes of row r whose pixel centre t covers: all three edge functions >= 0 (the fill rule is
    already in C), within the image (valid) and the record's pixel box (a line's span,
    clraster/layout.py; for a triangle the box holds every pixel its edges cover).  Each edge function is linear in x,
    so its least and greatest over the row lie at the row's ends: a row that one edge leaves
    entirely negative is none, and a row that every edge covers entirely is all of the lanes
    in the image and the box, without the per-lane values. */
-CLR_INLINE row_int row_coverage(__global const TriSetup* t, long x_subpx, long y_subpx,
-                                row_long lane_subpx, row_int lane_x, row_int valid)
+CLR_INLINE row_int row_coverage(__global const TriSetup* t, const TileRow* r)
 {
-    row_int lane_mask = valid & (lane_x >= t->bbox_px.x) & (lane_x <= t->bbox_px.z);
+    long x_subpx = r->x_subpx, y_subpx = r->y_subpx;
+    row_long lane_subpx = r->lane_subpx;
+    row_int lane_mask = r->valid & (r->lane_x >= t->bbox_px.x) & (r->lane_x <= t->bbox_px.z);
     const long row_span_subpx = (long)(TILE_PX - 1) * SUBPIXEL_SCALE;   /* lane 0 -> last */
     long a0 = t->edge_a[0], a1 = t->edge_a[1], a2 = t->edge_a[2];
     long s0 = a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c.x;
@@ -32,13 +60,13 @@ CLR_INLINE row_int row_coverage(__global const TriSetup* t, long x_subpx, long y
     return convert_row_int((e0 | e1 | e2) >= 0) & lane_mask;
 }
 
-/* The depth key of t at the row's pixel centres (center_x, center_y), in the variant's
+/* The depth key of t at the pixel centres of row r, in the variant's
    DEPTH_FORMAT (larger is nearer; see raster.cl) */
-CLR_INLINE row_float row_depth_key(__global const TriSetup* t, row_float center_x,
-                                   float center_y, __constant const FrameUniforms* u)
+CLR_INLINE row_float row_depth_key(__global const TriSetup* t, const TileRow* r,
+                                   __constant const FrameUniforms* u)
 {
-    row_float d = t->plane_c.w + t->plane_dx.w * (center_x - t->ref_px.x)
-                + t->plane_dy.w * (center_y - t->ref_px.y);
+    row_float d = t->plane_c.w + t->plane_dx.w * (r->center_x - t->ref_px.x)
+                + t->plane_dy.w * (r->center_y - t->ref_px.y);
 #if DEPTH_FORMAT == DEPTH_FORMAT_INT24 || DEPTH_FORMAT == DEPTH_FORMAT_INT16
     float steps = u->depth_format.y;
     d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);

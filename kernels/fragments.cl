@@ -23,22 +23,14 @@ CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint
                               __constant const FrameUniforms* u, __global const float* depth_key,
                               __global uint* offsets, __global Fragment* frags)
 {
-    int tile = get_group_id(0), row = get_local_id(0);
+    int tile = get_group_id(0);
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    int tx = tile % tiles_x, ty = tile / tiles_x;
-    int y = (ty << TILE_LOG2) + row, x0 = tx << TILE_LOG2;
+    TileRow r = tile_row(tile, get_local_id(0), tiles_x, width);
+    int y = r.y, x0 = r.x0;
     if (y >= height) return;
     float far_key = u->depth_format.x;
     uint begin = bin_offsets[tile * n_batches], end = bin_offsets[(tile + 1) * n_batches];
     int base = y * width + x0, n_lanes = min(TILE_PX, width - x0);
-
-    row_int lane_x = x0 + ROW_LANES;
-    row_int valid = lane_x < width;
-    row_float center_x = convert_row_float(lane_x) + 0.5f;
-    float center_y = (float)y + 0.5f;
-    row_long lane_subpx = convert_row_long(ROW_LANES) * SUBPIXEL_SCALE;
-    long x_subpx = (long)x0 * SUBPIXEL_SCALE + SUBPIXEL_HALF;
-    long y_subpx = (long)y * SUBPIXEL_SCALE + SUBPIXEL_HALF;
 
     float opaque_l[TILE_PX];
     uint start_l[TILE_PX];
@@ -53,9 +45,9 @@ CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint
         __global const TriSetup* t = &tris[idx];
         if (!(t->flags & TRI_FLAG_BLEND)) continue;
         if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
-        row_int covered = row_coverage(t, x_subpx, y_subpx, lane_subpx, lane_x, valid);
+        row_int covered = row_coverage(t, &r);
         if (!any(covered)) continue;
-        row_float d = row_depth_key(t, center_x, center_y, u);
+        row_float d = row_depth_key(t, &r, u);
         row_int pass = covered & (d > opaque) & (d >= far_key);
         if (!any(pass)) continue;
         if (frags != 0) {
