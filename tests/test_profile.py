@@ -62,3 +62,27 @@ def test_cli_render_profile_prints_the_table(tmp_path):
     r = cli("render", SCENES / "course_sample.wrl", "-o", tmp_path / "y.ppm", "--size", "64x48")
     assert r.returncode == 0 and r.stdout.strip() == ""
     assert (tmp_path / "y.ppm").read_bytes() == out.read_bytes()
+
+
+def _median_table(stdout, what):
+    lines = stdout.strip().splitlines()
+    assert lines[0] == what
+    assert lines[1].split() == ["stage", "ms"]
+    names = [line.rsplit(None, 1)[0].strip() for line in lines[2:]]
+    assert names[:6] == STAGES[:6] and names[-1] == "frame (host)"
+    return [float(line.split()[-1]) for line in lines[2:]]
+
+
+def test_cli_turntable_and_batch_profile_print_the_median_table(tmp_path):
+    scene = SCENES / "course_sample.wrl"
+    r = cli("turntable", scene, "-o", tmp_path / "f%03d.ppm", "--frames", "3", "--size",
+            "48x32", "--profile", "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert all(v >= 0 for v in _median_table(r.stdout, "median of 3 frames"))
+    r = cli("batch", scene, scene, "--out-dir", tmp_path, "--size", "48x32", "--profile",
+            "--quiet")
+    assert r.returncode == 0, r.stderr
+    assert all(v >= 0 for v in _median_table(r.stdout, "median of 2 jobs"))
+    r = cli("turntable", scene, "-o", tmp_path / "g%03d.ppm", "--frames", "2", "--size",
+            "48x32", "--quiet")
+    assert r.returncode == 0 and r.stdout.strip() == ""

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..errors import printable
 from .loading import add_load_options, load_limits, positive_seconds
+from .render import median_profile, profile_table
 from .options import add_quiet, add_render_options, render_options
 
 #: the files a folder given to batch contributes: VRML worlds, plain or gzip-compressed
@@ -108,4 +109,8 @@ def run(args):
     if not args.quiet:
         sys.stderr.write(printable(f"batch: {done} done, {len(results) - done} failed, "
                                    f"{seconds:.2f} s ({done / seconds:.2f} images/s)") + "\n")
+    profiles = [r.stats["ms"] for r in results if r.ok and r.stats and "ms" in r.stats]
+    if profiles:
+        print(f"median of {len(profiles)} jobs")
+        print(profile_table(median_profile(profiles)))
     return 1 if failures else 0

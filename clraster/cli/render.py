@@ -37,6 +37,13 @@ def run(args):
     return 0
 
 
+def median_profile(profiles):
+    """{stage: median ms} over several frames' ``stats["ms"]`` (the first frame's stages)."""
+    import statistics
+    return {name: statistics.median(p.get(name, 0.0) for p in profiles)
+            for name in profiles[0]}
+
+
 def profile_table(ms):
     """The per-stage times of ``frame.stats["ms"]`` as a text table, one stage a line."""
     width = max(len(name) for name in ms)

@@ -3,6 +3,7 @@ import math
 import sys
 
 from .loading import add_load_options, load_kwargs
+from .render import median_profile, profile_table
 from .options import (add_camera_options, add_quiet, add_render_options, camera_spec,
                       render_options, warn)
 
@@ -61,4 +62,7 @@ def run(args):
             f"{summary['builds']}, of which after the first frame: "
             f"{summary['uploads_after_first']} uploads, {summary['builds_after_first']} "
             "builds\n")
+    if summary["ms"]:
+        print(f"median of {len(summary['ms'])} frames")
+        print(profile_table(median_profile(summary["ms"])))
     return 0

@@ -38,19 +38,21 @@ def render_turntable(renderer, scene, pattern, frames=120, width=640, height=480
                      options=None, depth_pattern=None, ascii=False, progress=None):
     """Render ``frames`` views orbiting ``scene`` to files named by ``pattern`` (and
     ``depth_pattern``, optional).  Returns {"frames", "seconds", "fps", "uploads", "builds",
-    "uploads_after_first", "builds_after_first"}: scene uploads and kernel builds of the
-    renderer during the run, and during the frames after the first (0 when only the camera
-    changed)."""
+    "uploads_after_first", "builds_after_first", "ms"}: scene uploads and kernel builds of
+    the renderer during the run, and during the frames after the first (0 when only the
+    camera changed); ms: each frame's stats["ms"] with the profile option, else empty."""
     frame_path(pattern, 0)
     if depth_pattern is not None:
         frame_path(depth_pattern, 0)
     cams = orbit(scene, frames, elevation_deg, camera, up, width / height, degrees)
     uploads0, builds0 = renderer.uploads, renderer.programs.builds
     start = time.perf_counter()
-    pending = []
+    pending, profiles = [], []
     with ThreadPoolExecutor(max_workers=1) as writer:
         for i, cam in enumerate(cams):
             frame = renderer.render(scene, width, height, camera=cam, **(options or {}))
+            if "ms" in frame.stats:
+                profiles.append(frame.stats["ms"])
             pending.append(writer.submit(
                 _save, frame, frame_path(pattern, i),
                 frame_path(depth_pattern, i) if depth_pattern else None, ascii))
@@ -67,4 +69,5 @@ def render_turntable(renderer, scene, pattern, frames=120, width=640, height=480
             "uploads": renderer.uploads - uploads0,
             "builds": renderer.programs.builds - builds0,
             "uploads_after_first": renderer.uploads - after_first[0],
-            "builds_after_first": renderer.programs.builds - after_first[1]}
+            "builds_after_first": renderer.programs.builds - after_first[1],
+            "ms": profiles}
