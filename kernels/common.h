@@ -24,9 +24,10 @@ CLR_INLINE float4 mat_rows_mul(__constant const float4* rows, float4 p)
 /* Arithmetic without PoCL's library calls.  Its builtins (dot, sqrt, clamp, exp2,
    log2, ...) are calls into its kernel library that stay calls in the compiled work-group
    loop (POCL_VECTORIZER_REMARKS=1 lists them), so the helpers below are plain arithmetic,
-   clang's sqrt intrinsic and polynomial exp2/log2.  The kernels are not vectorized across
-   work-items (LLVM 14 refuses the float3 code), so the early-outs stay branches: lights a
-   triangle does not see, faces turned away and points outside a spot cost nothing. */
+   clang's sqrt intrinsic and polynomial exp2/log2.  Transform and setup are not vectorized
+   across work-items (LLVM 14 refuses their float3 code), so their early-outs stay branches;
+   the lighting model itself is scalar and branch-free (lighting.h) so that shade's loop over
+   a run of pixels on one triangle vectorizes. */
 #if defined(__clang__)
 #define SQRT_F(x) __builtin_sqrtf(x)   /* llvm.sqrt: correctly rounded, vectorizable */
 #else
@@ -41,7 +42,7 @@ CLR_INLINE float dot3(float3 a, float3 b)
 /* x clamped to [0, 1]; NaN -> 0 (maxnum returns the number).  The llvm.maxnum/minnum
    intrinsics rather than compares and selects: LLVM's SLP vectorizer packs the three
    colour channels' compares into a <2 x i1> vector, and a vector value in the body stops
-   PoCL's vectorizer across work-items (see lighting.h). */
+   the loop vectorizer (see lighting.h). */
 CLR_INLINE float clamp01(float x)
 {
     return __builtin_fminf(__builtin_fmaxf(x, 0.0f), 1.0f);

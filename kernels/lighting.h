@@ -43,15 +43,15 @@ CLR_INLINE float exp2_approx(float y)
 }
 
 /* The lighting model below is written on scalars (x, y, z), branch-free, with every struct
-   field read as a scalar (GLOBAL_SCALAR_OF, CONSTANT_SCALAR_OF): PoCL's work-group vectorizer
-   (LLVM 14's loop vectorizer over work-items) gives up on a kernel body that holds a
-   vector-typed value (float3/float4 arithmetic or a float4 field load), a value returned as
-   a struct, a call left in the loop, or a divergent branch around a store ("loop not
-   vectorized: instruction return type cannot be vectorized" under
-   POCL_VECTORIZER_REMARKS=1).  Shade calls the
-   scalar form per pixel and is vectorized; transform and setup call shade_point, its float3
-   wrapper.  Each result is computed in the same operation order as the float3 form, so both
-   give the same bits. */
+   field read as a scalar (GLOBAL_SCALAR_OF, CONSTANT_SCALAR_OF): LLVM 14's loop vectorizer
+   (PoCL's across work-items, and LLVM's own on a loop inside a kernel) gives up on a loop
+   body that holds a vector-typed value (float3/float4 arithmetic or a float4 field load), a
+   value returned as a struct, a call left in the loop, or a divergent branch around a store
+   ("loop not vectorized: instruction return type cannot be vectorized" under
+   POCL_VECTORIZER_REMARKS=1).  Shade calls the scalar form in its loop over a run of pixels
+   on one triangle, which LLVM vectorizes (shade.cl); transform and setup call shade_point,
+   its float3 wrapper.  Each result is computed in the same operation order as the float3
+   form, so both give the same bits. */
 
 /* x^m for x in [0,1] as exp2(m log2 x) (the power builtin is slow and scalar on PoCL);
    x^0 = 1 for x > 0; 0 for x <= 0 */
