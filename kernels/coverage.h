@@ -6,9 +6,11 @@
 #include "common.h"
 #include "fixed_point.h"
 
-/* One tile row as raster and fragments walk it: work-item `row` of work-group `tile`, its
-   pixel y and first column x0, its lanes' columns and pixel centres, and the same in
-   subpixels (the grid of fixed_point.h) */
+/* One tile row as raster and fragments walk it: work-item get_local_id(0) of the work-group
+   of tile get_group_id(0) (tiles_x tiles a row of the image), its pixel y and first column
+   x0, its lanes' columns and pixel centres, the same in subpixels (the grid of
+   fixed_point.h), and the tile's bin: bin_tris[bin_begin .. bin_end), in submission order
+   (the Bins of clraster/pipeline/bin.py, n_batches slots a tile) */
 typedef struct {
     int y, x0;
     row_int lane_x;                 /* the lanes' pixel columns */
@@ -17,12 +19,15 @@ typedef struct {
     float center_y;
     row_long lane_subpx;            /* lane k at k * SUBPIXEL_SCALE from lane 0 */
     long x_subpx, y_subpx;          /* lane 0's pixel centre, subpx */
+    uint bin_begin, bin_end;
 } TileRow;
 
-CLR_INLINE TileRow tile_row(int tile, int row, int tiles_x, int width)
+CLR_INLINE TileRow tile_row(int tiles_x, int width, __global const uint* bin_offsets,
+                            uint n_batches)
 {
+    int tile = get_group_id(0);
     TileRow r;
-    r.y = ((tile / tiles_x) << TILE_LOG2) + row;
+    r.y = ((tile / tiles_x) << TILE_LOG2) + (int)get_local_id(0);
     r.x0 = (tile % tiles_x) << TILE_LOG2;
     r.lane_x = r.x0 + ROW_LANES;
     r.valid = r.lane_x < width;
@@ -31,6 +36,8 @@ CLR_INLINE TileRow tile_row(int tile, int row, int tiles_x, int width)
     r.lane_subpx = convert_row_long(ROW_LANES) * SUBPIXEL_SCALE;
     r.x_subpx = (long)r.x0 * SUBPIXEL_SCALE + SUBPIXEL_HALF;
     r.y_subpx = (long)r.y * SUBPIXEL_SCALE + SUBPIXEL_HALF;
+    r.bin_begin = bin_offsets[tile * n_batches];
+    r.bin_end = bin_offsets[(tile + 1) * n_batches];
     return r;
 }
 

@@ -23,13 +23,11 @@ CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint
                               __constant const FrameUniforms* u, __global const float* depth_key,
                               __global uint* offsets, __global Fragment* frags)
 {
-    int tile = get_group_id(0);
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    TileRow r = tile_row(tile, get_local_id(0), tiles_x, width);
+    TileRow r = tile_row(tiles_x, width, bin_offsets, n_batches);
     int y = r.y, x0 = r.x0;
     if (y >= height) return;
     float far_key = u->depth_format.x;
-    uint begin = bin_offsets[tile * n_batches], end = bin_offsets[(tile + 1) * n_batches];
     int base = y * width + x0, n_lanes = min(TILE_PX, width - x0);
 
     float opaque_l[TILE_PX];
@@ -40,7 +38,7 @@ CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint
     }
     row_float opaque = vload_row(0, opaque_l);
     row_int count = (row_int)(0);
-    for (uint k = begin; k < end; ++k) {
+    for (uint k = r.bin_begin; k < r.bin_end; ++k) {
         uint idx = bin_tris[k];
         __global const TriSetup* t = &tris[idx];
         if (!(t->flags & TRI_FLAG_BLEND)) continue;

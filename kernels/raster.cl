@@ -69,17 +69,15 @@ __kernel void raster(__global const TriSetup* tris,
                      __global const TextureInfo* texture_info,
                      __global const uchar4* texels)
 {
-    int tile = get_group_id(0);
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    TileRow r = tile_row(tile, get_local_id(0), tiles_x, width);
+    TileRow r = tile_row(tiles_x, width, bin_offsets, n_batches);
     int y = r.y, x0 = r.x0;
     if (y >= height) return;
     float far_key = u->depth_format.x;
-    uint begin = bin_offsets[tile * n_batches], end = bin_offsets[(tile + 1) * n_batches];
 
     row_float depth = (row_float)(0.0f);
     row_int tri = (row_int)(-1);
-    for (uint k = begin; k < end; ++k) {
+    for (uint k = r.bin_begin; k < r.bin_end; ++k) {
         uint idx = bin_tris[k];
         __global const TriSetup* t = &tris[idx];
         if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
