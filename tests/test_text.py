@@ -348,10 +348,10 @@ def test_text_triangles_count_in_the_triangle_budget(tmp_path):
 
 @needs_text
 def test_layout_cost_grows_linearly():
-    def cost(n):                                     # CPU time: other processes aside
-        start = time.process_time()
+    def cost(n):   # this thread's CPU time: other processes and this process's other
+        start = time.thread_time()                   # threads (PoCL's, BLAS's) aside
         text.layout(["The quick brown fox jumps over the lazy dog. " * n])
-        return time.process_time() - start
+        return time.thread_time() - start
     cost(10)                                         # glyphs into the cache
     # both sizes past the allocator's reuse of small blocks: arrays of 0.2 M and 2 M vertices
     small = min(cost(100) for _ in range(3))
