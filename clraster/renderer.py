@@ -12,12 +12,14 @@ from .errors import DeviceError, RenderOptionError
 from .options import RenderOptions
 from . import layout
 from .pipeline.bin import Bins, BinStage
+from .pipeline.coarse import CoarseStage, TileLists
 from .pipeline.buffers import upload
 from .pipeline.device_scene import DeviceScene
 from .pipeline.fragments import Fragments, FragmentStage
 from .pipeline.frame_plan import FramePlan, SceneFeatures, plan_frame
 from .pipeline.program import ProgramCache
 from .pipeline.raster import RasterStage
+from .pipeline.readback import ReadbackStage
 from .pipeline.resolve import ResolveStage
 from .pipeline.scan import ScanStage
 from .pipeline.setup import SetupStage
@@ -94,7 +96,7 @@ class _PendingRead:
         import pyopencl as cl
         if self.event is not None:
             self.event.wait()
-            return np.ascontiguousarray(self.host[:, :, :3])
+            return self.host
         out = np.empty(self.shape, self.dtype)
         cl.enqueue_copy(self.queue, out, self.buf)
         self._release()
@@ -159,11 +161,13 @@ class Renderer:
         self.transform = TransformStage(self.context, self.programs)
         self.setup = SetupStage(self.context, self.programs, scan)
         self.bin = BinStage(self.context, self.programs, scan)
+        self.coarse = CoarseStage(self.context, self.programs)
         self.raster = RasterStage(self.context, self.programs)
         self.fragments = FragmentStage(self.context, self.programs, scan,
                                        dev.max_mem_alloc_size)
         self.shade = ShadeStage(self.context, self.programs)
         self.resolve = ResolveStage(self.context, self.programs)
+        self.readback = ReadbackStage(self.context, self.programs)
         self._scenes = weakref.WeakKeyDictionary()
         #: scenes uploaded to the device by this renderer; with ``programs.builds`` it shows
         #: what a run of many frames re-did (a turntable: 1 upload, no build after frame 1)
@@ -210,12 +214,14 @@ class Renderer:
         st = self.run_stages(scene, width, height, camera=camera, options=options,
                              **overrides)
         height, width = st.plan.out_height, st.plan.out_width
-        rgba = np.empty((height, width, 4), np.uint8)
-        # colour: copied now without waiting (Frame.color waits); depth and ids: read when
-        # first used, from buffers the frame takes over from their stage's pool
-        copied = cl.enqueue_copy(self.queue, rgba, st.color, is_blocking=False)
+        # colour: packed to RGB on the device and copied now without waiting (Frame.color
+        # waits); depth and ids: read when first used, from buffers the frame takes over
+        # from their stage's pool
+        rgb = np.empty((height, width, 3), np.uint8)
+        packed = self.readback.run(self.queue, st.variant, st.color, height * width)
+        copied = cl.enqueue_copy(self.queue, rgb, packed, is_blocking=False)
         st.clock.stage("read colour")
-        color = _PendingRead(self.queue, rgba.shape, np.uint8, event=copied, host=rgba)
+        color = _PendingRead(self.queue, rgb.shape, np.uint8, event=copied, host=rgb)
         depth = self._keep(st.depth, (height, width), np.float32)
         tri_id = self._keep(st.tri_id, (height, width), np.int32)
         stats = {k: getattr(st, k) for k in FRAME_STATS}
@@ -263,10 +269,12 @@ class Renderer:
         clock.stage("setup")
         bins = self.bin.run(q, variant, tris, n_setup, tiles_x, tiles_y)
         clock.stage("bin")
-        depth_key, vis_tri = self.raster.run(q, variant, tris, bins, tiles_x, tiles_y,
+        lists = self.coarse.run(q, variant, tris, n_setup, bins, tiles_x, tiles_y, uniforms)
+        clock.stage("coarse")
+        depth_key, vis_tri = self.raster.run(q, variant, tris, lists, tiles_x, tiles_y,
                                              width, height, uniforms, ds)
         clock.stage("raster")
-        frags = self.fragments.run(q, variant, tris, bins, tiles_x, tiles_y, width, height,
+        frags = self.fragments.run(q, variant, tris, lists, tiles_x, tiles_y, width, height,
                                    uniforms, depth_key, ds.name)
         clock.stage("fragments")
         color_b, depth_b, id_b = self.shade.run(q, variant, ds, tris, verts, uniforms, lights,
@@ -278,7 +286,7 @@ class Renderer:
             clock.stage("resolve")
         return StageBuffers(plan, ds, uniforms, lights, verts, tris, n_setup, bins, depth_key,
                             vis_tri, color_b, depth_b, id_b, tiles_x, tiles_y, frags,
-                            clock)
+                            clock, lists)
 
     def read(self, buf, dtype, count):
         """Copy ``count`` elements of ``dtype`` from a device buffer (tests, debugging)."""
@@ -295,7 +303,8 @@ class StageBuffers:
 
     plan: the FramePlan (options, variant, uniforms); scene_buffers: the DeviceScene;
     uniforms, lights: the per-frame buffers; verts: VertexOut per vertex (transform); tris,
-    n_setup: TriSetup records (setup); bins: :class:`Bins` (bin); depth_key, vis_tri: float32
+    n_setup: TriSetup records (setup); bins: :class:`Bins` (bin); lists: :class:`TileLists`
+    (coarse: what raster and fragments walk); depth_key, vis_tri: float32
     key and int32 setup index per rendered pixel (raster); color, depth, tri_id: RGBA8, view
     depth and source triangle per output pixel (shade, then resolve when supersampled);
     tiles_x, tiles_y: the tile grid of the rendered (supersampled) size; fragments: the
@@ -318,6 +327,7 @@ class StageBuffers:
     tiles_y: int
     fragments: Fragments = None
     clock: Optional[StageClock] = None     # per-stage marker events (the profile option)
+    lists: Optional[TileLists] = None      # what raster and fragments walked (coarse)
 
     @property
     def params(self):
