@@ -9,8 +9,8 @@
 /* One tile row as raster and fragments walk it: work-item get_local_id(0) of the work-group
    of tile get_group_id(0) (tiles_x tiles a row of the image), its pixel y and first column
    x0, its lanes' columns and pixel centres, the same in subpixels (the grid of
-   fixed_point.h), and the tile's bin: bin_tris[bin_begin .. bin_end), in submission order
-   (the Bins of clraster/pipeline/bin.py, n_batches slots a tile) */
+   fixed_point.h), and the tile's list: tile_tris[list_begin .. list_end), setup indices in
+   submission order (the TileLists of clraster/pipeline/coarse.py) */
 typedef struct {
     int y, x0;
     row_int lane_x;                 /* the lanes' pixel columns */
@@ -19,11 +19,10 @@ typedef struct {
     float center_y;
     row_long lane_subpx;            /* lane k at k * SUBPIXEL_SCALE from lane 0 */
     long x_subpx, y_subpx;          /* lane 0's pixel centre, subpx */
-    uint bin_begin, bin_end;
+    uint list_begin, list_end;
 } TileRow;
 
-CLR_INLINE TileRow tile_row(int tiles_x, int width, __global const uint* bin_offsets,
-                            uint n_batches)
+CLR_INLINE TileRow tile_row(int tiles_x, int width, __global const uint2* tile_range)
 {
     int tile = get_group_id(0);
     TileRow r;
@@ -36,8 +35,9 @@ CLR_INLINE TileRow tile_row(int tiles_x, int width, __global const uint* bin_off
     r.lane_subpx = convert_row_long(ROW_LANES) * SUBPIXEL_SCALE;
     r.x_subpx = (long)r.x0 * SUBPIXEL_SCALE + SUBPIXEL_HALF;
     r.y_subpx = (long)r.y * SUBPIXEL_SCALE + SUBPIXEL_HALF;
-    r.bin_begin = bin_offsets[tile * n_batches];
-    r.bin_end = bin_offsets[(tile + 1) * n_batches];
+    uint2 range = tile_range[tile];
+    r.list_begin = range.x;
+    r.list_end = range.y;
     return r;
 }
 

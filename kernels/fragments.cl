@@ -2,8 +2,8 @@
    TRI_FLAG_BLEND) in front of the opaque surface raster left, sized by a count pass, in
    submission order; shade sorts each pixel's list by depth and blends it.
 
-   One work-group per tile, one work-item per row of the tile, walking the tile's bin in
-   submission order exactly as raster.cl does (same coverage, same depth key):
+   One work-group per tile, one work-item per row of the tile, walking the tile's list in
+   submission order exactly as raster.cl does (same list, coverage and depth key):
 
      fragment_count  counts[p] = blend fragments of pixel p nearer than depth_key[p]
      (scan)          offsets = exclusive scan of counts, offsets[W*H] = the total
@@ -18,13 +18,13 @@
 
 /* The walk both passes share; with frags given (the fill pass) it writes the fragments at
    offsets[p] + k, else it writes each pixel's count to offsets[p]. */
-CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint* bin_offsets,
-                              uint n_batches, __global const uint* bin_tris, int tiles_x,
+CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint2* tile_range,
+                              __global const uint* tile_tris, int tiles_x,
                               __constant const FrameUniforms* u, __global const float* depth_key,
                               __global uint* offsets, __global Fragment* frags)
 {
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    TileRow r = tile_row(tiles_x, width, bin_offsets, n_batches);
+    TileRow r = tile_row(tiles_x, width, tile_range);
     int y = r.y, x0 = r.x0;
     if (y >= height) return;
     float far_key = u->depth_format.x;
@@ -38,8 +38,8 @@ CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint
     }
     row_float opaque = vload_row(0, opaque_l);
     row_int count = (row_int)(0);
-    for (uint k = r.bin_begin; k < r.bin_end; ++k) {
-        uint idx = bin_tris[k];
+    for (uint k = r.list_begin; k < r.list_end; ++k) {
+        uint idx = tile_tris[k];
         __global const TriSetup* t = &tris[idx];
         if (!(t->flags & TRI_FLAG_BLEND)) continue;
         if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
@@ -72,26 +72,24 @@ CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint
 }
 
 __kernel void fragment_count(__global const TriSetup* tris,
-                             __global const uint* bin_offsets,  /* n_tiles * n_batches + 1 */
-                             const uint n_batches,
-                             __global const uint* bin_tris,
+                             __global const uint2* tile_range,  /* n_tiles: [begin, end) */
+                             __global const uint* tile_tris,
                              const int tiles_x,
                              __constant const FrameUniforms* u,
                              __global const float* depth_key,   /* W*H, raster's opaque key */
                              __global uint* counts)             /* W*H (+1 for the scan) */
 {
-    fragment_walk(tris, bin_offsets, n_batches, bin_tris, tiles_x, u, depth_key, counts, 0);
+    fragment_walk(tris, tile_range, tile_tris, tiles_x, u, depth_key, counts, 0);
 }
 
 __kernel void fragment_fill(__global const TriSetup* tris,
-                            __global const uint* bin_offsets,
-                            const uint n_batches,
-                            __global const uint* bin_tris,
+                            __global const uint2* tile_range,
+                            __global const uint* tile_tris,
                             const int tiles_x,
                             __constant const FrameUniforms* u,
                             __global const float* depth_key,
                             __global uint* offsets,             /* W*H + 1, scanned counts */
                             __global Fragment* frags)           /* offsets[W*H] */
 {
-    fragment_walk(tris, bin_offsets, n_batches, bin_tris, tiles_x, u, depth_key, offsets, frags);
+    fragment_walk(tris, tile_range, tile_tris, tiles_x, u, depth_key, offsets, frags);
 }

@@ -10,7 +10,8 @@
        ...  |................|     back once at the end
             +----------------+
 
-   No local memory, no barriers.  The bin is walked in submission order; a pixel is taken when
+   No local memory, no barriers.  The tile's list (its bin, less what coarse.cl culled) is
+   walked in submission order; a pixel is taken when
    it is covered (all three edge functions >= 0: the fill rule is already in C) and its depth
    key is strictly greater (reversed depth: near/w or the parallel map, larger is nearer), so
    of equal depths the first submitted triangle wins.  Keys below the far key are clipped.
@@ -57,9 +58,8 @@ CLR_INLINE row_int alpha_test_row(__global const TriSetup* t, row_int pass, int 
 #endif
 
 __kernel void raster(__global const TriSetup* tris,
-                     __global const uint* bin_offsets,   /* n_tiles * n_batches + 1 */
-                     const uint n_batches,
-                     __global const uint* bin_tris,
+                     __global const uint2* tile_range,   /* n_tiles: [begin, end) */
+                     __global const uint* tile_tris,
                      const int tiles_x,
                      __constant const FrameUniforms* u,
                      __global float* depth_key,          /* W*H, 0 where empty */
@@ -70,15 +70,15 @@ __kernel void raster(__global const TriSetup* tris,
                      __global const uchar4* texels)
 {
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    TileRow r = tile_row(tiles_x, width, bin_offsets, n_batches);
+    TileRow r = tile_row(tiles_x, width, tile_range);
     int y = r.y, x0 = r.x0;
     if (y >= height) return;
     float far_key = u->depth_format.x;
 
     row_float depth = (row_float)(0.0f);
     row_int tri = (row_int)(-1);
-    for (uint k = r.bin_begin; k < r.bin_end; ++k) {
-        uint idx = bin_tris[k];
+    for (uint k = r.list_begin; k < r.list_end; ++k) {
+        uint idx = tile_tris[k];
         __global const TriSetup* t = &tris[idx];
         if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
 #if TRANSPARENCY

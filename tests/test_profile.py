@@ -9,7 +9,7 @@ from clraster.scene import meshes
 
 from conftest import SCENES, cli
 
-STAGES = ["transform", "setup", "bin", "raster", "fragments", "shade", "read colour"]
+STAGES = ["transform", "setup", "bin", "coarse", "raster", "fragments", "shade", "read colour"]
 
 
 def _scene():
@@ -34,7 +34,7 @@ def test_profile_times_every_stage_in_order(renderer):
 
 def test_profile_of_a_supersampled_frame_has_the_resolve_stage(renderer):
     ms = renderer.render(_scene(), 40, 30, samples=4, profile=True).stats["ms"]
-    assert list(ms) == STAGES[:6] + ["resolve", "read colour", "frame (host)"]
+    assert list(ms) == STAGES[:7] + ["resolve", "read colour", "frame (host)"]
 
 
 def test_profile_time_grows_with_the_pixels(renderer):

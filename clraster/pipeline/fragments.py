@@ -33,9 +33,10 @@ class FragmentStage:
         self.max_fragments = min(layout.MAX_FRAGMENTS,
                                  int(max_alloc_bytes) // layout.FRAGMENT.itemsize)
 
-    def run(self, queue, variant, tris, bins, tiles_x, tiles_y, width, height, uniforms,
+    def run(self, queue, variant, tris, lists, tiles_x, tiles_y, width, height, uniforms,
             depth_key, scene_name=""):
-        """Returns the :class:`Fragments` of the blend triangles of ``tris`` in front of
+        """Returns the :class:`Fragments` of the blend triangles of ``tris`` (walked in the
+        tiles' ``lists``, :class:`~.coarse.TileLists`) in front of
         raster's ``depth_key`` (W*H float32); a CapacityError naming ``scene_name`` when
         they are more than ``max_fragments``."""
         n_px = width * height
@@ -45,8 +46,7 @@ class FragmentStage:
         offsets = self.pool.get("offsets", (n_px + 1) * 4)
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
         g, lo = (tiles_x * tiles_y * layout.TILE_PX,), (layout.TILE_PX,)
-        common = (tris, bins.offsets, np.uint32(bins.n_batches), bins.tris, np.int32(tiles_x),
-                  uniforms, depth_key)
+        common = (tris, lists.ranges, lists.tris, np.int32(tiles_x), uniforms, depth_key)
         prog.fragment_count(queue, g, lo, *common, offsets)
         n_frags = self.scan.run(queue, variant, offsets, n_px, "transparent fragments")
         if n_frags > self.max_fragments:

@@ -14,16 +14,17 @@ class RasterStage:
         self.programs = programs
         self.pool = BufferPool(context)
 
-    def run(self, queue, variant, tris, bins, tiles_x, tiles_y, width, height, uniforms,
+    def run(self, queue, variant, tris, lists, tiles_x, tiles_y, width, height, uniforms,
             dscene):
-        """Returns (depth key buffer W*H float32, visible setup index buffer W*H int32).
-        ``dscene``: the DeviceScene, whose textures the alpha test of cut-outs reads."""
+        """Returns (depth key buffer W*H float32, visible setup index buffer W*H int32) of
+        the tiles' ``lists`` (:class:`~.coarse.TileLists`).  ``dscene``: the DeviceScene,
+        whose textures the alpha test of cut-outs reads."""
         n_px = width * height
         depth_key = self.pool.get("depth_key", n_px * 4)
         vis_tri = self.pool.get("vis_tri", n_px * 4)
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
         n_tiles = tiles_x * tiles_y
-        prog.raster(queue, (n_tiles * layout.TILE_PX,), (layout.TILE_PX,), tris, bins.offsets,
-                    np.uint32(bins.n_batches), bins.tris, np.int32(tiles_x), uniforms, depth_key,
+        prog.raster(queue, (n_tiles * layout.TILE_PX,), (layout.TILE_PX,), tris, lists.ranges,
+                    lists.tris, np.int32(tiles_x), uniforms, depth_key,
                     vis_tri, dscene.tri_in, dscene.vert_uv, dscene.texture_info, dscene.texels)
         return depth_key, vis_tri

@@ -371,10 +371,74 @@ def sort_fragments_np(counts, frags):
     return out
 
 
+#: coarse.cl's KEY_SLACK: the relative widening of a plane's key range over a tile
+COARSE_KEY_SLACK = f32(1e-6)
+
+
+def _tile_key_range(t, cx0, cx1, cy0, cy1, depth_steps):
+    c, a, b = f32(t["plane_c"][3]), f32(t["plane_dx"][3]), f32(t["plane_dy"][3])
+    rx, ry = f32(t["ref_px"][0]), f32(t["ref_px"][1])
+    u0, u1 = a * (cx0 - rx), a * (cx1 - rx)
+    v0, v1 = b * (cy0 - ry), b * (cy1 - ry)
+    slack = COARSE_KEY_SLACK * (abs(c) + max(abs(u0), abs(u1)) + max(abs(v0), abs(v1)))
+    lo = c + min(u0, u1) + min(v0, v1) - slack
+    hi = c + max(u0, u1) + max(v0, v1) + slack
+    if depth_steps:
+        steps = f32(depth_steps)
+        lo, hi = (f32(2) - np.floor((f32(2) - k) * steps + f32(0.5)) * (f32(1) / steps)
+                  for k in (lo, hi))
+    return f32(lo), f32(hi)
+
+
+def _covers_tile(t, x0, x1, y0, y1, bits):
+    if int(t["flags"]) & (layout.TRI_FLAG_BLEND | layout.TRI_FLAG_ALPHA_TEST):
+        return False
+    b = t["bbox_px"]
+    if b[0] > x0 or b[2] < x1 or b[1] > y0 or b[3] < y1:
+        return False
+    S, H = 1 << bits, 1 << (bits - 1)
+    for k in range(3):
+        a, e = int(t["edge_a"][k]), int(t["edge_b"][k])
+        x = (x0 if a >= 0 else x1) * S + H
+        y = (y0 if e >= 0 else y1) * S + H
+        if a * x + e * y + int(t["edge_c"][k]) < 0:
+            return False
+    return True
+
+
+def coarse_np(tris, bins, tiles_x, width, height, bits=layout.SUBPIXEL_BITS,
+              depth_steps=0.0):
+    """coarse.cl's lists: per tile, its bin less the entries whose greatest depth key over
+    the tile lies below the occluder key (the greatest least key of an opaque triangle
+    covering the tile), key ranges widened by COARSE_KEY_SLACK, found back to front with the
+    kept entries filtered again by the final key (the same lists as the kernel's)."""
+    T = layout.TILE_PX
+    out = []
+    for tile, entries in enumerate(bins):
+        x0, y0 = (tile % tiles_x) * T, (tile // tiles_x) * T
+        x1, y1 = min(x0 + T, width) - 1, min(y0 + T, height) - 1
+        cx0, cx1 = f32(x0) + f32(0.5), f32(x1) + f32(0.5)
+        cy0, cy1 = f32(y0) + f32(0.5), f32(y1) + f32(0.5)
+        occluder, kept = f32(-np.inf), []
+        for idx in reversed(entries):
+            t = tris[idx]
+            lo, hi = _tile_key_range(t, cx0, cx1, cy0, cy1, depth_steps)
+            if hi < occluder:
+                continue
+            kept.append(idx)
+            if lo > occluder and _covers_tile(t, x0, x1, y0, y1, bits):
+                occluder = lo
+        kept.reverse()
+        out.append([i for i in kept
+                    if not _tile_key_range(tris[i], cx0, cx1, cy0, cy1, depth_steps)[1]
+                    < occluder])
+    return out
+
+
 def bins_from_device(offsets, bin_tris, n_tiles, n_batches):
     return [bin_tris[offsets[t * n_batches]:offsets[(t + 1) * n_batches]].tolist()
             for t in range(n_tiles)]
 
 
 __all__ = ["transform_np", "setup_np", "segment_setup_np", "coverage_np", "tile_overlap_np",
-           "bin_np", "raster_np", "fragments_np", "sort_fragments_np", "bins_from_device"]
+           "bin_np", "coarse_np", "raster_np", "fragments_np", "sort_fragments_np", "bins_from_device"]
