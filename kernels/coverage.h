@@ -6,10 +6,9 @@
 #include "common.h"
 #include "fixed_point.h"
 
-/* One tile row as raster and fragments walk it: work-item get_local_id(0) of the work-group
-   of tile get_group_id(0) (tiles_x tiles a row of the image), its pixel y and first column
-   x0, its lanes' columns and pixel centres, the same in subpixels (the grid of
-   fixed_point.h), and the tile's list: tile_tris[list_begin .. list_end), setup indices in
+/* One tile row as raster and fragments walk it (tiles_x tiles a row of the image): its pixel
+   y and first column x0, its lanes' columns and pixel centres, the same in subpixels (the
+   grid of fixed_point.h), and the tile's list: tile_tris[list_begin .. list_end), setup indices in
    submission order (the TileLists of clraster/pipeline/coarse.py) */
 typedef struct {
     int y, x0;
@@ -22,23 +21,36 @@ typedef struct {
     uint list_begin, list_end;
 } TileRow;
 
-CLR_INLINE TileRow tile_row(int tiles_x, int width, __global const uint2* tile_range)
+/* r moved to image row y (the same tile: its lanes are unchanged) */
+CLR_INLINE void tile_row_move(TileRow* r, int y)
 {
-    int tile = get_group_id(0);
+    r->y = y;
+    r->center_y = (float)y + 0.5f;
+    r->y_subpx = (long)y * SUBPIXEL_SCALE + SUBPIXEL_HALF;
+}
+
+/* row ``row`` (0 .. TILE_PX-1) of tile ``tile`` */
+CLR_INLINE TileRow tile_row_of(int tile, int row, int tiles_x, int width,
+                               __global const uint2* tile_range)
+{
     TileRow r;
-    r.y = ((tile / tiles_x) << TILE_LOG2) + (int)get_local_id(0);
     r.x0 = (tile % tiles_x) << TILE_LOG2;
     r.lane_x = r.x0 + ROW_LANES;
     r.valid = r.lane_x < width;
     r.center_x = convert_row_float(r.lane_x) + 0.5f;
-    r.center_y = (float)r.y + 0.5f;
     r.lane_subpx = convert_row_long(ROW_LANES) * SUBPIXEL_SCALE;
     r.x_subpx = (long)r.x0 * SUBPIXEL_SCALE + SUBPIXEL_HALF;
-    r.y_subpx = (long)r.y * SUBPIXEL_SCALE + SUBPIXEL_HALF;
+    tile_row_move(&r, ((tile / tiles_x) << TILE_LOG2) + row);
     uint2 range = tile_range[tile];
     r.list_begin = range.x;
     r.list_end = range.y;
     return r;
+}
+
+/* the row of a work-group per tile, a work-item per row (fragments.cl) */
+CLR_INLINE TileRow tile_row(int tiles_x, int width, __global const uint2* tile_range)
+{
+    return tile_row_of(get_group_id(0), get_local_id(0), tiles_x, width, tile_range);
 }
 
 /* The lanes of row r whose pixel centre t covers: all three edge functions >= 0 (the fill rule is

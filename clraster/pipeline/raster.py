@@ -2,7 +2,9 @@
 import numpy as np
 
 from .. import layout
-from .buffers import BufferPool
+from .buffers import BufferPool, round_up
+
+LOCAL = 8                       # work-items (tiles) per work-group
 
 
 class RasterStage:
@@ -24,7 +26,7 @@ class RasterStage:
         vis_tri = self.pool.get("vis_tri", n_px * 4)
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
         n_tiles = tiles_x * tiles_y
-        prog.raster(queue, (n_tiles * layout.TILE_PX,), (layout.TILE_PX,), tris, lists.ranges,
-                    lists.tris, np.int32(tiles_x), uniforms, depth_key,
+        prog.raster(queue, (round_up(n_tiles, LOCAL),), (LOCAL,), tris, lists.ranges,
+                    lists.tris, np.int32(tiles_x), np.int32(n_tiles), uniforms, depth_key,
                     vis_tri, dscene.tri_in, dscene.vert_uv, dscene.texture_info, dscene.texels)
         return depth_key, vis_tri
