@@ -39,8 +39,13 @@ NUM_CLIP_PLANES = 5                          # near + four guard-band planes
 MAX_CLIP_VERTS = 3 + NUM_CLIP_PLANES         # each plane adds at most one vertex
 MAX_SUBTRIS = MAX_CLIP_VERTS - 2             # fan of the clipped polygon
 
-BIN_BATCH_MAX = 256                          # ordered binning: triangles split in <= this many
-                                             # contiguous batches, one counter row per batch
+BIN_BATCH_MAX = 32                           # ordered binning: triangles split in <= this many
+                                             # contiguous batches, one counter row per batch;
+                                             # the (tile, batch) counters are n_tiles x batches
+                                             # (scanned and read by both passes), so more
+                                             # batches than the device has cores to keep busy
+                                             # cost more than they spread: 256 took 11.7 ms,
+                                             # 32 7.4 ms for the 1M sphere at 1920x1080
 SCAN_CHUNK = 1024                            # elements summed by one work-item in a scan pass
 
 TRI_FLAG_CULL_BACK = 1                       # TriIn.flags: solid shape with known ordering

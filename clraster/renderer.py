@@ -271,8 +271,8 @@ class Renderer:
         clock.stage("bin")
         lists = self.coarse.run(q, variant, tris, n_setup, bins, tiles_x, tiles_y, uniforms)
         clock.stage("coarse")
-        depth_key, vis_tri = self.raster.run(q, variant, tris, lists, tiles_x, tiles_y,
-                                             width, height, uniforms, ds)
+        depth_key, vis_tri = self.raster.run(q, variant, tris, n_setup, bins, lists, tiles_x,
+                                             tiles_y, width, height, uniforms, ds)
         clock.stage("raster")
         frags = self.fragments.run(q, variant, tris, lists, tiles_x, tiles_y, width, height,
                                    uniforms, depth_key, ds.name)

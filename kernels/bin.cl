@@ -21,7 +21,9 @@
 
    A triangle touches a tile when its pixel-centre box meets the tile and no edge function is
    negative at the tile corner (clamped to the box) where that edge is largest: exact integers,
-   conservative (never misses a covered pixel). */
+   conservative (never misses a covered pixel).  A box within one tile is listed there
+   without the edge test: most triangles of a fine mesh, whose records are then read for
+   their box alone (one cache line of the record instead of two). */
 #include "common.h"
 #include "fixed_point.h"
 
@@ -52,9 +54,13 @@ inline void bin_walk(__global const TriSetup* tris, uint n_tris, uint batch_size
     uint end = min(n_tris, (b + 1) * batch_size);
     for (uint i = b * batch_size; i < end; ++i) {
         __global const TriSetup* t = &tris[i];
-        for (int ty = t->bbox_px.y >> TILE_LOG2; ty <= (t->bbox_px.w >> TILE_LOG2); ++ty)
-            for (int tx = t->bbox_px.x >> TILE_LOG2; tx <= (t->bbox_px.z >> TILE_LOG2); ++tx)
-                if (tile_overlaps(t, tx, ty)) {
+        int4 box = t->bbox_px;
+        int tx0 = box.x >> TILE_LOG2, tx1 = box.z >> TILE_LOG2;
+        int ty0 = box.y >> TILE_LOG2, ty1 = box.w >> TILE_LOG2;
+        bool one_tile = tx0 == tx1 && ty0 == ty1;
+        for (int ty = ty0; ty <= ty1; ++ty)
+            for (int tx = tx0; tx <= tx1; ++tx)
+                if (one_tile || tile_overlaps(t, tx, ty)) {
                     uint slot = (ty * tiles_x + tx) * n_batches + b;
                     if (bin_tris != 0) bin_tris[offsets[slot] + counters[slot]] = i;
                     counters[slot] += 1;
@@ -87,6 +93,9 @@ inline row_int tile_overlaps_row(__global const TriSetup* t, row_int tx, row_int
     row_int y0 = max(ty << TILE_LOG2, (row_int)t->bbox_px.y);
     row_int y1 = min((ty << TILE_LOG2) + (TILE_PX - 1), (row_int)t->bbox_px.w);
     row_int hit = (x0 <= x1) & (y0 <= y1);
+    int4 box = t->bbox_px;
+    if ((box.x >> TILE_LOG2) == (box.z >> TILE_LOG2) && (box.y >> TILE_LOG2) == (box.w >> TILE_LOG2))
+        return hit;                   /* a box within one tile: listed there, as bin_walk does */
     long ec[3] = {t->edge_c.x, t->edge_c.y, t->edge_c.z};
     for (int k = 0; k < 3; ++k) {
         int a = t->edge_a[k], b = t->edge_b[k];

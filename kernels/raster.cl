@@ -1,18 +1,27 @@
 /* Tile rasterization stage: visibility only (depth key and setup-triangle index per pixel);
    shading runs once per visible pixel afterwards (shade.cl), so overdraw costs depth tests.
 
-   One work-item per tile, walking the tile's list once; each entry rasterizes only the rows
-   of the tile its pixel box meets, a row as one row_float / row_int vector of TILE_PX lanes:
+   Two kernels walk a tile's list the same way and run the same per-row code (raster_row), so
+   they give the same pixels; the host picks one by the bins' shape (clraster/pipeline/
+   raster.py):
 
-        tile (tx, ty) = global id
+     raster_rows   one work-group per tile, one work-item per row: the row's depth keys and
+                   triangles stay in two vector registers for the whole walk (large
+                   triangles: every entry meets most rows)
+     raster_tiles  one work-item per tile walking its list once; each entry rasterizes only
+                   the rows of the tile its pixel box meets, the tile's TILE_PX rows of
+                   vectors in private memory (2 x TILE_PX^2 x 4 bytes: 2 KB at 16 px,
+                   L1-resident), written back once at the end
+
+        tile (tx, ty)
             +----------------+
-     row 0  |................|  <- the tile's depth keys and triangles: TILE_PX rows of
-     row 1  |................|     vectors in private memory (2 x TILE_PX^2 x 4 bytes: 2 KB
-       ...  |................|     at 16 px, L1-resident), written back once at the end
+     row 0  |................|  a row = one row_float / row_int vector of TILE_PX lanes
+     row 1  |................|
+       ...  |................|
             +----------------+
 
-   So a triangle of one or two rows (a fine mesh) costs one or two row tests, not one test
-   per row of the tile.  No local memory, no barriers.  The tile's list (its bin, less what
+   In raster_tiles a triangle of one or two rows (a fine mesh) costs one or two row tests,
+   not one per row of the tile.  No local memory, no barriers.  The tile's list (its bin, less what
    coarse.cl culled) is walked in submission order; a pixel is taken when
    it is covered (all three edge functions >= 0: the fill rule is already in C) and its depth
    key is strictly greater (reversed depth: near/w or the parallel map, larger is nearer), so
@@ -59,25 +68,82 @@ CLR_INLINE row_int alpha_test_row(__global const TriSetup* t, row_int pass, int 
 }
 #endif
 
-__kernel void raster(__global const TriSetup* tris,
-                     __global const uint2* tile_range,   /* n_tiles: [begin, end) */
-                     __global const uint* tile_tris,
-                     const int tiles_x, const int n_tiles,
-                     __constant const FrameUniforms* u,
-                     __global float* depth_key,          /* W*H, 0 where empty */
-                     __global int* vis_tri,              /* W*H, -1 where empty */
-                     __global const TriIn* tri_in,       /* n_triangles (alpha test) */
-                     __global const float2* vert_uv,     /* n_vertices (alpha test) */
-                     __global const TextureInfo* texture_info,
-                     __global const uchar4* texels)
+#define RASTER_ARGS __global const TriSetup* tris, \
+        __global const uint2* tile_range,   /* n_tiles: [begin, end) */ \
+        __global const uint* tile_tris, \
+        const int tiles_x, const int n_tiles, \
+        __constant const FrameUniforms* u, \
+        __global float* depth_key,          /* W*H, 0 where empty */ \
+        __global int* vis_tri,              /* W*H, -1 where empty */ \
+        __global const TriIn* tri_in,       /* n_triangles (alpha test) */ \
+        __global const float2* vert_uv,     /* n_vertices (alpha test) */ \
+        __global const TextureInfo* texture_info, \
+        __global const uchar4* texels
+
+/* Entry idx (record t) on row r: the lanes it covers, nearer than *depth and not clipped
+   (and, for a cut-out, opaque there) take its key and index */
+CLR_INLINE void raster_row(__global const TriSetup* t, uint idx, const TileRow* r,
+                           __constant const FrameUniforms* u, row_float* depth, row_int* tri,
+                           __global const TriIn* tri_in, __global const float2* vert_uv,
+                           __global const TextureInfo* texture_info,
+                           __global const uchar4* texels)
+{
+    row_int covered = row_coverage(t, r);
+    if (!any(covered)) return;
+    row_float d = row_depth_key(t, r, u);
+    row_int pass = covered & (d > *depth) & (d >= u->depth_format.x);
+#if ALPHA_TEST
+    if ((t->flags & TRI_FLAG_ALPHA_TEST) && any(pass))
+        pass = alpha_test_row(t, pass, r->x0, r->y, tri_in, vert_uv, texture_info, texels);
+#endif
+    *depth = select(*depth, d, pass);
+    *tri = select(*tri, (row_int)((int)idx), pass);
+}
+
+/* row r's depth keys and triangles to the image (lanes inside it) */
+CLR_INLINE void store_row(const TileRow* r, int width, row_float depth, row_int tri,
+                          __global float* depth_key, __global int* vis_tri)
+{
+    int base = r->y * width + r->x0;
+    if (r->x0 + TILE_PX <= width) {
+        vstore_row(depth, 0, depth_key + base);
+        vstore_row(tri, 0, vis_tri + base);
+    } else {
+        float dl[TILE_PX]; int tl[TILE_PX];
+        vstore_row(depth, 0, dl);
+        vstore_row(tri, 0, tl);
+        for (int i = 0; i < width - r->x0; ++i) { depth_key[base + i] = dl[i]; vis_tri[base + i] = tl[i]; }
+    }
+}
+
+__kernel void raster_rows(RASTER_ARGS)
+{
+    int width = (int)u->viewport.x, height = (int)u->viewport.y;
+    TileRow r = tile_row(tiles_x, width, tile_range);
+    int y = r.y;
+    if (y >= height) return;
+    row_float depth = (row_float)(0.0f);
+    row_int tri = (row_int)(-1);
+    for (uint k = r.list_begin; k < r.list_end; ++k) {
+        uint idx = tile_tris[k];
+        __global const TriSetup* t = &tris[idx];
+        if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
+#if TRANSPARENCY
+        if (t->flags & TRI_FLAG_BLEND) continue;
+#endif
+        raster_row(t, idx, &r, u, &depth, &tri, tri_in, vert_uv, texture_info, texels);
+    }
+    store_row(&r, width, depth, tri, depth_key, vis_tri);
+}
+
+__kernel void raster_tiles(RASTER_ARGS)
 {
     int tile = get_global_id(0);
     if (tile >= n_tiles) return;
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
     TileRow r = tile_row_of(tile, 0, tiles_x, width, tile_range);
-    int y0 = r.y, x0 = r.x0;
+    int y0 = r.y;
     int last_row = min(TILE_PX, height - y0) - 1;
-    float far_key = u->depth_format.x;
 
     float depth_l[TILE_PX * TILE_PX];
     int tri_l[TILE_PX * TILE_PX];
@@ -94,31 +160,15 @@ __kernel void raster(__global const TriSetup* tris,
         int row0 = max(t->bbox_px.y - y0, 0), row1 = min(t->bbox_px.w - y0, last_row);
         for (int row = row0; row <= row1; ++row) {
             tile_row_move(&r, y0 + row);
-            row_int covered = row_coverage(t, &r);
-            if (!any(covered)) continue;
-            row_float d = row_depth_key(t, &r, u);
             row_float depth = vload_row(row, depth_l);
-            row_int pass = covered & (d > depth) & (d >= far_key);
-#if ALPHA_TEST
-            if ((t->flags & TRI_FLAG_ALPHA_TEST) && any(pass))
-                pass = alpha_test_row(t, pass, x0, y0 + row, tri_in, vert_uv, texture_info,
-                                      texels);
-#endif
-            vstore_row(select(depth, d, pass), row, depth_l);
-            vstore_row(select(vload_row(row, tri_l), (row_int)((int)idx), pass), row, tri_l);
+            row_int tri = vload_row(row, tri_l);
+            raster_row(t, idx, &r, u, &depth, &tri, tri_in, vert_uv, texture_info, texels);
+            vstore_row(depth, row, depth_l);
+            vstore_row(tri, row, tri_l);
         }
     }
-    int n_lanes = min(TILE_PX, width - x0);
     for (int row = 0; row <= last_row; ++row) {
-        int base = (y0 + row) * width + x0;
-        if (n_lanes == TILE_PX) {
-            vstore_row(vload_row(row, depth_l), 0, depth_key + base);
-            vstore_row(vload_row(row, tri_l), 0, vis_tri + base);
-        } else {
-            for (int i = 0; i < n_lanes; ++i) {
-                depth_key[base + i] = depth_l[row * TILE_PX + i];
-                vis_tri[base + i] = tri_l[row * TILE_PX + i];
-            }
-        }
+        tile_row_move(&r, y0 + row);
+        store_row(&r, width, vload_row(row, depth_l), vload_row(row, tri_l), depth_key, vis_tri);
     }
 }

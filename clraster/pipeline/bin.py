@@ -7,7 +7,8 @@ from .. import layout
 from ..errors import RenderOptionError
 from .buffers import BufferPool, round_up
 
-LOCAL = 8
+LOCAL = 2                       # batches per work-group: with BIN_BATCH_MAX batches, groups enough
+                                # for the cores to balance uneven batches
 TRIS_PER_BATCH_MIN = 64
 #: tile mode: work-items per work-group along the tiles (each takes TILE_PX tiles)
 LOCAL_TILES = 4

@@ -284,13 +284,16 @@ def coverage_np(t, width, height, bits=layout.SUBPIXEL_BITS):
 
 
 def tile_overlap_np(t, tx, ty, bits=layout.SUBPIXEL_BITS):
-    """The binning rule: box of pixel centres meets the tile, no edge negative everywhere."""
+    """The binning rule: box of pixel centres meets the tile, no edge negative everywhere;
+    a box within one tile is listed there without the edge test."""
     T = layout.TILE_PX
     b = t["bbox_px"]
     x0, x1 = max(tx * T, int(b[0])), min(tx * T + T - 1, int(b[2]))
     y0, y1 = max(ty * T, int(b[1])), min(ty * T + T - 1, int(b[3]))
     if x0 > x1 or y0 > y1:
         return False
+    if int(b[0]) // T == int(b[2]) // T and int(b[1]) // T == int(b[3]) // T:
+        return True
     for k in range(3):
         a, bb = int(t["edge_a"][k]), int(t["edge_b"][k])
         x = (x1 if a > 0 else x0) * (1 << bits) + (1 << (bits - 1))
