@@ -6,9 +6,12 @@
    (the bins as they are) when its cost model expects nothing to cull
    (clraster/pipeline/coarse.py).
 
-   One work-item per tile; no local memory, no barriers, no atomics.
+   key_ranges runs first, one work-item per setup record: its depth key range over its pixel
+   box, so that most entries behind an occluder are dropped on one 8-byte load.  Then
+   coarse, one work-item per tile; no local memory, no barriers, no atomics.
      1. back to front through the tile's bin (the last submitted first): an entry whose
-        greatest depth key over the tile is below the occluder key is dropped, the others are
+        greatest depth key over its box, or else over the tile, is below the occluder key
+        is dropped (its pixels in the tile lie in both), the others are
         written from the end of the tile's range downwards (so in submission order); an
         opaque triangle (not blended, not alpha-tested) that covers every pixel centre of the
         tile inside the image raises the occluder key to its least key over the tile.
@@ -42,17 +45,36 @@ CLR_INLINE float quantised_key(float d, __constant const FrameUniforms* u)
     return d;
 }
 
-/* (least, greatest) depth key of t over the tile's pixel centres, widened (see above) */
-CLR_INLINE float2 tile_key_range(__global const TriSetup* t, const TileRect* r,
-                                 __constant const FrameUniforms* u)
+/* (least, greatest) depth key of t over the pixel centres [cx0, cx1] x [cy0, cy1] (px),
+   widened (see above) */
+CLR_INLINE float2 key_range(__global const TriSetup* t, float cx0, float cx1, float cy0,
+                            float cy1, __constant const FrameUniforms* u)
 {
     float c = t->plane_c.w;
-    float u0 = t->plane_dx.w * (r->cx0 - t->ref_px.x), u1 = t->plane_dx.w * (r->cx1 - t->ref_px.x);
-    float v0 = t->plane_dy.w * (r->cy0 - t->ref_px.y), v1 = t->plane_dy.w * (r->cy1 - t->ref_px.y);
+    float u0 = t->plane_dx.w * (cx0 - t->ref_px.x), u1 = t->plane_dx.w * (cx1 - t->ref_px.x);
+    float v0 = t->plane_dy.w * (cy0 - t->ref_px.y), v1 = t->plane_dy.w * (cy1 - t->ref_px.y);
     float slack = KEY_SLACK * (fabs(c) + fmax(fabs(u0), fabs(u1)) + fmax(fabs(v0), fabs(v1)));
     float lo = c + fmin(u0, u1) + fmin(v0, v1) - slack;
     float hi = c + fmax(u0, u1) + fmax(v0, v1) + slack;
     return (float2)(quantised_key(lo, u), quantised_key(hi, u));
+}
+
+CLR_INLINE float2 tile_key_range(__global const TriSetup* t, const TileRect* r,
+                                 __constant const FrameUniforms* u)
+{
+    return key_range(t, r->cx0, r->cx1, r->cy0, r->cy1, u);
+}
+
+/* Each record's key range over its pixel box (coarse's first test) */
+__kernel void key_ranges(__global const TriSetup* tris, const uint n_setup,
+                         __constant const FrameUniforms* u,
+                         __global float2* box_keys)            /* n_setup */
+{
+    uint i = get_global_id(0);
+    if (i >= n_setup) return;
+    int4 b = tris[i].bbox_px;
+    box_keys[i] = key_range(&tris[i], (float)b.x + 0.5f, (float)b.z + 0.5f, (float)b.y + 0.5f,
+                            (float)b.w + 0.5f, u);
 }
 
 /* t is opaque and covers every pixel centre of the tile: the rect lies in its pixel box and
@@ -77,6 +99,7 @@ __kernel void coarse(__global const TriSetup* tris,
                      __global const uint* bin_tris,
                      const int tiles_x, const int n_tiles,
                      __constant const FrameUniforms* u,
+                     __global const float2* box_keys,    /* n_setup, from key_ranges */
                      __global uint* tile_tris,           /* n_entries: the kept, per tile */
                      __global uint2* tile_range)         /* n_tiles: [begin, end) */
 {
@@ -101,6 +124,7 @@ __kernel void coarse(__global const TriSetup* tris,
     uint out = end;
     for (uint k = end; k > begin; --k) {                 /* 1. back to front */
         uint idx = bin_tris[k - 1];
+        if (box_keys[idx].y < occluder) continue;
         __global const TriSetup* t = &tris[idx];
         float2 key = tile_key_range(t, &r, u);
         if (key.y < occluder) continue;
@@ -115,7 +139,8 @@ __kernel void coarse(__global const TriSetup* tris,
         last = out;
         for (uint k = out; k < end; ++k) {
             uint idx = tile_tris[k];
-            if (!(tile_key_range(&tris[idx], &r, u).y < occluder)) tile_tris[last++] = idx;
+            if (!(box_keys[idx].y < occluder) && !(tile_key_range(&tris[idx], &r, u).y < occluder))
+                tile_tris[last++] = idx;
         }
     }
     tile_range[tile] = (uint2)(out, last);

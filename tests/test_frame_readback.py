@@ -89,3 +89,16 @@ def test_frames_made_from_arrays_keep_them():
     f = clraster.Frame(c, d, i, {"n_triangles": 0})
     assert f.color is c and f.depth is d and f.triangle_id is i
     assert "n_triangles" in repr(f)
+
+
+@pytest.mark.parametrize("size", [(16, 8), (17, 5), (13, 3), (9, 7), (1, 1)])
+def test_colour_is_the_rgb_of_the_shaded_image_at_every_size(renderer, size):
+    """The read-back packs RGBA to RGB on the device, 4 pixels a work-item and the 1-3 left
+    over one by one: every pixel count modulo 4."""
+    w, h = size
+    s = _sphere((0.1, -0.1, 0.0))
+    frame = renderer.render(s, w, h)
+    want = _eager(renderer, s, w, h)[0]
+    assert frame.color.shape == (h, w, 3) and frame.color.flags.c_contiguous
+    assert np.array_equal(frame.color, want)
+    assert frame.color.any()

@@ -6,7 +6,8 @@ import numpy as np
 
 from .buffers import BufferPool, round_up
 
-LOCAL = 8
+LOCAL = 8                       # coarse: tiles per work-group
+LOCAL_RECORDS = 64              # key_ranges: setup records per work-group
 #: the culling pass runs when the bins average at least this many tiles a triangle: only a
 #: triangle spanning several tiles can cover a whole one, so bins of small triangles (a
 #: finely tessellated mesh: about 1.2 entries a triangle) would pay the walk for nothing
@@ -54,8 +55,12 @@ class CoarseStage:
             prog.tile_lists(queue, g, (LOCAL,), bins.offsets, np.uint32(bins.n_batches),
                             np.int32(n_tiles), ranges)
             return TileLists(bins.tris, ranges, False)
+        # key_ranges -> n_setup float2: each record's key range over its box
+        box_keys = self.pool.get("box_keys", n_setup * 8)
+        prog.key_ranges(queue, (round_up(n_setup, LOCAL_RECORDS),), (LOCAL_RECORDS,), tris,
+                        np.uint32(n_setup), uniforms, box_keys)
         tile_tris = self.pool.get("tile_tris", bins.n_entries * 4)
         prog.coarse(queue, g, (LOCAL,), tris, bins.offsets, np.uint32(bins.n_batches),
-                    bins.tris, np.int32(tiles_x), np.int32(n_tiles), uniforms, tile_tris,
-                    ranges)
+                    bins.tris, np.int32(tiles_x), np.int32(n_tiles), uniforms, box_keys,
+                    tile_tris, ranges)
         return TileLists(tile_tris, ranges, True)

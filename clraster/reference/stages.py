@@ -414,8 +414,15 @@ def coarse_np(tris, bins, tiles_x, width, height, bits=layout.SUBPIXEL_BITS,
     """coarse.cl's lists: per tile, its bin less the entries whose greatest depth key over
     the tile lies below the occluder key (the greatest least key of an opaque triangle
     covering the tile), key ranges widened by COARSE_KEY_SLACK, found back to front with the
-    kept entries filtered again by the final key (the same lists as the kernel's)."""
+    kept entries filtered again by the final key (the same lists as the kernel's).  An entry
+    is behind when its greatest key over its own pixel box, or else over the tile, is."""
     T = layout.TILE_PX
+    box_keys = []
+    for t in tris:
+        b = t["bbox_px"]
+        box_keys.append(_tile_key_range(t, f32(b[0]) + f32(0.5), f32(b[2]) + f32(0.5),
+                                        f32(b[1]) + f32(0.5), f32(b[3]) + f32(0.5),
+                                        depth_steps)[1])
     out = []
     for tile, entries in enumerate(bins):
         x0, y0 = (tile % tiles_x) * T, (tile // tiles_x) * T
@@ -423,8 +430,14 @@ def coarse_np(tris, bins, tiles_x, width, height, bits=layout.SUBPIXEL_BITS,
         cx0, cx1 = f32(x0) + f32(0.5), f32(x1) + f32(0.5)
         cy0, cy1 = f32(y0) + f32(0.5), f32(y1) + f32(0.5)
         occluder, kept = f32(-np.inf), []
+
+        def behind(i):
+            return box_keys[i] < occluder or \
+                _tile_key_range(tris[i], cx0, cx1, cy0, cy1, depth_steps)[1] < occluder
         for idx in reversed(entries):
             t = tris[idx]
+            if box_keys[idx] < occluder:
+                continue
             lo, hi = _tile_key_range(t, cx0, cx1, cy0, cy1, depth_steps)
             if hi < occluder:
                 continue
@@ -432,9 +445,7 @@ def coarse_np(tris, bins, tiles_x, width, height, bits=layout.SUBPIXEL_BITS,
             if lo > occluder and _covers_tile(t, x0, x1, y0, y1, bits):
                 occluder = lo
         kept.reverse()
-        out.append([i for i in kept
-                    if not _tile_key_range(tris[i], cx0, cx1, cy0, cy1, depth_steps)[1]
-                    < occluder])
+        out.append([i for i in kept if not behind(i)])
     return out
 
 
