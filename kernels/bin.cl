@@ -29,8 +29,8 @@
 
 inline bool tile_overlaps(__global const TriSetup* t, int tx, int ty)
 {
-    int x0 = max(tx << TILE_LOG2, t->bbox_px.x), x1 = min((tx << TILE_LOG2) + TILE_PX - 1, t->bbox_px.z);
-    int y0 = max(ty << TILE_LOG2, t->bbox_px.y), y1 = min((ty << TILE_LOG2) + TILE_PX - 1, t->bbox_px.w);
+    int x0 = max_int(tx << TILE_LOG2, t->bbox_px.x), x1 = min_int((tx << TILE_LOG2) + TILE_PX - 1, t->bbox_px.z);
+    int y0 = max_int(ty << TILE_LOG2, t->bbox_px.y), y1 = min_int((ty << TILE_LOG2) + TILE_PX - 1, t->bbox_px.w);
     if (x0 > x1 || y0 > y1) return false;
     long ec[3] = {t->edge_c.x, t->edge_c.y, t->edge_c.z};
     for (int k = 0; k < 3; ++k) {
@@ -51,7 +51,7 @@ inline void bin_walk(__global const TriSetup* tris, uint n_tris, uint batch_size
 {
     uint b = get_global_id(0);
     if (b >= n_batches) return;
-    uint end = min(n_tris, (b + 1) * batch_size);
+    uint end = min_uint(n_tris, (b + 1) * batch_size);
     for (uint i = b * batch_size; i < end; ++i) {
         __global const TriSetup* t = &tris[i];
         int4 box = t->bbox_px;
@@ -88,10 +88,10 @@ __kernel void bin_fill(__global const TriSetup* tris, const uint n_tris, const u
    arithmetic in vectors so that it runs as SIMD): -1 where triangle t touches the tile. */
 inline row_int tile_overlaps_row(__global const TriSetup* t, row_int tx, row_int ty)
 {
-    row_int x0 = max(tx << TILE_LOG2, (row_int)t->bbox_px.x);
-    row_int x1 = min((tx << TILE_LOG2) + (TILE_PX - 1), (row_int)t->bbox_px.z);
-    row_int y0 = max(ty << TILE_LOG2, (row_int)t->bbox_px.y);
-    row_int y1 = min((ty << TILE_LOG2) + (TILE_PX - 1), (row_int)t->bbox_px.w);
+    row_int x0 = max_row(tx << TILE_LOG2, (row_int)t->bbox_px.x);
+    row_int x1 = min_row((tx << TILE_LOG2) + (TILE_PX - 1), (row_int)t->bbox_px.z);
+    row_int y0 = max_row(ty << TILE_LOG2, (row_int)t->bbox_px.y);
+    row_int y1 = min_row((ty << TILE_LOG2) + (TILE_PX - 1), (row_int)t->bbox_px.w);
     row_int hit = (x0 <= x1) & (y0 <= y1);
     int4 box = t->bbox_px;
     if ((box.x >> TILE_LOG2) == (box.z >> TILE_LOG2) && (box.y >> TILE_LOG2) == (box.w >> TILE_LOG2))
@@ -136,7 +136,7 @@ inline void bin_tile_walk(__global const TriSetup* tris, uint n_tris, uint batch
         int4 box = tris[i].bbox_px;
         if (box.x > px1 || box.z < px0 || box.y > py1 || box.w < py0) continue;
         row_int hit = tile_overlaps_row(&tris[i], tx, ty) & valid;
-        if (offsets != 0 && any(hit)) {
+        if (offsets != 0 && any_row(hit)) {
             int lane_hit[TILE_PX], lane_n[TILE_PX];
             vstore_row(hit, 0, lane_hit);
             vstore_row(n, 0, lane_n);

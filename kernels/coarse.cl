@@ -53,9 +53,10 @@ CLR_INLINE float2 key_range(__global const TriSetup* t, float cx0, float cx1, fl
     float c = t->plane_c.w;
     float u0 = t->plane_dx.w * (cx0 - t->ref_px.x), u1 = t->plane_dx.w * (cx1 - t->ref_px.x);
     float v0 = t->plane_dy.w * (cy0 - t->ref_px.y), v1 = t->plane_dy.w * (cy1 - t->ref_px.y);
-    float slack = KEY_SLACK * (fabs(c) + fmax(fabs(u0), fabs(u1)) + fmax(fabs(v0), fabs(v1)));
-    float lo = c + fmin(u0, u1) + fmin(v0, v1) - slack;
-    float hi = c + fmax(u0, u1) + fmax(v0, v1) + slack;
+    float slack = KEY_SLACK * (__builtin_fabsf(c) + __builtin_fmaxf(__builtin_fabsf(u0), __builtin_fabsf(u1))
+                                + __builtin_fmaxf(__builtin_fabsf(v0), __builtin_fabsf(v1)));
+    float lo = c + __builtin_fminf(u0, u1) + __builtin_fminf(v0, v1) - slack;
+    float hi = c + __builtin_fmaxf(u0, u1) + __builtin_fmaxf(v0, v1) + slack;
     return (float2)(quantised_key(lo, u), quantised_key(hi, u));
 }
 
@@ -110,8 +111,8 @@ __kernel void coarse(__global const TriSetup* tris,
     TileRect r;
     r.x0 = (tile % tiles_x) << TILE_LOG2;
     r.y0 = (tile / tiles_x) << TILE_LOG2;
-    r.x1 = min(r.x0 + TILE_PX, width) - 1;
-    r.y1 = min(r.y0 + TILE_PX, height) - 1;
+    r.x1 = min_int(r.x0 + TILE_PX, width) - 1;
+    r.y1 = min_int(r.y0 + TILE_PX, height) - 1;
     r.cx0 = (float)r.x0 + 0.5f; r.cx1 = (float)r.x1 + 0.5f;
     r.cy0 = (float)r.y0 + 0.5f; r.cy1 = (float)r.y1 + 0.5f;
     r.sx0 = (long)r.x0 * SUBPIXEL_SCALE + SUBPIXEL_HALF;

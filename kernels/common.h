@@ -21,13 +21,40 @@ CLR_INLINE float4 mat_rows_mul(__constant const float4* rows, float4 p)
                     rows[3].x * p.x + rows[3].y * p.y + rows[3].z * p.z + rows[3].w * p.w);
 }
 
-/* Arithmetic without PoCL's library calls.  Its builtins (dot, sqrt, clamp, exp2,
+/* Arithmetic without PoCL's library calls.  Its builtins (dot, sqrt, clamp, exp2, any,
+   select, vloadn / vstoren,
    log2, ...) are calls into its kernel library that stay calls in the compiled work-group
    loop (POCL_VECTORIZER_REMARKS=1 lists them), so the helpers below are plain arithmetic,
    clang's sqrt intrinsic and polynomial exp2/log2.  Transform and setup are not vectorized
    across work-items (LLVM 14 refuses their float3 code), so their early-outs stay branches;
    the lighting model itself is scalar and branch-free (lighting.h) so that shade's loop over
    a run of pixels on one triangle vectorizes. */
+/* any lane of v negative (a mask of -1 / 0 lanes: any lane set), as OR folds of its halves:
+   the builtin any() is such a library call, taken per triangle and row by raster */
+CLR_INLINE bool any_row(row_int v)
+{
+#if TILE_PX == 16
+    int8 h8 = v.lo | v.hi;
+#else
+    int8 h8 = v;
+#endif
+    int4 h4 = h8.lo | h8.hi;
+    int2 h2 = h4.lo | h4.hi;
+    return (h2.x | h2.y) < 0;
+}
+
+/* min / max of ints and of row_int lanes: the builtins are library calls */
+CLR_INLINE int min_int(int a, int b) { return a < b ? a : b; }
+CLR_INLINE int max_int(int a, int b) { return a > b ? a : b; }
+CLR_INLINE uint min_uint(uint a, uint b) { return a < b ? a : b; }
+CLR_INLINE row_int min_row(row_int a, row_int b) { return a < b ? a : b; }
+CLR_INLINE row_int max_row(row_int a, row_int b) { return a > b ? a : b; }
+
+/* A row vector in memory at the alignment of its lanes (an image row starts anywhere):
+   stores through these are plain unaligned vector moves, where vstore_row is a call */
+typedef row_float __attribute__((aligned(4))) row_float_unaligned;
+typedef row_int __attribute__((aligned(4))) row_int_unaligned;
+
 #if defined(__clang__)
 #define SQRT_F(x) __builtin_sqrtf(x)   /* llvm.sqrt: correctly rounded, vectorizable */
 #else

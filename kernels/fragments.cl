@@ -44,10 +44,10 @@ CLR_INLINE void fragment_walk(__global const TriSetup* tris, __global const uint
         if (!(t->flags & TRI_FLAG_BLEND)) continue;
         if (y < t->bbox_px.y || y > t->bbox_px.w) continue;
         row_int covered = row_coverage(t, &r);
-        if (!any(covered)) continue;
+        if (!any_row(covered)) continue;
         row_float d = row_depth_key(t, &r, u);
         row_int pass = covered & (d > opaque) & (d >= far_key);
-        if (!any(pass)) continue;
+        if (!any_row(pass)) continue;
         if (frags != 0) {
             int pass_l[TILE_PX], count_l[TILE_PX];
             float d_l[TILE_PX];

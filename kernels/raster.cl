@@ -89,15 +89,15 @@ CLR_INLINE void raster_row(__global const TriSetup* t, uint idx, const TileRow* 
                            __global const uchar4* texels)
 {
     row_int covered = row_coverage(t, r);
-    if (!any(covered)) return;
+    if (!any_row(covered)) return;
     row_float d = row_depth_key(t, r, u);
     row_int pass = covered & (d > *depth) & (d >= u->depth_format.x);
 #if ALPHA_TEST
-    if ((t->flags & TRI_FLAG_ALPHA_TEST) && any(pass))
+    if ((t->flags & TRI_FLAG_ALPHA_TEST) && any_row(pass))
         pass = alpha_test_row(t, pass, r->x0, r->y, tri_in, vert_uv, texture_info, texels);
 #endif
-    *depth = select(*depth, d, pass);
-    *tri = select(*tri, (row_int)((int)idx), pass);
+    *depth = pass ? d : *depth;             /* the vector ?: picks by each lane's sign bit */
+    *tri = pass ? (row_int)((int)idx) : *tri;
 }
 
 /* row r's depth keys and triangles to the image (lanes inside it) */
@@ -106,8 +106,8 @@ CLR_INLINE void store_row(const TileRow* r, int width, row_float depth, row_int 
 {
     int base = r->y * width + r->x0;
     if (r->x0 + TILE_PX <= width) {
-        vstore_row(depth, 0, depth_key + base);
-        vstore_row(tri, 0, vis_tri + base);
+        *(__global row_float_unaligned*)(depth_key + base) = depth;
+        *(__global row_int_unaligned*)(vis_tri + base) = tri;
     } else {
         float dl[TILE_PX]; int tl[TILE_PX];
         vstore_row(depth, 0, dl);
@@ -143,13 +143,13 @@ __kernel void raster_tiles(RASTER_ARGS)
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
     TileRow r = tile_row_of(tile, 0, tiles_x, width, tile_range);
     int y0 = r.y;
-    int last_row = min(TILE_PX, height - y0) - 1;
+    int last_row = min_int(TILE_PX, height - y0) - 1;
 
-    float depth_l[TILE_PX * TILE_PX];
-    int tri_l[TILE_PX * TILE_PX];
+    row_float depth_rows[TILE_PX];
+    row_int tri_rows[TILE_PX];
     for (int row = 0; row < TILE_PX; ++row) {
-        vstore_row((row_float)(0.0f), row, depth_l);
-        vstore_row((row_int)(-1), row, tri_l);
+        depth_rows[row] = (row_float)(0.0f);
+        tri_rows[row] = (row_int)(-1);
     }
     for (uint k = r.list_begin; k < r.list_end; ++k) {
         uint idx = tile_tris[k];
@@ -157,18 +157,15 @@ __kernel void raster_tiles(RASTER_ARGS)
 #if TRANSPARENCY
         if (t->flags & TRI_FLAG_BLEND) continue;
 #endif
-        int row0 = max(t->bbox_px.y - y0, 0), row1 = min(t->bbox_px.w - y0, last_row);
+        int row0 = max_int(t->bbox_px.y - y0, 0), row1 = min_int(t->bbox_px.w - y0, last_row);
         for (int row = row0; row <= row1; ++row) {
             tile_row_move(&r, y0 + row);
-            row_float depth = vload_row(row, depth_l);
-            row_int tri = vload_row(row, tri_l);
-            raster_row(t, idx, &r, u, &depth, &tri, tri_in, vert_uv, texture_info, texels);
-            vstore_row(depth, row, depth_l);
-            vstore_row(tri, row, tri_l);
+            raster_row(t, idx, &r, u, &depth_rows[row], &tri_rows[row], tri_in, vert_uv,
+                       texture_info, texels);
         }
     }
     for (int row = 0; row <= last_row; ++row) {
         tile_row_move(&r, y0 + row);
-        store_row(&r, width, vload_row(row, depth_l), vload_row(row, tri_l), depth_key, vis_tri);
+        store_row(&r, width, depth_rows[row], tri_rows[row], depth_key, vis_tri);
     }
 }

@@ -14,10 +14,11 @@ __kernel void pack_rgb(const int n_px, __global const uchar* rgba, __global ucha
     int p = g * 4;
     if (p + 4 <= n_px) {
 #ifdef __ENDIAN_LITTLE__
-        uint4 w = vload4(g, (__global const uint*)rgba);
-        vstore3((uint3)((w.x & 0xFFFFFFu) | (w.y << 24),
-                        ((w.y >> 8) & 0xFFFFu) | (w.z << 16),
-                        ((w.z >> 16) & 0xFFu) | (w.w << 8)), g, (__global uint*)rgb);
+        uint4 w = ((__global const uint4*)rgba)[g];     /* 16-byte aligned: no vload call */
+        __global uint* out = (__global uint*)rgb + 3 * g;
+        out[0] = (w.x & 0xFFFFFFu) | (w.y << 24);
+        out[1] = ((w.y >> 8) & 0xFFFFu) | (w.z << 16);
+        out[2] = ((w.z >> 16) & 0xFFu) | (w.w << 8);
 #else
         uchar16 q = vload16(g, rgba);
         vstore8(q.s01245689, 0, rgb + 12 * g);
