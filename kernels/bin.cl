@@ -29,8 +29,10 @@
 
 inline bool tile_overlaps(__global const TriSetup* t, int tx, int ty)
 {
-    int x0 = max_int(tx << TILE_LOG2, t->bbox_px.x), x1 = min_int((tx << TILE_LOG2) + TILE_PX - 1, t->bbox_px.z);
-    int y0 = max_int(ty << TILE_LOG2, t->bbox_px.y), y1 = min_int((ty << TILE_LOG2) + TILE_PX - 1, t->bbox_px.w);
+    int x0 = max_int(tx << TILE_LOG2, t->bbox_px.x);
+    int x1 = min_int((tx << TILE_LOG2) + TILE_PX - 1, t->bbox_px.z);
+    int y0 = max_int(ty << TILE_LOG2, t->bbox_px.y);
+    int y1 = min_int((ty << TILE_LOG2) + TILE_PX - 1, t->bbox_px.w);
     if (x0 > x1 || y0 > y1) return false;
     long ec[3] = {t->edge_c.x, t->edge_c.y, t->edge_c.z};
     for (int k = 0; k < 3; ++k) {
@@ -94,7 +96,8 @@ inline row_int tile_overlaps_row(__global const TriSetup* t, row_int tx, row_int
     row_int y1 = min_row((ty << TILE_LOG2) + (TILE_PX - 1), (row_int)t->bbox_px.w);
     row_int hit = (x0 <= x1) & (y0 <= y1);
     int4 box = t->bbox_px;
-    if ((box.x >> TILE_LOG2) == (box.z >> TILE_LOG2) && (box.y >> TILE_LOG2) == (box.w >> TILE_LOG2))
+    if ((box.x >> TILE_LOG2) == (box.z >> TILE_LOG2)
+        && (box.y >> TILE_LOG2) == (box.w >> TILE_LOG2))
         return hit;                   /* a box within one tile: listed there, as bin_walk does */
     long ec[3] = {t->edge_c.x, t->edge_c.y, t->edge_c.z};
     for (int k = 0; k < 3; ++k) {

@@ -53,8 +53,9 @@ CLR_INLINE float2 key_range(__global const TriSetup* t, float cx0, float cx1, fl
     float c = t->plane_c.w;
     float u0 = t->plane_dx.w * (cx0 - t->ref_px.x), u1 = t->plane_dx.w * (cx1 - t->ref_px.x);
     float v0 = t->plane_dy.w * (cy0 - t->ref_px.y), v1 = t->plane_dy.w * (cy1 - t->ref_px.y);
-    float slack = KEY_SLACK * (__builtin_fabsf(c) + __builtin_fmaxf(__builtin_fabsf(u0), __builtin_fabsf(u1))
-                                + __builtin_fmaxf(__builtin_fabsf(v0), __builtin_fabsf(v1)));
+    float slack = KEY_SLACK * (__builtin_fabsf(c)
+                               + __builtin_fmaxf(__builtin_fabsf(u0), __builtin_fabsf(u1))
+                               + __builtin_fmaxf(__builtin_fabsf(v0), __builtin_fabsf(v1)));
     float lo = c + __builtin_fminf(u0, u1) + __builtin_fminf(v0, v1) - slack;
     float hi = c + __builtin_fmaxf(u0, u1) + __builtin_fmaxf(v0, v1) + slack;
     return (float2)(quantised_key(lo, u), quantised_key(hi, u));
@@ -140,7 +141,8 @@ __kernel void coarse(__global const TriSetup* tris,
         last = out;
         for (uint k = out; k < end; ++k) {
             uint idx = tile_tris[k];
-            if (!(box_keys[idx].y < occluder) && !(tile_key_range(&tris[idx], &r, u).y < occluder))
+            if (!(box_keys[idx].y < occluder)
+                && !(tile_key_range(&tris[idx], &r, u).y < occluder))
                 tile_tris[last++] = idx;
         }
     }

@@ -112,7 +112,10 @@ CLR_INLINE void store_row(const TileRow* r, int width, row_float depth, row_int 
         float dl[TILE_PX]; int tl[TILE_PX];
         vstore_row(depth, 0, dl);
         vstore_row(tri, 0, tl);
-        for (int i = 0; i < width - r->x0; ++i) { depth_key[base + i] = dl[i]; vis_tri[base + i] = tl[i]; }
+        for (int i = 0; i < width - r->x0; ++i) {
+            depth_key[base + i] = dl[i];
+            vis_tri[base + i] = tl[i];
+        }
     }
 }
 
