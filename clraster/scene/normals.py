@@ -80,17 +80,26 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
 def _pairwise_block(fn, face_id, tris, counts, d, limit, out, dest):
     """_pairwise for the corners of vertices of degree ``d``, each vertex's d corners in a
     row (``tris``: each corner's triangle; ``limit``: the cosine, or one per corner shaped
-    (vertices, d, 1)): the (vertices, d, d) angles and face matches at once, then d masked
-    additions."""
+    (vertices, d, 1)): d passes, pass k adding the face of each vertex's corner k to the
+    corners of that vertex that take it.  A dot product is written out as einsum sums it
+    (x, y, then z): on (vertices, d) columns its general machinery costs several times
+    as much for d of a few corners."""
     normals = np.take(fn, tris, axis=0).reshape(-1, d, 3)
+    x, y, z = normals[:, :, 0], normals[:, :, 1], normals[:, :, 2]
     face = face_id[tris].reshape(-1, d)
-    # [g, j, k]: corner j of vertex g takes the face of its corner k
-    take = np.einsum("gjc,gkc->gjk", normals, normals) > limit
-    take |= face[:, :, None] == face[:, None, :]
-    take &= counts.reshape(-1, 1, d)
+    counted = counts.reshape(-1, d)
+    if np.ndim(limit):
+        limit = limit.reshape(-1, d)
     sums = np.zeros_like(normals)
     for k in range(d):
-        np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, k:k + 1])
+        # [g, j]: corner j of vertex g takes the face of its corner k
+        take = x * x[:, k:k + 1]
+        take += y * y[:, k:k + 1]
+        take += z * z[:, k:k + 1]
+        take = take > limit
+        take |= face == face[:, k:k + 1]
+        take &= counted[:, k:k + 1]
+        np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, None])
     out[dest] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3))
 
 

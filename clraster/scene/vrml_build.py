@@ -48,6 +48,7 @@ colours and factors outside the spec's range are clamped, a primitive with a siz
 not positive draws nothing, and coordinates that are not finite or past
 :data:`clraster.math3d.MAX_COORDINATE` drop their triangles, each with a warning naming file
 and line.  numpy's floating-point warnings are silenced here: the conditions are tested."""
+import bisect
 import contextlib
 import gc
 from typing import NamedTuple
@@ -83,6 +84,12 @@ _ZERO_RGB = (0.0, 0.0, 0.0)
 #: coordIndex length from which a face set's triangle bound counts every face exactly
 _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
+#: a Material node's fields as Builder.material_id reads them (name, values per entry), and
+#: their defaults in that order (ambient, diffuse, specular, emissive, shininess,
+#: transparency)
+_MATERIAL_FIELDS = (("ambientColor", 3), ("diffuseColor", 3), ("specularColor", 3),
+                    ("emissiveColor", 3), ("shininess", 1), ("transparency", 1))
+_MATERIAL_DEFAULTS = np.array([0.2] * 3 + [0.8] * 3 + [0.0] * 6 + [0.2, 0.0])
 #: triangles per slice where a big shape's arrays are converted a slice at a time
 _ROWS_PER_SLICE = 1 << 16
 
@@ -463,6 +470,75 @@ class Builder:
         if mid is None:
             mid = self._material_of[key] = self.material_id(node, i)
         return mid
+
+    def _first_materials(self, nodes):
+        """[self._material(node, 0) for node in nodes] (Material nodes, None for the
+        defaults), numbered in the same order, with the values of the nodes not seen yet
+        read and checked as one (nodes, 14) block.  Nodes whose values would need a
+        warning (not finite, out of range) or are not the parser's arrays are all made
+        one by one, so their warnings and numbers are those of :meth:`material_id`."""
+        material_of = self._material_of
+        new, seen = [], set()
+        for node in nodes:
+            key = id(node)
+            if key not in seen and (key, 0) not in material_of:
+                seen.add(key)
+                new.append(node)
+        if new:
+            rows = self._material_rows(new)
+            if rows is None:
+                return [self._material(node, 0) for node in nodes]
+            material_ids, materials = self._material_ids, self.materials
+            for node, r in zip(new, rows.tolist()):
+                key = ((r[0], r[1], r[2]), (r[3], r[4], r[5]), (r[6], r[7], r[8]),
+                       (r[9], r[10], r[11]), r[12], r[13])
+                mid = material_ids.get(key)
+                if mid is None:
+                    mid = material_ids[key] = len(materials)
+                    materials.append(Material(*key))
+                material_of[(id(node), 0)] = mid
+        return [material_of[(id(node), 0)] for node in nodes]
+
+    @staticmethod
+    def _material_rows(nodes):
+        """(nodes, 14) float64: entry 0 of each Material node's ambient, diffuse, specular
+        and emissive colours, shininess and transparency (the defaults where a field is
+        absent or empty; a "pre-lit" node's first three colours 0), as
+        :meth:`material_id` reads them; None when a value is not a parser's array of its
+        field or lies outside what material_id takes without a warning."""
+        fields = [node.fields if node is not None else {} for node in nodes]
+        rows = np.tile(_MATERIAL_DEFAULTS, (len(nodes), 1))
+        empty = []
+        for (name, width), col in zip(_MATERIAL_FIELDS, (0, 3, 6, 9, 12, 13)):
+            values = [f.get(name) for f in fields]
+            given = [i for i, v in enumerate(values) if v is not None]
+            if not given:
+                empty.append(np.zeros(len(nodes), bool))
+                continue
+            arrays = [values[i] for i in given]
+            shape = (0,) if width == 1 else (0, width)
+            try:                        # (a value that is not an array of floats raises)
+                lengths = np.array([len(a) for a in arrays])
+                filled = np.flatnonzero(lengths)
+                block = np.concatenate([arrays[i][:1] for i in filled.tolist()]
+                                       + [np.zeros(shape)], casting="no")
+            except (TypeError, ValueError):
+                return None
+            if block.dtype != np.float64 or block.shape != (len(filled),) + shape[1:]:
+                return None
+            at = np.asarray(given)[filled]
+            rows[at, col:col + width] = block.reshape(len(filled), width)
+            is_empty = np.zeros(len(nodes), bool)
+            is_empty[np.asarray(given)[lengths == 0]] = True
+            empty.append(is_empty)
+        # "pre-lit": ambient, diffuse and specular all given empty -> emissive colour only
+        rows[empty[0] & empty[1] & empty[2], :9] = 0.0
+        colours, shininess, transparency = rows[:, :12], rows[:, 12], rows[:, 13]
+        if not ((colours >= 0.0) & (colours <= 1.0)).all() or \
+                not ((shininess >= 0.0) & (shininess <= math3d.MAX_COORDINATE)).all() or \
+                not ((transparency >= 0.0) & (transparency <= 1.0)).all():
+            return None
+        return rows
 
     def material_count(self, node):
         if node is None:
@@ -1391,18 +1467,24 @@ class Builder:
                     alone.append(chunk)
         done, rebuilt = self._batch_face_sets(batch)
         alone = set(alone) | {item[0] for item in rebuilt}
-        row_of = {} if done is None else {item[0]: r for r, item in enumerate(done.batch)}
-        n_batch = len(row_of)
-        mats, flip, cull = [0] * n_batch, [False] * n_batch, [False] * n_batch
-        mask, crease, special = [0] * n_batch, [0.5] * n_batch, {}
-        bounds = [] if done is None else done.bounds.tolist()
-        material_of, masks = self._material_of, self._masks
+        rows = [] if done is None else done.batch
+        n_batch = len(rows)
+        batch_chunks = [item[0] for item in rows]
+        in_batch = set(batch_chunks)
+        mats, special = np.zeros(n_batch, np.int64), {}
         blocks = []
-        # materials are numbered in the traversal's order, shape by shape
         instances, templates = [], {}
         primitive_uses = []
         text_parts = []                            # finished arrays of AsciiText records
-        for chunk, (node, st) in enumerate(self.records):
+        # materials are numbered in the traversal's order, shape by shape: the rows of the
+        # batch before each other shape get theirs (as a block) before that shape does
+        rows_numbered = 0
+        for chunk in [c for c in range(len(self.records)) if c not in in_batch]:
+            upto = bisect.bisect_left(batch_chunks, chunk, lo=rows_numbered)
+            if upto > rows_numbered:
+                self._batch_materials(done, rows_numbered, upto, mats, special)
+                rows_numbered = upto
+            node, st = self.records[chunk]
             if chunk in instanced:
                 key = instanced[chunk]
                 if key not in templates:           # built once, in object space
@@ -1410,51 +1492,60 @@ class Builder:
                     obj.matrix, obj.identity = np.eye(4), True
                     templates[key] = self.face_set(chunk, node, obj)
                 instances.append((chunk, key, st))
-                continue
-            if node.kind == "AsciiText":
+            elif node.kind == "AsciiText":
                 text_parts.append(self._text_part(chunk, node, st))
-                continue
-            if node.kind != "IndexedFaceSet":
+            elif node.kind != "IndexedFaceSet":
                 use = self._primitive_use(chunk, node, st)
                 if use is not None:
                     primitive_uses.append(use)
-                continue
-            if chunk in alone:
+            elif chunk in alone:
                 block = self.face_set(chunk, node, st)
-            else:
-                # per shape of the batch: a few lookups (the same as for a shape alone)
-                r = row_of[chunk]
-                lo, hi = bounds[r], bounds[r + 1]
-                if lo == hi:
-                    continue
-                binding = st.material_binding
-                if binding == "OVERALL" or binding == "DEFAULT" or \
-                        self.material_count(st.material) == 1:
-                    mid = material_of.get((id(st.material), 0))
-                    mats[r] = self._material(st.material, 0) if mid is None else mid
-                else:
-                    special[r] = self._corner_materials(
-                        node, st, done.tris[lo:hi] - done.co_off[r],
-                        done.tri_c[lo:hi] - done.ci_start[r],
-                        done.faces[lo:hi] - done.face_base[r])
-                ordering = st.vertex_ordering
-                flip[r] = (ordering == "CLOCKWISE") != (not st.identity and self._mirrors(st))
-                cull[r] = st.shape_type == "SOLID" and ordering in _KNOWN_ORDERINGS
-                m = masks.get(st.lights)
-                mask[r] = self._light_mask(st) if m is None else m
-                crease[r] = st.crease_angle
-                continue
-            if block is not None:
-                blocks.append(block)
+                if block is not None:
+                    blocks.append(block)
         if n_batch:
-            block = self._batch_block(done, np.array(mats, np.int64), special, flip, cull, mask,
-                                      crease)
+            self._batch_materials(done, rows_numbered, n_batch, mats, special)
+            # per shape of the batch: what a shape alone takes from its state
+            states = [item[2] for item in rows]
+            mirrors, light_mask = self._mirrors, self._light_mask
+            flip = [(st.vertex_ordering == "CLOCKWISE") != (not st.identity and mirrors(st))
+                    for st in states]
+            cull = [st.shape_type == "SOLID" and st.vertex_ordering in _KNOWN_ORDERINGS
+                    for st in states]
+            mask = [light_mask(st) for st in states]
+            crease = [st.crease_angle for st in states]
+            block = self._batch_block(done, mats, special, flip, cull, mask, crease)
             if len(block.tris):
                 blocks.append(block)
         prim_blocks, prim_parts = self._primitive_groups(primitive_uses)
         prim_parts.extend(part for part in text_parts if part is not None)
         blocks.extend(prim_blocks)
         return blocks, instances, templates, prim_parts
+
+    def _batch_materials(self, done, first, end, mats, special):
+        """Scene materials of the rows first:end of the batch ``done`` that have triangles,
+        numbered in row order: into ``mats`` (one per row) for a row of one material, into
+        ``special`` ({row: (T, 3) corner materials}) for one of several by its binding."""
+        rows = (np.flatnonzero(np.diff(done.bounds[first:end + 1])) + first).tolist()
+        states = [done.batch[r][2] for r in rows]
+        count = self.material_count
+        plain = [st.material_binding == "OVERALL" or st.material_binding == "DEFAULT"
+                 or count(st.material) == 1 for st in states]
+        at = 0
+        while at < len(rows):
+            try:
+                upto = plain.index(False, at)          # the next row of several materials
+            except ValueError:
+                upto = len(rows)
+            if upto > at:
+                mats[rows[at:upto]] = self._first_materials([st.material
+                                                             for st in states[at:upto]])
+            if upto < len(rows):
+                r, b = rows[upto], done
+                lo, hi = int(b.bounds[r]), int(b.bounds[r + 1])
+                special[r] = self._corner_materials(
+                    b.batch[r][1], states[upto], b.tris[lo:hi] - b.co_off[r],
+                    b.tri_c[lo:hi] - b.ci_start[r], b.faces[lo:hi] - b.face_base[r])
+            at = upto + 1
 
     def _instanced(self):
         """{chunk: cache key} of the face sets built once and transformed per use: at least
@@ -1738,7 +1829,7 @@ class Builder:
                 uv_sel = uv_all[dedupe if order is None else order[dedupe]]
                 cols.append(uv_sel.reshape(-1, 2))
             key = np.ascontiguousarray(np.hstack(cols))
-            uniq, inverse = _unique_rows(key)
+            uniq, inverse = _unique_rows(key, t_d.reshape(-1))
             src = uniq[:, 0].astype(np.int64)
             v_pos.append(positions[src])
             v_nrm.append(uniq[:, 1:4])
@@ -1868,12 +1959,22 @@ def _culls(st):
     return st.vertex_ordering in _KNOWN_ORDERINGS and st.shape_type == "SOLID"
 
 
-def _unique_rows(key):
+#: rounds of :func:`_unique_rows`' pass by group before the rows left are sorted
+GROUP_ROUNDS = 4
+
+
+def _unique_rows(key, groups=None):
     """(unique rows, inverse) of a float64 matrix, by exact bit pattern, in first-seen order.
 
-    Rows are hashed to 64 bits and the hashes made unique (one sort of integers instead of
-    one of wide rows); every row is then compared with its group's representative, and any
-    hash collision falls back to sorting the rows themselves."""
+    Rows are hashed to 64 bits.  With ``groups`` ((rows,) ints from 0, rows of different
+    groups never equal: the position each vertex row starts with), each round takes the
+    first row left in each group, and the rows left whose hash is its hash join it; a
+    row that joins none is of a value not seen before (a round takes all rows of the
+    values it meets), so after GROUP_ROUNDS rounds -- enough for the few distinct
+    vertices of a position -- the rows left are numbered by the sort below.  That sort
+    (without groups: of every row) makes the hashes unique in first-seen order.  Every
+    row is then compared with its representative, and any hash collision falls back to
+    sorting the rows themselves."""
     key = key + 0.0                                   # -0.0 -> 0.0
     bits = np.ascontiguousarray(key).view(np.uint64)
     h = np.zeros(len(key), np.uint64)
@@ -1881,12 +1982,41 @@ def _unique_rows(key):
         for j in range(bits.shape[1]):
             h = (h ^ bits[:, j]) * np.uint64(0x9E3779B97F4A7C15)
             h ^= h >> np.uint64(29)
-    first, inverse = _first_seen(h)
+    if groups is None or not len(key):
+        first, inverse = _first_seen(h)
+    else:
+        first, inverse = _first_seen_grouped(h, groups)
     if not np.array_equal(bits, bits[first[inverse]]):          # a collision: exact path
         view = np.ascontiguousarray(key).view(
             np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).reshape(-1)
         first, inverse = _first_seen(view)
     return key[first], inverse
+
+
+def _first_seen_grouped(values, groups):
+    """:func:`_first_seen` of ``values`` where entries of different ``groups`` (ints from
+    0) never equal: GROUP_ROUNDS rounds over the groups (see :func:`_unique_rows`), then
+    one sort of the entries left."""
+    n = len(values)
+    rep = np.empty(n, np.intp)                  # each entry's first equal entry
+    left = np.arange(n)
+    first_of = np.empty(int(groups.max()) + 1, np.intp)
+    for _ in range(GROUP_ROUNDS):
+        g = groups[left]
+        first_of[g] = n
+        np.minimum.at(first_of, g, left)        # the first entry left of each group
+        cand = first_of[g]
+        same = values[left] == values[cand]
+        rep[left[same]] = cand[same]
+        left = left[~same]
+        if not len(left):
+            break
+    if len(left):                               # values not met in the rounds
+        sub_first, sub_inverse = _first_seen(values[left])
+        rep[left] = left[sub_first[sub_inverse]]
+    is_first = rep == np.arange(n)
+    rank = np.cumsum(is_first) - 1
+    return np.flatnonzero(is_first), rank[rep]
 
 
 def _first_seen(values):
