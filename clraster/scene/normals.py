@@ -56,6 +56,7 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
     not taken adds nothing (rather than 0.0, which leaves a sum that starts at +0.0 as it
     is)."""
     per_corner = np.ndim(cos_crease) > 0
+    fn_xyz = tuple(np.ascontiguousarray(fn[:, c]) for c in range(3))    # for the blocks
     # (np.unique would import numpy.ma on its first call: 15 ms of a first load)
     degrees = np.flatnonzero(np.bincount(np.minimum(lengths, BLOCK_MAX_DEGREE + 1)))
     for d in degrees[degrees <= BLOCK_MAX_DEGREE].tolist():
@@ -63,7 +64,7 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
         step = max(1, ROWS_PER_SLICE // d)            # vertices a slice: small temporaries
         for at in range(0, len(of_d), step):
             rows = (of_d[at:at + step, None] + np.arange(d)).reshape(-1)
-            _pairwise_block(fn, face_id, tri_of[rows], counts[rows], d,
+            _pairwise_block(fn_xyz, face_id, tri_of[rows], counts[rows], d,
                             cos_crease[rows].reshape(-1, d, 1) if per_corner else cos_crease,
                             out, dest[rows])
     high = lengths > BLOCK_MAX_DEGREE
@@ -77,30 +78,33 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
         out[dest[rows]] = _normalized(sums, out=sums)
 
 
-def _pairwise_block(fn, face_id, tris, counts, d, limit, out, dest):
+def _pairwise_block(fn_xyz, face_id, tris, counts, d, limit, out, dest):
     """_pairwise for the corners of vertices of degree ``d``, each vertex's d corners in a
-    row (``tris``: each corner's triangle; ``limit``: the cosine, or one per corner shaped
-    (vertices, d, 1)): d passes, pass k adding the face of each vertex's corner k to the
-    corners of that vertex that take it.  A dot product is written out as einsum sums it
-    (x, y, then z): on (vertices, d) columns its general machinery costs several times
-    as much for d of a few corners."""
-    normals = np.take(fn, tris, axis=0).reshape(-1, d, 3)
-    x, y, z = normals[:, :, 0], normals[:, :, 1], normals[:, :, 2]
-    face = face_id[tris].reshape(-1, d)
-    counted = counts.reshape(-1, d)
+    row (``fn_xyz``: the face normals' x, y and z columns; ``tris``: each corner's
+    triangle; ``limit``: the cosine, or one per corner shaped (vertices, d, 1)): d passes, pass k adding the face of each vertex's corner k to the
+    corners of that vertex that take it.  The arrays are (d, vertices), one per normal
+    component, so that every operation runs along the vertices (a few corners of a vertex
+    make inner loops too short); a dot product sums x, y, then z, as einsum does."""
+    corner = tris.reshape(-1, d).T                       # (d, vertices)
+    x, y, z = (np.take(column, corner) for column in fn_xyz)
+    face = face_id[corner]
+    counted = counts.reshape(-1, d).T
     if np.ndim(limit):
-        limit = limit.reshape(-1, d)
-    sums = np.zeros_like(normals)
+        limit = limit.reshape(-1, d).T
+    sx, sy, sz = np.zeros_like(x), np.zeros_like(x), np.zeros_like(x)
     for k in range(d):
-        # [g, j]: corner j of vertex g takes the face of its corner k
-        take = x * x[:, k:k + 1]
-        take += y * y[:, k:k + 1]
-        take += z * z[:, k:k + 1]
-        take = take > limit
-        take |= face == face[:, k:k + 1]
-        take &= counted[:, k:k + 1]
-        np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, None])
-    out[dest] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3))
+        # [j, g]: corner j of vertex g takes the face of its corner k
+        dot = x * x[k]
+        dot += y * y[k]
+        dot += z * z[k]
+        take = dot > limit
+        take |= face == face[k]
+        take &= counted[k]
+        np.add(sx, x[k], out=sx, where=take)
+        np.add(sy, y[k], out=sy, where=take)
+        np.add(sz, z[k], out=sz, where=take)
+    sums = np.stack([sx.T, sy.T, sz.T], axis=-1).reshape(-1, 3)
+    out[dest] = _normalized(sums, out=sums)
 
 
 def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease):
@@ -229,8 +233,9 @@ def _normalized(v, out=None):
     for rows in _slices(len(v)):
         part = v[rows]
         length = np.sqrt(np.einsum("ij,ij->i", part, part))[:, None]
-        np.divide(part, length, out=out[rows], where=length > 0)
-        out[rows][~(length > 0)[:, 0]] = 0.0
+        zero = ~(length > 0)                             # NaN too
+        np.divide(part, np.where(zero, 1.0, length), out=out[rows])
+        out[rows][zero[:, 0]] = 0.0
     return out
 
 

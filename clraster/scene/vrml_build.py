@@ -1757,7 +1757,7 @@ class Builder:
             flags[gen] = ~(creased[g_tris[:, 0]] | creased[g_tris[:, 1]]
                            | creased[g_tris[:, 2]])
             ok = per_chunk_all(flags) & per_chunk_all(~given)
-            if not textured:
+            if not textured and ok.any():
                 # smooth-mesh shortcut: one normal and one material per position means the
                 # vertices are the used positions themselves, no corner dedupe needed
                 ok &= per_chunk_all((corner_mat[:, 1] == corner_mat[:, 0])
@@ -1775,8 +1775,6 @@ class Builder:
                     ok &= per_chunk_all(flags)
                 smooth_tri = (np.full(len(tris), ok[0]) if chunk_of_tri is None
                               else ok[chunk_of_tri])
-            else:
-                ok[:] = False
         dedupe = np.flatnonzero(~smooth_tri)
         smooth = np.flatnonzero(smooth_tri)
 
@@ -1821,22 +1819,22 @@ class Builder:
                 # dedupe rows of generated normals, as positions in the gen list
                 gen_pos = dedupe[rows] if gen is every else np.searchsorted(gen, dedupe[rows])
                 cn[rows] = corner_normals(gen_pos)
-            cols = [t_d.reshape(-1, 1).astype(np.float64), cn.reshape(-1, 3),
-                    corner_mat[dedupe].reshape(-1, 1).astype(np.float64)]
+            # a vertex per distinct (position, normal, material, texture coordinate)
+            corner_pos = t_d.reshape(-1)
+            columns = [cn.reshape(-1, 3) + 0.0, corner_mat[dedupe].reshape(-1)]  # -0.0 -> 0.0
             if textured:
                 uv_all = np.concatenate([b.uv if b.uv is not None else
                                          np.zeros((len(b.tris), 3, 2)) for b in blocks])
                 uv_sel = uv_all[dedupe if order is None else order[dedupe]]
-                cols.append(uv_sel.reshape(-1, 2))
-            key = np.ascontiguousarray(np.hstack(cols))
-            uniq, inverse = _unique_rows(key, t_d.reshape(-1))
-            src = uniq[:, 0].astype(np.int64)
+                columns.append(uv_sel.reshape(-1, 2) + 0.0)
+            first, inverse = _first_seen_corners(corner_pos, columns)
+            src = corner_pos[first].astype(np.int64)
             v_pos.append(positions[src])
-            v_nrm.append(uniq[:, 1:4])
-            v_mat.append(uniq[:, 4].astype(np.int64))
+            v_nrm.append(columns[0][first])
+            v_mat.append(columns[1][first].astype(np.int64))
             v_chunk.append(pos_chunk[src])
             if textured:
-                v_uv.append(uniq[:, 5:7])
+                v_uv.append(columns[2][first])
             out_tris[dedupe] = inverse.reshape(-1, 3) + n_s
         v_chunk = _join(v_chunk)
         pos_out, nrm_out, mat_out = (_join(v) for v in (v_pos, v_nrm, v_mat))
@@ -1959,33 +1957,15 @@ def _culls(st):
     return st.vertex_ordering in _KNOWN_ORDERINGS and st.shape_type == "SOLID"
 
 
-#: rounds of :func:`_unique_rows`' pass by group before the rows left are sorted
-GROUP_ROUNDS = 4
-
-
-def _unique_rows(key, groups=None):
+def _unique_rows(key):
     """(unique rows, inverse) of a float64 matrix, by exact bit pattern, in first-seen order.
 
-    Rows are hashed to 64 bits.  With ``groups`` ((rows,) ints from 0, rows of different
-    groups never equal: the position each vertex row starts with), each round takes the
-    first row left in each group, and the rows left whose hash is its hash join it; a
-    row that joins none is of a value not seen before (a round takes all rows of the
-    values it meets), so after GROUP_ROUNDS rounds -- enough for the few distinct
-    vertices of a position -- the rows left are numbered by the sort below.  That sort
-    (without groups: of every row) makes the hashes unique in first-seen order.  Every
-    row is then compared with its representative, and any hash collision falls back to
-    sorting the rows themselves."""
+    Rows are hashed to 64 bits and the hashes made unique (one sort of integers instead of
+    one of wide rows); every row is then compared with its group's representative, and any
+    hash collision falls back to sorting the rows themselves."""
     key = key + 0.0                                   # -0.0 -> 0.0
     bits = np.ascontiguousarray(key).view(np.uint64)
-    h = np.zeros(len(key), np.uint64)
-    with np.errstate(over="ignore"):
-        for j in range(bits.shape[1]):
-            h = (h ^ bits[:, j]) * np.uint64(0x9E3779B97F4A7C15)
-            h ^= h >> np.uint64(29)
-    if groups is None or not len(key):
-        first, inverse = _first_seen(h)
-    else:
-        first, inverse = _first_seen_grouped(h, groups)
+    first, inverse = _first_seen(_row_hash([bits[:, j] for j in range(bits.shape[1])]))
     if not np.array_equal(bits, bits[first[inverse]]):          # a collision: exact path
         view = np.ascontiguousarray(key).view(
             np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).reshape(-1)
@@ -1993,10 +1973,52 @@ def _unique_rows(key, groups=None):
     return key[first], inverse
 
 
+def _row_hash(columns):
+    """(n,) uint64 hash of rows given as (n,) uint64 columns."""
+    h = np.zeros(len(columns[0]), np.uint64)
+    with np.errstate(over="ignore"):
+        for c in columns:
+            h = (h ^ c) * np.uint64(0x9E3779B97F4A7C15)
+            h ^= h >> np.uint64(29)
+    return h
+
+
+#: rounds of :func:`_first_seen_grouped` before the entries left are sorted
+GROUP_ROUNDS = 4
+
+
+def _first_seen_corners(positions, columns):
+    """(first, inverse) as :func:`_first_seen` gives them of the corners (position index,
+    then the float64 or int64 ``columns``: (n,) or (n, k) each), by exact bits: the
+    distinct corners, numbered in first-seen order.  The values are hashed to 64 bits and
+    grouped by position (see :func:`_first_seen_grouped`: no sort for the few vertices of
+    a position); every corner is then compared with its representative, and any hash
+    collision falls back to sorting the corners themselves."""
+    n = len(positions)
+    if not n:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    bits = [np.ascontiguousarray(c).view(np.uint64).reshape(n, -1) for c in columns]
+    h = _row_hash([b[:, j] for b in bits for j in range(b.shape[1])])
+    first, inverse = _first_seen_grouped(h, positions)
+    rep = first[inverse]
+    if not all(np.array_equal(b, b[rep]) for b in bits) or \
+            not np.array_equal(positions, positions[rep]):       # a collision: exact path
+        key = np.hstack([np.asarray(positions, np.float64).reshape(n, 1)]
+                        + [b.view(np.float64) for b in bits])
+        first, inverse = _first_seen(key.view(np.dtype((np.void, 8 * key.shape[1])))
+                                     .reshape(-1))
+    return first, inverse
+
+
 def _first_seen_grouped(values, groups):
-    """:func:`_first_seen` of ``values`` where entries of different ``groups`` (ints from
-    0) never equal: GROUP_ROUNDS rounds over the groups (see :func:`_unique_rows`), then
-    one sort of the entries left."""
+    """(first, inverse) as :func:`_first_seen` gives them, of ``values`` whose entries in
+    different ``groups`` (ints from 0) count as different.  Each round takes the first
+    entry left in each group, and the entries left in its group equal to it join it; an
+    entry that joins none has a value its group has not shown yet (a round takes every
+    entry of each value it meets), so after GROUP_ROUNDS rounds -- enough for the few
+    distinct vertices of a position -- the entries left are numbered by one sort of
+    their (value, group) hashes.  Each entry's representative is then its value's first
+    entry, and the representatives in index order are the first-seen order."""
     n = len(values)
     rep = np.empty(n, np.intp)                  # each entry's first equal entry
     left = np.arange(n)
@@ -2012,7 +2034,8 @@ def _first_seen_grouped(values, groups):
         if not len(left):
             break
     if len(left):                               # values not met in the rounds
-        sub_first, sub_inverse = _first_seen(values[left])
+        sub_first, sub_inverse = _first_seen(_row_hash([values[left],
+                                                        groups[left].astype(np.uint64)]))
         rep[left] = left[sub_first[sub_inverse]]
     is_first = rep == np.arange(n)
     rank = np.cumsum(is_first) - 1
