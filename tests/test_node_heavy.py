@@ -1,12 +1,16 @@
 """Files of many small nodes: the parser's count of a tree that is its own expansion (the
-budget check reads it instead of walking the tree), and the common numeric fields the parse
-loop reads itself, checked against the general readers they stand in for."""
+budget check reads it instead of walking the tree), the common numeric fields the parse
+loop reads itself, and the builder's block passes over many small shapes (materials read
+as one block, vertices shared by position), each checked against the general readers or
+the one-by-one computation they stand in for."""
 import numpy as np
 import pytest
 
 import clraster
 from clraster.errors import ParseError
+from clraster.scene import vrml_build
 from clraster.scene.vrml import loads
+from clraster.scene.vrml_build import Builder, _first_seen, _first_seen_corners
 from clraster.scene.vrml_parse import parse_text
 from clraster.scene.warnings_log import WarningLog
 
@@ -140,3 +144,118 @@ def test_a_sign_standing_alone_in_an_integer_list_is_an_error(lists):
     with pytest.raises(ParseError, match=r"node_heavy.wrl:2:\d+: expected an integer for "
                                          r"IndexedFaceSet.coordIndex, found '[-+]'"):
         parse("IndexedFaceSet { coordIndex " + lists + " }")
+
+
+# -- block passes of the builder ------------------------------------------------------------
+MATERIALS = [
+    "Material { diffuseColor 0.5 0.25 1 shininess 0.3 }",
+    "Material { }",
+    "Material { diffuseColor [ 1 0 0, 0 1 0 ] transparency [ 0.5, 0.1 ] }",
+    "Material { ambientColor [ ] diffuseColor [ ] specularColor [ ] emissiveColor 1 0 0 }",
+    "Material { diffuseColor [ ] shininess [ ] }",
+    "Material { diffuseColor -0 0.5 0.5 }",            # -0.0: shares the material of 0
+    "Material { diffuseColor 0 0.5 0.5 }",
+    "Material { diffuseColor 0.5 0.25 1 shininess 0.3 }",   # a repeat: shared
+    "Material { emissiveColor 0.2 0.2 0.2 shininess 1e30 transparency 1 }",
+]
+BAD_MATERIALS = [
+    "Material { diffuseColor 1.5 0 0 }",
+    "Material { shininess -1 }",
+    "Material { transparency [ 2 ] }",
+]
+
+
+def material_nodes(texts):
+    root = parse("".join(texts))
+    return [None] + root.children + root.children[:3]      # None: the default material
+
+
+def numbered_one_by_one(nodes):
+    b = Builder(WarningLog(), None)
+    ids = [b._material(node, 0) for node in nodes]
+    return ids, repr(b.materials), b.log.messages()
+
+
+def numbered_as_block(nodes, before=()):
+    b = Builder(WarningLog(), None)
+    for node in before:                     # materials numbered earlier, one by one
+        b._material(node, 0)
+    ids = b._first_materials(nodes)
+    return ids, repr(b.materials), b.log.messages()
+
+
+@pytest.mark.parametrize("texts", [MATERIALS, MATERIALS + BAD_MATERIALS[:1],
+                                   BAD_MATERIALS[1:] + MATERIALS])
+def test_materials_read_as_a_block_are_numbered_as_one_by_one(texts):
+    nodes = material_nodes(texts)
+    assert numbered_as_block(nodes) == numbered_one_by_one(nodes)
+
+
+def test_materials_read_as_a_block_after_others_share_theirs():
+    nodes = material_nodes(MATERIALS)
+    ids, materials, _ = numbered_as_block(nodes[4:], before=nodes[:4])
+    all_ids, all_materials, _ = numbered_one_by_one(nodes)
+    assert ids == all_ids[4:] and materials == all_materials
+
+
+def mixed_world(n):
+    """Face sets of one and of several materials, primitives, a face set with a bad index,
+    given normals and mirrors, interleaved: the batch's materials are numbered in segments
+    between the other shapes."""
+    rng = np.random.default_rng(3)
+    parts = []
+    for k in range(n):
+        colour = "%.3f %.3f %.3f" % tuple(rng.random(3))
+        extra = ["", "MaterialBinding { value PER_FACE }\n", "Scale { scaleFactor -1 1 1 }\n",
+                 "ShapeHints { creaseAngle 3 }\n"][k % 4]
+        corners = rng.uniform(-1, 1, (4, 3)) + k
+        points = ", ".join("%.4f %.4f %.4f" % tuple(p) for p in corners)
+        parts.append(f"Separator {{ Material {{ diffuseColor [ {colour}, 0 0 1 ] }}\n{extra}"
+                     f"Coordinate3 {{ point [ {points} ] }}\n"
+                     "IndexedFaceSet { coordIndex [ 0, 1, 2, -1, 0, 2, 3, -1, 1, 3, 2 ] } }\n")
+        if k % 5 == 2:
+            parts.append(f"Separator {{ Material {{ diffuseColor {colour} }} Cube {{ }} }}\n")
+        if k % 7 == 3:
+            parts.append("Separator { Coordinate3 { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+                         "IndexedFaceSet { coordIndex [ 0, 1, 2, -1, 0, 1, 9, -1 ] } }\n")
+        if k % 9 == 4:
+            parts.append("Separator { Normal { vector [ 0 0 1 ] } "
+                         "NormalBinding { value OVERALL }\n"
+                         "Coordinate3 { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+                         "IndexedFaceSet { coordIndex [ 0, 1, 2, -1 ] } }\n")
+    return HEADER + "".join(parts)
+
+
+def scene_arrays(scene):
+    return ([np.asarray(getattr(scene, k)).tobytes() for k in (
+        "positions", "normals", "triangles", "triangle_material", "vertex_material",
+        "triangle_cull")], repr(scene.materials), scene.warnings)
+
+
+def test_a_scene_of_block_materials_is_that_of_one_by_one(monkeypatch):
+    text = mixed_world(60)
+    block = scene_arrays(loads(text))
+    monkeypatch.setattr(Builder, "_material_rows", staticmethod(lambda nodes: None))
+    assert scene_arrays(loads(text)) == block
+
+
+@pytest.mark.parametrize("hashed", [True, False])
+def test_corners_shared_by_position_are_those_of_one_sort(monkeypatch, hashed):
+    rng = np.random.default_rng(4)
+    n = 5000
+    positions = rng.integers(0, 300, n)
+    # a few distinct normals a position, and some positions with more than the rounds
+    normals = rng.integers(0, 3, (n, 3)).astype(float) + positions[:, None] % 2
+    many = positions < 20
+    normals[many, 0] = rng.integers(0, 4 * vrml_build.GROUP_ROUNDS, int(many.sum()))
+    normals[::11, 1] = -0.0 * normals[::11, 1]       # -0.0 is 0.0
+    np.add(normals, 0.0, out=normals)                # (as the builder gives them)
+    materials = rng.integers(0, 2, n)
+    if not hashed:                                   # every hash collides: the exact path
+        monkeypatch.setattr(vrml_build, "_row_hash",
+                            lambda columns: np.zeros(len(columns[0]), np.uint64))
+    first, inverse = _first_seen_corners(positions, [normals, materials])
+    key = np.column_stack([positions, normals, materials]).astype(float)
+    ref_first, ref_inverse = _first_seen(np.ascontiguousarray(key).view(
+        np.dtype((np.void, key.itemsize * key.shape[1]))).reshape(-1))
+    assert np.array_equal(first, ref_first) and np.array_equal(inverse, ref_inverse)

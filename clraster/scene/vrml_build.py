@@ -51,6 +51,7 @@ and line.  numpy's floating-point warnings are silenced here: the conditions are
 import bisect
 import contextlib
 import gc
+import itertools
 from typing import NamedTuple
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -84,6 +85,7 @@ _ZERO_RGB = (0.0, 0.0, 0.0)
 #: coordIndex length from which a face set's triangle bound counts every face exactly
 _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
+_INT64 = np.dtype(np.int64)
 #: a Material node's fields as Builder.material_id reads them (name, values per entry), and
 #: their defaults in that order (ambient, diffuse, specular, emissive, shininess,
 #: transparency)
@@ -478,26 +480,34 @@ class Builder:
         warning (not finite, out of range) or are not the parser's arrays are all made
         one by one, so their warnings and numbers are those of :meth:`material_id`."""
         material_of = self._material_of
-        new, seen = [], set()
-        for node in nodes:
-            key = id(node)
-            if key not in seen and (key, 0) not in material_of:
-                seen.add(key)
-                new.append(node)
-        if new:
-            rows = self._material_rows(new)
+        keys = [(id(node), 0) for node in nodes]
+        node_of = dict(zip(keys, nodes))            # the distinct nodes, in order
+        if not material_of.keys().isdisjoint(node_of):
+            node_of = {k: v for k, v in node_of.items() if k not in material_of}
+        if node_of:
+            rows = self._material_rows(list(node_of.values()))
             if rows is None:
                 return [self._material(node, 0) for node in nodes]
+            # the keys of material_id, tuples of Python floats, made by zip
+            c = rows.T.tolist()
+            values = list(zip(zip(c[0], c[1], c[2]), zip(c[3], c[4], c[5]),
+                              zip(c[6], c[7], c[8]), zip(c[9], c[10], c[11]), c[12], c[13]))
             material_ids, materials = self._material_ids, self.materials
-            for node, r in zip(new, rows.tolist()):
-                key = ((r[0], r[1], r[2]), (r[3], r[4], r[5]), (r[6], r[7], r[8]),
-                       (r[9], r[10], r[11]), r[12], r[13])
-                mid = material_ids.get(key)
-                if mid is None:
-                    mid = material_ids[key] = len(materials)
-                    materials.append(Material(*key))
-                material_of[(id(node), 0)] = mid
-        return [material_of[(id(node), 0)] for node in nodes]
+            if material_ids.keys().isdisjoint(values) and len(set(values)) == len(values):
+                # all new and distinct (one Material node per shape, as exporters write)
+                ids = range(len(materials), len(materials) + len(values))
+                material_ids.update(zip(values, ids))
+                materials.extend(itertools.starmap(Material, values))
+            else:
+                ids = []
+                for value in values:
+                    mid = material_ids.get(value)
+                    if mid is None:
+                        mid = material_ids[value] = len(materials)
+                        materials.append(Material(*value))
+                    ids.append(mid)
+            material_of.update(zip(node_of, ids))
+        return list(map(material_of.__getitem__, keys))
 
     @staticmethod
     def _material_rows(nodes):
@@ -507,30 +517,35 @@ class Builder:
         :meth:`material_id` reads them; None when a value is not a parser's array of its
         field or lies outside what material_id takes without a warning."""
         fields = [node.fields if node is not None else {} for node in nodes]
-        rows = np.tile(_MATERIAL_DEFAULTS, (len(nodes), 1))
+        n = len(fields)
+        rows = np.tile(_MATERIAL_DEFAULTS, (n, 1))
         empty = []
         for (name, width), col in zip(_MATERIAL_FIELDS, (0, 3, 6, 9, 12, 13)):
-            values = [f.get(name) for f in fields]
-            given = [i for i, v in enumerate(values) if v is not None]
-            if not given:
-                empty.append(np.zeros(len(nodes), bool))
+            values = list(map(dict.get, fields, itertools.repeat(name, n)))
+            ids = list(map(id, values))         # (counted by id: arrays do not compare)
+            missing = ids.count(id(None))
+            is_empty = np.zeros(n, bool)
+            empty.append(is_empty)
+            if missing == n:
                 continue
-            arrays = [values[i] for i in given]
+            given = np.arange(n) if not missing else \
+                np.flatnonzero(np.array(ids) != id(None))
+            arrays = values if not missing else [values[i] for i in given.tolist()]
             shape = (0,) if width == 1 else (0, width)
             try:                        # (a value that is not an array of floats raises)
-                lengths = np.array([len(a) for a in arrays])
-                filled = np.flatnonzero(lengths)
-                block = np.concatenate([arrays[i][:1] for i in filled.tolist()]
-                                       + [np.zeros(shape)], casting="no")
+                lengths = np.fromiter(map(len, arrays), np.intp, len(arrays))
+                if (lengths == 1).all():
+                    filled, firsts = given, arrays
+                else:
+                    keep = np.flatnonzero(lengths)
+                    filled, firsts = given[keep], [arrays[i][:1] for i in keep.tolist()]
+                block = np.concatenate(firsts + [np.zeros(shape)], casting="no")
             except (TypeError, ValueError):
                 return None
             if block.dtype != np.float64 or block.shape != (len(filled),) + shape[1:]:
                 return None
-            at = np.asarray(given)[filled]
-            rows[at, col:col + width] = block.reshape(len(filled), width)
-            is_empty = np.zeros(len(nodes), bool)
-            is_empty[np.asarray(given)[lengths == 0]] = True
-            empty.append(is_empty)
+            rows[filled, col:col + width] = block.reshape(len(filled), width)
+            is_empty[given[lengths == 0]] = True
         # "pre-lit": ambient, diffuse and specular all given empty -> emissive colour only
         rows[empty[0] & empty[1] & empty[2], :9] = 0.0
         colours, shininess, transparency = rows[:, :12], rows[:, 12], rows[:, 13]
@@ -1318,14 +1333,11 @@ class Builder:
         together: a _Batch (None for none) holding, per shape, what face_set computes for
         it alone, and the list of the shapes that must be built alone (bad indices)."""
         alone = []
-        cis = []
-        for item in batch:
-            ci = item[1].fields.get("coordIndex", _DEFAULT_COORD_INDEX)
-            if not isinstance(ci, np.ndarray) or ci.dtype != np.int64:
-                ci = np.asarray(ci, np.int64)
-            cis.append(ci)
-        n_ci = np.array([len(c) for c in cis], np.int64)
-        n_co = np.array([len(item[2].coords) for item in batch], np.int64)
+        cis = [item[1].fields.get("coordIndex", _DEFAULT_COORD_INDEX) for item in batch]
+        if set(map(type, cis)) != {np.ndarray} or {c.dtype for c in cis} != {_INT64}:
+            cis = [np.asarray(ci, np.int64) for ci in cis]
+        n_ci = np.fromiter(map(len, cis), np.int64, len(cis))
+        n_co = np.fromiter((len(item[2].coords) for item in batch), np.int64, len(batch))
         if len(batch) == 1:
             return self._single_face_set(batch, cis[0], n_ci, n_co)
         ci_all = np.concatenate(cis) if cis else np.zeros(0, np.int64)
@@ -1345,9 +1357,10 @@ class Builder:
         # positions: the identity transform leaves a point as it is but for -0.0, which
         # transform_points' added zero translation turns to 0.0
         ident = np.array([item[2].identity for item in batch])
-        worlds = [item[2].coords if i else math3d.transform_points(item[2].matrix,
-                                                                    item[2].coords)
-                  for item, i in zip(batch, ident)]
+        worlds = [item[2].coords for item in batch]
+        if not ident.all():
+            worlds = [w if i else math3d.transform_points(item[2].matrix, w)
+                      for item, i, w in zip(batch, ident.tolist(), worlds)]
         world = np.concatenate(worlds)
         if ident.any():
             np.add(world, 0.0, out=world, where=np.repeat(ident, n_co)[:, None])
@@ -1807,21 +1820,27 @@ class Builder:
             n_s = int(used.sum())
         if len(dedupe):
             t_d = tris[dedupe]
-            cn = np.empty((len(dedupe), 3, 3))
             is_given = given[dedupe]
-            if is_given.any():
+            if not is_given.any():                  # generated normals only: no copy
+                whole = gen is every and len(dedupe) == len(tris)
+                cn = corner_normals(None if whole else dedupe if gen is every
+                                    else np.searchsorted(gen, dedupe))
+            else:
+                cn = np.empty((len(dedupe), 3, 3))
                 rows = np.flatnonzero(is_given)
                 src = dedupe[rows] if order is None else order[dedupe[rows]]
                 cn[rows] = np.concatenate([b.normals if b.normals is not None else
                                            np.zeros((len(b.tris), 3, 3)) for b in blocks])[src]
-            if not is_given.all():
-                rows = np.flatnonzero(~is_given)
-                # dedupe rows of generated normals, as positions in the gen list
-                gen_pos = dedupe[rows] if gen is every else np.searchsorted(gen, dedupe[rows])
-                cn[rows] = corner_normals(gen_pos)
+                if not is_given.all():
+                    rows = np.flatnonzero(~is_given)
+                    # dedupe rows of generated normals, as positions in the gen list
+                    gen_pos = dedupe[rows] if gen is every else np.searchsorted(gen,
+                                                                                dedupe[rows])
+                    cn[rows] = corner_normals(gen_pos)
             # a vertex per distinct (position, normal, material, texture coordinate)
             corner_pos = t_d.reshape(-1)
-            columns = [cn.reshape(-1, 3) + 0.0, corner_mat[dedupe].reshape(-1)]  # -0.0 -> 0.0
+            np.add(cn, 0.0, out=cn)                                 # -0.0 -> 0.0
+            columns = [cn.reshape(-1, 3), corner_mat[dedupe].reshape(-1)]
             if textured:
                 uv_all = np.concatenate([b.uv if b.uv is not None else
                                          np.zeros((len(b.tris), 3, 2)) for b in blocks])
@@ -1999,10 +2018,11 @@ def _first_seen_corners(positions, columns):
         return np.zeros(0, np.intp), np.zeros(0, np.intp)
     bits = [np.ascontiguousarray(c).view(np.uint64).reshape(n, -1) for c in columns]
     h = _row_hash([b[:, j] for b in bits for j in range(b.shape[1])])
-    first, inverse = _first_seen_grouped(h, positions)
-    rep = first[inverse]
-    if not all(np.array_equal(b, b[rep]) for b in bits) or \
-            not np.array_equal(positions, positions[rep]):       # a collision: exact path
+    first, inverse, rep = _first_seen_grouped(h, positions)
+    joined = np.flatnonzero(rep != np.arange(n))             # corners not first of theirs
+    to = rep[joined]
+    if not all(np.array_equal(b[joined], b[to]) for b in bits) or \
+            not np.array_equal(positions[joined], positions[to]):  # a collision: exact path
         key = np.hstack([np.asarray(positions, np.float64).reshape(n, 1)]
                         + [b.view(np.float64) for b in bits])
         first, inverse = _first_seen(key.view(np.dtype((np.void, 8 * key.shape[1])))
@@ -2011,14 +2031,15 @@ def _first_seen_corners(positions, columns):
 
 
 def _first_seen_grouped(values, groups):
-    """(first, inverse) as :func:`_first_seen` gives them, of ``values`` whose entries in
-    different ``groups`` (ints from 0) count as different.  Each round takes the first
-    entry left in each group, and the entries left in its group equal to it join it; an
-    entry that joins none has a value its group has not shown yet (a round takes every
-    entry of each value it meets), so after GROUP_ROUNDS rounds -- enough for the few
-    distinct vertices of a position -- the entries left are numbered by one sort of
-    their (value, group) hashes.  Each entry's representative is then its value's first
-    entry, and the representatives in index order are the first-seen order."""
+    """(first, inverse) as :func:`_first_seen` gives them, and each entry's first equal
+    entry, of ``values`` whose entries in different ``groups`` (ints from 0) count as
+    different.  Each round takes the first entry left in each group, and the entries left
+    in its group equal to it join it; an entry that joins none has a value its group has
+    not shown yet (a round takes every entry of each value it meets), so after
+    GROUP_ROUNDS rounds -- enough for the few distinct vertices of a position -- the
+    entries left are numbered by one sort of their (value, group) hashes.  Each entry's
+    representative is then its value's first entry, and the representatives in index
+    order are the first-seen order."""
     n = len(values)
     rep = np.empty(n, np.intp)                  # each entry's first equal entry
     left = np.arange(n)
@@ -2039,7 +2060,7 @@ def _first_seen_grouped(values, groups):
         rep[left] = left[sub_first[sub_inverse]]
     is_first = rep == np.arange(n)
     rank = np.cumsum(is_first) - 1
-    return np.flatnonzero(is_first), rank[rep]
+    return np.flatnonzero(is_first), rank[rep], rep
 
 
 def _first_seen(values):
