@@ -1,6 +1,8 @@
 """The builder's cost grows linearly with the file: 10x the shapes, transforms or nesting
 costs about 10x the time (not 100x).  The trees are made directly (no parsing: its cost is
-the parser's), and only the build (traversal and scene) is timed, in CPU seconds."""
+the parser's), and only the build (traversal and scene) is timed, in this thread's CPU
+seconds (the build is single-threaded; process time would count idle OpenCL and BLAS
+threads left by earlier tests)."""
 import time
 
 import numpy as np
@@ -30,6 +32,24 @@ def exporter_world(n_shapes):
     return node("Separator", shapes)
 
 
+def shapes_between_primitives(n_shapes):
+    """Exporter boxes with a Cube after every other one, some boxes of a Material per face:
+    the boxes' materials are numbered in segments between the Cubes'."""
+    rng = np.random.default_rng(2)
+    shapes = []
+    for k in range(n_shapes):
+        face_colours = k % 3 == 0
+        shapes.append(node("Separator", [
+            node("Material", diffuseColor=rng.random((6 if face_colours else 1, 3))),
+            node("MaterialBinding", value="PER_FACE" if face_colours else "OVERALL"),
+            node("Coordinate3", point=CUBE_CORNERS + rng.uniform(-100, 100, 3)),
+            node("IndexedFaceSet", coordIndex=CUBE_INDEX.copy())]))
+        if k % 2:
+            shapes.append(node("Separator", [node("Material", diffuseColor=rng.random((1, 3))),
+                                             node("Cube")]))
+    return node("Separator", shapes)
+
+
 def flat_translations(n):
     return node("Separator", [node("Translation", translation=np.array([i % 7, 0.5, 0.0]))
                               for i in range(n)] + [node("Cube")])
@@ -47,11 +67,11 @@ def build_seconds(root, repeats=2):
     best = float("inf")
     for _ in range(repeats):
         log = WarningLog()
-        t = time.process_time()
+        t = time.thread_time()
         b = Builder(log, lambda path: None, DEFAULT_LIMITS)
         b.traverse(root)
         scene = b.scene("gen")
-        best = min(best, time.process_time() - t)
+        best = min(best, time.thread_time() - t)
     return best, scene
 
 
@@ -68,6 +88,15 @@ def test_many_small_shapes_build_in_linear_time():
     s1, s10 = assert_linear(exporter_world, 300)
     assert s1.n_triangles == 300 * 12 and s10.n_triangles == 3000 * 12
     assert len(s10.materials) == 3000
+
+
+def test_shapes_between_primitives_build_in_linear_time():
+    s1, s10 = assert_linear(shapes_between_primitives, 300)
+    assert s10.n_triangles == 3000 * 12 + 1500 * 12
+    # one material per box (six for a third of them) and per Cube, in the traversal's order
+    assert len(s10.materials) == 1000 * 6 + 2000 + 1500
+    first_of = np.unique(s10.triangle_material, return_index=True)[1]
+    assert (np.diff(first_of) > 0).all()
 
 
 def test_many_flat_transforms_build_in_linear_time():
