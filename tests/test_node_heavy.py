@@ -259,3 +259,28 @@ def test_corners_shared_by_position_are_those_of_one_sort(monkeypatch, hashed):
     ref_first, ref_inverse = _first_seen(np.ascontiguousarray(key).view(
         np.dtype((np.void, key.itemsize * key.shape[1]))).reshape(-1))
     assert np.array_equal(first, ref_first) and np.array_equal(inverse, ref_inverse)
+
+
+def hinges_at_the_crease(n, angle, seed=5):
+    """``n`` pairs of triangles, each pair sharing an edge and a corner at ``angle`` between
+    their planes (to rounding: each pair turned and moved at random), apart."""
+    rng = np.random.default_rng(seed)
+    local = np.array([[0, 0, 0], [1, 0, 0], [0.5, -1, 0],
+                      [0.5, np.cos(angle), np.sin(angle)]])
+    q = rng.normal(size=(n, 3, 3))
+    turns = np.linalg.qr(q)[0]                            # random rotations
+    positions = (local[None] @ turns.transpose(0, 2, 1) + rng.uniform(-50, 50, (n, 1, 3)))
+    tris = np.array([[0, 2, 1], [0, 1, 3]]) + 4 * np.arange(n)[:, None, None]
+    return positions.reshape(-1, 3), tris.reshape(-1, 3)
+
+
+def test_angles_at_the_crease_are_compared_alike_by_blocks_and_passes(monkeypatch):
+    from clraster.scene import normals
+    angle = 0.5
+    positions, tris = hinges_at_the_crease(3000, angle)
+    blocks = normals.crease_normals(positions, tris, angle)
+    taken = np.abs(blocks[0::2, 0] - blocks[1::2, 0]).sum(axis=1) < 1e-9   # pair merged
+    assert 0 < taken.sum() < len(taken)                   # both sides of the threshold
+    monkeypatch.setattr(normals, "BLOCK_MAX_DEGREE", 0)   # every vertex by the passes
+    passes = normals.crease_normals(positions, tris, angle)
+    assert np.array_equal(blocks.view(np.uint64), passes.view(np.uint64))

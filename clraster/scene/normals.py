@@ -64,7 +64,7 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
         step = max(1, ROWS_PER_SLICE // d)            # vertices a slice: small temporaries
         for at in range(0, len(of_d), step):
             rows = (of_d[at:at + step, None] + np.arange(d)).reshape(-1)
-            _pairwise_block(fn_xyz, face_id, tri_of[rows], counts[rows], d,
+            _pairwise_block(fn, fn_xyz, face_id, tri_of[rows], counts[rows], d,
                             cos_crease[rows].reshape(-1, d, 1) if per_corner else cos_crease,
                             out, dest[rows])
     high = lengths > BLOCK_MAX_DEGREE
@@ -78,14 +78,19 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
         out[dest[rows]] = _normalized(sums, out=sums)
 
 
-def _pairwise_block(fn_xyz, face_id, tris, counts, d, limit, out, dest):
+def _pairwise_block(fn, fn_xyz, face_id, tris, counts, d, limit, out, dest):
     """_pairwise for the corners of vertices of degree ``d``, each vertex's d corners in a
     row (``fn_xyz``: the face normals' x, y and z columns; ``tris``: each corner's
-    triangle; ``limit``: the cosine, or one per corner shaped (vertices, d, 1)): d passes, pass k adding the face of each vertex's corner k to the
-    corners of that vertex that take it.  The arrays are (d, vertices), one per normal
-    component, so that every operation runs along the vertices (a few corners of a vertex
-    make inner loops too short); a dot product sums x, y, then z, as einsum does."""
+    triangle; ``limit``: the cosine, or one per corner shaped (vertices, d, 1)): the
+    (d, d, vertices) angles at once, then d passes, pass k adding the face of each
+    vertex's corner k to the corners of that vertex that take it.  The arrays are laid
+    out (d, vertices), so that every operation runs along the vertices (a few corners of
+    a vertex make inner loops too short); the angles are einsum's, as in
+    :func:`_pairwise_prefix`."""
     corner = tris.reshape(-1, d).T                       # (d, vertices)
+    normals = np.take(fn, corner, axis=0)                # (d, vertices, 3)
+    # [k, j, g]: the cosine between the faces of corners j and k of vertex g
+    cosines = np.einsum("jgc,kgc->kjg", normals, normals)
     x, y, z = (np.take(column, corner) for column in fn_xyz)
     face = face_id[corner]
     counted = counts.reshape(-1, d).T
@@ -94,10 +99,7 @@ def _pairwise_block(fn_xyz, face_id, tris, counts, d, limit, out, dest):
     sx, sy, sz = np.zeros_like(x), np.zeros_like(x), np.zeros_like(x)
     for k in range(d):
         # [j, g]: corner j of vertex g takes the face of its corner k
-        dot = x * x[k]
-        dot += y * y[k]
-        dot += z * z[k]
-        take = dot > limit
+        take = cosines[k] > limit
         take |= face == face[k]
         take &= counted[k]
         np.add(sx, x[k], out=sx, where=take)
@@ -297,7 +299,7 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         """(S, 3, 3) normals of the corners of triangles ``subset`` (default: all); a
         creased vertex's triangles must all be in it."""
         sub = np.arange(n_t) if subset is None else np.asarray(subset)
-        corner_vertex = tri[sub].reshape(-1).astype(np.intp)
+        corner_vertex = (tri if subset is None else tri[sub]).reshape(-1).astype(np.intp)
         slow = np.flatnonzero(creased[corner_vertex])
         if len(slow) == len(corner_vertex):          # every corner is set below
             acc = np.empty((len(corner_vertex), 3))

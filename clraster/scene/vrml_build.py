@@ -1792,7 +1792,9 @@ class Builder:
         smooth = np.flatnonzero(smooth_tri)
 
         v_pos, v_nrm, v_mat, v_chunk, v_uv = [], [], [], [], []
-        out_tris = None if len(smooth) == len(tris) else np.empty((len(tris), 3), np.int64)
+        all_dedupe = len(dedupe) == len(tris)       # (then no copies of the whole arrays)
+        out_tris = None if len(smooth) == len(tris) or all_dedupe else \
+            np.empty((len(tris), 3), np.int64)
         n_s = 0
         if len(smooth):
             if len(smooth) == len(tris):
@@ -1819,12 +1821,11 @@ class Builder:
                 out_tris[smooth] = remapped
             n_s = int(used.sum())
         if len(dedupe):
-            t_d = tris[dedupe]
+            t_d = tris if all_dedupe else tris[dedupe]
             is_given = given[dedupe]
             if not is_given.any():                  # generated normals only: no copy
-                whole = gen is every and len(dedupe) == len(tris)
-                cn = corner_normals(None if whole else dedupe if gen is every
-                                    else np.searchsorted(gen, dedupe))
+                cn = corner_normals(None if gen is every and all_dedupe else
+                                    dedupe if gen is every else np.searchsorted(gen, dedupe))
             else:
                 cn = np.empty((len(dedupe), 3, 3))
                 rows = np.flatnonzero(is_given)
@@ -1840,7 +1841,8 @@ class Builder:
             # a vertex per distinct (position, normal, material, texture coordinate)
             corner_pos = t_d.reshape(-1)
             np.add(cn, 0.0, out=cn)                                 # -0.0 -> 0.0
-            columns = [cn.reshape(-1, 3), corner_mat[dedupe].reshape(-1)]
+            columns = [cn.reshape(-1, 3),
+                       (corner_mat if all_dedupe else corner_mat[dedupe]).reshape(-1)]
             if textured:
                 uv_all = np.concatenate([b.uv if b.uv is not None else
                                          np.zeros((len(b.tris), 3, 2)) for b in blocks])
@@ -1854,7 +1856,10 @@ class Builder:
             v_chunk.append(pos_chunk[src])
             if textured:
                 v_uv.append(columns[2][first])
-            out_tris[dedupe] = inverse.reshape(-1, 3) + n_s
+            if all_dedupe:
+                out_tris = inverse.reshape(-1, 3).astype(np.int64, copy=False)
+            else:
+                out_tris[dedupe] = inverse.reshape(-1, 3) + n_s
         v_chunk = _join(v_chunk)
         pos_out, nrm_out, mat_out = (_join(v) for v in (v_pos, v_nrm, v_mat))
         uv_out = _join(v_uv) if textured else None
