@@ -322,8 +322,9 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
             starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
             lengths = np.diff(np.r_[starts, len(sorted_v)])
             _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_full, acc, order)
-            if copies is not None:
-                acc[copies[0]] = acc[copies[1]]
+            if copies is not None:              # rows copied as 24-byte items: one gather
+                rows = acc.view(np.dtype((np.void, acc.itemsize * 3))).reshape(-1)
+                rows[copies[0]] = rows[copies[1]]
         return acc.reshape(len(sub), 3, 3)
     return mean, creased, corner_normals
 

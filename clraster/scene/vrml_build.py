@@ -52,6 +52,7 @@ import bisect
 import contextlib
 import gc
 import itertools
+import operator
 from typing import NamedTuple
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -85,7 +86,7 @@ _ZERO_RGB = (0.0, 0.0, 0.0)
 #: coordIndex length from which a face set's triangle bound counts every face exactly
 _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
-_INT64 = np.dtype(np.int64)
+_INT64, _FLOAT64 = np.dtype(np.int64), np.dtype(np.float64)
 #: a Material node's fields as Builder.material_id reads them (name, values per entry), and
 #: their defaults in that order (ambient, diffuse, specular, emissive, shininess,
 #: transparency)
@@ -750,8 +751,21 @@ class Builder:
             if visits > max_nodes:
                 self._budget("max_nodes", visits, "nodes")
             k = node.is_a or node.type
-            # the kinds in the order of how often files hold them
-            if k == "IndexedFaceSet" or k in _PRIMITIVES:
+            # the kinds in the order of how often files hold them: a Separator, Material,
+            # Coordinate3 and IndexedFaceSet per shape as exporters write them
+            if k == "Separator" or k == "WWWAnchor":
+                push(("restore", st))
+                owned = False
+                extend(reversed(node.children))
+            elif k == "Material":
+                if not owned:
+                    st, owned = st.copy(), True
+                st.material = node
+            elif k == "Coordinate3":
+                if not owned:
+                    st, owned = st.copy(), True
+                st.coords = _points(node.fields.get("point"), 3, 1)
+            elif k == "IndexedFaceSet" or k in _PRIMITIVES:
                 bound = own_triangles.get(id(node))
                 self._triangles += self._own_bound(node) if bound is None else bound
                 if self._triangles > max_tris:
@@ -764,18 +778,6 @@ class Builder:
                     self._budget("max_triangles", self._triangles, "triangles")
                 self.line_records.append((node, st))
                 owned = False
-            elif k == "Separator" or k == "WWWAnchor":
-                push(("restore", st))
-                owned = False
-                extend(reversed(node.children))
-            elif k == "Material":
-                if not owned:
-                    st, owned = st.copy(), True
-                st.material = node
-            elif k == "Coordinate3":
-                if not owned:
-                    st, owned = st.copy(), True
-                st.coords = _points(node.fields.get("point"), 3, 1)
             elif k in _TRANSFORMS:
                 matrix = st.matrix @ transform_matrix(node)
                 if not owned:
@@ -1517,16 +1519,22 @@ class Builder:
                     blocks.append(block)
         if n_batch:
             self._batch_materials(done, rows_numbered, n_batch, mats, special)
-            # per shape of the batch: what a shape alone takes from its state
+            # per shape of the batch: what a shape alone takes from its state (read by
+            # C-level maps; culling and light masks worked out once per distinct value)
             states = [item[2] for item in rows]
-            mirrors, light_mask = self._mirrors, self._light_mask
-            flip = [(st.vertex_ordering == "CLOCKWISE") != (not st.identity and mirrors(st))
-                    for st in states]
-            cull = [st.shape_type == "SOLID" and st.vertex_ordering in _KNOWN_ORDERINGS
-                    for st in states]
-            mask = [light_mask(st) for st in states]
-            crease = [st.crease_angle for st in states]
-            block = self._batch_block(done, mats, special, flip, cull, mask, crease)
+            ordering, shape_type, lights, crease, identity = zip(*map(_STATE_OF_BATCH, states))
+            flip = list(map(operator.eq, ordering, itertools.repeat("CLOCKWISE")))
+            if not all(identity):
+                mirrors = self._mirrors
+                flip = [f != (not i and mirrors(st))
+                        for f, i, st in zip(flip, identity, states)]
+            hints = list(zip(shape_type, ordering))
+            cull_of = {h: h[0] == "SOLID" and h[1] in _KNOWN_ORDERINGS for h in set(hints)}
+            cull = list(map(cull_of.__getitem__, hints))
+            light_mask = self._light_mask
+            mask_of = {key: light_mask(st) for key, st in dict(zip(lights, states)).items()}
+            mask = list(map(mask_of.__getitem__, lights))
+            block = self._batch_block(done, mats, special, flip, cull, mask, list(crease))
             if len(block.tris):
                 blocks.append(block)
         prim_blocks, prim_parts = self._primitive_groups(primitive_uses)
@@ -1923,8 +1931,8 @@ def _points(value, width, default_rows):
     so that every use of a node sees the same array object (the instancing key)."""
     if value is None:
         return np.zeros((default_rows, width))
-    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 2 \
-            and value.shape[1] == width:
+    if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape[1] == width \
+            and (value.dtype is _FLOAT64 or value.dtype == np.float64):
         return value
     return np.asarray(value, np.float64).reshape(-1, width)
 
@@ -1941,6 +1949,9 @@ def _similarity(matrix):
 
 
 _KNOWN_ORDERINGS = ("CLOCKWISE", "COUNTERCLOCKWISE")
+#: what Builder._blocks reads of the state of each shape of the batch
+_STATE_OF_BATCH = operator.attrgetter("vertex_ordering", "shape_type", "lights",
+                                      "crease_angle", "identity")
 
 
 #: the parts that close a Cone or Cylinder (VRML 1.0 ``parts``; ALL stands for them all)
