@@ -284,3 +284,12 @@ def test_angles_at_the_crease_are_compared_alike_by_blocks_and_passes(monkeypatc
     monkeypatch.setattr(normals, "BLOCK_MAX_DEGREE", 0)   # every vertex by the passes
     passes = normals.crease_normals(positions, tris, angle)
     assert np.array_equal(blocks.view(np.uint64), passes.view(np.uint64))
+
+
+@pytest.mark.parametrize("top", [1, 300, 1 << 16, 1 << 20, 1 << 40, 1 << 50])
+def test_stable_order_is_numpys_stable_sort(top):
+    from clraster.scene.normals import stable_order
+    keys = np.random.default_rng(top % 97).integers(0, top, 20_000)
+    assert np.array_equal(stable_order(keys), np.argsort(keys, kind="stable"))
+    assert np.array_equal(stable_order(keys.astype(np.int32) if top < 1 << 31 else keys),
+                          np.argsort(keys, kind="stable"))

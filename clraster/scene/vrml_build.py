@@ -66,7 +66,7 @@ from .files import FileRefused, is_url, resolve_reference
 from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
 from .lod import Lod
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
-from .normals import crease_vertices
+from .normals import crease_vertices, stable_order
 from .primitives import cone, cube, cylinder, max_triangles, sphere
 from . import text
 from .textures import TextureLoadError, load_image, sfimage_to_rgba
@@ -1742,7 +1742,7 @@ class Builder:
         tri_chunk = cat["tri_chunk"]
         order = None
         if (tri_chunk[1:] < tri_chunk[:-1]).any():
-            order = np.argsort(tri_chunk, kind="stable")
+            order = stable_order(tri_chunk)
             tris, faces, given = tris[order], faces[order], given[order]
             cat = {k: v[order] for k, v in cat.items()}
             tri_chunk = cat["tri_chunk"]
@@ -1874,7 +1874,7 @@ class Builder:
         perm = None
         if (smooth is every or len(smooth)) and len(dedupe) or \
                 (v_chunk[1:] < v_chunk[:-1]).any():
-            perm = np.argsort(v_chunk, kind="stable")
+            perm = stable_order(v_chunk)
             new_index = np.empty_like(perm)
             new_index[perm] = np.arange(len(perm))
             pos_out, nrm_out, mat_out = pos_out[perm], nrm_out[perm], mat_out[perm]
