@@ -87,6 +87,7 @@ _ZERO_RGB = (0.0, 0.0, 0.0)
 _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
 _INT64, _FLOAT64 = np.dtype(np.int64), np.dtype(np.float64)
+_FIELDS = operator.attrgetter("fields")
 #: a Material node's fields as Builder.material_id reads them (name, values per entry), and
 #: their defaults in that order (ambient, diffuse, specular, emissive, shininess,
 #: transparency)
@@ -517,7 +518,8 @@ class Builder:
         absent or empty; a "pre-lit" node's first three colours 0), as
         :meth:`material_id` reads them; None when a value is not a parser's array of its
         field or lies outside what material_id takes without a warning."""
-        fields = [node.fields if node is not None else {} for node in nodes]
+        fields = list(map(_FIELDS, nodes)) if None not in nodes else \
+            [node.fields if node is not None else {} for node in nodes]
         n = len(fields)
         rows = np.tile(_MATERIAL_DEFAULTS, (n, 1))
         empty = []
@@ -1548,9 +1550,13 @@ class Builder:
         ``special`` ({row: (T, 3) corner materials}) for one of several by its binding."""
         rows = (np.flatnonzero(np.diff(done.bounds[first:end + 1])) + first).tolist()
         states = [done.batch[r][2] for r in rows]
-        count = self.material_count
-        plain = [st.material_binding == "OVERALL" or st.material_binding == "DEFAULT"
-                 or count(st.material) == 1 for st in states]
+        bindings = list(map(_MATERIAL_BINDING, states))
+        if set(bindings) <= {"OVERALL", "DEFAULT"}:      # one material a shape: one block
+            plain = [True] * len(rows)
+        else:
+            count = self.material_count
+            plain = [binding == "OVERALL" or binding == "DEFAULT" or count(st.material) == 1
+                     for binding, st in zip(bindings, states)]
         at = 0
         while at < len(rows):
             try:
@@ -1558,8 +1564,8 @@ class Builder:
             except ValueError:
                 upto = len(rows)
             if upto > at:
-                mats[rows[at:upto]] = self._first_materials([st.material
-                                                             for st in states[at:upto]])
+                mats[rows[at:upto]] = self._first_materials(list(map(_MATERIAL_NODE,
+                                                                     states[at:upto])))
             if upto < len(rows):
                 r, b = rows[upto], done
                 lo, hi = int(b.bounds[r]), int(b.bounds[r + 1])
@@ -1949,6 +1955,8 @@ def _similarity(matrix):
 
 
 _KNOWN_ORDERINGS = ("CLOCKWISE", "COUNTERCLOCKWISE")
+_MATERIAL_BINDING, _MATERIAL_NODE = (operator.attrgetter("material_binding"),
+                                     operator.attrgetter("material"))
 #: what Builder._blocks reads of the state of each shape of the batch
 _STATE_OF_BATCH = operator.attrgetter("vertex_ordering", "shape_type", "lights",
                                       "crease_angle", "identity")
