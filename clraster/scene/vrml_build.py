@@ -87,7 +87,8 @@ _ZERO_RGB = (0.0, 0.0, 0.0)
 _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
 _INT64, _FLOAT64 = np.dtype(np.int64), np.dtype(np.float64)
-_FIELDS = operator.attrgetter("fields")
+_FIELDS, _TYPE, _IS_A = (operator.attrgetter(name) for name in ("fields", "type", "is_a"))
+_TEXTURE, _NORMALS = operator.attrgetter("texture"), operator.attrgetter("normals")
 #: a Material node's fields as Builder.material_id reads them (name, values per entry), and
 #: their defaults in that order (ambient, diffuse, specular, emissive, shininess,
 #: transparency)
@@ -326,22 +327,39 @@ class Builder:
         kept for the traversal; the small face sets (most shapes of a node-heavy file) are
         bounded together by numpy."""
         small, total = [], 0
-        for node in shapes:
-            ci = node.fields.get("coordIndex") if node.type == "IndexedFaceSet" else None
-            if (isinstance(ci, np.ndarray) and ci.dtype == np.int64 and ci.ndim == 1
-                    and 3 <= len(ci) < _EXACT_BOUND_CORNERS):
-                small.append((node, ci))
+        cis = None
+        if set(map(_TYPE, shapes)) == {"IndexedFaceSet"}:      # read by C-level maps
+            cis = list(map(dict.get, map(_FIELDS, shapes), itertools.repeat("coordIndex")))
+            if set(map(type, cis)) != {np.ndarray} or {c.dtype for c in cis} != {_INT64} \
+                    or {c.ndim for c in cis} != {1}:
+                cis = None
+        if cis is not None:
+            lengths = np.fromiter(map(len, cis), np.int64, len(cis))
+            is_small = (lengths >= 3) & (lengths < _EXACT_BOUND_CORNERS)
+            if is_small.all():
+                small = list(zip(shapes, cis))
             else:
-                total += self._own_bound(node)
+                small = [(n, ci) for n, ci, x in zip(shapes, cis, is_small.tolist()) if x]
+                total += sum(self._own_bound(n) for n, x in zip(shapes, is_small.tolist())
+                             if not x)
+        else:
+            for node in shapes:
+                ci = node.fields.get("coordIndex") if node.type == "IndexedFaceSet" else None
+                if (isinstance(ci, np.ndarray) and ci.dtype == np.int64 and ci.ndim == 1
+                        and 3 <= len(ci) < _EXACT_BOUND_CORNERS):
+                    small.append((node, ci))
+                else:
+                    total += self._own_bound(node)
         if small:
             # the small-face-set bound of _own_bound for each list at once
-            lengths = np.fromiter((len(ci) for _, ci in small), np.int64, len(small))
-            joined = np.concatenate([ci for _, ci in small])
+            nodes, small_cis = zip(*small)
+            lengths = np.fromiter(map(len, small_cis), np.int64, len(small))
+            joined = np.concatenate(small_cis)
             ends = np.cumsum(lengths)
             seps = np.add.reduceat((joined < 0).astype(np.int64), ends - lengths)
             open_end = joined[ends - 1] >= 0
             bounds = np.maximum(lengths - 3 * seps - 2 * open_end, 0)
-            self._own_triangles.update(zip([id(n) for n, _ in small], bounds.tolist()))
+            self._own_triangles.update(zip(map(id, nodes), bounds.tolist()))
             total += int(bounds.sum())
         return total
 
@@ -1476,12 +1494,20 @@ class Builder:
         """Every shape as _Blocks, chunk number = record number (the traversal's order)."""
         batch, alone = [], []
         instanced = self._instanced()
-        for chunk, (node, st) in enumerate(self.records):
-            if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
-                if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
-                    batch.append((chunk, node, st))
-                else:
-                    alone.append(chunk)
+        nodes, states = zip(*self.records) if self.records else ((), ())
+        if (not instanced and set(map(_IS_A, nodes)) == {""}
+                and set(map(_TYPE, nodes)) == {"IndexedFaceSet"}
+                and max(map(_TEXTURE, states)) < 0
+                and list(map(id, map(_NORMALS, states))).count(id(None)) == len(states)):
+            # face sets only, none textured or with normals (read by C-level maps)
+            batch = list(zip(range(len(nodes)), nodes, states))
+        else:
+            for chunk, (node, st) in enumerate(self.records):
+                if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
+                    if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
+                        batch.append((chunk, node, st))
+                    else:
+                        alone.append(chunk)
         done, rebuilt = self._batch_face_sets(batch)
         alone = set(alone) | {item[0] for item in rebuilt}
         rows = [] if done is None else done.batch
