@@ -122,7 +122,7 @@ class _State:
         """A snapshot: matrices are replaced by the traversal, never changed in place, so
         a shallow copy keeps this state as it is."""
         new = _State.__new__(_State)
-        new.__dict__.update(self.__dict__)
+        new.__dict__ = self.__dict__.copy()
         return new
 
 
