@@ -1,7 +1,7 @@
 """Load throughput of the VRML 1.0 loader on generated files, from big meshes to node-heavy files.
 
     python benchmarks/load_speed.py [--only CASE,...] [--runs 3] [--timeout S]
-        [--triangles 1000000] [--markdown FILE [--append]] [--keep DIR]
+        [--triangles 1000000] [--markdown FILE [--append]] [--keep DIR] [--stages]
 
 Cases (files written into a temp folder, or into --keep DIR):
   triangles    a 1M-triangle sphere: Coordinate3 points, IndexedFaceSet with -1 separators,
@@ -22,7 +22,9 @@ seconds, and the whole process's wall time, interpreter start and imports includ
 best of --runs loads in one process (wall and CPU seconds: on a shared machine the CPU
 seconds are the steadier figure); and for the mesh cases the peak memory traced during a
 load (tracemalloc) against the final arrays.  A load past --timeout seconds is stopped and
-shown as "> S s"."""
+shown as "> S s".  --stages adds, per case, the CPU seconds of the loading thread in each
+stage of a load (parsing the text; the builder's walk; the scene it builds from what the
+walk recorded), best of --runs in one more process."""
 import argparse
 import json
 import os
@@ -193,10 +195,31 @@ def child(path, runs, trace):
         print(json.dumps({"peak_traced_bytes": peak}), flush=True)
 
 
-def run_child(path, runs, trace, timeout_s):
+def stages_child(path, runs):
+    """In a fresh interpreter: the CPU seconds of this thread (the loading is
+    single-threaded) in each stage of ``runs`` loads of ``path``, one JSON line each."""
+    from clraster.scene import vrml, vrml_build, vrml_parse
+    from clraster.scene.warnings_log import WarningLog
+    text = Path(path).read_text()
+    for _ in range(runs):
+        log = WarningLog()
+        t0 = time.thread_time()
+        root = vrml_parse.parse_text(text, str(path), log)
+        t1 = time.thread_time()
+        limits = vrml._limits(None, None, None)
+        builder = vrml_build.Builder(log, vrml._inline_loader(log, limits, len(text)), limits)
+        builder.traverse(root)
+        t2 = time.thread_time()
+        builder.scene(Path(path).name)
+        t3 = time.thread_time()
+        print(json.dumps({"parse_s": t1 - t0, "walk_s": t2 - t1, "scene_s": t3 - t2}),
+              flush=True)
+
+
+def run_child(path, runs, trace, timeout_s, mode="--child"):
     """(JSON records the child printed, process wall seconds, the last line of its stderr
     when it failed, else None)."""
-    cmd = [sys.executable, __file__, "--child", str(path), "--runs", str(runs)]
+    cmd = [sys.executable, __file__, mode, str(path), "--runs", str(runs)]
     if trace:
         cmd.append("--trace")
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
@@ -237,7 +260,21 @@ def measure(name, path, args):
     row["runs_done"] = len(times)
     peaks = [r["peak_traced_bytes"] for r in recs if "peak_traced_bytes" in r]
     row["peak_bytes"] = peaks[0] if peaks else None
+    if args.stages:
+        recs, _, _ = run_child(path, args.runs, False,
+                               args.timeout * args.runs + STARTUP_MARGIN_S, "--stages-child")
+        if len(recs) == args.runs:
+            row["stages"] = {k: min(r[k] for r in recs) for k in ("parse_s", "walk_s",
+                                                                  "scene_s")}
     return row
+
+
+def stage_lines(rows, runs):
+    """One line per case with stages measured: its best CPU seconds per stage."""
+    return "".join(f"- {r['case']}: parse {r['stages']['parse_s']:.3f} s, walk "
+                   f"{r['stages']['walk_s']:.3f} s, scene {r['stages']['scene_s']:.3f} s "
+                   f"(CPU of the loading thread, best of {runs})\n"
+                   for r in rows if r.get("stages"))
 
 
 def _speed(seconds, size_mb, timeout, failure=None):
@@ -296,11 +333,17 @@ def main(argv=None):
     ap.add_argument("--append", action="store_true", help="add rows to --markdown's table")
     ap.add_argument("--keep", default=None, metavar="DIR", help="write the files here, keep them")
     ap.add_argument("--no-trace", action="store_true", help="skip the tracemalloc load")
+    ap.add_argument("--stages", action="store_true",
+                    help="also the CPU seconds of each stage of a load (parse, walk, scene)")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--stages-child", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--trace", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         child(args.child, args.runs, args.trace)
+        return 0
+    if args.stages_child:
+        stages_child(args.stages_child, args.runs)
         return 0
     names = [n for n in args.only.split(",") if n]
     unknown = [n for n in names if n not in CASES]
@@ -321,8 +364,10 @@ def main(argv=None):
             path.unlink()
     if not args.keep:
         folder.rmdir()
+    print(stage_lines(rows, args.runs), end="", flush=True)
     if args.markdown:
         text = markdown(rows, args.runs, header=not (args.append and Path(args.markdown).exists()))
+        text += stage_lines(rows, args.runs)
         with open(args.markdown, "a" if args.append else "w") as f:
             f.write(text)
     return 0

@@ -13,10 +13,14 @@ changes it changes a shallow copy (matrices are replaced, never changed in place
 share them).  :meth:`Builder.scene` then does the numeric work in batches: the face sets
 without textures or given normals -- the small shapes exporters write by the thousand -- are
 concatenated and triangulated in one call, crease normals are computed once over every shape
-whose normals are generated, and vertices are shared in one pass.  Shapes never share
-positions, and every sum and threshold runs per vertex in the same order as for a shape
-alone, so the arrays are bit for bit those of building shape by shape.  Per shape the
-Python work is a record, its material and a few lookups.
+whose normals are generated, and vertices are shared in one pass, grouped by position (a
+position's few vertices found without a sort).  Shapes never share positions, and every
+sum and threshold runs per vertex in the same order as for a shape alone, so the arrays
+are bit for bit those of building shape by shape.  The materials of the batch are read as
+one block: the Material nodes' first entries in a (nodes, 14) array, checked at once, and
+numbered in the traversal's order (the batch's shapes before each other shape get theirs
+before it); nodes whose values need a warning are made one by one, as for a shape alone.
+Per shape the Python work is a record and a few C-level maps over the shapes' fields.
 
 Instancing.  A face set of at least ``INSTANCE_MIN_CORNERS`` coordIndex entries reached more
 than once (DEF/USE) under the same state (the cache key: the node, its Coordinate3, Normal
