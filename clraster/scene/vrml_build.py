@@ -517,10 +517,12 @@ class Builder:
             values = list(zip(zip(c[0], c[1], c[2]), zip(c[3], c[4], c[5]),
                               zip(c[6], c[7], c[8]), zip(c[9], c[10], c[11]), c[12], c[13]))
             material_ids, materials = self._material_ids, self.materials
-            if material_ids.keys().isdisjoint(values) and len(set(values)) == len(values):
+            ids = range(len(materials), len(materials) + len(values))
+            fresh = dict(zip(values, ids))      # (update reuses the hashes worked out here)
+            if len(fresh) == len(values) and (not material_ids
+                                              or material_ids.keys().isdisjoint(fresh)):
                 # all new and distinct (one Material node per shape, as exporters write)
-                ids = range(len(materials), len(materials) + len(values))
-                material_ids.update(zip(values, ids))
+                material_ids.update(fresh)
                 materials.extend(itertools.starmap(Material, values))
             else:
                 ids = []
