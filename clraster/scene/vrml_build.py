@@ -93,6 +93,8 @@ _NO_INDEX = np.array([-1], np.int64)
 _INT64, _FLOAT64 = np.dtype(np.int64), np.dtype(np.float64)
 _FIELDS, _TYPE, _IS_A = (operator.attrgetter(name) for name in ("fields", "type", "is_a"))
 _TEXTURE, _NORMALS = operator.attrgetter("texture"), operator.attrgetter("normals")
+_COORDS, _IDENTITY = operator.attrgetter("coords"), operator.attrgetter("identity")
+_CHUNK, _NODE, _STATE = (operator.itemgetter(i) for i in range(3))  # of (chunk, node, state)
 #: a Material node's fields as Builder.material_id reads them (name, values per entry), and
 #: their defaults in that order (ambient, diffuse, specular, emissive, shininess,
 #: transparency)
@@ -1361,11 +1363,12 @@ class Builder:
         together: a _Batch (None for none) holding, per shape, what face_set computes for
         it alone, and the list of the shapes that must be built alone (bad indices)."""
         alone = []
-        cis = [item[1].fields.get("coordIndex", _DEFAULT_COORD_INDEX) for item in batch]
+        cis = list(map(dict.get, map(_FIELDS, map(_NODE, batch)),
+                       itertools.repeat("coordIndex"), itertools.repeat(_DEFAULT_COORD_INDEX)))
         if set(map(type, cis)) != {np.ndarray} or {c.dtype for c in cis} != {_INT64}:
             cis = [np.asarray(ci, np.int64) for ci in cis]
         n_ci = np.fromiter(map(len, cis), np.int64, len(cis))
-        n_co = np.fromiter((len(item[2].coords) for item in batch), np.int64, len(batch))
+        n_co = np.fromiter(map(len, map(_COORDS, map(_STATE, batch))), np.int64, len(batch))
         if len(batch) == 1:
             return self._single_face_set(batch, cis[0], n_ci, n_co)
         ci_all = np.concatenate(cis) if cis else np.zeros(0, np.int64)
@@ -1384,8 +1387,9 @@ class Builder:
             return None, alone
         # positions: the identity transform leaves a point as it is but for -0.0, which
         # transform_points' added zero translation turns to 0.0
-        ident = np.array([item[2].identity for item in batch])
-        worlds = [item[2].coords for item in batch]
+        states = list(map(_STATE, batch))
+        ident = np.array(list(map(_IDENTITY, states)))
+        worlds = list(map(_COORDS, states))
         if not ident.all():
             worlds = [w if i else math3d.transform_points(item[2].matrix, w)
                       for item, i, w in zip(batch, ident.tolist(), worlds)]
@@ -1479,7 +1483,7 @@ class Builder:
             tris[rows] = tris[rows][:, [0, 2, 1]]
             if special:             # (else each row's corners share one material)
                 corner_mat[rows] = corner_mat[rows][:, [0, 2, 1]]
-        chunk_ids = np.array([item[0] for item in b.batch])
+        chunk_ids = np.array(list(map(_CHUNK, b.batch)))
         pos_chunk = (np.broadcast_to(chunk_ids, (len(world),)) if len(chunk_ids) == 1
                      else np.repeat(chunk_ids, b.n_co))
         return _Block(positions=world, pos_chunk=pos_chunk, tris=tris,
@@ -1518,7 +1522,7 @@ class Builder:
         alone = set(alone) | {item[0] for item in rebuilt}
         rows = [] if done is None else done.batch
         n_batch = len(rows)
-        batch_chunks = [item[0] for item in rows]
+        batch_chunks = list(map(_CHUNK, rows))
         in_batch = set(batch_chunks)
         mats, special = np.zeros(n_batch, np.int64), {}
         blocks = []
@@ -1555,7 +1559,7 @@ class Builder:
             self._batch_materials(done, rows_numbered, n_batch, mats, special)
             # per shape of the batch: what a shape alone takes from its state (read by
             # C-level maps; culling and light masks worked out once per distinct value)
-            states = [item[2] for item in rows]
+            states = list(map(_STATE, rows))
             ordering, shape_type, lights, crease, identity = zip(*map(_STATE_OF_BATCH, states))
             flip = list(map(operator.eq, ordering, itertools.repeat("CLOCKWISE")))
             if not all(identity):
@@ -1581,7 +1585,8 @@ class Builder:
         numbered in row order: into ``mats`` (one per row) for a row of one material, into
         ``special`` ({row: (T, 3) corner materials}) for one of several by its binding."""
         rows = (np.flatnonzero(np.diff(done.bounds[first:end + 1])) + first).tolist()
-        states = [done.batch[r][2] for r in rows]
+        states = [done.batch[r][2] for r in rows] if len(rows) < len(done.batch) else \
+            list(map(_STATE, done.batch))
         bindings = list(map(_MATERIAL_BINDING, states))
         if set(bindings) <= {"OVERALL", "DEFAULT"}:      # one material a shape: one block
             plain = [True] * len(rows)
