@@ -8,6 +8,26 @@ import numpy as np
 ROWS_PER_SLICE = 1 << 14
 
 
+def stable_order(keys):
+    """``np.argsort(keys, kind="stable")`` of (n,) integers, by passes over 16 bits of the
+    keys at a time from the lowest (numpy sorts 16-bit keys by counting, in linear time,
+    and each pass keeps the order of the last): for keys from 0 below 2**48, a few linear
+    passes instead of a merge sort (3.5x faster on a million keys below 2**20)."""
+    keys = np.asarray(keys)
+    if not len(keys) or keys.dtype.kind not in "iu":
+        return np.argsort(keys, kind="stable")
+    top = int(keys.max())
+    if int(keys.min()) < 0 or top >= 1 << 48:
+        return np.argsort(keys, kind="stable")
+    order, shift = None, 0
+    while order is None or top >> shift:
+        digits = ((keys if order is None else keys[order]) >> shift) & 0xFFFF
+        step = np.argsort(digits.astype(np.uint16), kind="stable")
+        order = step if order is None else order[step]
+        shift += 16
+    return order
+
+
 def _slices(n):
     return (slice(a, a + ROWS_PER_SLICE) for a in range(0, n, ROWS_PER_SLICE))
 
@@ -56,6 +76,7 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
     not taken adds nothing (rather than 0.0, which leaves a sum that starts at +0.0 as it
     is)."""
     per_corner = np.ndim(cos_crease) > 0
+    fn_xyz = tuple(np.ascontiguousarray(fn[:, c]) for c in range(3))    # for the blocks
     # (np.unique would import numpy.ma on its first call: 15 ms of a first load)
     degrees = np.flatnonzero(np.bincount(np.minimum(lengths, BLOCK_MAX_DEGREE + 1)))
     for d in degrees[degrees <= BLOCK_MAX_DEGREE].tolist():
@@ -63,7 +84,7 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
         step = max(1, ROWS_PER_SLICE // d)            # vertices a slice: small temporaries
         for at in range(0, len(of_d), step):
             rows = (of_d[at:at + step, None] + np.arange(d)).reshape(-1)
-            _pairwise_block(fn, face_id, tri_of[rows], counts[rows], d,
+            _pairwise_block(fn, fn_xyz, face_id, tri_of[rows], counts[rows], d,
                             cos_crease[rows].reshape(-1, d, 1) if per_corner else cos_crease,
                             out, dest[rows])
     high = lengths > BLOCK_MAX_DEGREE
@@ -77,21 +98,35 @@ def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, des
         out[dest[rows]] = _normalized(sums, out=sums)
 
 
-def _pairwise_block(fn, face_id, tris, counts, d, limit, out, dest):
+def _pairwise_block(fn, fn_xyz, face_id, tris, counts, d, limit, out, dest):
     """_pairwise for the corners of vertices of degree ``d``, each vertex's d corners in a
-    row (``tris``: each corner's triangle; ``limit``: the cosine, or one per corner shaped
-    (vertices, d, 1)): the (vertices, d, d) angles and face matches at once, then d masked
-    additions."""
-    normals = np.take(fn, tris, axis=0).reshape(-1, d, 3)
-    face = face_id[tris].reshape(-1, d)
-    # [g, j, k]: corner j of vertex g takes the face of its corner k
-    take = np.einsum("gjc,gkc->gjk", normals, normals) > limit
-    take |= face[:, :, None] == face[:, None, :]
-    take &= counts.reshape(-1, 1, d)
-    sums = np.zeros_like(normals)
+    row (``fn_xyz``: the face normals' x, y and z columns; ``tris``: each corner's
+    triangle; ``limit``: the cosine, or one per corner shaped (vertices, d, 1)): the
+    (d, d, vertices) angles at once, then d passes, pass k adding the face of each
+    vertex's corner k to the corners of that vertex that take it.  The arrays are laid
+    out (d, vertices), so that every operation runs along the vertices (a few corners of
+    a vertex make inner loops too short); the angles are einsum's, as in
+    :func:`_pairwise_prefix`."""
+    corner = tris.reshape(-1, d).T                       # (d, vertices)
+    normals = np.take(fn, corner, axis=0)                # (d, vertices, 3)
+    # [k, j, g]: the cosine between the faces of corners j and k of vertex g
+    cosines = np.einsum("jgc,kgc->kjg", normals, normals)
+    x, y, z = (np.take(column, corner) for column in fn_xyz)
+    face = face_id[corner]
+    counted = counts.reshape(-1, d).T
+    if np.ndim(limit):
+        limit = limit.reshape(-1, d).T
+    sx, sy, sz = np.zeros_like(x), np.zeros_like(x), np.zeros_like(x)
     for k in range(d):
-        np.add(sums, normals[:, k:k + 1], out=sums, where=take[:, :, k:k + 1])
-    out[dest] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3))
+        # [j, g]: corner j of vertex g takes the face of its corner k
+        take = cosines[k] > limit
+        take |= face == face[k]
+        take &= counted[k]
+        np.add(sx, x[k], out=sx, where=take)
+        np.add(sy, y[k], out=sy, where=take)
+        np.add(sz, z[k], out=sz, where=take)
+    sums = np.stack([sx.T, sy.T, sz.T], axis=-1).reshape(-1, 3)
+    out[dest] = _normalized(sums, out=sums)
 
 
 def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease):
@@ -129,7 +164,7 @@ def _first_corners(corner_vertex, tri_face, shared):
         # and is near linear here because the corners already come face by face
         key = (_dense_ids(np.repeat(tri_face, 3)).astype(np.int64)
                * (int(corner_vertex.max()) + 1) + corner_vertex)
-        vf = np.argsort(key, kind="stable")
+        vf = stable_order(key)
         first[vf[1:]] = key[vf[1:]] != key[vf[:-1]]
     return first
 
@@ -220,8 +255,9 @@ def _normalized(v, out=None):
     for rows in _slices(len(v)):
         part = v[rows]
         length = np.sqrt(np.einsum("ij,ij->i", part, part))[:, None]
-        np.divide(part, length, out=out[rows], where=length > 0)
-        out[rows][~(length > 0)[:, 0]] = 0.0
+        zero = ~(length > 0)                             # NaN too
+        np.divide(part, np.where(zero, 1.0, length), out=out[rows])
+        out[rows][zero[:, 0]] = 0.0
     return out
 
 
@@ -283,14 +319,14 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         """(S, 3, 3) normals of the corners of triangles ``subset`` (default: all); a
         creased vertex's triangles must all be in it."""
         sub = np.arange(n_t) if subset is None else np.asarray(subset)
-        corner_vertex = tri[sub].reshape(-1).astype(np.intp)
+        corner_vertex = (tri if subset is None else tri[sub]).reshape(-1).astype(np.intp)
         slow = np.flatnonzero(creased[corner_vertex])
         if len(slow) == len(corner_vertex):          # every corner is set below
             acc = np.empty((len(corner_vertex), 3))
         else:                                         # normalised; the others set below
             acc = np.take(mean, corner_vertex, axis=0)
         if len(slow):
-            order = slow[np.argsort(corner_vertex[slow], kind="stable")]
+            order = slow[stable_order(corner_vertex[slow])]
             counts = first[sub].reshape(-1)[order]
             tri_of = sub[order // 3]
             cos_full = _per_triangle_cos(crease_angle, n_t, False)
@@ -306,8 +342,9 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
             starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
             lengths = np.diff(np.r_[starts, len(sorted_v)])
             _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_full, acc, order)
-            if copies is not None:
-                acc[copies[0]] = acc[copies[1]]
+            if copies is not None:              # rows copied as 24-byte items: one gather
+                rows = acc.view(np.dtype((np.void, acc.itemsize * 3))).reshape(-1)
+                rows[copies[0]] = rows[copies[1]]
         return acc.reshape(len(sub), 3, 3)
     return mean, creased, corner_normals
 

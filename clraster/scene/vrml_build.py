@@ -13,10 +13,14 @@ changes it changes a shallow copy (matrices are replaced, never changed in place
 share them).  :meth:`Builder.scene` then does the numeric work in batches: the face sets
 without textures or given normals -- the small shapes exporters write by the thousand -- are
 concatenated and triangulated in one call, crease normals are computed once over every shape
-whose normals are generated, and vertices are shared in one pass.  Shapes never share
-positions, and every sum and threshold runs per vertex in the same order as for a shape
-alone, so the arrays are bit for bit those of building shape by shape.  Per shape the
-Python work is a record, its material and a few lookups.
+whose normals are generated, and vertices are shared in one pass, grouped by position (a
+position's few vertices found without a sort).  Shapes never share positions, and every
+sum and threshold runs per vertex in the same order as for a shape alone, so the arrays
+are bit for bit those of building shape by shape.  The materials of the batch are read as
+one block: the Material nodes' first entries in a (nodes, 14) array, checked at once, and
+numbered in the traversal's order (the batch's shapes before each other shape get theirs
+before it); nodes whose values need a warning are made one by one, as for a shape alone.
+Per shape the Python work is a record and a few C-level maps over the shapes' fields.
 
 Instancing.  A face set of at least ``INSTANCE_MIN_CORNERS`` coordIndex entries reached more
 than once (DEF/USE) under the same state (the cache key: the node, its Coordinate3, Normal
@@ -48,8 +52,11 @@ colours and factors outside the spec's range are clamped, a primitive with a siz
 not positive draws nothing, and coordinates that are not finite or past
 :data:`clraster.math3d.MAX_COORDINATE` drop their triangles, each with a warning naming file
 and line.  numpy's floating-point warnings are silenced here: the conditions are tested."""
+import bisect
 import contextlib
 import gc
+import itertools
+import operator
 from typing import NamedTuple
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -63,7 +70,7 @@ from .files import FileRefused, is_url, resolve_reference
 from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
 from .lod import Lod
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
-from .normals import crease_vertices
+from .normals import crease_vertices, stable_order
 from .primitives import cone, cube, cylinder, max_triangles, sphere
 from . import text
 from .textures import TextureLoadError, load_image, sfimage_to_rgba
@@ -83,6 +90,17 @@ _ZERO_RGB = (0.0, 0.0, 0.0)
 #: coordIndex length from which a face set's triangle bound counts every face exactly
 _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
+_INT64, _FLOAT64 = np.dtype(np.int64), np.dtype(np.float64)
+_FIELDS, _TYPE, _IS_A = (operator.attrgetter(name) for name in ("fields", "type", "is_a"))
+_TEXTURE, _NORMALS = operator.attrgetter("texture"), operator.attrgetter("normals")
+_COORDS, _IDENTITY = operator.attrgetter("coords"), operator.attrgetter("identity")
+_CHUNK, _NODE, _STATE = (operator.itemgetter(i) for i in range(3))  # of (chunk, node, state)
+#: a Material node's fields as Builder.material_id reads them (name, values per entry), and
+#: their defaults in that order (ambient, diffuse, specular, emissive, shininess,
+#: transparency)
+_MATERIAL_FIELDS = (("ambientColor", 3), ("diffuseColor", 3), ("specularColor", 3),
+                    ("emissiveColor", 3), ("shininess", 1), ("transparency", 1))
+_MATERIAL_DEFAULTS = np.array([0.2] * 3 + [0.8] * 3 + [0.0] * 6 + [0.2, 0.0])
 #: triangles per slice where a big shape's arrays are converted a slice at a time
 _ROWS_PER_SLICE = 1 << 16
 
@@ -110,7 +128,7 @@ class _State:
         """A snapshot: matrices are replaced by the traversal, never changed in place, so
         a shallow copy keeps this state as it is."""
         new = _State.__new__(_State)
-        new.__dict__.update(self.__dict__)
+        new.__dict__ = self.__dict__.copy()
         return new
 
 
@@ -315,22 +333,39 @@ class Builder:
         kept for the traversal; the small face sets (most shapes of a node-heavy file) are
         bounded together by numpy."""
         small, total = [], 0
-        for node in shapes:
-            ci = node.fields.get("coordIndex") if node.type == "IndexedFaceSet" else None
-            if (isinstance(ci, np.ndarray) and ci.dtype == np.int64 and ci.ndim == 1
-                    and 3 <= len(ci) < _EXACT_BOUND_CORNERS):
-                small.append((node, ci))
+        cis = None
+        if set(map(_TYPE, shapes)) == {"IndexedFaceSet"}:      # read by C-level maps
+            cis = list(map(dict.get, map(_FIELDS, shapes), itertools.repeat("coordIndex")))
+            if set(map(type, cis)) != {np.ndarray} or {c.dtype for c in cis} != {_INT64} \
+                    or {c.ndim for c in cis} != {1}:
+                cis = None
+        if cis is not None:
+            lengths = np.fromiter(map(len, cis), np.int64, len(cis))
+            is_small = (lengths >= 3) & (lengths < _EXACT_BOUND_CORNERS)
+            if is_small.all():
+                small = list(zip(shapes, cis))
             else:
-                total += self._own_bound(node)
+                small = [(n, ci) for n, ci, x in zip(shapes, cis, is_small.tolist()) if x]
+                total += sum(self._own_bound(n) for n, x in zip(shapes, is_small.tolist())
+                             if not x)
+        else:
+            for node in shapes:
+                ci = node.fields.get("coordIndex") if node.type == "IndexedFaceSet" else None
+                if (isinstance(ci, np.ndarray) and ci.dtype == np.int64 and ci.ndim == 1
+                        and 3 <= len(ci) < _EXACT_BOUND_CORNERS):
+                    small.append((node, ci))
+                else:
+                    total += self._own_bound(node)
         if small:
             # the small-face-set bound of _own_bound for each list at once
-            lengths = np.fromiter((len(ci) for _, ci in small), np.int64, len(small))
-            joined = np.concatenate([ci for _, ci in small])
+            nodes, small_cis = zip(*small)
+            lengths = np.fromiter(map(len, small_cis), np.int64, len(small))
+            joined = np.concatenate(small_cis)
             ends = np.cumsum(lengths)
             seps = np.add.reduceat((joined < 0).astype(np.int64), ends - lengths)
             open_end = joined[ends - 1] >= 0
             bounds = np.maximum(lengths - 3 * seps - 2 * open_end, 0)
-            self._own_triangles.update(zip([id(n) for n, _ in small], bounds.tolist()))
+            self._own_triangles.update(zip(map(id, nodes), bounds.tolist()))
             total += int(bounds.sum())
         return total
 
@@ -463,6 +498,91 @@ class Builder:
         if mid is None:
             mid = self._material_of[key] = self.material_id(node, i)
         return mid
+
+    def _first_materials(self, nodes):
+        """[self._material(node, 0) for node in nodes] (Material nodes, None for the
+        defaults), numbered in the same order, with the values of the nodes not seen yet
+        read and checked as one (nodes, 14) block.  Nodes whose values would need a
+        warning (not finite, out of range) or are not the parser's arrays are all made
+        one by one, so their warnings and numbers are those of :meth:`material_id`."""
+        material_of = self._material_of
+        keys = [(id(node), 0) for node in nodes]
+        node_of = dict(zip(keys, nodes))            # the distinct nodes, in order
+        if not material_of.keys().isdisjoint(node_of):
+            node_of = {k: v for k, v in node_of.items() if k not in material_of}
+        if node_of:
+            rows = self._material_rows(list(node_of.values()))
+            if rows is None:
+                return [self._material(node, 0) for node in nodes]
+            # the keys of material_id, tuples of Python floats, made by zip
+            c = rows.T.tolist()
+            values = list(zip(zip(c[0], c[1], c[2]), zip(c[3], c[4], c[5]),
+                              zip(c[6], c[7], c[8]), zip(c[9], c[10], c[11]), c[12], c[13]))
+            material_ids, materials = self._material_ids, self.materials
+            ids = range(len(materials), len(materials) + len(values))
+            fresh = dict(zip(values, ids))      # (update reuses the hashes worked out here)
+            if len(fresh) == len(values) and (not material_ids
+                                              or material_ids.keys().isdisjoint(fresh)):
+                # all new and distinct (one Material node per shape, as exporters write)
+                material_ids.update(fresh)
+                materials.extend(itertools.starmap(Material, values))
+            else:
+                ids = []
+                for value in values:
+                    mid = material_ids.get(value)
+                    if mid is None:
+                        mid = material_ids[value] = len(materials)
+                        materials.append(Material(*value))
+                    ids.append(mid)
+            material_of.update(zip(node_of, ids))
+        return list(map(material_of.__getitem__, keys))
+
+    @staticmethod
+    def _material_rows(nodes):
+        """(nodes, 14) float64: entry 0 of each Material node's ambient, diffuse, specular
+        and emissive colours, shininess and transparency (the defaults where a field is
+        absent or empty; a "pre-lit" node's first three colours 0), as
+        :meth:`material_id` reads them; None when a value is not a parser's array of its
+        field or lies outside what material_id takes without a warning."""
+        fields = list(map(_FIELDS, nodes)) if None not in nodes else \
+            [node.fields if node is not None else {} for node in nodes]
+        n = len(fields)
+        rows = np.tile(_MATERIAL_DEFAULTS, (n, 1))
+        empty = []
+        for (name, width), col in zip(_MATERIAL_FIELDS, (0, 3, 6, 9, 12, 13)):
+            values = list(map(dict.get, fields, itertools.repeat(name, n)))
+            ids = list(map(id, values))         # (counted by id: arrays do not compare)
+            missing = ids.count(id(None))
+            is_empty = np.zeros(n, bool)
+            empty.append(is_empty)
+            if missing == n:
+                continue
+            given = np.arange(n) if not missing else \
+                np.flatnonzero(np.array(ids) != id(None))
+            arrays = values if not missing else [values[i] for i in given.tolist()]
+            shape = (0,) if width == 1 else (0, width)
+            try:                        # (a value that is not an array of floats raises)
+                lengths = np.fromiter(map(len, arrays), np.intp, len(arrays))
+                if (lengths == 1).all():
+                    filled, firsts = given, arrays
+                else:
+                    keep = np.flatnonzero(lengths)
+                    filled, firsts = given[keep], [arrays[i][:1] for i in keep.tolist()]
+                block = np.concatenate(firsts + [np.zeros(shape)], casting="no")
+            except (TypeError, ValueError):
+                return None
+            if block.dtype != np.float64 or block.shape != (len(filled),) + shape[1:]:
+                return None
+            rows[filled, col:col + width] = block.reshape(len(filled), width)
+            is_empty[given[lengths == 0]] = True
+        # "pre-lit": ambient, diffuse and specular all given empty -> emissive colour only
+        rows[empty[0] & empty[1] & empty[2], :9] = 0.0
+        colours, shininess, transparency = rows[:, :12], rows[:, 12], rows[:, 13]
+        if not ((colours >= 0.0) & (colours <= 1.0)).all() or \
+                not ((shininess >= 0.0) & (shininess <= math3d.MAX_COORDINATE)).all() or \
+                not ((transparency >= 0.0) & (transparency <= 1.0)).all():
+            return None
+        return rows
 
     def material_count(self, node):
         if node is None:
@@ -659,8 +779,21 @@ class Builder:
             if visits > max_nodes:
                 self._budget("max_nodes", visits, "nodes")
             k = node.is_a or node.type
-            # the kinds in the order of how often files hold them
-            if k == "IndexedFaceSet" or k in _PRIMITIVES:
+            # the kinds in the order of how often files hold them: a Separator, Material,
+            # Coordinate3 and IndexedFaceSet per shape as exporters write them
+            if k == "Separator" or k == "WWWAnchor":
+                push(("restore", st))
+                owned = False
+                extend(reversed(node.children))
+            elif k == "Material":
+                if not owned:
+                    st, owned = st.copy(), True
+                st.material = node
+            elif k == "Coordinate3":
+                if not owned:
+                    st, owned = st.copy(), True
+                st.coords = _points(node.fields.get("point"), 3, 1)
+            elif k == "IndexedFaceSet" or k in _PRIMITIVES:
                 bound = own_triangles.get(id(node))
                 self._triangles += self._own_bound(node) if bound is None else bound
                 if self._triangles > max_tris:
@@ -673,18 +806,6 @@ class Builder:
                     self._budget("max_triangles", self._triangles, "triangles")
                 self.line_records.append((node, st))
                 owned = False
-            elif k == "Separator" or k == "WWWAnchor":
-                push(("restore", st))
-                owned = False
-                extend(reversed(node.children))
-            elif k == "Material":
-                if not owned:
-                    st, owned = st.copy(), True
-                st.material = node
-            elif k == "Coordinate3":
-                if not owned:
-                    st, owned = st.copy(), True
-                st.coords = _points(node.fields.get("point"), 3, 1)
             elif k in _TRANSFORMS:
                 matrix = st.matrix @ transform_matrix(node)
                 if not owned:
@@ -1242,14 +1363,12 @@ class Builder:
         together: a _Batch (None for none) holding, per shape, what face_set computes for
         it alone, and the list of the shapes that must be built alone (bad indices)."""
         alone = []
-        cis = []
-        for item in batch:
-            ci = item[1].fields.get("coordIndex", _DEFAULT_COORD_INDEX)
-            if not isinstance(ci, np.ndarray) or ci.dtype != np.int64:
-                ci = np.asarray(ci, np.int64)
-            cis.append(ci)
-        n_ci = np.array([len(c) for c in cis], np.int64)
-        n_co = np.array([len(item[2].coords) for item in batch], np.int64)
+        cis = list(map(dict.get, map(_FIELDS, map(_NODE, batch)),
+                       itertools.repeat("coordIndex"), itertools.repeat(_DEFAULT_COORD_INDEX)))
+        if set(map(type, cis)) != {np.ndarray} or {c.dtype for c in cis} != {_INT64}:
+            cis = [np.asarray(ci, np.int64) for ci in cis]
+        n_ci = np.fromiter(map(len, cis), np.int64, len(cis))
+        n_co = np.fromiter(map(len, map(_COORDS, map(_STATE, batch))), np.int64, len(batch))
         if len(batch) == 1:
             return self._single_face_set(batch, cis[0], n_ci, n_co)
         ci_all = np.concatenate(cis) if cis else np.zeros(0, np.int64)
@@ -1268,10 +1387,12 @@ class Builder:
             return None, alone
         # positions: the identity transform leaves a point as it is but for -0.0, which
         # transform_points' added zero translation turns to 0.0
-        ident = np.array([item[2].identity for item in batch])
-        worlds = [item[2].coords if i else math3d.transform_points(item[2].matrix,
-                                                                    item[2].coords)
-                  for item, i in zip(batch, ident)]
+        states = list(map(_STATE, batch))
+        ident = np.array(list(map(_IDENTITY, states)))
+        worlds = list(map(_COORDS, states))
+        if not ident.all():
+            worlds = [w if i else math3d.transform_points(item[2].matrix, w)
+                      for item, i, w in zip(batch, ident.tolist(), worlds)]
         world = np.concatenate(worlds)
         if ident.any():
             np.add(world, 0.0, out=world, where=np.repeat(ident, n_co)[:, None])
@@ -1362,7 +1483,7 @@ class Builder:
             tris[rows] = tris[rows][:, [0, 2, 1]]
             if special:             # (else each row's corners share one material)
                 corner_mat[rows] = corner_mat[rows][:, [0, 2, 1]]
-        chunk_ids = np.array([item[0] for item in b.batch])
+        chunk_ids = np.array(list(map(_CHUNK, b.batch)))
         pos_chunk = (np.broadcast_to(chunk_ids, (len(world),)) if len(chunk_ids) == 1
                      else np.repeat(chunk_ids, b.n_co))
         return _Block(positions=world, pos_chunk=pos_chunk, tris=tris,
@@ -1383,26 +1504,40 @@ class Builder:
         """Every shape as _Blocks, chunk number = record number (the traversal's order)."""
         batch, alone = [], []
         instanced = self._instanced()
-        for chunk, (node, st) in enumerate(self.records):
-            if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
-                if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
-                    batch.append((chunk, node, st))
-                else:
-                    alone.append(chunk)
+        nodes, states = zip(*self.records) if self.records else ((), ())
+        if (not instanced and set(map(_IS_A, nodes)) == {""}
+                and set(map(_TYPE, nodes)) == {"IndexedFaceSet"}
+                and max(map(_TEXTURE, states)) < 0
+                and list(map(id, map(_NORMALS, states))).count(id(None)) == len(states)):
+            # face sets only, none textured or with normals (read by C-level maps)
+            batch = list(zip(range(len(nodes)), nodes, states))
+        else:
+            for chunk, (node, st) in enumerate(self.records):
+                if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
+                    if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
+                        batch.append((chunk, node, st))
+                    else:
+                        alone.append(chunk)
         done, rebuilt = self._batch_face_sets(batch)
         alone = set(alone) | {item[0] for item in rebuilt}
-        row_of = {} if done is None else {item[0]: r for r, item in enumerate(done.batch)}
-        n_batch = len(row_of)
-        mats, flip, cull = [0] * n_batch, [False] * n_batch, [False] * n_batch
-        mask, crease, special = [0] * n_batch, [0.5] * n_batch, {}
-        bounds = [] if done is None else done.bounds.tolist()
-        material_of, masks = self._material_of, self._masks
+        rows = [] if done is None else done.batch
+        n_batch = len(rows)
+        batch_chunks = list(map(_CHUNK, rows))
+        in_batch = set(batch_chunks)
+        mats, special = np.zeros(n_batch, np.int64), {}
         blocks = []
-        # materials are numbered in the traversal's order, shape by shape
         instances, templates = [], {}
         primitive_uses = []
         text_parts = []                            # finished arrays of AsciiText records
-        for chunk, (node, st) in enumerate(self.records):
+        # materials are numbered in the traversal's order, shape by shape: the rows of the
+        # batch before each other shape get theirs (as a block) before that shape does
+        rows_numbered = 0
+        for chunk in [c for c in range(len(self.records)) if c not in in_batch]:
+            upto = bisect.bisect_left(batch_chunks, chunk, lo=rows_numbered)
+            if upto > rows_numbered:
+                self._batch_materials(done, rows_numbered, upto, mats, special)
+                rows_numbered = upto
+            node, st = self.records[chunk]
             if chunk in instanced:
                 key = instanced[chunk]
                 if key not in templates:           # built once, in object space
@@ -1410,51 +1545,71 @@ class Builder:
                     obj.matrix, obj.identity = np.eye(4), True
                     templates[key] = self.face_set(chunk, node, obj)
                 instances.append((chunk, key, st))
-                continue
-            if node.kind == "AsciiText":
+            elif node.kind == "AsciiText":
                 text_parts.append(self._text_part(chunk, node, st))
-                continue
-            if node.kind != "IndexedFaceSet":
+            elif node.kind != "IndexedFaceSet":
                 use = self._primitive_use(chunk, node, st)
                 if use is not None:
                     primitive_uses.append(use)
-                continue
-            if chunk in alone:
+            elif chunk in alone:
                 block = self.face_set(chunk, node, st)
-            else:
-                # per shape of the batch: a few lookups (the same as for a shape alone)
-                r = row_of[chunk]
-                lo, hi = bounds[r], bounds[r + 1]
-                if lo == hi:
-                    continue
-                binding = st.material_binding
-                if binding == "OVERALL" or binding == "DEFAULT" or \
-                        self.material_count(st.material) == 1:
-                    mid = material_of.get((id(st.material), 0))
-                    mats[r] = self._material(st.material, 0) if mid is None else mid
-                else:
-                    special[r] = self._corner_materials(
-                        node, st, done.tris[lo:hi] - done.co_off[r],
-                        done.tri_c[lo:hi] - done.ci_start[r],
-                        done.faces[lo:hi] - done.face_base[r])
-                ordering = st.vertex_ordering
-                flip[r] = (ordering == "CLOCKWISE") != (not st.identity and self._mirrors(st))
-                cull[r] = st.shape_type == "SOLID" and ordering in _KNOWN_ORDERINGS
-                m = masks.get(st.lights)
-                mask[r] = self._light_mask(st) if m is None else m
-                crease[r] = st.crease_angle
-                continue
-            if block is not None:
-                blocks.append(block)
+                if block is not None:
+                    blocks.append(block)
         if n_batch:
-            block = self._batch_block(done, np.array(mats, np.int64), special, flip, cull, mask,
-                                      crease)
+            self._batch_materials(done, rows_numbered, n_batch, mats, special)
+            # per shape of the batch: what a shape alone takes from its state (read by
+            # C-level maps; culling and light masks worked out once per distinct value)
+            states = list(map(_STATE, rows))
+            ordering, shape_type, lights, crease, identity = zip(*map(_STATE_OF_BATCH, states))
+            flip = list(map(operator.eq, ordering, itertools.repeat("CLOCKWISE")))
+            if not all(identity):
+                mirrors = self._mirrors
+                flip = [f != (not i and mirrors(st))
+                        for f, i, st in zip(flip, identity, states)]
+            hints = list(zip(shape_type, ordering))
+            cull_of = {h: h[0] == "SOLID" and h[1] in _KNOWN_ORDERINGS for h in set(hints)}
+            cull = list(map(cull_of.__getitem__, hints))
+            light_mask = self._light_mask
+            mask_of = {key: light_mask(st) for key, st in dict(zip(lights, states)).items()}
+            mask = list(map(mask_of.__getitem__, lights))
+            block = self._batch_block(done, mats, special, flip, cull, mask, list(crease))
             if len(block.tris):
                 blocks.append(block)
         prim_blocks, prim_parts = self._primitive_groups(primitive_uses)
         prim_parts.extend(part for part in text_parts if part is not None)
         blocks.extend(prim_blocks)
         return blocks, instances, templates, prim_parts
+
+    def _batch_materials(self, done, first, end, mats, special):
+        """Scene materials of the rows first:end of the batch ``done`` that have triangles,
+        numbered in row order: into ``mats`` (one per row) for a row of one material, into
+        ``special`` ({row: (T, 3) corner materials}) for one of several by its binding."""
+        rows = (np.flatnonzero(np.diff(done.bounds[first:end + 1])) + first).tolist()
+        states = [done.batch[r][2] for r in rows] if len(rows) < len(done.batch) else \
+            list(map(_STATE, done.batch))
+        bindings = list(map(_MATERIAL_BINDING, states))
+        if set(bindings) <= {"OVERALL", "DEFAULT"}:      # one material a shape: one block
+            plain = [True] * len(rows)
+        else:
+            count = self.material_count
+            plain = [binding == "OVERALL" or binding == "DEFAULT" or count(st.material) == 1
+                     for binding, st in zip(bindings, states)]
+        at = 0
+        while at < len(rows):
+            try:
+                upto = plain.index(False, at)          # the next row of several materials
+            except ValueError:
+                upto = len(rows)
+            if upto > at:
+                mats[rows[at:upto]] = self._first_materials(list(map(_MATERIAL_NODE,
+                                                                     states[at:upto])))
+            if upto < len(rows):
+                r, b = rows[upto], done
+                lo, hi = int(b.bounds[r]), int(b.bounds[r + 1])
+                special[r] = self._corner_materials(
+                    b.batch[r][1], states[upto], b.tris[lo:hi] - b.co_off[r],
+                    b.tri_c[lo:hi] - b.ci_start[r], b.faces[lo:hi] - b.face_base[r])
+            at = upto + 1
 
     def _instanced(self):
         """{chunk: cache key} of the face sets built once and transformed per use: at least
@@ -1630,7 +1785,7 @@ class Builder:
         tri_chunk = cat["tri_chunk"]
         order = None
         if (tri_chunk[1:] < tri_chunk[:-1]).any():
-            order = np.argsort(tri_chunk, kind="stable")
+            order = stable_order(tri_chunk)
             tris, faces, given = tris[order], faces[order], given[order]
             cat = {k: v[order] for k, v in cat.items()}
             tri_chunk = cat["tri_chunk"]
@@ -1666,7 +1821,7 @@ class Builder:
             flags[gen] = ~(creased[g_tris[:, 0]] | creased[g_tris[:, 1]]
                            | creased[g_tris[:, 2]])
             ok = per_chunk_all(flags) & per_chunk_all(~given)
-            if not textured:
+            if not textured and ok.any():
                 # smooth-mesh shortcut: one normal and one material per position means the
                 # vertices are the used positions themselves, no corner dedupe needed
                 ok &= per_chunk_all((corner_mat[:, 1] == corner_mat[:, 0])
@@ -1684,13 +1839,13 @@ class Builder:
                     ok &= per_chunk_all(flags)
                 smooth_tri = (np.full(len(tris), ok[0]) if chunk_of_tri is None
                               else ok[chunk_of_tri])
-            else:
-                ok[:] = False
         dedupe = np.flatnonzero(~smooth_tri)
         smooth = np.flatnonzero(smooth_tri)
 
         v_pos, v_nrm, v_mat, v_chunk, v_uv = [], [], [], [], []
-        out_tris = None if len(smooth) == len(tris) else np.empty((len(tris), 3), np.int64)
+        all_dedupe = len(dedupe) == len(tris)       # (then no copies of the whole arrays)
+        out_tris = None if len(smooth) == len(tris) or all_dedupe else \
+            np.empty((len(tris), 3), np.int64)
         n_s = 0
         if len(smooth):
             if len(smooth) == len(tris):
@@ -1717,43 +1872,52 @@ class Builder:
                 out_tris[smooth] = remapped
             n_s = int(used.sum())
         if len(dedupe):
-            t_d = tris[dedupe]
-            cn = np.empty((len(dedupe), 3, 3))
+            t_d = tris if all_dedupe else tris[dedupe]
             is_given = given[dedupe]
-            if is_given.any():
+            if not is_given.any():                  # generated normals only: no copy
+                cn = corner_normals(None if gen is every and all_dedupe else
+                                    dedupe if gen is every else np.searchsorted(gen, dedupe))
+            else:
+                cn = np.empty((len(dedupe), 3, 3))
                 rows = np.flatnonzero(is_given)
                 src = dedupe[rows] if order is None else order[dedupe[rows]]
                 cn[rows] = np.concatenate([b.normals if b.normals is not None else
                                            np.zeros((len(b.tris), 3, 3)) for b in blocks])[src]
-            if not is_given.all():
-                rows = np.flatnonzero(~is_given)
-                # dedupe rows of generated normals, as positions in the gen list
-                gen_pos = dedupe[rows] if gen is every else np.searchsorted(gen, dedupe[rows])
-                cn[rows] = corner_normals(gen_pos)
-            cols = [t_d.reshape(-1, 1).astype(np.float64), cn.reshape(-1, 3),
-                    corner_mat[dedupe].reshape(-1, 1).astype(np.float64)]
+                if not is_given.all():
+                    rows = np.flatnonzero(~is_given)
+                    # dedupe rows of generated normals, as positions in the gen list
+                    gen_pos = dedupe[rows] if gen is every else np.searchsorted(gen,
+                                                                                dedupe[rows])
+                    cn[rows] = corner_normals(gen_pos)
+            # a vertex per distinct (position, normal, material, texture coordinate)
+            corner_pos = t_d.reshape(-1)
+            np.add(cn, 0.0, out=cn)                                 # -0.0 -> 0.0
+            columns = [cn.reshape(-1, 3),
+                       (corner_mat if all_dedupe else corner_mat[dedupe]).reshape(-1)]
             if textured:
                 uv_all = np.concatenate([b.uv if b.uv is not None else
                                          np.zeros((len(b.tris), 3, 2)) for b in blocks])
                 uv_sel = uv_all[dedupe if order is None else order[dedupe]]
-                cols.append(uv_sel.reshape(-1, 2))
-            key = np.ascontiguousarray(np.hstack(cols))
-            uniq, inverse = _unique_rows(key)
-            src = uniq[:, 0].astype(np.int64)
+                columns.append(uv_sel.reshape(-1, 2) + 0.0)
+            first, inverse = _first_seen_corners(corner_pos, columns)
+            src = corner_pos[first].astype(np.int64)
             v_pos.append(positions[src])
-            v_nrm.append(uniq[:, 1:4])
-            v_mat.append(uniq[:, 4].astype(np.int64))
+            v_nrm.append(columns[0][first])
+            v_mat.append(columns[1][first].astype(np.int64))
             v_chunk.append(pos_chunk[src])
             if textured:
-                v_uv.append(uniq[:, 5:7])
-            out_tris[dedupe] = inverse.reshape(-1, 3) + n_s
+                v_uv.append(columns[2][first])
+            if all_dedupe:
+                out_tris = inverse.reshape(-1, 3).astype(np.int64, copy=False)
+            else:
+                out_tris[dedupe] = inverse.reshape(-1, 3) + n_s
         v_chunk = _join(v_chunk)
         pos_out, nrm_out, mat_out = (_join(v) for v in (v_pos, v_nrm, v_mat))
         uv_out = _join(v_uv) if textured else None
         perm = None
         if (smooth is every or len(smooth)) and len(dedupe) or \
                 (v_chunk[1:] < v_chunk[:-1]).any():
-            perm = np.argsort(v_chunk, kind="stable")
+            perm = stable_order(v_chunk)
             new_index = np.empty_like(perm)
             new_index[perm] = np.arange(len(perm))
             pos_out, nrm_out, mat_out = pos_out[perm], nrm_out[perm], mat_out[perm]
@@ -1810,8 +1974,8 @@ def _points(value, width, default_rows):
     so that every use of a node sees the same array object (the instancing key)."""
     if value is None:
         return np.zeros((default_rows, width))
-    if isinstance(value, np.ndarray) and value.dtype == np.float64 and value.ndim == 2 \
-            and value.shape[1] == width:
+    if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape[1] == width \
+            and (value.dtype is _FLOAT64 or value.dtype == np.float64):
         return value
     return np.asarray(value, np.float64).reshape(-1, width)
 
@@ -1828,6 +1992,11 @@ def _similarity(matrix):
 
 
 _KNOWN_ORDERINGS = ("CLOCKWISE", "COUNTERCLOCKWISE")
+_MATERIAL_BINDING, _MATERIAL_NODE = (operator.attrgetter("material_binding"),
+                                     operator.attrgetter("material"))
+#: what Builder._blocks reads of the state of each shape of the batch
+_STATE_OF_BATCH = operator.attrgetter("vertex_ordering", "shape_type", "lights",
+                                      "crease_angle", "identity")
 
 
 #: the parts that close a Cone or Cylinder (VRML 1.0 ``parts``; ALL stands for them all)
@@ -1876,17 +2045,83 @@ def _unique_rows(key):
     hash collision falls back to sorting the rows themselves."""
     key = key + 0.0                                   # -0.0 -> 0.0
     bits = np.ascontiguousarray(key).view(np.uint64)
-    h = np.zeros(len(key), np.uint64)
-    with np.errstate(over="ignore"):
-        for j in range(bits.shape[1]):
-            h = (h ^ bits[:, j]) * np.uint64(0x9E3779B97F4A7C15)
-            h ^= h >> np.uint64(29)
-    first, inverse = _first_seen(h)
+    first, inverse = _first_seen(_row_hash([bits[:, j] for j in range(bits.shape[1])]))
     if not np.array_equal(bits, bits[first[inverse]]):          # a collision: exact path
         view = np.ascontiguousarray(key).view(
             np.dtype((np.void, key.dtype.itemsize * key.shape[1]))).reshape(-1)
         first, inverse = _first_seen(view)
     return key[first], inverse
+
+
+def _row_hash(columns):
+    """(n,) uint64 hash of rows given as (n,) uint64 columns."""
+    h = np.zeros(len(columns[0]), np.uint64)
+    with np.errstate(over="ignore"):
+        for c in columns:
+            h = (h ^ c) * np.uint64(0x9E3779B97F4A7C15)
+            h ^= h >> np.uint64(29)
+    return h
+
+
+#: rounds of :func:`_first_seen_grouped` before the entries left are sorted
+GROUP_ROUNDS = 4
+
+
+def _first_seen_corners(positions, columns):
+    """(first, inverse) as :func:`_first_seen` gives them of the corners (position index,
+    then the float64 or int64 ``columns``: (n,) or (n, k) each), by exact bits: the
+    distinct corners, numbered in first-seen order.  The values are hashed to 64 bits and
+    grouped by position (see :func:`_first_seen_grouped`: no sort for the few vertices of
+    a position); every corner is then compared with its representative, and any hash
+    collision falls back to sorting the corners themselves."""
+    n = len(positions)
+    if not n:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    bits = [np.ascontiguousarray(c).view(np.uint64).reshape(n, -1) for c in columns]
+    h = _row_hash([b[:, j] for b in bits for j in range(b.shape[1])])
+    first, inverse, rep = _first_seen_grouped(h, positions)
+    joined = np.flatnonzero(rep != np.arange(n))             # corners not first of theirs
+    to = rep[joined]
+    if not all(np.array_equal(b[joined], b[to]) for b in bits) or \
+            not np.array_equal(positions[joined], positions[to]):  # a collision: exact path
+        key = np.hstack([np.asarray(positions, np.float64).reshape(n, 1)]
+                        + [b.view(np.float64) for b in bits])
+        first, inverse = _first_seen(key.view(np.dtype((np.void, 8 * key.shape[1])))
+                                     .reshape(-1))
+    return first, inverse
+
+
+def _first_seen_grouped(values, groups):
+    """(first, inverse) as :func:`_first_seen` gives them, and each entry's first equal
+    entry, of ``values`` whose entries in different ``groups`` (ints from 0) count as
+    different.  Each round takes the first entry left in each group, and the entries left
+    in its group equal to it join it; an entry that joins none has a value its group has
+    not shown yet (a round takes every entry of each value it meets), so after
+    GROUP_ROUNDS rounds -- enough for the few distinct vertices of a position -- the
+    entries left are numbered by one sort of their (value, group) hashes.  Each entry's
+    representative is then its value's first entry, and the representatives in index
+    order are the first-seen order."""
+    n = len(values)
+    rep = np.empty(n, np.intp)                  # each entry's first equal entry
+    left = np.arange(n)
+    first_of = np.empty(int(groups.max()) + 1, np.intp)
+    for _ in range(GROUP_ROUNDS):
+        g = groups[left]
+        first_of[g] = n
+        np.minimum.at(first_of, g, left)        # the first entry left of each group
+        cand = first_of[g]
+        same = values[left] == values[cand]
+        rep[left[same]] = cand[same]
+        left = left[~same]
+        if not len(left):
+            break
+    if len(left):                               # values not met in the rounds
+        sub_first, sub_inverse = _first_seen(_row_hash([values[left],
+                                                        groups[left].astype(np.uint64)]))
+        rep[left] = left[sub_first[sub_inverse]]
+    is_first = rep == np.arange(n)
+    rank = np.cumsum(is_first) - 1
+    return np.flatnonzero(is_first), rank[rep], rep
 
 
 def _first_seen(values):
