@@ -18,6 +18,7 @@ in magnitude, and whole numbers written as floats in integer lists.  Anything el
 (``1..2``, ``--1``, ``1e``, a stray word) is an error naming the token.  SFImage pixels are
 32-bit integers (``-2^31`` to ``2^32 - 1``, hex or decimal, at most 10 digits); the texture
 takes from each pixel the bytes its component count uses."""
+import bisect
 import gc
 import itertools
 import re
@@ -99,6 +100,10 @@ NUMBER_BLOCK_CHARS = 1 << 20
 LIST_BLOCK_CHARS = 1 << 18
 #: numeric lists up to this many characters are read in batches, many per numpy call
 SMALL_LIST_CHARS = 4096
+#: bodies of groups up to this many characters are tried by :meth:`Parser.simple_group`
+GROUP_BODY_CHARS = 4 * SMALL_LIST_CHARS
+#: distinct group bodies (up to their digits and lists) a file gets templates for
+TEMPLATE_KEYS = 256
 
 # whitespace, commas and comments between tokens; a word (a name or a number)
 _SKIP_RE = r'(?:[\s,]++|#[^\n\r]*+)*+'
@@ -134,6 +139,19 @@ _NUMBERS_AFTER = re.compile(r'(?:' + _SKIP_RE + r'(?:[+-]?(?:(?:\d+\.?\d*|\.\d+)
 _PIXEL_RE = r'(?:0[xX][0-9a-fA-F]{1,8}|[+-]?\d{1,10})(?![^\s,{}\[\]"#()|])'
 _PIXELS = re.compile(_SKIP_RE + "(" + _PIXEL_RE + ")")
 _PIXEL_RUN = re.compile("(?:" + _SKIP_RE + _PIXEL_RE + ")*+")
+# a simple leaf node's body: no child, comment, string or mask; each field a name and a
+# bracketed list without nested brackets (group 2: its inside), or a word and the number
+# words after it (group 3: the words, group 4: the first)
+# a group body of simple leaves: no comment, string, mask or list outside a leaf, no
+# nested list; and its cut at lists (each list, brackets included, a part)
+_LEAF_BODY_RE = r'\{(?:[^{}\[\]"#()|]*+\[[^{}\[\]"#()|]*+\])*+[^{}\[\]"#()|]*+\}'
+_SIMPLE_GROUP = re.compile(r'(?:[^{}\[\]"#()|]*+' + _LEAF_BODY_RE + r')*+[^{}\[\]"#()|]*+\}')
+_LIST_CUT = re.compile(r'(\[[^\]]*+\])')
+_DIGIT = re.compile(r'[0-9]')
+_DIGITS_TO_ZERO = bytes(48 if 49 <= i <= 57 else i for i in range(256))
+_NOT_LEAF = re.compile(r'[{"#()|]')
+_LEAF_FIELD = re.compile(r'[\s,]*+([^\s,\[\]]++)[\s,]*+(?:\[([^\[\]]*+)\]|(([^\s,\[\]]++)'
+                         r'(?:[\s,]++[-+.\d][^\s,\[\]]*+)*+))')
 _HEADER_INDENT = re.compile(r'[ \t]*')
 _HEADER_VERSION = re.compile(r'[ \t]*#VRML[ \t]+(V?\d[\w.]{0,15})')
 # numeric lists for numpy: separators become spaces; the class string marks token characters
@@ -241,6 +259,17 @@ _CENSUS_ROLE = {"IndexedFaceSet": 1, "Cube": 1, "Sphere": 1, "Cone": 1, "Cylinde
                 "Switch": 2, "LOD": 2, "WWWInline": 2}
 #: node types whose children the traversal enters as written
 _CENSUS_GROUPS = frozenset(("Separator", "WWWAnchor", "Group", "TransformSeparator"))
+#: field tables of the standard node types without children, whose bodies
+#: :meth:`Parser.leaf_body` tries to read whole
+_LEAF_TABLES = {t: f for t, f in NODE_FIELDS.items()
+                if t not in _CENSUS_GROUPS and t not in ("Switch", "LOD")}
+#: group types whose bodies :meth:`Parser.simple_group` tries to read by template
+_TEMPLATE_GROUPS = frozenset(("Separator", "Group", "TransformSeparator"))
+# the kinds of a template's field assignments: a bracketed list, a run of number words, a
+# constant, and a word read from each body (as an SFFloat, SFEnum or SFBool)
+_OP_LIST, _OP_WORDS, _OP_VALUE, _OP_FLOAT, _OP_ENUM, _OP_BOOL = range(6)
+_OP_READ = {"SFFloat": _OP_FLOAT, "SFEnum": _OP_ENUM, "SFBool": _OP_BOOL}
+_BOOL_WORDS = {"TRUE": True, "1": True, "FALSE": False, "0": False}
 
 
 def parse_int(tok):
@@ -286,6 +315,7 @@ class Parser:
         self.log = log
         self.self_described = []      # extension nodes with a `fields [...]` list, in order
         self.pending, self.pending_chars = [], 0   # small numeric lists not read yet
+        self.templates = {}           # group body key -> template (simple_group), or None
 
     # -- positions and messages ----------------------------------------------------------
     def line_col(self, pos):
@@ -783,6 +813,7 @@ class Parser:
         # the census (see Root): nodes in the tree, its shapes, and whether it still holds
         census_nodes, census_shapes, census_ok = 1, [], True
         census_role, census_groups = _CENSUS_ROLE.get, _CENSUS_GROUPS
+        template_groups = _TEMPLATE_GROUPS
         # the open nodes below the current one: (node, field table, offset of its '{',
         # DEF name, offset of its body)
         stack = []
@@ -934,9 +965,236 @@ class Parser:
                 census_shapes.append(child)
             if role == 2 or node.type not in census_groups:
                 census_ok = False
+            if tok in template_groups:
+                end, leaves, drops = self.simple_group(child, pos, census_shapes)
+                if end >= 0:                    # a group of simple leaves, read whole
+                    census_nodes += leaves
+                    census_ok = census_ok and not drops
+                    if name is not None:
+                        defs[name] = child
+                    pos = end
+                    continue
             stack.append((node, table, open_pos, def_name, body_at))
             node, table, open_pos, def_name, body_at = child, child_table, brace_at, name, pos
 
+    # -- groups of simple leaves, read by template --------------------------------------
+    def read_leaf(self, node_type, table, pos, limit):
+        """(position after the '}' closing the body at ``pos``, its field assignments in
+        order) of a node of ``node_type`` (a standard type without children) whose body,
+        ending before ``limit``, is simple: known fields with plain values (bracketed numeric
+        lists of at most SMALL_LIST_CHARS characters, numbers, enums, booleans), no child,
+        comment, string or mask.  An assignment is (name, record) for a numeric value
+        deferred as parse_tree defers it, or (name, None, value, offset of its word) for a
+        value read here.  None when the body is not simple: parse_tree then reads it token by
+        token (and reports what this leaves alone)."""
+        text = self.text
+        end = text.find("}", pos, limit)
+        if end < 0 or _NOT_LEAF.search(text, pos, end) is not None:
+            return None
+        ops, at = [], pos
+        for m in _LEAF_FIELD.finditer(text, pos, end):
+            if m.start() != at:
+                return None
+            at = m.end()
+            name = m.group(1)
+            ftype = table.get(name)
+            if ftype is None:
+                return None
+            width = _MF_WIDTH.get(ftype)
+            begin = m.start(2)
+            if begin >= 0:                    # a bracketed list
+                if width is None or m.end(2) - begin > SMALL_LIST_CHARS:
+                    return None
+                ops.append((name, (None, name, begin, m.end(2), width, ftype == "MFLong", True,
+                                   begin - 1, node_type, False, False)))
+                continue
+            begin, after = m.span(3)
+            single = width is None
+            if single:
+                width = _SF_COUNT[ftype] if ftype in _SF_VECTOR else 1
+            if width == 1:
+                if m.end(4) != after:         # more words than the field takes
+                    return None
+            else:
+                w = _WORDS[width].match(text, begin)
+                if w is None or w.end() != after:
+                    return None
+            if single and ftype not in _SF_VECTOR:
+                word = m.group(4)
+                if ftype == "SFEnum":
+                    value = word
+                elif ftype == "SFFloat":
+                    try:
+                        value = float(word)
+                    except ValueError:
+                        return None
+                elif ftype == "SFBool" and word in _BOOL_WORDS:
+                    value = _BOOL_WORDS[word]
+                else:
+                    return None
+                ops.append((name, None, value, begin, ftype))
+                continue
+            ops.append((name, (None, name, begin, after, width, ftype == "MFLong", False, begin,
+                               node_type, False, single)))
+        if _SKIP.match(text, at).end() != end:
+            return None
+        return end + 1, ops
+
+    def simple_group(self, group, pos, shapes):
+        """Position after the '}' closing ``group`` (a Separator, Group or
+        TransformSeparator whose '{' ends at ``pos``) when its body is only simple leaves
+        (see :meth:`read_leaf`), each perhaps DEF'd, read by a template: the body is cut at
+        its list brackets, and bodies equal but for their digits and list contents (the
+        shapes an exporter writes) share one template, so that a group costs a few calls
+        whatever its fields.  The leaves become ``group.children``, their shapes go to
+        ``shapes``, their numbers are deferred as parse_tree defers them.  Else -1, nothing
+        stored: parse_tree reads the group token by token.  Returns (position, leaves,
+        whether a leaf drops the census)."""
+        text = self.text
+        m = _SIMPLE_GROUP.match(text, pos, pos + GROUP_BODY_CHARS)
+        if m is None:
+            return -1, 0, False
+        close = m.end() - 1
+        parts = _LIST_CUT.split(text[pos:close])
+        lists = parts[1::2]
+        if lists and max(map(len, lists)) > SMALL_LIST_CHARS + 2:
+            return -1, 0, False
+        key = (group.type, "[]".join(parts[0::2]).encode("utf-8", "surrogatepass")
+               .translate(_DIGITS_TO_ZERO))
+        template = self.templates.get(key, False)
+        if template is False:
+            if len(self.templates) >= TEMPLATE_KEYS:
+                return -1, 0, False
+            template = self.templates[key] = self.group_template(pos, close, parts)
+        if template is None:
+            return -1, 0, False
+        return self.instantiate(template, group, parts, pos, close, shapes)
+
+    def group_template(self, pos, close, parts):
+        """The template of the group body text[pos:close], cut into ``parts`` (see
+        :meth:`simple_group`), or None when it is not a run of simple leaves: per leaf, its
+        type, where its first token and its type word stand, its DEF name, census role and
+        field assignments, every position as (part, offset in the part) and every word
+        with a digit read from the text of each body."""
+        text = self.text
+        part_at = list(itertools.accumulate(map(len, parts), initial=pos))
+
+        def ref(offset):                      # (part, offset in it) of a character
+            j = bisect.bisect_right(part_at, offset) - 1
+            return j, offset - part_at[j]
+
+        def word(offset, value):              # a constant, or (part, offset, length)
+            tok = _WORD.match(text, offset).group()
+            return (value, None) if _DIGIT.search(tok) is None else (None, ref(offset) +
+                                                                     (len(tok),))
+        leaves, at = [], pos
+        while True:
+            m = _TOKEN.match(text, at)
+            tok, brace, c = m.groups()
+            if tok is None:
+                if c == "}" and m.start(3) == close:
+                    break
+                return None
+            start, at, name = m.start(1), m.end(), None
+            if brace is None:
+                d = _DEF_NODE.match(text, at) if tok == "DEF" else None
+                if d is None:
+                    return None
+                name = word(d.start(1), d.group(1))
+                tok, at = d.group(2), d.end()
+                type_at = d.start(2)
+            else:
+                type_at = start
+            table = _LEAF_TABLES.get(tok)
+            read = None if table is None else self.read_leaf(tok, table, at, close)
+            if read is None:
+                return None
+            at, assignments = read
+            ops = []
+            for a in assignments:
+                if a[1] is not None:          # a deferred number record
+                    r = a[1]
+                    if r[6]:
+                        ops.append((_OP_LIST, a[0], ref(r[7])[0], r[4], r[5]))
+                    else:
+                        ops.append((_OP_WORDS, a[0]) + ref(r[2]) + ref(r[3] - 1) +
+                                   (r[4], r[5], r[10]))
+                    continue
+                value, read_at = word(a[3], a[2])
+                if read_at is None:
+                    ops.append((_OP_VALUE, a[0], value))
+                else:
+                    ops.append((_OP_READ[a[4]], a[0]) + read_at)
+            leaves.append((tok, ref(start), ref(type_at) if _DIGIT.search(tok) else None,
+                           name, _CENSUS_ROLE.get(tok), ops))
+        return leaves
+
+    def instantiate(self, template, group, parts, pos, close, shapes):
+        """:meth:`simple_group` for a body cut into ``parts`` whose template is known."""
+        text, src = self.text, self.source
+        part_at = list(itertools.accumulate(map(len, parts), initial=pos))
+        children, records, named, leaf_shapes, drops_census = [], [], [], [], False
+        for node_type, (j, w), type_ref, name, role, ops in template:
+            if type_ref is not None and not text.startswith(node_type, part_at[type_ref[0]] +
+                                                            type_ref[1]):
+                return -1, 0, False
+            fields = {}
+            for op in ops:
+                kind = op[0]
+                if kind == _OP_LIST:
+                    start = part_at[op[2]]
+                    r = (fields, op[1], start + 1, part_at[op[2] + 1] - 1, op[3], op[4], True,
+                         start, node_type, False, False)
+                    fields[op[1]] = r
+                    records.append(r)
+                elif kind == _OP_WORDS:
+                    begin = part_at[op[2]] + op[3]
+                    r = (fields, op[1], begin, part_at[op[4]] + op[5] + 1, op[6], op[7], False,
+                         begin, node_type, False, op[8])
+                    fields[op[1]] = r
+                    records.append(r)
+                elif kind == _OP_VALUE:
+                    fields[op[1]] = op[2]
+                else:
+                    at = part_at[op[2]] + op[3]
+                    tok = text[at:at + op[4]]
+                    if kind == _OP_ENUM:
+                        fields[op[1]] = tok
+                    elif kind == _OP_FLOAT:
+                        try:
+                            fields[op[1]] = float(tok)
+                        except ValueError:
+                            return -1, 0, False
+                    elif tok in _BOOL_WORDS:
+                        fields[op[1]] = _BOOL_WORDS[tok]
+                    else:
+                        return -1, 0, False
+            child = Node(node_type, fields, None, 0, "", "", src, part_at[j] + w)
+            children.append(child)
+            if name is not None:
+                value, read_at = name
+                if read_at is not None:
+                    at = part_at[read_at[0]] + read_at[1]
+                    value = text[at:at + read_at[2]]
+                named.append((value, child))
+            if role == 1:
+                leaf_shapes.append(child)
+            elif role == 2:
+                drops_census = True
+        group.children = children
+        shapes.extend(leaf_shapes)
+        defs = self.defs
+        for name, child in named:
+            defs[name] = child
+        pend = self.pending.append
+        for r in records:
+            pend(r)
+            self.pending_chars += r[3] - r[2] + 1
+            if self.pending_chars > NUMBER_BLOCK_CHARS:
+                self.flush_numbers()
+        return close + 1, len(children), drops_census
+
+    # -- extension nodes ---------------------------------------------------------------
     def declared_table(self, node, table, declared):
         """The field table of ``node`` given its declarations: a standard node's fields keep
         their standard types; ``isA`` is a list of type names unless declared otherwise."""
