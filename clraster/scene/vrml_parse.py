@@ -142,9 +142,10 @@ _PIXEL_RUN = re.compile("(?:" + _SKIP_RE + _PIXEL_RE + ")*+")
 # a simple leaf node's body: no child, comment, string or mask; each field a name and a
 # bracketed list without nested brackets (group 2: its inside), or a word and the number
 # words after it (group 3: the words, group 4: the first)
-# a group body of simple leaves: no comment, string, mask or list outside a leaf, no
-# nested list; and its cut at lists (each list, brackets included, a part)
-_LEAF_BODY_RE = r'\{(?:[^{}\[\]"#()|]*+\[[^{}\[\]"#()|]*+\])*+[^{}\[\]"#()|]*+\}'
+# a group body of simple leaves: no comment, string, mask or list outside a leaf's lists
+# (what a list holds is numpy's to read, as in parse_tree, but for comments: checked apart);
+# and its cut at lists (each list, brackets included, a part)
+_LEAF_BODY_RE = r'\{(?:[^{}\[\]"#()|]*+\[[^\]]*+\])*+[^{}\[\]"#()|]*+\}'
 _SIMPLE_GROUP = re.compile(r'(?:[^{}\[\]"#()|]*+' + _LEAF_BODY_RE + r')*+[^{}\[\]"#()|]*+\}')
 _LIST_CUT = re.compile(r'(\[[^\]]*+\])')
 _DIGIT = re.compile(r'[0-9]')
@@ -1055,7 +1056,10 @@ class Parser:
         if m is None:
             return -1, 0, False
         close = m.end() - 1
-        parts = _LIST_CUT.split(text[pos:close])
+        body = text[pos:close]
+        if "#" in body:                       # a comment in a list
+            return -1, 0, False
+        parts = _LIST_CUT.split(body)
         lists = parts[1::2]
         if lists and max(map(len, lists)) > SMALL_LIST_CHARS + 2:
             return -1, 0, False

@@ -1,0 +1,202 @@
+"""Groups of simple leaves read by template (``Parser.simple_group``): the tree, the DEF
+table, the census, warnings and errors are those of the token by token reading, which each
+case here is also read by (``TEMPLATE_KEYS`` set to 0), for the shapes exporters write and
+for bodies that differ from a template only in ways that must not be read as it."""
+import numpy as np
+import pytest
+
+from clraster.errors import ParseError
+from clraster.scene import vrml_parse
+from clraster.scene.warnings_log import WarningLog
+
+HEADER = "#VRML V1.0 ascii\n"
+
+
+def shape(i, points=8):
+    """Exporter shape ``i``: a DEF'd Separator of ShapeHints, Material, Coordinate3 and an
+    IndexedFaceSet, its numbers (and its name) depending on ``i``."""
+    pts = ",\n".join(f"        {i}.{k:06d} {k}.500000 -{i % 7}.250000" for k in range(points))
+    return (f"DEF Object_{i:05d} Separator {{\n"
+            "  ShapeHints { vertexOrdering COUNTERCLOCKWISE creaseAngle 0.5 }\n"
+            f"  Material {{\n    diffuseColor 0.{i:06d} 0.200000 0.300000\n"
+            f"    shininess 0.{i % 10}\n  }}\n"
+            f"  Coordinate3 {{\n    point [\n{pts},\n    ]\n  }}\n"
+            f"  IndexedFaceSet {{\n    coordIndex [ 0, 1, 2, -1, {i % points}, 3, 1, -1 ]\n  }}\n"
+            "}\n")
+
+
+def dump(root):
+    """Every node of the tree (shared ones once), with fields, values, dtypes, shapes and
+    lines; and the census by node index."""
+    seen, out, stack = {}, [], [root]
+    while stack:
+        n = stack.pop()
+        if id(n) in seen:
+            out.append(("use", seen[id(n)]))
+            continue
+        seen[id(n)] = len(seen)
+        fields = []
+        for k, v in n.fields.items():
+            if isinstance(v, np.ndarray):
+                fields.append((k, v.dtype.str, v.shape, v.tobytes()))
+            else:
+                fields.append((k, type(v).__name__, repr(v)))
+        out.append((n.type, n.is_a, n.line, fields, len(n.children)))
+        stack.extend(reversed(n.children))
+    census = None if root.census is None else (root.census[0],
+                                                [seen[id(s)] for s in root.census[1]])
+    return out, census
+
+
+def read(text, templates=True):
+    """(parser, tree dump, warnings) or (parser, the ParseError's text, warnings)."""
+    log = WarningLog()
+    keys = vrml_parse.TEMPLATE_KEYS
+    vrml_parse.TEMPLATE_KEYS = keys if templates else 0
+    try:
+        p = vrml_parse.Parser(text, "blocks.wrl", log)
+        p.pos = text.find("\n")
+        try:
+            root = p.parse()
+            p.resolve_is_a()
+        except ParseError as e:
+            return p, str(e), log.messages()
+    finally:
+        vrml_parse.TEMPLATE_KEYS = keys
+    return p, (dump(root), sorted((k, v.type, v.line) for k, v in p.defs.items())), \
+        log.messages()
+
+
+def same_both_ways(text):
+    """Read ``text`` both ways, check they agree; the templated parser."""
+    p, tree, warnings = read(text)
+    _, tree_tokens, warnings_tokens = read(text, templates=False)
+    assert tree == tree_tokens
+    assert warnings == warnings_tokens
+    return p, tree, warnings
+
+
+def used_templates(p):
+    return [t for t in p.templates.values() if t is not None]
+
+
+def test_exporter_shapes_share_one_template():
+    text = HEADER + "Separator {\n" + "".join(shape(i) for i in range(200)) + "}\n"
+    p, tree, warnings = same_both_ways(text)
+    assert len(used_templates(p)) == 1 and not warnings
+    (nodes, census), defs = tree
+    assert census[0] == 2 + 200 * 5 and len(census[1]) == 200     # root, outer Separator
+    assert ("Object_00199", "Separator", text[:text.index("DEF Object_00199")].count("\n") + 1) \
+        in defs
+
+
+def test_fields_values_dtypes_and_lines_match_token_reading():
+    text = HEADER + "".join(shape(i, points=3 + i % 5) for i in range(50))
+    p, tree, _ = same_both_ways(text)
+    assert used_templates(p)
+    sep = p.defs["Object_00007"]
+    mat, coords, faces = sep.children[1], sep.children[2], sep.children[3]
+    assert mat.fields["diffuseColor"].shape == (1, 3)
+    assert mat.fields["diffuseColor"].dtype == np.float64
+    assert mat.fields["shininess"].tolist() == [0.7]
+    assert coords.fields["point"].shape == (3 + 7 % 5, 3)
+    assert faces.fields["coordIndex"].dtype == np.int64
+    assert sep.children[0].fields == {"vertexOrdering": "COUNTERCLOCKWISE", "creaseAngle": 0.5}
+    assert coords.line == text[:text.index("Coordinate3", text.index("Object_00007"))] \
+        .count("\n") + 1
+
+
+@pytest.mark.parametrize("variant", [
+    "Texture2 { wrapS CLAMP }",                   # a type word with digits differs
+    "Coordinate3 { point [ 1 2 3 ] }",
+    "ShapeHints { vertexOrdering 1 }",            # enum words with digits
+    "ShapeHints { vertexOrdering 2 }",
+    "PointLight { on 1 }",                        # booleans with digits, and a bad one
+    "PointLight { on 0 }",
+    "PointLight { on 2 }",
+    "Cube { width 1_0 }",                         # what float() reads and numpy does not
+    "Cube { width 1.5 }",
+    "Material { diffuseColor 0.1 0.2 }",          # too few, too many words
+    "Material { diffuseColor 0.1 0.2 0.3 0.4 }",
+    "Material { diffuseColor [ 0.1 0.2 0.3, 0.4 ] }",
+    "Material { diffuseColor [ 0.1 0.2 0.3 ] shininess [ 0x1F ] }",
+    "Material { diffuseColor 0.1 0.2 0.3 shininess nan }",
+    "IndexedFaceSet { coordIndex [ 0 1 2 -1 3 ] materialIndex 07 }",
+    "IndexedFaceSet { coordIndex [ 0 1 2 -1 3 } ] }",   # odd characters inside a list
+    'IndexedFaceSet { coordIndex [ 0 1 "2" ] }',
+    "IndexedFaceSet { coordIndex [ 0 1 2 # ] }\n ] }",  # a comment inside a list
+    "IndexedFaceSet { coordIndex [ 0 1 2 ] coordIndex [ 4 5 ] }",   # a field twice
+    "IndexedFaceSet { coordIndex [ 0 1 2 ] bogus 3 }",  # an unknown field: a warning
+    "IndexedFaceSet { coordIndex [ 0 1 2.0 ] }",
+    "IndexedFaceSet { coordIndex [ 0 1 2.5 ] }",
+    "IndexedFaceSet { coordIndex [ 0 1 99999999999 ] }",
+    "IndexedFaceSet { coordIndex [ - 1 ] }",
+    "IndexedFaceSet { coordIndex [ ] }",
+    "IndexedFaceSet { coordIndex [\n] }",
+    "IndexedFaceSet { coordIndex[0,1,2]}",
+    "DEF Object_00003 Material { }",              # a DEF inside, named as the group
+    "USE Object_00001",
+    "Separator { }",
+    "WWWInline { bboxSize 1 1 1 }",               # drops the census
+    "Info { string \"x\" }",
+    "Bogus { a 1 }",
+])
+def test_bodies_near_a_template(variant):
+    """Shapes made from one template, then one shape whose body differs from it in one
+    leaf: read as the token by token reading reads it, and those after it still right."""
+    shapes = [shape(i) for i in range(6)]
+    odd = shape(6).replace("  IndexedFaceSet {", "  " + variant + "\n  IndexedFaceSet {", 1)
+    text = HEADER + "".join(shapes[:4]) + odd + "".join(shapes[4:])
+    p, tree, warnings = same_both_ways(text)
+    assert used_templates(p)
+
+
+def test_digits_changing_a_word_of_the_template():
+    """Bodies equal but for digits: DEF names, enums with digits, floats, booleans come
+    from each body, not from the first."""
+    text = HEADER + "".join(
+        f"Separator {{ DEF L{i} PointLight {{ on {i % 2} intensity 0.{i} }} "
+        f"ShapeHints {{ vertexOrdering V{i} }} Cube {{ width {i}.5 }} }}\n" for i in range(10))
+    p, tree, _ = same_both_ways(text)
+    assert len(used_templates(p)) == 1
+    assert [p.defs[f"L{i}"].fields["on"] for i in range(10)] == [bool(i % 2) for i in range(10)]
+    assert p.defs["L7"].fields["intensity"] == 0.7
+
+
+@pytest.mark.parametrize("bad", ["1.2.3", "0x", "1e", "--1", "- 1"])
+def test_bad_number_in_a_templated_list_names_its_line(bad):
+    shapes = [shape(i) for i in range(300)]
+    shapes[250] = shapes[250].replace("2.500000", bad, 1)
+    text = HEADER + "".join(shapes)
+    p, message, _ = same_both_ways(text)
+    assert isinstance(message, str) and "Coordinate3.point" in message
+    line = text[:text.index(bad, text.index("Object_00250"))].count("\n") + 1
+    assert message.startswith(f"blocks.wrl:{line}:")
+
+
+def test_unclosed_group_after_templates():
+    text = HEADER + "".join(shape(i) for i in range(20)) + shape(20)[:-2]
+    _, message, _ = same_both_ways(text)
+    assert "never closed" in message or "unexpected end of file" in message
+
+
+def test_many_distinct_bodies_stay_right_past_the_template_cap():
+    """More distinct group bodies than TEMPLATE_KEYS: the rest are read token by token."""
+    text = HEADER + "".join(
+        f"Separator {{ Material {{ diffuseColor 1 0 0 {'shininess 0.5 ' * (i % 3)}}} "
+        f"Coordinate3 {{ point [ {' '.join(['1 2 3'] * (1 + i))} ] }} Sphere {{ r{'a' * i} 1 }} }}\n"
+        for i in range(vrml_parse.TEMPLATE_KEYS + 20))
+    p, tree, warnings = same_both_ways(text)
+    assert len(p.templates) == vrml_parse.TEMPLATE_KEYS and warnings
+
+
+@pytest.mark.parametrize("old, new", [("Coordinate3 {", "Coordinate4 {"),
+                                      ("creaseAngle 0.5", "creaseAngle 0.5.5"),
+                                      ("-1, 6, 3", "-1, 6 3")])
+def test_one_body_equal_but_for_digits_that_matter(old, new):
+    """A type word, a float or a separator changed in one body whose digit pattern still
+    matches the template: an unknown node, an error, a list read as written."""
+    shapes = [shape(i) for i in range(10)]
+    shapes[6] = shapes[6].replace(old, new, 1)
+    p, tree, warnings = same_both_ways(HEADER + "".join(shapes))
+    assert used_templates(p)
