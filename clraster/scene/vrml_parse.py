@@ -1076,10 +1076,11 @@ class Parser:
 
     def group_template(self, pos, close, parts):
         """The template of the group body text[pos:close], cut into ``parts`` (see
-        :meth:`simple_group`), or None when it is not a run of simple leaves: per leaf, its
-        type, where its first token and its type word stand, its DEF name, census role and
-        field assignments, every position as (part, offset in the part) and every word
-        with a digit read from the text of each body."""
+        :meth:`simple_group`), or None when it is not a run of simple leaves: (per leaf its
+        type, where its first token and its type word stand, its DEF name, its fields'
+        constants and its other field assignments; the indices of the shape leaves; whether
+        a leaf drops the census), every position as (part, offset in the part) and every
+        word with a digit read from the text of each body."""
         text = self.text
         part_at = list(itertools.accumulate(map(len, parts), initial=pos))
 
@@ -1114,41 +1115,54 @@ class Parser:
             if read is None:
                 return None
             at, assignments = read
-            ops = []
+            ops, base = [], {}
             for a in assignments:
                 if a[1] is not None:          # a deferred number record
                     r = a[1]
                     if r[6]:
-                        ops.append((_OP_LIST, a[0], ref(r[7])[0], r[4], r[5]))
+                        j = ref(r[7])[0]
+                        ops.append((_OP_LIST, a[0], j, j + 1, r[4], r[5]))
                     else:
                         ops.append((_OP_WORDS, a[0]) + ref(r[2]) + ref(r[3] - 1) +
                                    (r[4], r[5], r[10]))
+                    base[a[0]] = None
                     continue
                 value, read_at = word(a[3], a[2])
                 if read_at is None:
                     ops.append((_OP_VALUE, a[0], value))
+                    base[a[0]] = value
                 else:
                     ops.append((_OP_READ[a[4]], a[0]) + read_at)
+                    base[a[0]] = None
+            if len(base) == len(ops):         # each field once: constants in the base
+                ops = [op for op in ops if op[0] != _OP_VALUE]
+            else:                             # every assignment in order
+                base = {}
             leaves.append((tok, ref(start), ref(type_at) if _DIGIT.search(tok) else None,
-                           name, _CENSUS_ROLE.get(tok), ops))
-        return leaves
+                           name, base, ops))
+        roles = [_CENSUS_ROLE.get(leaf[0]) for leaf in leaves]
+        return (leaves, [i for i, role in enumerate(roles) if role == 1],
+                any(role == 2 for role in roles))
 
     def instantiate(self, template, group, parts, pos, close, shapes):
-        """:meth:`simple_group` for a body cut into ``parts`` whose template is known."""
+        """:meth:`simple_group` for a body cut into ``parts`` whose template is known: the
+        leaves' fields start as a copy of the template's (its constants in their places),
+        then the values of this body fill them."""
         text, src = self.text, self.source
         part_at = list(itertools.accumulate(map(len, parts), initial=pos))
-        children, records, named, leaf_shapes, drops_census = [], [], [], [], False
-        for node_type, (j, w), type_ref, name, role, ops in template:
+        leaves, shape_indices, drops_census = template
+        children, records, named = [], [], []
+        for node_type, (j, w), type_ref, name, base, ops in leaves:
             if type_ref is not None and not text.startswith(node_type, part_at[type_ref[0]] +
                                                             type_ref[1]):
                 return -1, 0, False
-            fields = {}
+            fields = base.copy()
             for op in ops:
                 kind = op[0]
                 if kind == _OP_LIST:
                     start = part_at[op[2]]
-                    r = (fields, op[1], start + 1, part_at[op[2] + 1] - 1, op[3], op[4], True,
-                         start, node_type, False, False)
+                    r = (fields, op[1], start + 1, part_at[op[3]] - 1, op[4], op[5], True, start,
+                         node_type, False, False)
                     fields[op[1]] = r
                     records.append(r)
                 elif kind == _OP_WORDS:
@@ -1181,12 +1195,9 @@ class Parser:
                     at = part_at[read_at[0]] + read_at[1]
                     value = text[at:at + read_at[2]]
                 named.append((value, child))
-            if role == 1:
-                leaf_shapes.append(child)
-            elif role == 2:
-                drops_census = True
         group.children = children
-        shapes.extend(leaf_shapes)
+        for i in shape_indices:
+            shapes.append(children[i])
         defs = self.defs
         for name, child in named:
             defs[name] = child
