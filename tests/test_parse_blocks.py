@@ -125,6 +125,9 @@ def test_fields_values_dtypes_and_lines_match_token_reading():
     "IndexedFaceSet { coordIndex [ 0 1 2 -1 3 } ] }",   # odd characters inside a list
     'IndexedFaceSet { coordIndex [ 0 1 "2" ] }',
     "IndexedFaceSet { coordIndex [ 0 1 2 # ] }\n ] }",  # a comment inside a list
+    "Material { diffuseColor 0.1 1.2.3 0.3 ambientColor [ 4..4 ] }",  # two bad values:
+    "Material { ambientColor [ 0.1 4..4 ] diffuseColor 0.1 1.2.3 0.3 }",  # the first one
+    "Material { shininess [ 0.1 ] diffuseColor 0.1 0.2 0.3 transparency [ 1-1 ] }",
     "IndexedFaceSet { coordIndex [ 0 1 2 ] coordIndex [ 4 5 ] }",   # a field twice
     "IndexedFaceSet { coordIndex [ 0 1 2 ] bogus 3 }",  # an unknown field: a warning
     "IndexedFaceSet { coordIndex [ 0 1 2.0 ] }",

@@ -266,9 +266,9 @@ _LEAF_TABLES = {t: f for t, f in NODE_FIELDS.items()
                 if t not in _CENSUS_GROUPS and t not in ("Switch", "LOD")}
 #: group types whose bodies :meth:`Parser.simple_group` tries to read by template
 _TEMPLATE_GROUPS = frozenset(("Separator", "Group", "TransformSeparator"))
-# the kinds of a template's field assignments: a bracketed list, a run of number words, a
-# constant, and a word read from each body (as an SFFloat, SFEnum or SFBool)
-_OP_LIST, _OP_WORDS, _OP_VALUE, _OP_FLOAT, _OP_ENUM, _OP_BOOL = range(6)
+# how a template's field reads a word with digits from each body: as an SFFloat, SFEnum or
+# SFBool
+_OP_FLOAT, _OP_ENUM, _OP_BOOL = range(3)
 _OP_READ = {"SFFloat": _OP_FLOAT, "SFEnum": _OP_ENUM, "SFBool": _OP_BOOL}
 _BOOL_WORDS = {"TRUE": True, "1": True, "FALSE": False, "0": False}
 
@@ -1076,11 +1076,12 @@ class Parser:
 
     def group_template(self, pos, close, parts):
         """The template of the group body text[pos:close], cut into ``parts`` (see
-        :meth:`simple_group`), or None when it is not a run of simple leaves: (per leaf its
-        type, where its first token and its type word stand, its DEF name, its fields'
-        constants and its other field assignments; the indices of the shape leaves; whether
-        a leaf drops the census), every position as (part, offset in the part) and every
-        word with a digit read from the text of each body."""
+        :meth:`simple_group`), or None when it is not a run of simple leaves each giving a
+        field at most once: (per leaf its type, where its first token and its type word
+        stand, its DEF name, its fields in order with their constants, its bracketed lists,
+        its runs of number words, its words with digits; the indices of the shape leaves;
+        whether a leaf drops the census), every position as (part, offset in the part) and
+        every word with a digit read from the text of each body."""
         text = self.text
         part_at = list(itertools.accumulate(map(len, parts), initial=pos))
 
@@ -1115,31 +1116,30 @@ class Parser:
             if read is None:
                 return None
             at, assignments = read
-            ops, base = [], {}
+            base, lists, runs, words, kinds = {}, [], [], [], []
             for a in assignments:
+                if a[0] in base:              # a field given twice: read token by token
+                    return None
                 if a[1] is not None:          # a deferred number record
                     r = a[1]
+                    kinds.append(r[6])
                     if r[6]:
-                        j = ref(r[7])[0]
-                        ops.append((_OP_LIST, a[0], j, j + 1, r[4], r[5]))
+                        lists.append((a[0], ref(r[7])[0], r[4], r[5]))
                     else:
-                        ops.append((_OP_WORDS, a[0]) + ref(r[2]) + ref(r[3] - 1) +
-                                   (r[4], r[5], r[10]))
+                        runs.append((a[0],) + ref(r[2]) + ref(r[3] - 1) + (r[4], r[5], r[10]))
                     base[a[0]] = None
                     continue
                 value, read_at = word(a[3], a[2])
-                if read_at is None:
-                    ops.append((_OP_VALUE, a[0], value))
-                    base[a[0]] = value
-                else:
-                    ops.append((_OP_READ[a[4]], a[0]) + read_at)
-                    base[a[0]] = None
-            if len(base) == len(ops):         # each field once: constants in the base
-                ops = [op for op in ops if op[0] != _OP_VALUE]
-            else:                             # every assignment in order
-                base = {}
+                base[a[0]] = value
+                if read_at is not None:
+                    words.append((_OP_READ[a[4]], a[0]) + read_at)
+            # where each record, in file order, is made (the lists' first, then the runs'):
+            # None when that is file order
+            order = [kinds[:i].count(True) if is_list else len(lists) + kinds[:i].count(False)
+                     for i, is_list in enumerate(kinds)]
+            order = None if order == sorted(order) else order
             leaves.append((tok, ref(start), ref(type_at) if _DIGIT.search(tok) else None,
-                           name, base, ops))
+                           name, base, lists, runs, words, order))
         roles = [_CENSUS_ROLE.get(leaf[0]) for leaf in leaves]
         return (leaves, [i for i, role in enumerate(roles) if role == 1],
                 any(role == 2 for role in roles))
@@ -1152,41 +1152,38 @@ class Parser:
         part_at = list(itertools.accumulate(map(len, parts), initial=pos))
         leaves, shape_indices, drops_census = template
         children, records, named = [], [], []
-        for node_type, (j, w), type_ref, name, base, ops in leaves:
+        for node_type, (j, w), type_ref, name, base, lists, runs, words, order in leaves:
             if type_ref is not None and not text.startswith(node_type, part_at[type_ref[0]] +
                                                             type_ref[1]):
                 return -1, 0, False
             fields = base.copy()
-            for op in ops:
-                kind = op[0]
-                if kind == _OP_LIST:
-                    start = part_at[op[2]]
-                    r = (fields, op[1], start + 1, part_at[op[3]] - 1, op[4], op[5], True, start,
-                         node_type, False, False)
-                    fields[op[1]] = r
-                    records.append(r)
-                elif kind == _OP_WORDS:
-                    begin = part_at[op[2]] + op[3]
-                    r = (fields, op[1], begin, part_at[op[4]] + op[5] + 1, op[6], op[7], False,
-                         begin, node_type, False, op[8])
-                    fields[op[1]] = r
-                    records.append(r)
-                elif kind == _OP_VALUE:
-                    fields[op[1]] = op[2]
-                else:
-                    at = part_at[op[2]] + op[3]
-                    tok = text[at:at + op[4]]
-                    if kind == _OP_ENUM:
-                        fields[op[1]] = tok
-                    elif kind == _OP_FLOAT:
-                        try:
-                            fields[op[1]] = float(tok)
-                        except ValueError:
-                            return -1, 0, False
-                    elif tok in _BOOL_WORDS:
-                        fields[op[1]] = _BOOL_WORDS[tok]
-                    else:
+            for field, jl, width, integer in lists:
+                start = part_at[jl]
+                r = fields[field] = (fields, field, start + 1, part_at[jl + 1] - 1, width,
+                                     integer, True, start, node_type, False, False)
+                records.append(r)
+            for field, j1, w1, j2, w2, width, integer, single in runs:
+                begin = part_at[j1] + w1
+                r = fields[field] = (fields, field, begin, part_at[j2] + w2 + 1, width, integer,
+                                     False, begin, node_type, False, single)
+                records.append(r)
+            if order is not None:
+                n = len(order)
+                records[-n:] = [records[i - n] for i in order]
+            for kind, field, jw, ww, length in words:
+                at = part_at[jw] + ww
+                tok = text[at:at + length]
+                if kind == _OP_ENUM:
+                    fields[field] = tok
+                elif kind == _OP_FLOAT:
+                    try:
+                        fields[field] = float(tok)
+                    except ValueError:
                         return -1, 0, False
+                elif tok in _BOOL_WORDS:
+                    fields[field] = _BOOL_WORDS[tok]
+                else:
+                    return -1, 0, False
             child = Node(node_type, fields, None, 0, "", "", src, part_at[j] + w)
             children.append(child)
             if name is not None:
