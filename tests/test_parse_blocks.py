@@ -183,14 +183,27 @@ def test_unclosed_group_after_templates():
     assert "never closed" in message or "unexpected end of file" in message
 
 
-def test_many_distinct_bodies_stay_right_past_the_template_cap():
-    """More distinct group bodies than TEMPLATE_KEYS: the rest are read token by token."""
-    text = HEADER + "".join(
-        f"Separator {{ Material {{ diffuseColor 1 0 0 {'shininess 0.5 ' * (i % 3)}}} "
-        f"Coordinate3 {{ point [ {' '.join(['1 2 3'] * (1 + i))} ] }} Sphere {{ r{'a' * i} 1 }} }}\n"
-        for i in range(vrml_parse.TEMPLATE_KEYS + 20))
+def distinct_group(i):
+    """A group whose body differs from that of group j != i beyond digits and lists."""
+    return (f"Separator {{ DEF {'m' * (1 + i)} Material {{ diffuseColor 1 0 0 }} "
+            f"Coordinate3 {{ point [ {' '.join(['1 2 3'] * (1 + i % 5))} ] }} Sphere {{ }} }}\n")
+
+
+def test_groups_that_never_repeat_stop_being_tried():
+    text = HEADER + "".join(distinct_group(i) for i in range(200))
     p, tree, warnings = same_both_ways(text)
-    assert len(p.templates) == vrml_parse.TEMPLATE_KEYS and warnings
+    assert len(p.templates) == vrml_parse.TEMPLATE_MISSES + 1
+    assert p.template_misses > p.template_hits
+
+
+def test_more_bodies_than_the_template_cap():
+    """Each body three times: templates are used, up to TEMPLATE_KEYS of them; the bodies
+    beyond are read token by token, all alike."""
+    n = vrml_parse.TEMPLATE_KEYS + 40
+    text = HEADER + "".join(distinct_group(i) * 3 for i in range(n))
+    p, tree, warnings = same_both_ways(text)
+    assert len(p.templates) == vrml_parse.TEMPLATE_KEYS
+    assert p.template_hits == 2 * vrml_parse.TEMPLATE_KEYS
 
 
 @pytest.mark.parametrize("old, new", [("Coordinate3 {", "Coordinate4 {"),

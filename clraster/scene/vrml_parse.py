@@ -104,6 +104,9 @@ SMALL_LIST_CHARS = 4096
 GROUP_BODY_CHARS = 4 * SMALL_LIST_CHARS
 #: distinct group bodies (up to their digits and lists) a file gets templates for
 TEMPLATE_KEYS = 256
+#: groups read token by token (each costs a template's look-up besides) after which, while
+#: they outnumber those read by template, a file's groups are no longer tried
+TEMPLATE_MISSES = 32
 
 # whitespace, commas and comments between tokens; a word (a name or a number)
 _SKIP_RE = r'(?:[\s,]++|#[^\n\r]*+)*+'
@@ -317,6 +320,7 @@ class Parser:
         self.self_described = []      # extension nodes with a `fields [...]` list, in order
         self.pending, self.pending_chars = [], 0   # small numeric lists not read yet
         self.templates = {}           # group body key -> template (simple_group), or None
+        self.template_hits = self.template_misses = 0
 
     # -- positions and messages ----------------------------------------------------------
     def line_col(self, pos):
@@ -1051,6 +1055,10 @@ class Parser:
         ``shapes``, their numbers are deferred as parse_tree defers them.  Else -1, nothing
         stored: parse_tree reads the group token by token.  Returns (position, leaves,
         whether a leaf drops the census)."""
+        misses = self.template_misses
+        if misses > TEMPLATE_MISSES and misses > self.template_hits:
+            return -1, 0, False               # a file whose groups seldom repeat
+        self.template_misses += 1             # until read by a template
         text = self.text
         m = _SIMPLE_GROUP.match(text, pos, pos + GROUP_BODY_CHARS)
         if m is None:
@@ -1070,6 +1078,9 @@ class Parser:
             if len(self.templates) >= TEMPLATE_KEYS:
                 return -1, 0, False
             template = self.templates[key] = self.group_template(pos, close, parts)
+        elif template is not None:
+            self.template_misses -= 1
+            self.template_hits += 1
         if template is None:
             return -1, 0, False
         return self.instantiate(template, group, parts, pos, close, shapes)
