@@ -142,9 +142,6 @@ _NUMBERS_AFTER = re.compile(r'(?:' + _SKIP_RE + r'(?:[+-]?(?:(?:\d+\.?\d*|\.\d+)
 _PIXEL_RE = r'(?:0[xX][0-9a-fA-F]{1,8}|[+-]?\d{1,10})(?![^\s,{}\[\]"#()|])'
 _PIXELS = re.compile(_SKIP_RE + "(" + _PIXEL_RE + ")")
 _PIXEL_RUN = re.compile("(?:" + _SKIP_RE + _PIXEL_RE + ")*+")
-# a simple leaf node's body: no child, comment, string or mask; each field a name and a
-# bracketed list without nested brackets (group 2: its inside), or a word and the number
-# words after it (group 3: the words, group 4: the first)
 # a group body of simple leaves: no comment, string, mask or list outside a leaf's lists
 # (what a list holds is numpy's to read, as in parse_tree, but for comments: checked apart);
 # and its cut at lists (each list, brackets included, a part)
@@ -152,7 +149,11 @@ _LEAF_BODY_RE = r'\{(?:[^{}\[\]"#()|]*+\[[^\]]*+\])*+[^{}\[\]"#()|]*+\}'
 _SIMPLE_GROUP = re.compile(r'(?:[^{}\[\]"#()|]*+' + _LEAF_BODY_RE + r')*+[^{}\[\]"#()|]*+\}')
 _LIST_CUT = re.compile(r'(\[[^\]]*+\])')
 _DIGIT = re.compile(r'[0-9]')
+# a group body's key: its text outside lists, every digit a '0' (bytes of its UTF-8)
 _DIGITS_TO_ZERO = bytes(48 if 49 <= i <= 57 else i for i in range(256))
+# a simple leaf node's body: no child, comment, string or mask; each field a name and a
+# bracketed list without nested brackets (group 2: its inside), or a word and the number
+# words after it (group 3: the words, group 4: the first)
 _NOT_LEAF = re.compile(r'[{"#()|]')
 _LEAF_FIELD = re.compile(r'[\s,]*+([^\s,\[\]]++)[\s,]*+(?:\[([^\[\]]*+)\]|(([^\s,\[\]]++)'
                          r'(?:[\s,]++[-+.\d][^\s,\[\]]*+)*+))')
@@ -264,7 +265,7 @@ _CENSUS_ROLE = {"IndexedFaceSet": 1, "Cube": 1, "Sphere": 1, "Cone": 1, "Cylinde
 #: node types whose children the traversal enters as written
 _CENSUS_GROUPS = frozenset(("Separator", "WWWAnchor", "Group", "TransformSeparator"))
 #: field tables of the standard node types without children, whose bodies
-#: :meth:`Parser.leaf_body` tries to read whole
+#: :meth:`Parser.read_leaf` reads whole when they are simple
 _LEAF_TABLES = {t: f for t, f in NODE_FIELDS.items()
                 if t not in _CENSUS_GROUPS and t not in ("Switch", "LOD")}
 #: group types whose bodies :meth:`Parser.simple_group` tries to read by template
@@ -989,14 +990,14 @@ class Parser:
         ending before ``limit``, is simple: known fields with plain values (bracketed numeric
         lists of at most SMALL_LIST_CHARS characters, numbers, enums, booleans), no child,
         comment, string or mask.  An assignment is (name, record) for a numeric value
-        deferred as parse_tree defers it, or (name, None, value, offset of its word) for a
-        value read here.  None when the body is not simple: parse_tree then reads it token by
-        token (and reports what this leaves alone)."""
+        deferred as parse_tree defers it, or (name, None, value, offset of its word, field
+        type) for a value read here.  None when the body is not simple: parse_tree then
+        reads it token by token (and reports what this leaves alone)."""
         text = self.text
         end = text.find("}", pos, limit)
         if end < 0 or _NOT_LEAF.search(text, pos, end) is not None:
             return None
-        ops, at = [], pos
+        assignments, at = [], pos
         for m in _LEAF_FIELD.finditer(text, pos, end):
             if m.start() != at:
                 return None
@@ -1010,8 +1011,8 @@ class Parser:
             if begin >= 0:                    # a bracketed list
                 if width is None or m.end(2) - begin > SMALL_LIST_CHARS:
                     return None
-                ops.append((name, (None, name, begin, m.end(2), width, ftype == "MFLong", True,
-                                   begin - 1, node_type, False, False)))
+                assignments.append((name, (None, name, begin, m.end(2), width, ftype == "MFLong",
+                                           True, begin - 1, node_type, False, False)))
                 continue
             begin, after = m.span(3)
             single = width is None
@@ -1037,13 +1038,13 @@ class Parser:
                     value = _BOOL_WORDS[word]
                 else:
                     return None
-                ops.append((name, None, value, begin, ftype))
+                assignments.append((name, None, value, begin, ftype))
                 continue
-            ops.append((name, (None, name, begin, after, width, ftype == "MFLong", False, begin,
-                               node_type, False, single)))
+            assignments.append((name, (None, name, begin, after, width, ftype == "MFLong", False,
+                                       begin, node_type, False, single)))
         if _SKIP.match(text, at).end() != end:
             return None
-        return end + 1, ops
+        return end + 1, assignments
 
     def simple_group(self, group, pos, shapes):
         """Position after the '}' closing ``group`` (a Separator, Group or
