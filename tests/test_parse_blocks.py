@@ -216,3 +216,17 @@ def test_one_body_equal_but_for_digits_that_matter(old, new):
     shapes[6] = shapes[6].replace(old, new, 1)
     p, tree, warnings = same_both_ways(HEADER + "".join(shapes))
     assert used_templates(p)
+
+
+def test_bodies_a_template_cannot_take_stop_being_tried():
+    """Bodies of one template that it cannot take (a type word whose digits differ, a
+    boolean of 2): read token by token, and after a few no longer tried."""
+    good = "Separator { Coordinate3 { point [ 1 2 3 ] } }\n"
+    text = HEADER + good * 3 + "Separator { Coordinate4 { point [ 1 2 3 ] } }\n" * 100
+    p, tree, warnings = same_both_ways(text)
+    assert warnings and p.template_hits == 2
+    assert p.template_misses == vrml_parse.TEMPLATE_MISSES + 1
+    text = HEADER + "Separator { PointLight { on 1 } }\n" + \
+        "Separator { PointLight { on 2 } }\n" * 3
+    p, message, _ = same_both_ways(text)
+    assert "TRUE or FALSE" in message and p.template_hits == 0

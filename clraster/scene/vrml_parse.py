@@ -1079,12 +1079,16 @@ class Parser:
             if len(self.templates) >= TEMPLATE_KEYS:
                 return -1, 0, False
             template = self.templates[key] = self.group_template(pos, close, parts)
-        elif template is not None:
-            self.template_misses -= 1
-            self.template_hits += 1
+            if template is None:
+                return -1, 0, False
+            return self.instantiate(template, group, parts, pos, close, shapes)
         if template is None:
             return -1, 0, False
-        return self.instantiate(template, group, parts, pos, close, shapes)
+        read = self.instantiate(template, group, parts, pos, close, shapes)
+        if read[0] >= 0:
+            self.template_misses -= 1
+            self.template_hits += 1
+        return read
 
     def group_template(self, pos, close, parts):
         """The template of the group body text[pos:close], cut into ``parts`` (see
