@@ -56,6 +56,22 @@ def test_node_heavy_export_is_linear():
     assert ratio < LINEAR, ratio
 
 
+def test_node_heavy_export_of_distinct_bodies_is_linear():
+    """Shapes whose bodies differ beyond digits (colors written at varying precision): read
+    token by token once templates stop paying, at a cost linear in the file."""
+    def distinct(n_shapes):
+        rng = np.random.default_rng(n_shapes)
+        return HEADER + "".join(
+            "Separator {\n  Material { diffuseColor " +
+            " ".join("%.*f" % (int(d), c) for d, c in zip(rng.integers(1, 9, 3), rng.random(3)))
+            + " }\n  Coordinate3 { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+            "  IndexedFaceSet { coordIndex [ 0, 1, 2, -1 ] }\n}\n" for _ in range(n_shapes))
+    ratio, root = growth(distinct, 1500)
+    assert len(root.children) == 15000
+    assert root.children[-1].children[1].fields["point"].shape == (3, 3)
+    assert ratio < LINEAR, ratio
+
+
 def test_flat_nodes_are_linear():
     ratio, root = growth(lambda n: HEADER + "".join(
         f"Translation {{ translation {i % 97} 0.5 0 }}\n" for i in range(n)), 10_000)
