@@ -5,7 +5,10 @@ overflow Python's stack) whose cost is linear in the text: tokens are found by r
 expressions, numeric lists go to numpy in blocks of at most :data:`NUMBER_BLOCK_CHARS`
 characters, unknown nodes are skipped brace to brace, and line and column numbers are worked
 out only when a message or a node's ``line`` asks for them (the line starts of a file are
-indexed once, on the first such question, then bisected).
+indexed once, on the first such question, then bisected).  A Separator, Group or
+TransformSeparator of simple leaves (plain fields, no comments or strings: how exporters write
+shapes) is read whole, by a template shared by the bodies equal to it but for their digits
+and list contents, to the same nodes, values, DEF names and messages as token by token.
 
 Errors are :class:`ParseError` with file, line and column; every token a message quotes goes
 through :func:`clraster.errors.quote`.  What can be skipped is skipped with a warning (unknown
