@@ -30,6 +30,8 @@
                        the opaque surface, nearest first; 0: no fragment code at all     */
 #include "lighting.h"
 
+#define SHADE_SPAN_PX 32     /* pixels of a row per work-item (as clraster/pipeline/shade.py) */
+
 #if TEXTURES
 #include "texture.h"
 #endif
@@ -302,6 +304,114 @@ CLR_INLINE void shade_any_pixel(int i, int x, int y, __global const TriSetup* tr
     color[i] = pack_rgba8(r, g, b);
 }
 
+/* Pixel base + k at (x0 + k, y) on setup triangle t (source triangle src_tri), without
+   transparent fragments: the body of the loops over a run on one triangle, whose loads of
+   the triangle's data LLVM hoists out of the loop before vectorizing it */
+CLR_INLINE void shade_uniform_pixel(__global const TriSetup* t, int src_tri, int base, int k,
+                                    int x0, int y, __global const TriIn* tri_in,
+                                    __global const VertexOut* verts,
+                                    __global const int* vert_material,
+                                    __global const float2* vert_uv,
+                                    __global const Material* materials,
+                                    __global const TextureInfo* texture_info,
+                                    __global const uchar4* texels,
+                                    __constant const FrameUniforms* u,
+                                    __constant const Light* lights,
+                                    __global const float* depth_key, __global uint* color,
+                                    __global float* depth_view, __global int* tri_id)
+{
+    float r, g, b, opacity;
+    shade_triangle(t, x0 + k, y, tri_in, verts, vert_material, vert_uv, materials, texture_info,
+                   texels, u, lights, &r, &g, &b, &opacity);
+    color[base + k] = pack_rgba8(r, g, b);
+    depth_view[base + k] = view_distance(depth_key[base + k], u);
+    tri_id[base + k] = src_tri;
+}
+
+#if !TEXTURES
+/* Pixels base .. base + n - 1 of row y, from column x0 on, each on its own setup triangle
+   or none (vis_tri < 0), without transparent fragments: every lane gathers its triangle's
+   data, and an empty lane shades setup triangle `some` (one of the span's) and stores the
+   background instead.  Branch-free, so the loop runs in 16-lane vectors as the uniform one
+   does; the same shade_triangle per lane gives the same bits as the per-pixel path.
+   Variants with textures shade such spans per pixel (sampling branches per lane). */
+CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int base, int x0,
+                                 int y, int n, __global const TriIn* tri_in,
+                                 __global const VertexOut* verts,
+                                 __global const int* vert_material,
+                                 __global const float2* vert_uv,
+                                 __global const Material* materials,
+                                 __global const TextureInfo* texture_info,
+                                 __global const uchar4* texels,
+                                 __constant const FrameUniforms* u,
+                                 __constant const Light* lights,
+                                 __global const float* depth_key,
+                                 __global const int* vis_tri, __global uint* color,
+                                 __global float* depth_view, __global int* tri_id)
+{
+#pragma clang loop interleave_count(2)
+    for (int k = 0; k < n; ++k) {
+        int s = vis_tri[base + k];
+        bool empty = s < 0;
+        __global const TriSetup* t = &tris[empty ? some : s];
+        float r, g, b, opacity;
+        shade_triangle(t, x0 + k, y, tri_in, verts, vert_material, vert_uv, materials,
+                       texture_info, texels, u, lights, &r, &g, &b, &opacity);
+        color[base + k] = empty ? 0xff000000u : pack_rgba8(r, g, b);
+        depth_view[base + k] = empty ? INFINITY : view_distance(depth_key[base + k], u);
+        tri_id[base + k] = empty ? -1 : t->src_tri;
+    }
+}
+#endif
+
+/* Pixel i at (x, y) and the n - 1 after it: cleared, shaded as one triangle's run, or each
+   on its own (the general path) */
+CLR_INLINE void shade_run(int base, int x0, int y, int n, __global const TriSetup* tris,
+                          __global const TriIn* tri_in, __global const VertexOut* verts,
+                          __global const int* vert_material, __global const float2* vert_uv,
+                          __global const Material* materials,
+                          __global const TextureInfo* texture_info,
+                          __global const uchar4* texels, __constant const FrameUniforms* u,
+                          __constant const Light* lights, __global const float* depth_key,
+                          __global const int* vis_tri, __global const uint* frag_offsets,
+                          __global Fragment* frags, __global uint* color,
+                          __global float* depth_view, __global int* tri_id)
+{
+    int first = vis_tri[base];
+    bool uniform = true;
+    for (int k = 1; k < n; ++k)
+        uniform = uniform && vis_tri[base + k] == first;
+#if TRANSPARENCY
+    uniform = uniform && frag_offsets[base] == frag_offsets[base + n];
+#endif
+    if (uniform && first < 0) {
+        for (int k = 0; k < n; ++k) {
+            color[base + k] = 0xff000000u;
+            depth_view[base + k] = INFINITY;
+            tri_id[base + k] = -1;
+        }
+    } else if (uniform) {         /* LLVM vectorizes this loop on its own (8 lanes) */
+        __global const TriSetup* t = &tris[first];
+        int src_tri = t->src_tri;
+        for (int k = 0; k < n; ++k)
+            shade_uniform_pixel(t, src_tri, base, k, x0, y, tri_in, verts, vert_material,
+                                vert_uv, materials, texture_info, texels, u, lights, depth_key,
+                                color, depth_view, tri_id);
+    } else {
+        for (int k = 0; k < n; ++k)
+            shade_any_pixel(base + k, x0 + k, y, tris, tri_in, verts, vert_material, vert_uv,
+                            materials, texture_info, texels, u, lights, depth_key, vis_tri,
+                            frag_offsets, frags, color, depth_view, tri_id);
+    }
+}
+
+/* One work-item per span of SHADE_SPAN_PX pixels of an image row (clraster/pipeline/shade.py
+   launches that many):
+     one triangle across the span, no transparent fragment -> shade_uniform_span
+     no texture in the variant, no transparent fragment    -> shade_mixed_span (several
+                                                              triangles, background lanes)
+     otherwise, run by run of TILE_PX pixels               -> shade_run (cleared, uniform
+                                                              or per pixel)              */
 __kernel void shade(__global const TriSetup* restrict tris,
                     __global const TriIn* restrict tri_in,
                     __global const VertexOut* restrict verts,
@@ -319,39 +429,47 @@ __kernel void shade(__global const TriSetup* restrict tris,
                     __global float* restrict depth_view, __global int* restrict tri_id)
 {
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    int runs_x = (width + TILE_PX - 1) >> TILE_LOG2;
-    int run = get_global_id(0);
-    int y = run / runs_x, x0 = (run % runs_x) << TILE_LOG2;
+    int spans_x = (width + SHADE_SPAN_PX - 1) / SHADE_SPAN_PX;
+    int span = get_global_id(0);
+    int y = span / spans_x, x0 = (span % spans_x) * SHADE_SPAN_PX;
     if (y >= height) return;
-    int n = min(TILE_PX, width - x0), base = y * width + x0;
-    int first = vis_tri[base];
-    bool uniform = true;
-    for (int k = 1; k < n; ++k)
-        uniform = uniform && vis_tri[base + k] == first;
+    int n = min(SHADE_SPAN_PX, width - x0), base = y * width + x0;
+    /* bit-or and max reductions (no builtin max: a call into PoCL's library), which LLVM
+       vectorizes; a short-circuit && it does not */
+    int first = vis_tri[base], differ = 0, some = first;
+    for (int k = 1; k < n; ++k) {
+        int s = vis_tri[base + k];
+        differ |= s ^ first;
+        some = s > some ? s : some;
+    }
+    bool uniform = differ == 0;
 #if TRANSPARENCY
-    uniform = uniform && frag_offsets[base] == frag_offsets[base + n];
+    bool opaque = frag_offsets[base] == frag_offsets[base + n];
+#else
+    bool opaque = true;
 #endif
-    if (uniform && first < 0) {
-        for (int k = 0; k < n; ++k) {
-            color[base + k] = 0xff000000u;
-            depth_view[base + k] = INFINITY;
-            tri_id[base + k] = -1;
-        }
-    } else if (uniform) {           /* one triangle: its loads hoisted, the loop vectorized */
+#if !TEXTURES
+    if (uniform && first >= 0 && opaque) {
         __global const TriSetup* t = &tris[first];
         int src_tri = t->src_tri;
-        for (int k = 0; k < n; ++k) {
-            float r, g, b, opacity;
-            shade_triangle(t, x0 + k, y, tri_in, verts, vert_material, vert_uv, materials,
-                           texture_info, texels, u, lights, &r, &g, &b, &opacity);
-            color[base + k] = pack_rgba8(r, g, b);
-            depth_view[base + k] = view_distance(depth_key[base + k], u);
-            tri_id[base + k] = src_tri;
-        }
-    } else {
+        /* 16-lane vectors, two at a time: their long chains of divisions, square roots and
+           polynomials interleave */
+#pragma clang loop vectorize_width(16) interleave_count(2)
         for (int k = 0; k < n; ++k)
-            shade_any_pixel(base + k, x0 + k, y, tris, tri_in, verts, vert_material, vert_uv,
-                            materials, texture_info, texels, u, lights, depth_key, vis_tri,
-                            frag_offsets, frags, color, depth_view, tri_id);
+            shade_uniform_pixel(t, src_tri, base, k, x0, y, tri_in, verts, vert_material,
+                                vert_uv, materials, texture_info, texels, u, lights, depth_key,
+                                color, depth_view, tri_id);
+        return;
     }
+    if (some >= 0 && opaque) {
+        shade_mixed_span(tris, some, base, x0, y, n, tri_in, verts, vert_material, vert_uv,
+                         materials, texture_info, texels, u, lights, depth_key, vis_tri,
+                         color, depth_view, tri_id);
+        return;
+    }
+#endif
+    for (int k = 0; k < n; k += TILE_PX)
+        shade_run(base + k, x0 + k, y, min(TILE_PX, n - k), tris, tri_in, verts, vert_material,
+                  vert_uv, materials, texture_info, texels, u, lights, depth_key, vis_tri,
+                  frag_offsets, frags, color, depth_view, tri_id);
 }

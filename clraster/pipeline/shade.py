@@ -1,8 +1,8 @@
 """Shade stage (kernels/shade.cl): colour, view depth and triangle id, once per pixel."""
-from .. import layout
 from .buffers import BufferPool, round_up
 
-LOCAL = 8                       # work-items (runs of TILE_PX pixels) per work-group
+LOCAL = 8                       # work-items (spans of SPAN_PX pixels) per work-group
+SPAN_PX = 32                    # pixels of an image row per work-item (SHADE_SPAN_PX, shade.cl)
 
 
 class ShadeStage:
@@ -25,8 +25,8 @@ class ShadeStage:
         depth = self.pool.get("depth", n_px * 4)
         tri_id = self.pool.get("tri_id", n_px * 4)
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
-        n_runs = -(-width // layout.TILE_PX) * height      # one work-item per run of a row
-        prog.shade(queue, (round_up(n_runs, LOCAL),), (LOCAL,), tris, dscene.tri_in, verts,
+        n_spans = -(-width // SPAN_PX) * height       # one work-item per span of a row
+        prog.shade(queue, (round_up(n_spans, LOCAL),), (LOCAL,), tris, dscene.tri_in, verts,
                    dscene.vert_material, dscene.vert_uv, dscene.materials, dscene.texture_info,
                    dscene.texels, uniforms, lights, depth_key, vis_tri, fragments.offsets,
                    fragments.frags, color, depth, tri_id)
