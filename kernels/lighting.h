@@ -149,7 +149,8 @@ CLR_INLINE void positional_light(__constant const Light* li, float p_x, float p_
    (course text 8.2.4): emissive ke + I_a ka + the lights, with diffuse colour kd (the
    material's, or interpolated per vertex), specular ks and exponent m.  Run by shade (Phong,
    per pixel) directly and through shade_point by transform (Gouraud, per vertex) and setup
-   (flat, per triangle).  Light loops have compile-time trip counts and unroll. */
+   (flat, per triangle).  Light loops have compile-time trip counts and unroll fully (forced:
+   left as loops past a few lights, they would keep shade's pixel loops from vectorizing). */
 CLR_INLINE void shade_point_xyz(float p_x, float p_y, float p_z, float n_x, float n_y,
                                 float n_z, float kd_r, float kd_g, float kd_b, float ka_r,
                                 float ka_g, float ka_b, float ks_r, float ks_g, float ks_b,
@@ -165,6 +166,7 @@ CLR_INLINE void shade_point_xyz(float p_x, float p_y, float p_z, float n_x, floa
 #endif
     float r = ke_r + ambient * ka_r, g = ke_g + ambient * ka_g, b = ke_b + ambient * ka_b;
 #if NUM_DIR_LIGHTS > 0
+#pragma unroll
     for (int i = 0; i < NUM_DIR_LIGHTS; ++i)
         add_light_term(n_x, n_y, n_z, CONSTANT_SCALAR_OF(&lights[i], vector, 0),
                        CONSTANT_SCALAR_OF(&lights[i], vector, 1),
@@ -175,6 +177,7 @@ CLR_INLINE void shade_point_xyz(float p_x, float p_y, float p_z, float n_x, floa
                        ks_b, m, LIGHT_REACHES(light_mask, i), &r, &g, &b);
 #endif
 #if NUM_POINT_LIGHTS + NUM_SPOT_LIGHTS > 0
+#pragma unroll
     for (int i = NUM_DIR_LIGHTS; i < NUM_DIR_LIGHTS + NUM_POINT_LIGHTS + NUM_SPOT_LIGHTS; ++i) {
         float l_x, l_y, l_z, i_r, i_g, i_b;
         positional_light(&lights[i], p_x, p_y, p_z, i >= NUM_DIR_LIGHTS + NUM_POINT_LIGHTS,

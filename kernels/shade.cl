@@ -349,7 +349,6 @@ CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int ba
                                  __global const int* vis_tri, __global uint* color,
                                  __global float* depth_view, __global int* tri_id)
 {
-#pragma clang loop interleave_count(2)
     for (int k = 0; k < n; ++k) {
         int s = vis_tri[base + k];
         bool empty = s < 0;
@@ -453,7 +452,9 @@ __kernel void shade(__global const TriSetup* restrict tris,
         __global const TriSetup* t = &tris[first];
         int src_tri = t->src_tri;
         /* 16-lane vectors, two at a time: their long chains of divisions, square roots and
-           polynomials interleave */
+           polynomials overlap.  The loop must vectorize (a hinted loop left scalar makes the
+           build warn, and a build that warns bypasses the binary cache): its body holds no
+           loop once lighting.h's light loops unroll. */
 #pragma clang loop vectorize_width(16) interleave_count(2)
         for (int k = 0; k < n; ++k)
             shade_uniform_pixel(t, src_tri, base, k, x0, y, tri_in, verts, vert_material,
