@@ -48,9 +48,9 @@ CLR_INLINE float exp2_approx(float y)
    body that holds a vector-typed value (float3/float4 arithmetic or a float4 field load), a
    value returned as a struct, a call left in the loop, or a divergent branch around a store
    ("loop not vectorized: instruction return type cannot be vectorized" under
-   POCL_VECTORIZER_REMARKS=1).  Shade calls the scalar form in its loop over a run of pixels
-   on one triangle, which LLVM vectorizes (shade.cl); transform and setup call shade_point,
-   its float3 wrapper.  Each result is computed in the same operation order as the float3
+   POCL_VECTORIZER_REMARKS=1).  Shade calls the scalar form in its loops over the pixels of
+   a span, which LLVM vectorizes (shade.cl); transform and setup call shade_point, its float3
+   wrapper.  Each result is computed in the same operation order as the float3
    form, so both give the same bits. */
 
 /* x^m for x in [0,1] as exp2(m log2 x) (the power builtin is slow and scalar on PoCL);

@@ -6,20 +6,28 @@
    Interpolation is perspective-correct: q_i = l_i/w are affine in screen space (planes from
    setup), l_i = q_i / (q0 + q1 + q2).
 
-   One work-item per run of TILE_PX pixels of an image row (a raster tile row):
+   One work-item per span of SHADE_SPAN_PX (32) pixels of an image row:
 
-       row y:  | x0 .. x0+TILE_PX-1 |  vis_tri of the run
-                 one triangle, no transparent fragment -> a uniform run: the triangle's
-                     data is read once and LLVM vectorizes the loop over the run's pixels
-                     (one SIMD lane per pixel, no gathers; the lighting model is scalar and
-                     branch-free for this, see lighting.h)
-                 nothing covers it                      -> the run is cleared
-                 otherwise                              -> each pixel on its own (scalar)
+       row y:  | x0 .. x0+31 |  vis_tri of the span
+                 one triangle, no transparent fragment -> a uniform span: the triangle's
+                     data is read once and the loop over the pixels runs in 16-lane vectors,
+                     two at a time (no gathers; the lighting model is scalar and branch-free
+                     for this, see lighting.h)
+                 several triangles, at least 3/4 of the pixels covered, no transparent
+                 fragment, no textures in the variant -> a mixed span: each lane gathers its
+                     own triangle's data in a branch-free loop that LLVM vectorizes (8 lanes)
+                 otherwise, run by run of TILE_PX pixels (a raster tile row):
+                     nothing covers it                  -> the run is cleared
+                     one triangle, no fragment          -> a uniform run (8-lane vectors)
+                     otherwise                          -> each pixel on its own (scalar)
 
-   Both paths run the same shade_triangle, so they give the same bits.  Large triangles
-   make most runs uniform; a run across triangle edges costs what per-pixel shading costs.
-   Textured triangles sample in loops and branches (mip levels, wrap modes), so their runs
-   stay scalar loops.
+   Every path runs the same shade_triangle in the same operation order, so they give the
+   same bits (tests/test_shade_paths.py).  Large triangles make most spans uniform.  Small
+   ones are bound by the latency of their loads (visibility, setup record, source triangle,
+   vertices, material, one after another), which the mixed span's gathers do not shorten;
+   the coverage rule keeps a span that is mostly background off it, since its empty lanes
+   would cost a full pixel each.  Textured triangles sample in loops and branches (mip
+   levels, wrap modes), so textured variants keep per-run shading.
    Variant options read here:
      TEXTURES          1: textured triangles modulate their lit colour by a texel (course
                        text 8.4; VRML 1.0 modulates); the texture coordinates interpolate
@@ -332,9 +340,10 @@ CLR_INLINE void shade_uniform_pixel(__global const TriSetup* t, int src_tri, int
 /* Pixels base .. base + n - 1 of row y, from column x0 on, each on its own setup triangle
    or none (vis_tri < 0), without transparent fragments: every lane gathers its triangle's
    data, and an empty lane shades setup triangle `some` (one of the span's) and stores the
-   background instead.  Branch-free, so the loop runs in 16-lane vectors as the uniform one
-   does; the same shade_triangle per lane gives the same bits as the per-pixel path.
-   Variants with textures shade such spans per pixel (sampling branches per lane). */
+   background instead.  Branch-free, so LLVM vectorizes the loop on its own (a vector-width
+   hint warns: LLVM declines it when the program is built and vectorizes only when PoCL
+   compiles the work-group function); the same shade_triangle per lane gives the same bits
+   as the per-pixel path.  Variants with textures shade such spans per pixel. */
 CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int base, int x0,
                                  int y, int n, __global const TriIn* tri_in,
                                  __global const VertexOut* verts,
@@ -363,8 +372,8 @@ CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int ba
 }
 #endif
 
-/* Pixel i at (x, y) and the n - 1 after it: cleared, shaded as one triangle's run, or each
-   on its own (the general path) */
+/* Pixels base .. base + n - 1 of row y from column x0 on (a run of at most TILE_PX): cleared,
+   shaded as one triangle's run, or each on its own (the general path) */
 CLR_INLINE void shade_run(int base, int x0, int y, int n, __global const TriSetup* tris,
                           __global const TriIn* tri_in, __global const VertexOut* verts,
                           __global const int* vert_material, __global const float2* vert_uv,
@@ -376,12 +385,15 @@ CLR_INLINE void shade_run(int base, int x0, int y, int n, __global const TriSetu
                           __global Fragment* frags, __global uint* color,
                           __global float* depth_view, __global int* tri_id)
 {
-    int first = vis_tri[base];
-    bool uniform = true;
+    /* bit-or, max and sum reductions (no builtin max: a call into PoCL's library), which
+       LLVM vectorizes; a short-circuit && it does not */
+    int first = vis_tri[base], differ = 0;      /* a bit-or reduction, vectorized */
     for (int k = 1; k < n; ++k)
-        uniform = uniform && vis_tri[base + k] == first;
+        differ |= vis_tri[base + k] ^ first;
 #if TRANSPARENCY
-    uniform = uniform && frag_offsets[base] == frag_offsets[base + n];
+    bool uniform = differ == 0 && frag_offsets[base] == frag_offsets[base + n];
+#else
+    bool uniform = differ == 0;
 #endif
     if (uniform && first < 0) {
         for (int k = 0; k < n; ++k) {
@@ -405,12 +417,7 @@ CLR_INLINE void shade_run(int base, int x0, int y, int n, __global const TriSetu
 }
 
 /* One work-item per span of SHADE_SPAN_PX pixels of an image row (clraster/pipeline/shade.py
-   launches that many):
-     one triangle across the span, no transparent fragment -> shade_uniform_span
-     no texture in the variant, no transparent fragment    -> shade_mixed_span (several
-                                                              triangles, background lanes)
-     otherwise, run by run of TILE_PX pixels               -> shade_run (cleared, uniform
-                                                              or per pixel)              */
+   launches that many); the paths as the head of this file describes them */
 __kernel void shade(__global const TriSetup* restrict tris,
                     __global const TriIn* restrict tri_in,
                     __global const VertexOut* restrict verts,
@@ -433,13 +440,14 @@ __kernel void shade(__global const TriSetup* restrict tris,
     int y = span / spans_x, x0 = (span % spans_x) * SHADE_SPAN_PX;
     if (y >= height) return;
     int n = min(SHADE_SPAN_PX, width - x0), base = y * width + x0;
-    /* bit-or and max reductions (no builtin max: a call into PoCL's library), which LLVM
-       vectorizes; a short-circuit && it does not */
-    int first = vis_tri[base], differ = 0, some = first;
+    /* bit-or, max and sum reductions (no builtin max: a call into PoCL's library), which
+       LLVM vectorizes; a short-circuit && it does not */
+    int first = vis_tri[base], differ = 0, some = first, covered = first >= 0;
     for (int k = 1; k < n; ++k) {
         int s = vis_tri[base + k];
         differ |= s ^ first;
         some = s > some ? s : some;
+        covered += s >= 0;
     }
     bool uniform = differ == 0;
 #if TRANSPARENCY
@@ -462,7 +470,7 @@ __kernel void shade(__global const TriSetup* restrict tris,
                                 color, depth_view, tri_id);
         return;
     }
-    if (some >= 0 && opaque) {
+    if (opaque && 4 * covered >= 3 * n) {
         shade_mixed_span(tris, some, base, x0, y, n, tri_in, verts, vert_material, vert_uv,
                          materials, texture_info, texels, u, lights, depth_key, vis_tri,
                          color, depth_view, tri_id);

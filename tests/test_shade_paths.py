@@ -1,6 +1,6 @@
 """The shade kernel's paths give the same bits: a span of one triangle (16-lane vectors), a
-span of several triangles and background (per-lane gathers, branch-free), a run on one
-triangle and a pixel on its own (kernels/shade.cl).
+span of several triangles (per-lane gathers, branch-free, background lanes masked), a run on
+one triangle and a pixel on its own (kernels/shade.cl).
 
 Which path a pixel takes depends on its neighbours and on the variant, never on its own
 inputs, so the tests render the same pixels through different paths: variants with
@@ -67,7 +67,9 @@ def plus_hidden_textured_triangle(s):
 
 
 def span_kinds(vis, width):
-    """(uniform spans on a triangle, mixed spans with a triangle) of a visibility image"""
+    """(uniform spans on a triangle, mixed spans) of a visibility image: the spans the kernel
+    shades in one triangle's vector loop, and those it shades with per-lane gathers (several
+    triangles, at least 3/4 of the pixels covered)"""
     uniform = mixed = 0
     for row in vis:
         for x0 in range(0, width, SPAN_PX):
@@ -75,7 +77,7 @@ def span_kinds(vis, width):
             if (span == span[0]).all():
                 uniform += span[0] >= 0
             else:
-                mixed += (span >= 0).any()
+                mixed += 4 * (span >= 0).sum() >= 3 * len(span)
     return uniform, mixed
 
 
