@@ -385,8 +385,6 @@ CLR_INLINE void shade_run(int base, int x0, int y, int n, __global const TriSetu
                           __global Fragment* frags, __global uint* color,
                           __global float* depth_view, __global int* tri_id)
 {
-    /* bit-or, max and sum reductions (no builtin max: a call into PoCL's library), which
-       LLVM vectorizes; a short-circuit && it does not */
     int first = vis_tri[base], differ = 0;      /* a bit-or reduction, vectorized */
     for (int k = 1; k < n; ++k)
         differ |= vis_tri[base + k] ^ first;
@@ -440,6 +438,7 @@ __kernel void shade(__global const TriSetup* restrict tris,
     int y = span / spans_x, x0 = (span % spans_x) * SHADE_SPAN_PX;
     if (y >= height) return;
     int n = min(SHADE_SPAN_PX, width - x0), base = y * width + x0;
+#if !TEXTURES
     /* bit-or, max and sum reductions (no builtin max: a call into PoCL's library), which
        LLVM vectorizes; a short-circuit && it does not */
     int first = vis_tri[base], differ = 0, some = first, covered = first >= 0;
@@ -449,14 +448,12 @@ __kernel void shade(__global const TriSetup* restrict tris,
         some = s > some ? s : some;
         covered += s >= 0;
     }
-    bool uniform = differ == 0;
 #if TRANSPARENCY
     bool opaque = frag_offsets[base] == frag_offsets[base + n];
 #else
     bool opaque = true;
 #endif
-#if !TEXTURES
-    if (uniform && first >= 0 && opaque) {
+    if (differ == 0 && first >= 0 && opaque) {
         __global const TriSetup* t = &tris[first];
         int src_tri = t->src_tri;
         /* 16-lane vectors, two at a time: their long chains of divisions, square roots and
