@@ -19,10 +19,10 @@ from clraster.scene.model import Texture
 SPAN_PX = 32                     # pixels of a row per work-item (clraster/pipeline/shade.py)
 
 
-def tiny_triangle_scene(shading_materials=False):
+def tiny_triangle_scene(shading_materials=False, lights=None):
     """A sphere of ~20k triangles (a few pixels each at 150x100) over a quad of two large
-    triangles (uniform spans), a directional and a point light, two materials (per vertex
-    with ``shading_materials``)."""
+    triangles (uniform spans), two materials (per vertex with ``shading_materials``),
+    ``lights`` or a directional and a point light."""
     sp, sn, st = meshes.uv_sphere(70, 140, radius=0.9)
     qp = np.array([[-4, -3, -1.5], [4, -3, -1.5], [4, 3, -1.5], [-4, 3, -1.5]], float)
     qn = np.array([[0, 0, 1.0]] * 4) + np.array([[-0.3, -0.2, 0], [0.3, -0.2, 0],
@@ -38,8 +38,9 @@ def tiny_triangle_scene(shading_materials=False):
     else:
         kw["triangle_material"] = (np.arange(len(tri)) % 3 == 0).astype(np.int32)
     s = clraster.Scene(pos, nrm, tri.astype(np.int32), materials=mats,
-                       lights=[clraster.DirectionalLight(direction=(0.3, -0.4, -1)),
-                               clraster.PointLight(location=(1.0, 1.5, 2.5))], **kw)
+                       lights=lights or [clraster.DirectionalLight(direction=(0.3, -0.4, -1)),
+                                         clraster.PointLight(location=(1.0, 1.5, 2.5))],
+                       **kw)
     s.cameras = [clraster.PerspectiveCamera(position=(0.2, 0.1, 3.0))]
     return s
 
@@ -123,6 +124,19 @@ def test_mixed_spans_match_per_pixel_shading_in_variants(renderer, options):
     assert_same_frame(renderer.render(plain, 150, 100, **options),
                       renderer.render(textured, 150, 100, **options),
                       depth_ulps=1 if options.get("fast_math") else 0)
+
+
+def test_many_lights_match_per_pixel_shading(renderer):
+    """Eight point lights and a spot: the light loops unroll (lighting.h), so the span loop
+    vectorizes here too, and gives the bits of the per-pixel path"""
+    lights = [clraster.PointLight(location=(2 * np.cos(a), 1.5 * np.sin(a), 2.0), intensity=0.3)
+              for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)]
+    lights.append(clraster.SpotLight(location=(0.0, 0.5, 2.5), direction=(0, -0.2, -1)))
+    plain = tiny_triangle_scene(lights=lights)
+    a = renderer.render(plain, 150, 100)
+    b = renderer.render(plus_hidden_textured_triangle(plain), 150, 100)
+    assert a.stats["variant"].num_point_lights == 8
+    assert_same_frame(a, b)
 
 
 def test_spans_with_transparent_fragments_match(renderer):
