@@ -6,20 +6,28 @@
    Interpolation is perspective-correct: q_i = l_i/w are affine in screen space (planes from
    setup), l_i = q_i / (q0 + q1 + q2).
 
-   One work-item per run of TILE_PX pixels of an image row (a raster tile row):
+   One work-item per span of SHADE_SPAN_PX (32) pixels of an image row:
 
-       row y:  | x0 .. x0+TILE_PX-1 |  vis_tri of the run
-                 one triangle, no transparent fragment -> a uniform run: the triangle's
-                     data is read once and LLVM vectorizes the loop over the run's pixels
-                     (one SIMD lane per pixel, no gathers; the lighting model is scalar and
-                     branch-free for this, see lighting.h)
-                 nothing covers it                      -> the run is cleared
-                 otherwise                              -> each pixel on its own (scalar)
+       row y:  | x0 .. x0+31 |  vis_tri of the span
+                 one triangle, no transparent fragment -> a uniform span: the triangle's
+                     data is read once and the loop over the pixels runs in 16-lane vectors,
+                     two at a time (no gathers; the lighting model is scalar and branch-free
+                     for this, see lighting.h)
+                 several triangles, at least 3/4 of the pixels covered, no transparent
+                 fragment, no textures in the variant -> a mixed span: each lane gathers its
+                     own triangle's data in a branch-free loop that LLVM vectorizes (8 lanes)
+                 otherwise, run by run of TILE_PX pixels (a raster tile row):
+                     nothing covers it                  -> the run is cleared
+                     one triangle, no fragment          -> a uniform run (8-lane vectors)
+                     otherwise                          -> each pixel on its own (scalar)
 
-   Both paths run the same shade_triangle, so they give the same bits.  Large triangles
-   make most runs uniform; a run across triangle edges costs what per-pixel shading costs.
-   Textured triangles sample in loops and branches (mip levels, wrap modes), so their runs
-   stay scalar loops.
+   Every path runs the same shade_triangle in the same operation order, so they give the
+   same bits (tests/test_shade_paths.py).  Large triangles make most spans uniform.  Small
+   ones are bound by the latency of their loads (visibility, setup record, source triangle,
+   vertices, material, one after another), which the mixed span's gathers do not shorten;
+   the coverage rule keeps a span that is mostly background off it, since its empty lanes
+   would cost a full pixel each.  Textured triangles sample in loops and branches (mip
+   levels, wrap modes), so textured variants keep per-run shading.
    Variant options read here:
      TEXTURES          1: textured triangles modulate their lit colour by a texel (course
                        text 8.4; VRML 1.0 modulates); the texture coordinates interpolate
@@ -29,6 +37,8 @@
      TRANSPARENCY      1: each pixel blends its transparent fragments (fragments.cl) over
                        the opaque surface, nearest first; 0: no fragment code at all     */
 #include "lighting.h"
+
+#define SHADE_SPAN_PX 32     /* pixels of a row per work-item (as clraster/pipeline/shade.py) */
 
 #if TEXTURES
 #include "texture.h"
@@ -302,6 +312,110 @@ CLR_INLINE void shade_any_pixel(int i, int x, int y, __global const TriSetup* tr
     color[i] = pack_rgba8(r, g, b);
 }
 
+/* Pixel base + k at (x0 + k, y) on setup triangle t (source triangle src_tri), without
+   transparent fragments: the body of the loops over a run on one triangle, whose loads of
+   the triangle's data LLVM hoists out of the loop before vectorizing it */
+CLR_INLINE void shade_uniform_pixel(__global const TriSetup* t, int src_tri, int base, int k,
+                                    int x0, int y, __global const TriIn* tri_in,
+                                    __global const VertexOut* verts,
+                                    __global const int* vert_material,
+                                    __global const float2* vert_uv,
+                                    __global const Material* materials,
+                                    __global const TextureInfo* texture_info,
+                                    __global const uchar4* texels,
+                                    __constant const FrameUniforms* u,
+                                    __constant const Light* lights,
+                                    __global const float* depth_key, __global uint* color,
+                                    __global float* depth_view, __global int* tri_id)
+{
+    float r, g, b, opacity;
+    shade_triangle(t, x0 + k, y, tri_in, verts, vert_material, vert_uv, materials, texture_info,
+                   texels, u, lights, &r, &g, &b, &opacity);
+    color[base + k] = pack_rgba8(r, g, b);
+    depth_view[base + k] = view_distance(depth_key[base + k], u);
+    tri_id[base + k] = src_tri;
+}
+
+#if !TEXTURES
+/* Pixels base .. base + n - 1 of row y, from column x0 on, each on its own setup triangle
+   or none (vis_tri < 0), without transparent fragments: every lane gathers its triangle's
+   data, and an empty lane shades setup triangle `some` (one of the span's) and stores the
+   background instead.  Branch-free, so LLVM vectorizes the loop on its own (a vector-width
+   hint warns: LLVM declines it when the program is built and vectorizes only when PoCL
+   compiles the work-group function); the same shade_triangle per lane gives the same bits
+   as the per-pixel path.  Variants with textures shade such spans per pixel. */
+CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int base, int x0,
+                                 int y, int n, __global const TriIn* tri_in,
+                                 __global const VertexOut* verts,
+                                 __global const int* vert_material,
+                                 __global const float2* vert_uv,
+                                 __global const Material* materials,
+                                 __global const TextureInfo* texture_info,
+                                 __global const uchar4* texels,
+                                 __constant const FrameUniforms* u,
+                                 __constant const Light* lights,
+                                 __global const float* depth_key,
+                                 __global const int* vis_tri, __global uint* color,
+                                 __global float* depth_view, __global int* tri_id)
+{
+    for (int k = 0; k < n; ++k) {
+        int s = vis_tri[base + k];
+        bool empty = s < 0;
+        __global const TriSetup* t = &tris[empty ? some : s];
+        float r, g, b, opacity;
+        shade_triangle(t, x0 + k, y, tri_in, verts, vert_material, vert_uv, materials,
+                       texture_info, texels, u, lights, &r, &g, &b, &opacity);
+        color[base + k] = empty ? 0xff000000u : pack_rgba8(r, g, b);
+        depth_view[base + k] = empty ? INFINITY : view_distance(depth_key[base + k], u);
+        tri_id[base + k] = empty ? -1 : t->src_tri;
+    }
+}
+#endif
+
+/* Pixels base .. base + n - 1 of row y from column x0 on (a run of at most TILE_PX): cleared,
+   shaded as one triangle's run, or each on its own (the general path) */
+CLR_INLINE void shade_run(int base, int x0, int y, int n, __global const TriSetup* tris,
+                          __global const TriIn* tri_in, __global const VertexOut* verts,
+                          __global const int* vert_material, __global const float2* vert_uv,
+                          __global const Material* materials,
+                          __global const TextureInfo* texture_info,
+                          __global const uchar4* texels, __constant const FrameUniforms* u,
+                          __constant const Light* lights, __global const float* depth_key,
+                          __global const int* vis_tri, __global const uint* frag_offsets,
+                          __global Fragment* frags, __global uint* color,
+                          __global float* depth_view, __global int* tri_id)
+{
+    int first = vis_tri[base], differ = 0;      /* a bit-or reduction, vectorized */
+    for (int k = 1; k < n; ++k)
+        differ |= vis_tri[base + k] ^ first;
+#if TRANSPARENCY
+    bool uniform = differ == 0 && frag_offsets[base] == frag_offsets[base + n];
+#else
+    bool uniform = differ == 0;
+#endif
+    if (uniform && first < 0) {
+        for (int k = 0; k < n; ++k) {
+            color[base + k] = 0xff000000u;
+            depth_view[base + k] = INFINITY;
+            tri_id[base + k] = -1;
+        }
+    } else if (uniform) {         /* LLVM vectorizes this loop on its own (8 lanes) */
+        __global const TriSetup* t = &tris[first];
+        int src_tri = t->src_tri;
+        for (int k = 0; k < n; ++k)
+            shade_uniform_pixel(t, src_tri, base, k, x0, y, tri_in, verts, vert_material,
+                                vert_uv, materials, texture_info, texels, u, lights, depth_key,
+                                color, depth_view, tri_id);
+    } else {
+        for (int k = 0; k < n; ++k)
+            shade_any_pixel(base + k, x0 + k, y, tris, tri_in, verts, vert_material, vert_uv,
+                            materials, texture_info, texels, u, lights, depth_key, vis_tri,
+                            frag_offsets, frags, color, depth_view, tri_id);
+    }
+}
+
+/* One work-item per span of SHADE_SPAN_PX pixels of an image row (clraster/pipeline/shade.py
+   launches that many); the paths as the head of this file describes them */
 __kernel void shade(__global const TriSetup* restrict tris,
                     __global const TriIn* restrict tri_in,
                     __global const VertexOut* restrict verts,
@@ -319,39 +433,49 @@ __kernel void shade(__global const TriSetup* restrict tris,
                     __global float* restrict depth_view, __global int* restrict tri_id)
 {
     int width = (int)u->viewport.x, height = (int)u->viewport.y;
-    int runs_x = (width + TILE_PX - 1) >> TILE_LOG2;
-    int run = get_global_id(0);
-    int y = run / runs_x, x0 = (run % runs_x) << TILE_LOG2;
+    int spans_x = (width + SHADE_SPAN_PX - 1) / SHADE_SPAN_PX;
+    int span = get_global_id(0);
+    int y = span / spans_x, x0 = (span % spans_x) * SHADE_SPAN_PX;
     if (y >= height) return;
-    int n = min(TILE_PX, width - x0), base = y * width + x0;
-    int first = vis_tri[base];
-    bool uniform = true;
-    for (int k = 1; k < n; ++k)
-        uniform = uniform && vis_tri[base + k] == first;
+    int n = min(SHADE_SPAN_PX, width - x0), base = y * width + x0;
+#if !TEXTURES
+    /* bit-or, max and sum reductions (no builtin max: a call into PoCL's library), which
+       LLVM vectorizes; a short-circuit && it does not */
+    int first = vis_tri[base], differ = 0, some = first, covered = first >= 0;
+    for (int k = 1; k < n; ++k) {
+        int s = vis_tri[base + k];
+        differ |= s ^ first;
+        some = s > some ? s : some;
+        covered += s >= 0;
+    }
 #if TRANSPARENCY
-    uniform = uniform && frag_offsets[base] == frag_offsets[base + n];
+    bool opaque = frag_offsets[base] == frag_offsets[base + n];
+#else
+    bool opaque = true;
 #endif
-    if (uniform && first < 0) {
-        for (int k = 0; k < n; ++k) {
-            color[base + k] = 0xff000000u;
-            depth_view[base + k] = INFINITY;
-            tri_id[base + k] = -1;
-        }
-    } else if (uniform) {           /* one triangle: its loads hoisted, the loop vectorized */
+    if (differ == 0 && first >= 0 && opaque) {
         __global const TriSetup* t = &tris[first];
         int src_tri = t->src_tri;
-        for (int k = 0; k < n; ++k) {
-            float r, g, b, opacity;
-            shade_triangle(t, x0 + k, y, tri_in, verts, vert_material, vert_uv, materials,
-                           texture_info, texels, u, lights, &r, &g, &b, &opacity);
-            color[base + k] = pack_rgba8(r, g, b);
-            depth_view[base + k] = view_distance(depth_key[base + k], u);
-            tri_id[base + k] = src_tri;
-        }
-    } else {
+        /* 16-lane vectors, two at a time: their long chains of divisions, square roots and
+           polynomials overlap.  The loop must vectorize (a hinted loop left scalar makes the
+           build warn, and a build that warns bypasses the binary cache): its body holds no
+           loop once lighting.h's light loops unroll. */
+#pragma clang loop vectorize_width(16) interleave_count(2)
         for (int k = 0; k < n; ++k)
-            shade_any_pixel(base + k, x0 + k, y, tris, tri_in, verts, vert_material, vert_uv,
-                            materials, texture_info, texels, u, lights, depth_key, vis_tri,
-                            frag_offsets, frags, color, depth_view, tri_id);
+            shade_uniform_pixel(t, src_tri, base, k, x0, y, tri_in, verts, vert_material,
+                                vert_uv, materials, texture_info, texels, u, lights, depth_key,
+                                color, depth_view, tri_id);
+        return;
     }
+    if (opaque && 4 * covered >= 3 * n) {
+        shade_mixed_span(tris, some, base, x0, y, n, tri_in, verts, vert_material, vert_uv,
+                         materials, texture_info, texels, u, lights, depth_key, vis_tri,
+                         color, depth_view, tri_id);
+        return;
+    }
+#endif
+    for (int k = 0; k < n; k += TILE_PX)
+        shade_run(base + k, x0 + k, y, min(TILE_PX, n - k), tris, tri_in, verts, vert_material,
+                  vert_uv, materials, texture_info, texels, u, lights, depth_key, vis_tri,
+                  frag_offsets, frags, color, depth_view, tri_id);
 }
