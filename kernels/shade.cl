@@ -437,7 +437,7 @@ __kernel void shade(__global const TriSetup* restrict tris,
     int span = get_global_id(0);
     int y = span / spans_x, x0 = (span % spans_x) * SHADE_SPAN_PX;
     if (y >= height) return;
-    int n = min(SHADE_SPAN_PX, width - x0), base = y * width + x0;
+    int n = min_int(SHADE_SPAN_PX, width - x0), base = y * width + x0;
 #if !TEXTURES
     /* bit-or, max and sum reductions (no builtin max: a call into PoCL's library), which
        LLVM vectorizes; a short-circuit && it does not */
@@ -475,7 +475,7 @@ __kernel void shade(__global const TriSetup* restrict tris,
     }
 #endif
     for (int k = 0; k < n; k += TILE_PX)
-        shade_run(base + k, x0 + k, y, min(TILE_PX, n - k), tris, tri_in, verts, vert_material,
+        shade_run(base + k, x0 + k, y, min_int(TILE_PX, n - k), tris, tri_in, verts, vert_material,
                   vert_uv, materials, texture_info, texels, u, lights, depth_key, vis_tri,
                   frag_offsets, frags, color, depth_view, tri_id);
 }
