@@ -1,11 +1,20 @@
-/* Triangle setup stage: cull, clip, snap, canonicalise.  One work-item per input triangle
+/* Triangle setup stage: cull, clip, snap, canonicalise.  One work-item per input primitive
    (lines and points, after the triangles, take setup_segment: see there).
 
-     setup_count   how many rasterizable triangles each input triangle yields, 0..MAX_SUBTRIS
-     (host scan)   exclusive prefix sum of the counts = output offsets, in submission order
-     setup_emit    writes those TriSetup records at their offsets
+     setup_classify    every primitive, branch-free on scalars (PoCL vectorizes it across
+                       work-items): FAST ones (no clipping: culled, dropped, or one record)
+                       get their exact count; SLOW ones (crossing the near plane or the guard
+                       band; lines and points) are marked in the class buffer
+     setup_count_slow  one work-item per chunk of primitives: the SLOW ones' counts,
+                       0..MAX_SUBTRIS, by setup_triangle / setup_segment
+     (host scan)       exclusive prefix sum of the counts = output offsets, in submission order
+     setup_map         every primitive: the FAST record's index at its offset (record -> source)
+     setup_emit_fast   one work-item per record: FAST records, branch-free (vectorized)
+     setup_emit_slow   one work-item per chunk: the SLOW primitives' records
 
-   Both passes call setup_triangle(), so they agree exactly.  Per triangle:
+   The FAST path (fast_triangle) and the general path (setup_triangle -> setup_subtriangle)
+   share every formula through the scalar helpers below, in the same operation order, so a
+   triangle's record has the same bits whichever path writes it.  Per triangle:
      1. view-volume culling: all three vertices outside one plane of the view volume -> none;
      2. back faces by the course text's n.e test (eq. 9) in camera space; culled where the
         variant's CULL mode says so, else flagged and later lit with the flipped normal;
@@ -18,7 +27,10 @@
         interpolation planes for l_i/w (perspective-correct barycentrics of the *source*
         triangle) and the depth key z/w, which are affine in screen space.
    Plane and area arithmetic is in double where the device has it (SETUP_FP64).
-   SSAA_FACTOR (supersampling per axis) sets the width of lines and points.                */
+   SSAA_FACTOR (supersampling per axis) sets the width of lines and points.
+   Under FAST_MATH (-cl-fast-relaxed-math) the compiler may reassociate n.e differently in
+   the two paths, so a triangle whose n.e is zero to rounding may face the other way than
+   the general path would decide; without it both paths give the same bits.              */
 #include "lighting.h"
 #include "fixed_point.h"
 
@@ -34,57 +46,121 @@ typedef struct {
     float4 bary;    /* barycentric coordinates with respect to the source triangle (.w unused) */
 } ClipVertex;
 
-/* signed distance to clip plane k (>= 0 inside): near, then the guard band x+, x-, y+, y- */
-inline float clip_plane_distance(int k, float4 c, float guard_x, float guard_y)
+/* The frame uniforms setup reads, as scalars loaded once per work-item (the fast path's
+   loop then holds no vector-typed load) */
+typedef struct {
+    float width_px, height_px;     /* viewport */
+    float guard_x, guard_y;        /* guard band, NDC */
+    float far_key;                 /* far plane, as the clip-space key */
+    float ambient;                 /* I_a */
+    real near, far;
+} SetupFrame;
+
+CLR_INLINE SetupFrame setup_frame(__constant const FrameUniforms* u)
+{
+    SetupFrame f;
+    f.width_px = u->viewport.x;
+    f.height_px = u->viewport.y;
+    f.guard_x = u->viewport.z;
+    f.guard_y = u->viewport.w;
+    f.far_key = u->depth.z;
+    f.ambient = u->depth.w;
+    f.near = (real)u->depth.x;
+    f.far = (real)u->depth.y;
+    return f;
+}
+
+/* Classes of primitives (setup_classify writes them, the other passes read them) */
+#define SETUP_CLASS_FAST 0     /* counted exactly by setup_classify: 0 or 1 record */
+#define SETUP_CLASS_SLOW 1     /* needs clipping, or a line or point: the general path */
+
+#define IMIN(a, b) ((a) < (b) ? (a) : (b))     /* no library call: stays vectorizable */
+#define IMAX(a, b) ((a) > (b) ? (a) : (b))
+
+/* signed distance of (x, y, z, w) to clip plane k (>= 0 inside): near, then the guard band
+   x+, x-, y+, y- (k is a constant wherever the fast path calls it) */
+CLR_INLINE float plane_distance(int k, float x, float y, float z, float w, float guard_x,
+                                float guard_y)
 {
     switch (k) {
-    case 0: return c.w - c.z;
-    case 1: return guard_x * c.w - c.x;
-    case 2: return guard_x * c.w + c.x;
-    case 3: return guard_y * c.w - c.y;
-    default: return guard_y * c.w + c.y;
+    case 0: return w - z;
+    case 1: return guard_x * w - x;
+    case 2: return guard_x * w + x;
+    case 3: return guard_y * w - y;
+    default: return guard_y * w + y;
     }
 }
 
+CLR_INLINE float clip_plane_distance(int k, float4 c, float guard_x, float guard_y)
+{
+    return plane_distance(k, c.x, c.y, c.z, c.w, guard_x, guard_y);
+}
+
+/* outside any of the five clip planes (a NaN distance counts as inside, as in the clipper) */
+CLR_INLINE bool outside_clip_planes(float x, float y, float z, float w, float guard_x,
+                                    float guard_y)
+{
+    return (plane_distance(0, x, y, z, w, guard_x, guard_y) < 0.0f)
+         | (plane_distance(1, x, y, z, w, guard_x, guard_y) < 0.0f)
+         | (plane_distance(2, x, y, z, w, guard_x, guard_y) < 0.0f)
+         | (plane_distance(3, x, y, z, w, guard_x, guard_y) < 0.0f)
+         | (plane_distance(4, x, y, z, w, guard_x, guard_y) < 0.0f);
+}
+
 /* view-volume outcode: bit k set when outside plane k (x, y in [-w, w], near, far) */
-inline int view_outcode(float4 c, float far_key)
+CLR_INLINE int outcode_xyzw(float x, float y, float z, float w, float far_key)
 {
     int code = 0;
-    code |= (c.x < -c.w) << 0;
-    code |= (c.x > c.w) << 1;
-    code |= (c.y < -c.w) << 2;
-    code |= (c.y > c.w) << 3;
-    code |= (c.w - c.z < 0.0f) << 4;            /* in front of the near plane */
-    code |= (c.z - far_key * c.w < 0.0f) << 5;  /* behind the far plane */
+    code |= (x < -w) << 0;
+    code |= (x > w) << 1;
+    code |= (y < -w) << 2;
+    code |= (y > w) << 3;
+    code |= (w - z < 0.0f) << 4;            /* in front of the near plane */
+    code |= (z - far_key * w < 0.0f) << 5;  /* behind the far plane */
     return code;
 }
 
-/* clip space -> subpixel grid; image row 0 at the top (y flips) */
-inline int2 snap_to_subpixel(float4 c, float width_px, float height_px)
+CLR_INLINE int view_outcode(float4 c, float far_key)
 {
-    float x_ndc = c.x / c.w;
-    float y_ndc = c.y / c.w;
-    float x_px = x_ndc * (0.5f * width_px) + 0.5f * width_px;
-    float y_px = -y_ndc * (0.5f * height_px) + 0.5f * height_px;
-    return (int2)(convert_int_rte(x_px * (float)SUBPIXEL_SCALE),
-                  convert_int_rte(y_px * (float)SUBPIXEL_SCALE));
+    return outcode_xyzw(c.x, c.y, c.z, c.w, far_key);
 }
 
-inline long floor_div_subpx(long v) { return v >> SUBPIXEL_BITS; }   /* arithmetic shift */
-
-/* The depth key of a vertex in the variant's DEPTH_FORMAT (larger is nearer, see raster.cl).
-   Every format but view_z is affine in screen space; view_z (the course text's naive Z-buffer) is
-   view distance interpolated as if it were. */
-inline real depth_key_at_vertex(float4 c, __constant const FrameUniforms* u)
+/* clip space -> subpixel grid, one axis; image row 0 at the top (y flips).  Rounding to
+   nearest even, as convert_int_rte, through llvm.rint (no library call). */
+CLR_INLINE int snap_x_subpx(float x, float w, float width_px)
 {
-    real near = (real)u->depth.x, far = (real)u->depth.y;
+    float x_ndc = x / w;
+    float x_px = x_ndc * (0.5f * width_px) + 0.5f * width_px;
+    return (int)__builtin_rintf(x_px * (float)SUBPIXEL_SCALE);
+}
+
+CLR_INLINE int snap_y_subpx(float y, float w, float height_px)
+{
+    float y_ndc = y / w;
+    float y_px = -y_ndc * (0.5f * height_px) + 0.5f * height_px;
+    return (int)__builtin_rintf(y_px * (float)SUBPIXEL_SCALE);
+}
+
+CLR_INLINE int2 snap_to_subpixel(float4 c, float width_px, float height_px)
+{
+    return (int2)(snap_x_subpx(c.x, c.w, width_px), snap_y_subpx(c.y, c.w, height_px));
+}
+
+CLR_INLINE long floor_div_subpx(long v) { return v >> SUBPIXEL_BITS; }   /* arithmetic shift */
+
+/* The depth key of a vertex (clip z, w) in the variant's DEPTH_FORMAT (larger is nearer, see
+   raster.cl).  Every format but view_z is affine in screen space; view_z (the course text's
+   naive Z-buffer) is view distance interpolated as if it were. */
+CLR_INLINE real depth_key_at_vertex(float z, float w, const SetupFrame* f)
+{
+    real near = f->near, far = f->far;
 #if PROJECTION == PROJECTION_PERSPECTIVE
-    real dist = (real)c.w;
+    real dist = (real)w;
 #else
-    real dist = near + ((real)1.0 - (real)c.z) * (far - near);
+    real dist = near + ((real)1.0 - (real)z) * (far - near);
 #endif
 #if DEPTH_FORMAT == DEPTH_FORMAT_REVERSED
-    return (real)c.z / (real)c.w;                      /* near / w (perspective) */
+    return (real)z / (real)w;                          /* near / w (perspective) */
 #elif DEPTH_FORMAT == DEPTH_FORMAT_VIEW_Z
     return (real)1.0 - dist / far;
 #else            /* 2 - z01, z01 the standard [0,1] depth: keeps z01's absolute precision */
@@ -96,90 +172,204 @@ inline real depth_key_at_vertex(float4 c, __constant const FrameUniforms* u)
 #endif
 }
 
+/* twice the signed area of snapped (x0, y0), (x1, y1), (x2, y2), exact */
+CLR_INLINE long area2_subpx(int x0, int y0, int x1, int y1, int x2, int y2)
+{
+    return (long)(x1 - x0) * (long)(y2 - y0) - (long)(x2 - x0) * (long)(y1 - y0);
+}
+
+/* The pixel box (*x0, *y0, *x1, *y1) of the centres inside [min, max] (subpixels), cut to
+   the viewport; returns whether it holds a pixel centre */
+CLR_INLINE bool pixel_box(int min_x, int min_y, int max_x, int max_y, float width_px,
+                          float height_px, int* x0, int* y0, int* x1, int* y1)
+{
+    /* pixel px is a candidate when its centre px*S + S/2 lies in [min, max] */
+    int bx0 = (int)(-floor_div_subpx(SUBPIXEL_HALF - (long)min_x));
+    int bx1 = (int)floor_div_subpx((long)max_x - SUBPIXEL_HALF);
+    int by0 = (int)(-floor_div_subpx(SUBPIXEL_HALF - (long)min_y));
+    int by1 = (int)floor_div_subpx((long)max_y - SUBPIXEL_HALF);
+    *x0 = IMAX(bx0, 0);
+    *y0 = IMAX(by0, 0);
+    *x1 = IMIN(bx1, (int)width_px - 1);
+    *y1 = IMIN(by1, (int)height_px - 1);
+    return !(*x0 > *x1 || *y0 > *y1);
+}
+
+/* Edge p -> q: E = a x + b y + c with the top-left rule folded into c (pixels on a top or
+   left edge are inside, on others outside) */
+CLR_INLINE void edge_function(int px, int py, int qx, int qy, int* a, int* b, long* c)
+{
+    int ea = py - qy, eb = qx - px;
+    long ec = -((long)ea * px + (long)eb * py);
+    bool top_left = (ea > 0) | ((ea == 0) & (eb > 0));   /* no branch */
+    *a = ea;
+    *b = eb;
+    *c = top_left ? ec : ec - 1;
+}
+
+/* The plane through (0, f0), (u, f1), (v, f2) (pixels, relative to vertex 0): its slopes
+   and value at vertex 0; area = twice the triangle's area in pixels^2 */
+CLR_INLINE void plane_through(real f0, real f1, real f2, real ux, real uy, real vx, real vy,
+                              real area, __global float* g_dx, __global float* g_dy,
+                              __global float* g_c)
+{
+    real d1 = f1 - f0, d2 = f2 - f0;
+    *g_dx = (float)((d1 * vy - d2 * uy) / area);
+    *g_dy = (float)((d2 * ux - d1 * vx) / area);
+    *g_c = (float)f0;
+}
+
+/* n.e of triangle p0 p1 p2 in camera space (eq. 9; parallel projection: e = +z): the
+   products and sums one by one, unfused, in the order of the cross and dot builtins */
+CLR_INLINE float facing_n_dot_e(float p0x, float p0y, float p0z, float p1x, float p1y,
+                                float p1z, float p2x, float p2y, float p2z, float* nx,
+                                float* ny, float* nz)
+{
+    float ax = p1x - p0x, ay = p1y - p0y, az = p1z - p0z;
+    float bx = p2x - p0x, by = p2y - p0y, bz = p2z - p0z;
+    float t1, t2;
+    t1 = ay * bz; t2 = az * by; *nx = t1 - t2;
+    t1 = az * bx; t2 = ax * bz; *ny = t1 - t2;
+    t1 = ax * by; t2 = ay * bx; *nz = t1 - t2;
+#if PROJECTION == PROJECTION_PERSPECTIVE
+    float d1 = *nx * -p0x, d2 = *ny * -p0y, d3 = *nz * -p0z;
+    float d = d1 + d2;
+    return d + d3;
+#else
+    return *nz;
+#endif
+}
+
+/* Flat shading's colour (*r, *g, *b) of a triangle: lit once, at the centroid, with the face
+   normal n (flipped towards the viewer when back) and the centroid's diffuse colour kd */
+CLR_INLINE void flat_triangle_color(float p0x, float p0y, float p0z, float p1x, float p1y,
+                                    float p1z, float p2x, float p2y, float p2z, float nx,
+                                    float ny, float nz, bool back, float kd_r, float kd_g,
+                                    float kd_b, __global const Material* mat,
+                                    __constant const Light* lights, float ambient,
+                                    uint light_mask, float* r, float* g, float* b)
+{
+    float fx = back ? -nx : nx, fy = back ? -ny : ny, fz = back ? -nz : nz;
+    normalize_xyz(&fx, &fy, &fz);
+    float cx = (p0x + p1x + p2x) * (1.0f / 3.0f);
+    float cy = (p0y + p1y + p2y) * (1.0f / 3.0f);
+    float cz = (p0z + p1z + p2z) * (1.0f / 3.0f);
+    shade_point_xyz(cx, cy, cz, fx, fy, fz, kd_r, kd_g, kd_b,
+                    GLOBAL_SCALAR_OF(mat, ambient, 0), GLOBAL_SCALAR_OF(mat, ambient, 1),
+                    GLOBAL_SCALAR_OF(mat, ambient, 2), GLOBAL_SCALAR_OF(mat, specular, 0),
+                    GLOBAL_SCALAR_OF(mat, specular, 1), GLOBAL_SCALAR_OF(mat, specular, 2),
+                    GLOBAL_SCALAR_OF(mat, emissive, 0), GLOBAL_SCALAR_OF(mat, emissive, 1),
+                    GLOBAL_SCALAR_OF(mat, emissive, 2), GLOBAL_SCALAR_OF(mat, emissive, 3),
+                    lights, ambient, light_mask, r, g, b);
+}
+
+/* The diffuse colour at a triangle's centroid, channel k: the material's, or the mean of
+   the vertices' (VERTEX_MATERIALS) */
+CLR_INLINE float centroid_diffuse(__global const Material* materials,
+                                  __global const int* vert_material, int material, int va,
+                                  int vb, int vc, int k)
+{
+#if VERTEX_MATERIALS
+    return (GLOBAL_SCALAR_OF(&materials[vert_material[va]], diffuse, k)
+            + GLOBAL_SCALAR_OF(&materials[vert_material[vb]], diffuse, k)
+            + GLOBAL_SCALAR_OF(&materials[vert_material[vc]], diffuse, k)) * (1.0f / 3.0f);
+#else
+    return GLOBAL_SCALAR_OF(&materials[material], diffuse, k);
+#endif
+}
+
+/* Writes the record of a snapped triangle wound counter-clockwise, field by field (scalar
+   stores keep the fast path vectorizable).  Vertex k: snapped (sx_k, sy_k), clip z_k, w_k,
+   barycentrics (b_k0, b_k1, b_k2) with respect to the source triangle; area2 = twice its
+   area (> 0, subpixels^2); (x0, y0, x1, y1) its pixel box; flat colour (fc_r, fc_g, fc_b, fc_a). */
+CLR_INLINE void write_record(__global TriSetup* out, int src_tri, int flags, int sx0, int sy0,
+                             int sx1, int sy1, int sx2, int sy2, float z0, float w0, float z1,
+                             float w1, float z2, float w2, float b00, float b01, float b02,
+                             float b10, float b11, float b12, float b20, float b21, float b22,
+                             long area2, int x0, int y0, int x1, int y1, float fc_r,
+                             float fc_g, float fc_b, float fc_a, const SetupFrame* f)
+{
+    int ea0, eb0, ea1, eb1, ea2, eb2;
+    long ec0, ec1, ec2;
+    edge_function(sx0, sy0, sx1, sy1, &ea0, &eb0, &ec0);
+    edge_function(sx1, sy1, sx2, sy2, &ea1, &eb1, &ec1);
+    edge_function(sx2, sy2, sx0, sy0, &ea2, &eb2, &ec2);
+    out->edge_a[0] = ea0; out->edge_a[1] = ea1; out->edge_a[2] = ea2;
+    out->src_tri = src_tri;
+    out->edge_b[0] = eb0; out->edge_b[1] = eb1; out->edge_b[2] = eb2;
+    out->flags = flags;
+    __global long* ec = (__global long*)&out->edge_c;
+    ec[0] = ec0; ec[1] = ec1; ec[2] = ec2; ec[3] = 0;
+    __global int* box = (__global int*)&out->bbox_px;
+    box[0] = x0; box[1] = y0; box[2] = x1; box[3] = y1;
+
+    /* planes through the three snapped vertices of f = (l0/w, l1/w, l2/w, z/w) */
+    real inv_scale = (real)1.0 / (real)SUBPIXEL_SCALE;
+    real px0 = (real)sx0 * inv_scale, py0 = (real)sy0 * inv_scale;
+    real px1 = (real)sx1 * inv_scale, py1 = (real)sy1 * inv_scale;
+    real px2 = (real)sx2 * inv_scale, py2 = (real)sy2 * inv_scale;
+#if INTERPOLATION == INTERPOLATION_PERSPECTIVE      /* l_i / w: affine in screen space, so l_i comes out exact */
+    real inv_w0 = (real)1.0 / (real)w0, inv_w1 = (real)1.0 / (real)w1;
+    real inv_w2 = (real)1.0 / (real)w2;
+#define BARY_PLANE_VALUE(b, inv_w) ((real)(b) * (inv_w))
+#else                       /* l_i itself, interpolated affinely: wrong under perspective */
+#define BARY_PLANE_VALUE(b, inv_w) ((real)(b))
+#endif
+    real area = (real)area2 * inv_scale * inv_scale;
+    real ux = px1 - px0, uy = py1 - py0, vx = px2 - px0, vy = py2 - py0;
+    __global float* pdx = (__global float*)&out->plane_dx;
+    __global float* pdy = (__global float*)&out->plane_dy;
+    __global float* pc = (__global float*)&out->plane_c;
+    plane_through(BARY_PLANE_VALUE(b00, inv_w0), BARY_PLANE_VALUE(b10, inv_w1),
+                  BARY_PLANE_VALUE(b20, inv_w2), ux, uy, vx, vy, area, pdx, pdy, pc);
+    plane_through(BARY_PLANE_VALUE(b01, inv_w0), BARY_PLANE_VALUE(b11, inv_w1),
+                  BARY_PLANE_VALUE(b21, inv_w2), ux, uy, vx, vy, area, pdx + 1, pdy + 1, pc + 1);
+    plane_through(BARY_PLANE_VALUE(b02, inv_w0), BARY_PLANE_VALUE(b12, inv_w1),
+                  BARY_PLANE_VALUE(b22, inv_w2), ux, uy, vx, vy, area, pdx + 2, pdy + 2, pc + 2);
+#undef BARY_PLANE_VALUE
+    plane_through(depth_key_at_vertex(z0, w0, f), depth_key_at_vertex(z1, w1, f),
+                  depth_key_at_vertex(z2, w2, f), ux, uy, vx, vy, area, pdx + 3, pdy + 3,
+                  pc + 3);
+    __global float* ref = (__global float*)&out->ref_px;
+    ref[0] = (float)px0; ref[1] = (float)py0; ref[2] = 0.0f; ref[3] = 0.0f;
+    __global float* fc = (__global float*)&out->flat_color;
+    fc[0] = fc_r; fc[1] = fc_g; fc[2] = fc_b; fc[3] = fc_a;
+}
+
 /* Setup of fan triangle (a, b, c) of a clipped polygon.  Returns 1 if it is rasterizable
    (and writes it to *out when out is not NULL), 0 if it is dropped. */
 inline int setup_subtriangle(ClipVertex a, ClipVertex b, ClipVertex c, int src_tri, int flags,
                              float4 flat_color, __constant const FrameUniforms* u,
                              __global TriSetup* out)
 {
-    float width_px = u->viewport.x, height_px = u->viewport.y;
+    SetupFrame f = setup_frame(u);
+    float width_px = f.width_px, height_px = f.height_px;
     ClipVertex v[3] = {a, b, c};
     int2 s[3];
     for (int k = 0; k < 3; ++k) s[k] = snap_to_subpixel(v[k].clip, width_px, height_px);
-    long area2 = (long)(s[1].x - s[0].x) * (long)(s[2].y - s[0].y)
-               - (long)(s[2].x - s[0].x) * (long)(s[1].y - s[0].y);
+    long area2 = area2_subpx(s[0].x, s[0].y, s[1].x, s[1].y, s[2].x, s[2].y);
     if (area2 == 0) return 0;
     if (area2 < 0) {   /* canonical winding: swap vertices 1 and 2 */
         ClipVertex tv = v[1]; v[1] = v[2]; v[2] = tv;
         int2 ts = s[1]; s[1] = s[2]; s[2] = ts;
         area2 = -area2;
     }
-    int min_x = min(s[0].x, min(s[1].x, s[2].x)), max_x = max(s[0].x, max(s[1].x, s[2].x));
-    int min_y = min(s[0].y, min(s[1].y, s[2].y)), max_y = max(s[0].y, max(s[1].y, s[2].y));
-    /* pixel px is a candidate when its centre px*S + S/2 lies in [min, max] */
-    int x0 = (int)(-floor_div_subpx(SUBPIXEL_HALF - (long)min_x));
-    int x1 = (int)floor_div_subpx((long)max_x - SUBPIXEL_HALF);
-    int y0 = (int)(-floor_div_subpx(SUBPIXEL_HALF - (long)min_y));
-    int y1 = (int)floor_div_subpx((long)max_y - SUBPIXEL_HALF);
-    x0 = max(x0, 0); y0 = max(y0, 0);
-    x1 = min(x1, (int)width_px - 1); y1 = min(y1, (int)height_px - 1);
-    if (x0 > x1 || y0 > y1) return 0;
+    int min_x = IMIN(s[0].x, IMIN(s[1].x, s[2].x)), max_x = IMAX(s[0].x, IMAX(s[1].x, s[2].x));
+    int min_y = IMIN(s[0].y, IMIN(s[1].y, s[2].y)), max_y = IMAX(s[0].y, IMAX(s[1].y, s[2].y));
+    int x0, y0, x1, y1;
+    if (!pixel_box(min_x, min_y, max_x, max_y, width_px, height_px, &x0, &y0, &x1, &y1))
+        return 0;
     if (out == 0) return 1;
-
-    TriSetup t;
-    t.src_tri = src_tri;
-    t.flags = flags;
-    long edge_c[3];
-    for (int k = 0; k < 3; ++k) {
-        int2 p = s[k], q = s[(k + 1) % 3];
-        int ea = p.y - q.y, eb = q.x - p.x;
-        long ec = -((long)ea * p.x + (long)eb * p.y);
-        /* top-left rule: pixels on a top or left edge are inside, on others outside */
-        bool top_left = ea > 0 || (ea == 0 && eb > 0);
-        t.edge_a[k] = ea;
-        t.edge_b[k] = eb;
-        edge_c[k] = top_left ? ec : ec - 1;
-    }
-    t.edge_c = (long4)(edge_c[0], edge_c[1], edge_c[2], 0);
-    t.bbox_px = (int4)(x0, y0, x1, y1);
-
-    /* planes through the three snapped vertices of f = (l0/w, l1/w, l2/w, z/w) */
-    real inv_scale = (real)1.0 / (real)SUBPIXEL_SCALE;
-    real px[3], py[3];
-    real f[3][4];
-    for (int k = 0; k < 3; ++k) {
-        px[k] = (real)s[k].x * inv_scale;
-        py[k] = (real)s[k].y * inv_scale;
-        real inv_w = (real)1.0 / (real)v[k].clip.w;
-#if INTERPOLATION == INTERPOLATION_PERSPECTIVE      /* l_i / w: affine in screen space, so l_i comes out exact */
-        f[k][0] = (real)v[k].bary.x * inv_w;
-        f[k][1] = (real)v[k].bary.y * inv_w;
-        f[k][2] = (real)v[k].bary.z * inv_w;
-#else                       /* l_i itself, interpolated affinely: wrong under perspective */
-        f[k][0] = (real)v[k].bary.x;
-        f[k][1] = (real)v[k].bary.y;
-        f[k][2] = (real)v[k].bary.z;
-#endif
-        f[k][3] = depth_key_at_vertex(v[k].clip, u);
-    }
-    real area = (real)area2 * inv_scale * inv_scale;
-    real ux = px[1] - px[0], uy = py[1] - py[0], vx = px[2] - px[0], vy = py[2] - py[0];
-    float g_dx[4], g_dy[4], g_c[4];
-    for (int j = 0; j < 4; ++j) {
-        real d1 = f[1][j] - f[0][j], d2 = f[2][j] - f[0][j];
-        g_dx[j] = (float)((d1 * vy - d2 * uy) / area);
-        g_dy[j] = (float)((d2 * ux - d1 * vx) / area);
-        g_c[j] = (float)f[0][j];
-    }
-    t.plane_dx = (float4)(g_dx[0], g_dx[1], g_dx[2], g_dx[3]);
-    t.plane_dy = (float4)(g_dy[0], g_dy[1], g_dy[2], g_dy[3]);
-    t.plane_c = (float4)(g_c[0], g_c[1], g_c[2], g_c[3]);
-    t.ref_px = (float4)((float)px[0], (float)py[0], 0.0f, 0.0f);
-    t.flat_color = flat_color;
-    *out = t;
+    write_record(out, src_tri, flags, s[0].x, s[0].y, s[1].x, s[1].y, s[2].x, s[2].y,
+                 v[0].clip.z, v[0].clip.w, v[1].clip.z, v[1].clip.w, v[2].clip.z, v[2].clip.w,
+                 v[0].bary.x, v[0].bary.y, v[0].bary.z, v[1].bary.x, v[1].bary.y, v[1].bary.z,
+                 v[2].bary.x, v[2].bary.y, v[2].bary.z, area2, x0, y0, x1, y1,
+                 flat_color.x, flat_color.y, flat_color.z, flat_color.w, &f);
     return 1;
 }
 
+/* The general path of triangle i (setup_count_slow, setup_emit_slow): every case,
+   clipping included.  Returns its record count and writes them from out on (out not NULL). */
 inline int setup_triangle(int i, __global const TriIn* tris, __global const uchar* tri_flags,
                           __global const VertexOut* verts, __global const int* vert_material,
                           __global const Material* materials,
@@ -198,12 +388,9 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
 
     /* 2. back faces: n.e >= 0 is front (eq. 9), n = (p1 - p0) x (p2 - p0), CCW is front */
     float3 p0 = v0.view_pos.xyz, p1 = v1.view_pos.xyz, p2 = v2.view_pos.xyz;
-    float3 n = cross(p1 - p0, p2 - p0);
-#if PROJECTION == PROJECTION_PERSPECTIVE
-    float n_dot_e = dot(n, -p0);
-#else
-    float n_dot_e = n.z;
-#endif
+    float nx, ny, nz;
+    float n_dot_e = facing_n_dot_e(p0.x, p0.y, p0.z, p1.x, p1.y, p1.z, p2.x, p2.y, p2.z,
+                                   &nx, &ny, &nz);
     bool back = n_dot_e < 0.0f;
 #if CULL == CULL_BACK
     if (back) return 0;
@@ -215,19 +402,18 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
 
     float4 flat_color = (float4)(0.0f);
 #if SHADING == SHADING_FLAT
-    if (out != 0) {   /* lit once, at the centroid, with the face normal (towards the viewer) */
-        float3 face_n = safe_normalize(back ? -n : n);
-        float3 centroid = (p0 + p1 + p2) * (1.0f / 3.0f);
-        Material mat = materials[tri.material];
-#if VERTEX_MATERIALS   /* the diffuse colour at the centroid: the mean of the vertices' */
-        float3 kd = (materials[vert_material[tri.v[0]]].diffuse.xyz
-                     + materials[vert_material[tri.v[1]]].diffuse.xyz
-                     + materials[vert_material[tri.v[2]]].diffuse.xyz) * (1.0f / 3.0f);
-#else
-        float3 kd = mat.diffuse.xyz;
-#endif
-        flat_color = (float4)(shade_point(centroid, face_n, kd, mat, lights, u->depth.w,
-                                          tri.light_mask), 1.0f);
+    if (out != 0) {
+        float kd_r = centroid_diffuse(materials, vert_material, tri.material, tri.v[0],
+                                      tri.v[1], tri.v[2], 0);
+        float kd_g = centroid_diffuse(materials, vert_material, tri.material, tri.v[0],
+                                      tri.v[1], tri.v[2], 1);
+        float kd_b = centroid_diffuse(materials, vert_material, tri.material, tri.v[0],
+                                      tri.v[1], tri.v[2], 2);
+        float r, g, b;
+        flat_triangle_color(p0.x, p0.y, p0.z, p1.x, p1.y, p1.z, p2.x, p2.y, p2.z, nx, ny, nz,
+                            back, kd_r, kd_g, kd_b, &materials[tri.material], lights,
+                            u->depth.w, tri.light_mask, &r, &g, &b);
+        flat_color = (float4)(r, g, b, 1.0f);
     }
 #endif
 
@@ -237,20 +423,15 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
     poly[0][0].clip = v0.clip_pos; poly[0][0].bary = (float4)(1.0f, 0.0f, 0.0f, 0.0f);
     poly[0][1].clip = v1.clip_pos; poly[0][1].bary = (float4)(0.0f, 1.0f, 0.0f, 0.0f);
     poly[0][2].clip = v2.clip_pos; poly[0][2].bary = (float4)(0.0f, 0.0f, 1.0f, 0.0f);
+    if (!(outside_clip_planes(v0.clip_pos.x, v0.clip_pos.y, v0.clip_pos.z, v0.clip_pos.w,
+                              guard_x, guard_y)
+          | outside_clip_planes(v1.clip_pos.x, v1.clip_pos.y, v1.clip_pos.z, v1.clip_pos.w,
+                                guard_x, guard_y)
+          | outside_clip_planes(v2.clip_pos.x, v2.clip_pos.y, v2.clip_pos.z, v2.clip_pos.w,
+                                guard_x, guard_y)))   /* wholly inside: no clipping */
+        return setup_subtriangle(poly[0][0], poly[0][1], poly[0][2], i, flags, flat_color, u,
+                                 out);
     int n_poly = 3, cur = 0;
-    for (int k = 0; k < 5; ++k) {
-        float d[3];
-        bool any_out = false;
-        for (int j = 0; j < 3; ++j) {
-            d[j] = clip_plane_distance(k, poly[0][j].clip, guard_x, guard_y);
-            any_out |= d[j] < 0.0f;
-        }
-        if (any_out) break;
-        if (k == 4) {   /* wholly inside: the common case, no clipping */
-            return setup_subtriangle(poly[0][0], poly[0][1], poly[0][2], i, flags, flat_color,
-                                     u, out);
-        }
-    }
     for (int k = 0; k < 5 && n_poly >= 3; ++k) {
         int nxt = 1 - cur, n_out = 0;
         for (int j = 0; j < n_poly; ++j) {
@@ -275,6 +456,96 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
     for (int j = 1; j + 1 < n_poly; ++j)
         count += setup_subtriangle(poly[cur][0], poly[cur][j], poly[cur][j + 1], i, flags,
                                    flat_color, u, out ? out + count : out);
+    return count;
+}
+
+/* The fast path of primitive i: the whole setup of a triangle that needs no clipping, on
+   scalars and without branches, so that PoCL vectorizes it across work-items.  Returns its
+   record count, 0 or 1, and sets *slow (count 0) for a primitive the general path must take:
+   a line or point, or a triangle not culled that crosses the near plane or the guard band.
+   With emit, writes the record to *out whatever the count (the caller points out at a spare
+   record when there is none to write). */
+CLR_INLINE int fast_triangle(int i, __global const TriIn* tris, __global const uchar* tri_flags,
+                             __global const VertexOut* verts, __global const int* vert_material,
+                             __global const Material* materials, const SetupFrame* f,
+                             __constant const Light* lights, bool emit, __global TriSetup* out,
+                             bool* slow)
+{
+    int kind = tri_flags[i];
+    int ia = tris[i].v[0], ib = tris[i].v[1], ic = tris[i].v[2];
+    __global const VertexOut* va = &verts[ia];
+    __global const VertexOut* vb = &verts[ib];
+    __global const VertexOut* vc = &verts[ic];
+    float ax = GLOBAL_SCALAR_OF(va, clip_pos, 0), ay = GLOBAL_SCALAR_OF(va, clip_pos, 1);
+    float az = GLOBAL_SCALAR_OF(va, clip_pos, 2), aw = GLOBAL_SCALAR_OF(va, clip_pos, 3);
+    float bx = GLOBAL_SCALAR_OF(vb, clip_pos, 0), by = GLOBAL_SCALAR_OF(vb, clip_pos, 1);
+    float bz = GLOBAL_SCALAR_OF(vb, clip_pos, 2), bw = GLOBAL_SCALAR_OF(vb, clip_pos, 3);
+    float cx = GLOBAL_SCALAR_OF(vc, clip_pos, 0), cy = GLOBAL_SCALAR_OF(vc, clip_pos, 1);
+    float cz = GLOBAL_SCALAR_OF(vc, clip_pos, 2), cw = GLOBAL_SCALAR_OF(vc, clip_pos, 3);
+
+    /* 1. view-volume culling (and LOD levels this view does not draw) */
+    float far_key = f->far_key;
+    bool culled = (outcode_xyzw(ax, ay, az, aw, far_key) & outcode_xyzw(bx, by, bz, bw, far_key)
+                   & outcode_xyzw(cx, cy, cz, cw, far_key)) != 0;
+    culled |= (kind & TRI_FLAG_HIDDEN) != 0;
+
+    /* 2. back faces */
+    float pax = GLOBAL_SCALAR_OF(va, view_pos, 0), pay = GLOBAL_SCALAR_OF(va, view_pos, 1);
+    float paz = GLOBAL_SCALAR_OF(va, view_pos, 2);
+    float pbx = GLOBAL_SCALAR_OF(vb, view_pos, 0), pby = GLOBAL_SCALAR_OF(vb, view_pos, 1);
+    float pbz = GLOBAL_SCALAR_OF(vb, view_pos, 2);
+    float pcx = GLOBAL_SCALAR_OF(vc, view_pos, 0), pcy = GLOBAL_SCALAR_OF(vc, view_pos, 1);
+    float pcz = GLOBAL_SCALAR_OF(vc, view_pos, 2);
+    float nx, ny, nz;
+    bool back = facing_n_dot_e(pax, pay, paz, pbx, pby, pbz, pcx, pcy, pcz, &nx, &ny, &nz)
+                < 0.0f;
+#if CULL == CULL_BACK
+    culled |= back;
+#elif CULL == CULL_AUTO
+    culled |= back && (kind & TRI_FLAG_CULL_BACK);
+#endif
+    int flags = (back ? SETUP_FLAG_BACKFACING : 0) | (kind & TRI_FLAG_CLASSES);
+
+    /* 3. the general path clips what crosses the near plane or the guard band */
+    float guard_x = f->guard_x, guard_y = f->guard_y;
+    bool clips = outside_clip_planes(ax, ay, az, aw, guard_x, guard_y)
+               | outside_clip_planes(bx, by, bz, bw, guard_x, guard_y)
+               | outside_clip_planes(cx, cy, cz, cw, guard_x, guard_y);
+    bool segment = (kind & (TRI_FLAG_LINE | TRI_FLAG_POINT)) != 0;
+    *slow = segment || (!culled && clips);
+
+    /* 4. snap; counter-clockwise order (a, p1, p2): b and c swap when clockwise */
+    float width_px = f->width_px, height_px = f->height_px;
+    int sax = snap_x_subpx(ax, aw, width_px), say = snap_y_subpx(ay, aw, height_px);
+    int sbx = snap_x_subpx(bx, bw, width_px), sby = snap_y_subpx(by, bw, height_px);
+    int scx = snap_x_subpx(cx, cw, width_px), scy = snap_y_subpx(cy, cw, height_px);
+    long area2 = area2_subpx(sax, say, sbx, sby, scx, scy);
+    bool swap = area2 < 0;
+    int min_x = IMIN(sax, IMIN(sbx, scx)), max_x = IMAX(sax, IMAX(sbx, scx));
+    int min_y = IMIN(say, IMIN(sby, scy)), max_y = IMAX(say, IMAX(sby, scy));
+    int x0, y0, x1, y1;
+    bool boxed = pixel_box(min_x, min_y, max_x, max_y, width_px, height_px, &x0, &y0, &x1, &y1);
+    int count = (!culled && !clips && !segment && area2 != 0 && boxed) ? 1 : 0;
+    if (!emit) return count;
+
+    float fc_r = 0.0f, fc_g = 0.0f, fc_b = 0.0f, fc_a = 0.0f;
+#if SHADING == SHADING_FLAT
+    int material = tris[i].material;
+    flat_triangle_color(pax, pay, paz, pbx, pby, pbz, pcx, pcy, pcz, nx, ny, nz, back,
+                        centroid_diffuse(materials, vert_material, material, ia, ib, ic, 0),
+                        centroid_diffuse(materials, vert_material, material, ia, ib, ic, 1),
+                        centroid_diffuse(materials, vert_material, material, ia, ib, ic, 2),
+                        &materials[material], lights, f->ambient, tris[i].light_mask,
+                        &fc_r, &fc_g, &fc_b);
+    fc_a = 1.0f;
+#endif
+    write_record(out, i, flags, sax, say, swap ? scx : sbx, swap ? scy : sby,
+                 swap ? sbx : scx, swap ? sby : scy, az, aw, swap ? cz : bz, swap ? cw : bw,
+                 swap ? bz : cz, swap ? bw : cw,
+                 1.0f, 0.0f, 0.0f,
+                 0.0f, swap ? 0.0f : 1.0f, swap ? 1.0f : 0.0f,
+                 0.0f, swap ? 1.0f : 0.0f, swap ? 0.0f : 1.0f,
+                 swap ? -area2 : area2, x0, y0, x1, y1, fc_r, fc_g, fc_b, fc_a, f);
     return count;
 }
 
@@ -421,6 +692,7 @@ inline int setup_segment(int i, __global const TriIn* tris, __global const uchar
 
     /* 4. planes along the major axis, through the two snapped endpoints */
     real inv_scale = (real)1.0 / (real)SUBPIXEL_SCALE;
+    SetupFrame frame = setup_frame(u);
     real f[2][4];
     for (int k = 0; k < 2; ++k) {
 #if INTERPOLATION == INTERPOLATION_PERSPECTIVE
@@ -431,7 +703,7 @@ inline int setup_segment(int i, __global const TriIn* tris, __global const uchar
         f[k][0] = (real)e[k].bary.x * inv_w;
         f[k][1] = (real)e[k].bary.y * inv_w;
         f[k][2] = (real)0.0;
-        f[k][3] = depth_key_at_vertex(e[k].clip, u);
+        f[k][3] = depth_key_at_vertex(e[k].clip.z, e[k].clip.w, &frame);
     }
     real run_px = is_point ? (real)1.0 : (real)(x_major ? dx : dy) * inv_scale;
     float g_d[4], g_c[4];
@@ -469,35 +741,126 @@ inline int setup_segment(int i, __global const TriIn* tris, __global const uchar
     return 1;
 }
 
-__kernel void setup_count(__global const TriIn* tris, __global const uchar* tri_flags,
-                          const int n_tris, __global const VertexOut* verts,
-                          __global const int* vert_material,
-                          __global const Material* materials, __constant const FrameUniforms* u,
-                          __constant const Light* lights,
-                          __global uint* counts)                /* n_tris */
+/* General path of primitive i: its count (out NULL) or its records from out on */
+inline int setup_general(int i, __global const TriIn* tris, __global const uchar* tri_flags,
+                         __global const VertexOut* verts, __global const int* vert_material,
+                         __global const Material* materials, __constant const FrameUniforms* u,
+                         __constant const Light* lights, __global TriSetup* out)
 {
-    int i = get_global_id(0);
-    if (i >= n_tris) return;
-    counts[i] = (tri_flags[i] & (TRI_FLAG_LINE | TRI_FLAG_POINT))
-        ? setup_segment(i, tris, tri_flags, verts, vert_material, materials, u, lights, 0)
-        : setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights, 0);
+    return (tri_flags[i] & (TRI_FLAG_LINE | TRI_FLAG_POINT))
+        ? setup_segment(i, tris, tri_flags, verts, vert_material, materials, u, lights, out)
+        : setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights, out);
 }
 
-__kernel void setup_emit(__global const TriIn* tris, __global const uchar* tri_flags,
-                         const int n_tris, __global const VertexOut* verts,
-                         __global const int* vert_material,
-                         __global const Material* materials, __constant const FrameUniforms* u,
-                         __constant const Light* lights,
-                         __global const uint* offsets,          /* n_tris + 1, scanned counts */
-                         __global TriSetup* out)                /* offsets[n_tris] */
+/* One work-item per batch of primitives, a loop that LLVM vectorizes (branch-free body,
+   restrict pointers, the uniforms loaded before it).  The padding (primitives past n_tris:
+   the last one again) writes count 0, class FAST, so that no store is conditional. */
+__kernel void setup_classify(__global const TriIn* restrict tris,
+                             __global const uchar* restrict tri_flags, const int n_tris,
+                             __global const VertexOut* restrict verts,
+                             __global const int* restrict vert_material,
+                             __global const Material* restrict materials,
+                             __constant const FrameUniforms* restrict u,
+                             __constant const Light* restrict lights, const int batch,
+                             __global uint* restrict counts,     /* the padded size + 1 */
+                             __global uchar* restrict classes)   /* the padded size */
 {
-    int i = get_global_id(0);
-    if (i >= n_tris) return;
-    if (offsets[i + 1] == offsets[i]) return;
-    if (tri_flags[i] & (TRI_FLAG_LINE | TRI_FLAG_POINT))
-        setup_segment(i, tris, tri_flags, verts, vert_material, materials, u, lights,
-                      out + offsets[i]);
-    else
-        setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights,
-                       out + offsets[i]);
+    SetupFrame f = setup_frame(u);
+    int begin = get_global_id(0) * batch;
+#pragma clang loop vectorize(assume_safety)     /* iterations write apart (or the spare) */
+    for (int k = 0; k < batch; ++k) {
+        int i = begin + k;
+        bool in_range = i < n_tris;
+        bool slow;
+        int count = fast_triangle(in_range ? i : n_tris - 1, tris, tri_flags, verts,
+                                  vert_material, materials, &f, lights, false, 0, &slow);
+        counts[i] = in_range ? (uint)count : 0u;
+        classes[i] = in_range && slow ? SETUP_CLASS_SLOW : SETUP_CLASS_FAST;
+    }
+}
+
+/* One work-item per chunk of primitives: the counts of the SLOW ones (rare: a loop with a
+   branch, not vectorized) */
+__kernel void setup_count_slow(__global const TriIn* tris, __global const uchar* tri_flags,
+                               const int n_tris, __global const VertexOut* verts,
+                               __global const int* vert_material,
+                               __global const Material* materials,
+                               __constant const FrameUniforms* u,
+                               __constant const Light* lights, const int chunk,
+                               __global const uchar* classes, __global uint* counts)
+{
+    int begin = get_global_id(0) * chunk;
+    int end = IMIN(begin + chunk, n_tris);
+    for (int i = begin; i < end; ++i)
+        if (classes[i] == SETUP_CLASS_SLOW)
+            counts[i] = setup_general(i, tris, tri_flags, verts, vert_material, materials, u,
+                                      lights, 0);
+}
+
+/* The source of each FAST record: src_of[offsets[i]] = i for a FAST primitive with a record;
+   the other iterations write the spare slot src_of[n_setup] (no conditional store).  One
+   work-item per batch of primitives, a loop that LLVM vectorizes. */
+__kernel void setup_map(__global const uint* restrict offsets,   /* n_tris + 1, scanned */
+                        __global const uchar* restrict classes, const int n_tris,
+                        const int n_setup, const int batch,
+                        __global int* restrict src_of)            /* n_setup + 1 */
+{
+    int begin = get_global_id(0) * batch;
+#pragma clang loop vectorize(assume_safety)     /* iterations write apart (or the spare) */
+    for (int k = 0; k < batch; ++k) {
+        int i = begin + k;
+        int t = i < n_tris ? i : n_tris - 1;
+        uint o = offsets[t];
+        bool emits = i < n_tris && offsets[t + 1] > o && classes[t] == SETUP_CLASS_FAST;
+        src_of[emits ? (int)o : n_setup] = t;
+    }
+}
+
+/* One work-item per chunk: the SLOW primitives' records, their src_of entries set to -1 */
+__kernel void setup_emit_slow(__global const TriIn* tris, __global const uchar* tri_flags,
+                              const int n_tris, __global const VertexOut* verts,
+                              __global const int* vert_material,
+                              __global const Material* materials,
+                              __constant const FrameUniforms* u,
+                              __constant const Light* lights, const int chunk,
+                              __global const uchar* classes,
+                              __global const uint* offsets,      /* n_tris + 1 */
+                              __global int* src_of,              /* n_setup + 1 */
+                              __global TriSetup* out)            /* n_setup + 1 */
+{
+    int begin = get_global_id(0) * chunk;
+    int end = IMIN(begin + chunk, n_tris);
+    for (int i = begin; i < end; ++i) {
+        uint o = offsets[i], o_end = offsets[i + 1];
+        if (classes[i] != SETUP_CLASS_SLOW || o == o_end) continue;
+        setup_general(i, tris, tri_flags, verts, vert_material, materials, u, lights, out + o);
+        for (uint r = o; r < o_end; ++r) src_of[r] = -1;
+    }
+}
+
+/* One work-item per batch of records, a loop that LLVM vectorizes: the FAST records; the
+   iterations of a SLOW record or past n_setup write the spare record out[n_setup] instead
+   (no conditional store) */
+__kernel void setup_emit_fast(__global const TriIn* restrict tris,
+                              __global const uchar* restrict tri_flags, const int n_tris,
+                              __global const VertexOut* restrict verts,
+                              __global const int* restrict vert_material,
+                              __global const Material* restrict materials,
+                              __constant const FrameUniforms* restrict u,
+                              __constant const Light* restrict lights, const int batch,
+                              __global const int* restrict src_of,   /* n_setup + 1 */
+                              const int n_setup,
+                              __global TriSetup* restrict out)       /* n_setup + 1 */
+{
+    SetupFrame f = setup_frame(u);
+    int begin = get_global_id(0) * batch;
+#pragma clang loop vectorize(assume_safety)     /* iterations write apart (or the spare) */
+    for (int k = 0; k < batch; ++k) {
+        int j = begin + k;
+        int src = src_of[j < n_setup ? j : n_setup - 1];
+        bool mine = j < n_setup && src >= 0;
+        bool slow;
+        fast_triangle(src >= 0 ? src : 0, tris, tri_flags, verts, vert_material, materials, &f,
+                      lights, true, out + (mine ? j : n_setup), &slow);
+    }
 }

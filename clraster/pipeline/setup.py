@@ -1,10 +1,17 @@
-"""Setup stage (kernels/setup.cl): cull, clip, snap; counted, scanned, emitted in order."""
+"""Setup stage (kernels/setup.cl): cull, clip, snap; counted, scanned, emitted in order.
+
+Most triangles need no clipping: setup_classify counts them exactly, and setup_emit_fast
+writes their records, both branch-free so that PoCL vectorizes them across work-items.  The
+rest (triangles crossing the near plane or the guard band, lines and points) take the
+general path in setup_count_slow and setup_emit_slow, a work-item per chunk of primitives."""
 import numpy as np
 
 from .. import layout
 from .buffers import BufferPool, round_up
 
 LOCAL = 64
+FAST_BATCH = 32        # primitives (records) a fast-path work-item loops over, vectorized
+SLOW_CHUNK = 256       # primitives a general-path work-item walks (most of them it skips)
 
 
 class SetupStage:
@@ -22,18 +29,34 @@ class SetupStage:
     def run(self, queue, variant, dscene, verts, uniforms, lights):
         """Returns (TriSetup buffer, n_setup): the triangles', then the lines' and points'."""
         n = dscene.n_primitives
-        # setup_count -> scan: n + 1 uint, counts then offsets (offsets[n] = n_setup)
-        offsets = self.pool.get("offsets", (n + 1) * 4)
         if n == 0:
             return self.pool.get("tri_setup", layout.TRI_SETUP.itemsize), 0
         prog = self.programs.get(self.FILE, variant, self.OPTIONS)
-        g = (round_up(n, LOCAL),)
+        n_items = round_up(n, LOCAL * FAST_BATCH)       # padded: no store is conditional
+        g = (n_items // FAST_BATCH,)
+        batch = np.int32(FAST_BATCH)
+        g_chunks = (round_up(-(-n // SLOW_CHUNK), LOCAL),)
+        chunk = np.int32(SLOW_CHUNK)
         args = (dscene.tri_in, dscene.tri_flags, np.int32(n), verts, dscene.vert_material,
                 dscene.materials, uniforms, lights)
-        prog.setup_count(queue, g, (LOCAL,), *args, offsets)
+        # setup_classify, setup_count_slow -> scan: counts then offsets (offsets[n] =
+        # n_setup); one per work-item, padding included, so that no store is conditional
+        offsets = self.pool.get("offsets", (n_items + 1) * 4)
+        classes = self.pool.get("classes", n_items)
+        prog.setup_classify(queue, g, (LOCAL,), *args, batch, offsets, classes)
+        prog.setup_count_slow(queue, g_chunks, (LOCAL,), *args, chunk, classes, offsets)
         n_setup = self.scan.run(queue, variant, offsets, n, "setup triangles")
-        # setup_emit -> n_setup * TriSetup (bin, raster and shade read it)
-        out = self.pool.get("tri_setup", max(n_setup, 1) * layout.TRI_SETUP.itemsize)
+        # setup_map, setup_emit_slow, setup_emit_fast -> n_setup TriSetup (bin, raster and
+        # shade read them) and a spare one past them that the branch-free kernels write
+        # where they have nothing to write
+        out = self.pool.get("tri_setup", (n_setup + 1) * layout.TRI_SETUP.itemsize)
         if n_setup:
-            prog.setup_emit(queue, g, (LOCAL,), *args, offsets, out)
+            src_of = self.pool.get("src_of", (n_setup + 1) * 4)
+            n_s = np.int32(n_setup)
+            prog.setup_map(queue, g, (LOCAL,), offsets, classes, np.int32(n), n_s, batch,
+                           src_of)
+            prog.setup_emit_slow(queue, g_chunks, (LOCAL,), *args, chunk, classes, offsets,
+                                 src_of, out)
+            g_emit = (round_up(n_setup, LOCAL * FAST_BATCH) // FAST_BATCH,)
+            prog.setup_emit_fast(queue, g_emit, (LOCAL,), *args, batch, src_of, n_s, out)
         return out, n_setup
