@@ -77,6 +77,21 @@ CLR_INLINE SetupFrame setup_frame(__constant const FrameUniforms* u)
 #define IMIN(a, b) ((a) < (b) ? (a) : (b))     /* no library call: stays vectorizable */
 #define IMAX(a, b) ((a) > (b) ? (a) : (b))
 
+/* Two adjacent 32-bit fields as one 64-bit word: the fast path reads and writes records in
+   pairs, which halves its vectorized loop's gathers and scatters (they cost per element).
+   PAIR_FIRST / PAIR_SECOND take the field at the lower / higher address. */
+#ifdef __ENDIAN_LITTLE__
+#define PAIR(first, second) ((ulong)(uint)(first) | ((ulong)(uint)(second) << 32))
+#define PAIR_FIRST(p) ((uint)(p))
+#define PAIR_SECOND(p) ((uint)((p) >> 32))
+#else
+#define PAIR(first, second) ((ulong)(uint)(second) | ((ulong)(uint)(first) << 32))
+#define PAIR_FIRST(p) ((uint)((p) >> 32))
+#define PAIR_SECOND(p) ((uint)(p))
+#endif
+/* components (k, k + 1) of a float4 field of the struct at ptr, k even */
+#define GLOBAL_PAIR_OF(ptr, field, k) (((__global const ulong*)&(ptr)->field)[(k) / 2])
+
 /* signed distance of (x, y, z, w) to clip plane k (>= 0 inside): near, then the guard band
    x+, x-, y+, y- (k is a constant wherever the fast path calls it) */
 CLR_INLINE float plane_distance(int k, float x, float y, float z, float w, float guard_x,
@@ -210,8 +225,7 @@ CLR_INLINE void edge_function(int px, int py, int qx, int qy, int* a, int* b, lo
 /* The plane through (0, f0), (u, f1), (v, f2) (pixels, relative to vertex 0): its slopes
    and value at vertex 0; area = twice the triangle's area in pixels^2 */
 CLR_INLINE void plane_through(real f0, real f1, real f2, real ux, real uy, real vx, real vy,
-                              real area, __global float* g_dx, __global float* g_dy,
-                              __global float* g_c)
+                              real area, float* g_dx, float* g_dy, float* g_c)
 {
     real d1 = f1 - f0, d2 = f2 - f0;
     *g_dx = (float)((d1 * vy - d2 * uy) / area);
@@ -294,14 +308,6 @@ CLR_INLINE void write_record(__global TriSetup* out, int src_tri, int flags, int
     edge_function(sx0, sy0, sx1, sy1, &ea0, &eb0, &ec0);
     edge_function(sx1, sy1, sx2, sy2, &ea1, &eb1, &ec1);
     edge_function(sx2, sy2, sx0, sy0, &ea2, &eb2, &ec2);
-    out->edge_a[0] = ea0; out->edge_a[1] = ea1; out->edge_a[2] = ea2;
-    out->src_tri = src_tri;
-    out->edge_b[0] = eb0; out->edge_b[1] = eb1; out->edge_b[2] = eb2;
-    out->flags = flags;
-    __global long* ec = (__global long*)&out->edge_c;
-    ec[0] = ec0; ec[1] = ec1; ec[2] = ec2; ec[3] = 0;
-    __global int* box = (__global int*)&out->bbox_px;
-    box[0] = x0; box[1] = y0; box[2] = x1; box[3] = y1;
 
     /* planes through the three snapped vertices of f = (l0/w, l1/w, l2/w, z/w) */
     real inv_scale = (real)1.0 / (real)SUBPIXEL_SCALE;
@@ -317,23 +323,45 @@ CLR_INLINE void write_record(__global TriSetup* out, int src_tri, int flags, int
 #endif
     real area = (real)area2 * inv_scale * inv_scale;
     real ux = px1 - px0, uy = py1 - py0, vx = px2 - px0, vy = py2 - py0;
-    __global float* pdx = (__global float*)&out->plane_dx;
-    __global float* pdy = (__global float*)&out->plane_dy;
-    __global float* pc = (__global float*)&out->plane_c;
+    float dx0, dy0, c0, dx1, dy1, c1, dx2, dy2, c2, dx3, dy3, c3;
     plane_through(BARY_PLANE_VALUE(b00, inv_w0), BARY_PLANE_VALUE(b10, inv_w1),
-                  BARY_PLANE_VALUE(b20, inv_w2), ux, uy, vx, vy, area, pdx, pdy, pc);
+                  BARY_PLANE_VALUE(b20, inv_w2), ux, uy, vx, vy, area, &dx0, &dy0, &c0);
     plane_through(BARY_PLANE_VALUE(b01, inv_w0), BARY_PLANE_VALUE(b11, inv_w1),
-                  BARY_PLANE_VALUE(b21, inv_w2), ux, uy, vx, vy, area, pdx + 1, pdy + 1, pc + 1);
+                  BARY_PLANE_VALUE(b21, inv_w2), ux, uy, vx, vy, area, &dx1, &dy1, &c1);
     plane_through(BARY_PLANE_VALUE(b02, inv_w0), BARY_PLANE_VALUE(b12, inv_w1),
-                  BARY_PLANE_VALUE(b22, inv_w2), ux, uy, vx, vy, area, pdx + 2, pdy + 2, pc + 2);
+                  BARY_PLANE_VALUE(b22, inv_w2), ux, uy, vx, vy, area, &dx2, &dy2, &c2);
 #undef BARY_PLANE_VALUE
     plane_through(depth_key_at_vertex(z0, w0, f), depth_key_at_vertex(z1, w1, f),
-                  depth_key_at_vertex(z2, w2, f), ux, uy, vx, vy, area, pdx + 3, pdy + 3,
-                  pc + 3);
-    __global float* ref = (__global float*)&out->ref_px;
-    ref[0] = (float)px0; ref[1] = (float)py0; ref[2] = 0.0f; ref[3] = 0.0f;
-    __global float* fc = (__global float*)&out->flat_color;
-    fc[0] = fc_r; fc[1] = fc_g; fc[2] = fc_b; fc[3] = fc_a;
+                  depth_key_at_vertex(z2, w2, f), ux, uy, vx, vy, area, &dx3, &dy3, &c3);
+
+    /* the record in 64-bit pairs of adjacent fields (layout.TRI_SETUP: src_tri follows
+       edge_a, flags edge_b; the rest are 4-vectors) */
+    __global ulong* a_src = (__global ulong*)&out->edge_a[0];
+    a_src[0] = PAIR(ea0, ea1);
+    a_src[1] = PAIR(ea2, src_tri);
+    __global ulong* b_flags = (__global ulong*)&out->edge_b[0];
+    b_flags[0] = PAIR(eb0, eb1);
+    b_flags[1] = PAIR(eb2, flags);
+    __global long* ec = (__global long*)&out->edge_c;
+    ec[0] = ec0; ec[1] = ec1; ec[2] = ec2; ec[3] = 0;
+    __global ulong* box = (__global ulong*)&out->bbox_px;
+    box[0] = PAIR(x0, y0);
+    box[1] = PAIR(x1, y1);
+    __global ulong* pdx = (__global ulong*)&out->plane_dx;
+    pdx[0] = PAIR(as_uint(dx0), as_uint(dx1));
+    pdx[1] = PAIR(as_uint(dx2), as_uint(dx3));
+    __global ulong* pdy = (__global ulong*)&out->plane_dy;
+    pdy[0] = PAIR(as_uint(dy0), as_uint(dy1));
+    pdy[1] = PAIR(as_uint(dy2), as_uint(dy3));
+    __global ulong* pc = (__global ulong*)&out->plane_c;
+    pc[0] = PAIR(as_uint(c0), as_uint(c1));
+    pc[1] = PAIR(as_uint(c2), as_uint(c3));
+    __global ulong* ref = (__global ulong*)&out->ref_px;
+    ref[0] = PAIR(as_uint((float)px0), as_uint((float)py0));
+    ref[1] = 0;
+    __global ulong* fc = (__global ulong*)&out->flat_color;
+    fc[0] = PAIR(as_uint(fc_r), as_uint(fc_g));
+    fc[1] = PAIR(as_uint(fc_b), as_uint(fc_a));
 }
 
 /* Setup of fan triangle (a, b, c) of a clipped polygon.  Returns 1 if it is rasterizable
@@ -476,12 +504,15 @@ CLR_INLINE int fast_triangle(int i, __global const TriIn* tris, __global const u
     __global const VertexOut* va = &verts[ia];
     __global const VertexOut* vb = &verts[ib];
     __global const VertexOut* vc = &verts[ic];
-    float ax = GLOBAL_SCALAR_OF(va, clip_pos, 0), ay = GLOBAL_SCALAR_OF(va, clip_pos, 1);
-    float az = GLOBAL_SCALAR_OF(va, clip_pos, 2), aw = GLOBAL_SCALAR_OF(va, clip_pos, 3);
-    float bx = GLOBAL_SCALAR_OF(vb, clip_pos, 0), by = GLOBAL_SCALAR_OF(vb, clip_pos, 1);
-    float bz = GLOBAL_SCALAR_OF(vb, clip_pos, 2), bw = GLOBAL_SCALAR_OF(vb, clip_pos, 3);
-    float cx = GLOBAL_SCALAR_OF(vc, clip_pos, 0), cy = GLOBAL_SCALAR_OF(vc, clip_pos, 1);
-    float cz = GLOBAL_SCALAR_OF(vc, clip_pos, 2), cw = GLOBAL_SCALAR_OF(vc, clip_pos, 3);
+    ulong a_xy = GLOBAL_PAIR_OF(va, clip_pos, 0), a_zw = GLOBAL_PAIR_OF(va, clip_pos, 2);
+    ulong b_xy = GLOBAL_PAIR_OF(vb, clip_pos, 0), b_zw = GLOBAL_PAIR_OF(vb, clip_pos, 2);
+    ulong c_xy = GLOBAL_PAIR_OF(vc, clip_pos, 0), c_zw = GLOBAL_PAIR_OF(vc, clip_pos, 2);
+    float ax = as_float(PAIR_FIRST(a_xy)), ay = as_float(PAIR_SECOND(a_xy));
+    float az = as_float(PAIR_FIRST(a_zw)), aw = as_float(PAIR_SECOND(a_zw));
+    float bx = as_float(PAIR_FIRST(b_xy)), by = as_float(PAIR_SECOND(b_xy));
+    float bz = as_float(PAIR_FIRST(b_zw)), bw = as_float(PAIR_SECOND(b_zw));
+    float cx = as_float(PAIR_FIRST(c_xy)), cy = as_float(PAIR_SECOND(c_xy));
+    float cz = as_float(PAIR_FIRST(c_zw)), cw = as_float(PAIR_SECOND(c_zw));
 
     /* 1. view-volume culling (and LOD levels this view does not draw) */
     float far_key = f->far_key;
@@ -490,11 +521,12 @@ CLR_INLINE int fast_triangle(int i, __global const TriIn* tris, __global const u
     culled |= (kind & TRI_FLAG_HIDDEN) != 0;
 
     /* 2. back faces */
-    float pax = GLOBAL_SCALAR_OF(va, view_pos, 0), pay = GLOBAL_SCALAR_OF(va, view_pos, 1);
-    float paz = GLOBAL_SCALAR_OF(va, view_pos, 2);
-    float pbx = GLOBAL_SCALAR_OF(vb, view_pos, 0), pby = GLOBAL_SCALAR_OF(vb, view_pos, 1);
-    float pbz = GLOBAL_SCALAR_OF(vb, view_pos, 2);
-    float pcx = GLOBAL_SCALAR_OF(vc, view_pos, 0), pcy = GLOBAL_SCALAR_OF(vc, view_pos, 1);
+    ulong pa_xy = GLOBAL_PAIR_OF(va, view_pos, 0), pb_xy = GLOBAL_PAIR_OF(vb, view_pos, 0);
+    ulong pc_xy = GLOBAL_PAIR_OF(vc, view_pos, 0);
+    float pax = as_float(PAIR_FIRST(pa_xy)), pay = as_float(PAIR_SECOND(pa_xy));
+    float pbx = as_float(PAIR_FIRST(pb_xy)), pby = as_float(PAIR_SECOND(pb_xy));
+    float pcx = as_float(PAIR_FIRST(pc_xy)), pcy = as_float(PAIR_SECOND(pc_xy));
+    float paz = GLOBAL_SCALAR_OF(va, view_pos, 2), pbz = GLOBAL_SCALAR_OF(vb, view_pos, 2);
     float pcz = GLOBAL_SCALAR_OF(vc, view_pos, 2);
     float nx, ny, nz;
     bool back = facing_n_dot_e(pax, pay, paz, pbx, pby, pbz, pcx, pcy, pcz, &nx, &ny, &nz)
@@ -767,7 +799,7 @@ __kernel void setup_classify(__global const TriIn* restrict tris,
 {
     SetupFrame f = setup_frame(u);
     int begin = get_global_id(0) * batch;
-#pragma clang loop vectorize(assume_safety)     /* iterations write apart (or the spare) */
+#pragma clang loop vectorize(assume_safety) vectorize_width(16)   /* measured best */
     for (int k = 0; k < batch; ++k) {
         int i = begin + k;
         bool in_range = i < n_tris;
