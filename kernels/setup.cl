@@ -1,20 +1,24 @@
-/* Triangle setup stage: cull, clip, snap, canonicalise.  One work-item per input primitive
-   (lines and points, after the triangles, take setup_segment: see there).
+/* Triangle setup stage: cull, clip, snap, canonicalise, for every input primitive (lines
+   and points, after the triangles, take setup_segment: see there).  Six launches:
 
-     setup_classify    every primitive, branch-free on scalars (PoCL vectorizes it across
-                       work-items): FAST ones (no clipping: culled, dropped, or one record)
-                       get their exact count; SLOW ones (crossing the near plane or the guard
-                       band; lines and points) are marked in the class buffer
-     setup_count_slow  one work-item per chunk of primitives: the SLOW ones' counts,
-                       0..MAX_SUBTRIS, by setup_triangle / setup_segment
+     setup_classify    a work-item per batch of primitives, a branch-free loop on scalars
+                       that LLVM vectorizes: FAST ones (no clipping: culled, dropped, or one
+                       record) get their exact count, SLOW ones (crossing the near plane or
+                       the guard band; lines and points) are marked in the class buffer
+     setup_count_slow  a work-item per chunk of primitives: the SLOW ones' counts,
+                       0..MAX_SUBTRIS, by the general path (setup_triangle, setup_segment)
      (host scan)       exclusive prefix sum of the counts = output offsets, in submission order
-     setup_map         every primitive: the FAST record's index at its offset (record -> source)
-     setup_emit_fast   one work-item per record: FAST records, branch-free (vectorized)
-     setup_emit_slow   one work-item per chunk: the SLOW primitives' records
+     setup_map         a batch loop, vectorized: each FAST record's source primitive
+     setup_emit_slow   a work-item per chunk: the SLOW primitives' records
+     setup_emit_fast   a batch loop over the records, vectorized: the FAST records
 
-   The FAST path (fast_triangle) and the general path (setup_triangle -> setup_subtriangle)
+   LLVM 14 vectorizes a loop whose body holds no vector-typed value, no call, no struct
+   copy and no branch around a store (common.h, lighting.h); PoCL's vectorizer across
+   work-items refuses these kernels, so each work-item runs an explicit loop over a batch.
+   The fast path (fast_triangle) and the general path (setup_triangle -> setup_subtriangle)
    share every formula through the scalar helpers below, in the same operation order, so a
-   triangle's record has the same bits whichever path writes it.  Per triangle:
+   record has the same bits whichever path writes it (tests/test_setup_paths.py).
+   Per triangle:
      1. view-volume culling: all three vertices outside one plane of the view volume -> none;
      2. back faces by the course text's n.e test (eq. 9) in camera space; culled where the
         variant's CULL mode says so, else flagged and later lit with the flipped normal;
@@ -28,9 +32,11 @@
         triangle) and the depth key z/w, which are affine in screen space.
    Plane and area arithmetic is in double where the device has it (SETUP_FP64).
    SSAA_FACTOR (supersampling per axis) sets the width of lines and points.
-   Under FAST_MATH (-cl-fast-relaxed-math) the compiler may reassociate n.e differently in
-   the two paths, so a triangle whose n.e is zero to rounding may face the other way than
-   the general path would decide; without it both paths give the same bits.              */
+   FAST_MATH (-cl-fast-relaxed-math) leaves setup's decisions alone: snapping (x/w, y/w) and
+   n.e are evaluated precisely (float_control) in both paths, as without it, so the
+   vectorized path cannot take a reciprocal estimate or reassociate where the scalar one
+   does not.  (Builds before this rule let the compiler approximate x/w under FAST_MATH, so
+   a FAST_MATH vertex may now snap one subpixel from where those builds put it.)          */
 #include "lighting.h"
 #include "fixed_point.h"
 
@@ -144,6 +150,9 @@ CLR_INLINE int view_outcode(float4 c, float far_key)
    nearest even, as convert_int_rte, through llvm.rint (no library call). */
 CLR_INLINE int snap_x_subpx(float x, float w, float width_px)
 {
+#if FAST_MATH
+#pragma float_control(precise, on)
+#endif
     float x_ndc = x / w;
     float x_px = x_ndc * (0.5f * width_px) + 0.5f * width_px;
     return (int)__builtin_rintf(x_px * (float)SUBPIXEL_SCALE);
@@ -151,6 +160,9 @@ CLR_INLINE int snap_x_subpx(float x, float w, float width_px)
 
 CLR_INLINE int snap_y_subpx(float y, float w, float height_px)
 {
+#if FAST_MATH
+#pragma float_control(precise, on)
+#endif
     float y_ndc = y / w;
     float y_px = -y_ndc * (0.5f * height_px) + 0.5f * height_px;
     return (int)__builtin_rintf(y_px * (float)SUBPIXEL_SCALE);
@@ -239,6 +251,9 @@ CLR_INLINE float facing_n_dot_e(float p0x, float p0y, float p0z, float p1x, floa
                                 float p1z, float p2x, float p2y, float p2z, float* nx,
                                 float* ny, float* nz)
 {
+#if FAST_MATH
+#pragma float_control(precise, on)
+#endif
     float ax = p1x - p0x, ay = p1y - p0y, az = p1z - p0z;
     float bx = p2x - p0x, by = p2y - p0y, bz = p2z - p0z;
     float t1, t2;
@@ -292,10 +307,11 @@ CLR_INLINE float centroid_diffuse(__global const Material* materials,
 #endif
 }
 
-/* Writes the record of a snapped triangle wound counter-clockwise, field by field (scalar
-   stores keep the fast path vectorizable).  Vertex k: snapped (sx_k, sy_k), clip z_k, w_k,
-   barycentrics (b_k0, b_k1, b_k2) with respect to the source triangle; area2 = twice its
-   area (> 0, subpixels^2); (x0, y0, x1, y1) its pixel box; flat colour (fc_r, fc_g, fc_b, fc_a). */
+/* Writes the record of a snapped triangle wound counter-clockwise, in scalar stores of
+   adjacent field pairs (the fast path stays vectorizable).  Vertex k: snapped (sx_k, sy_k),
+   clip z_k, w_k, barycentrics (b_k0, b_k1, b_k2) with respect to the source triangle;
+   area2 = twice its area (> 0, subpixels^2); (x0, y0, x1, y1) its pixel box; flat colour
+   (fc_r, fc_g, fc_b, fc_a). */
 CLR_INLINE void write_record(__global TriSetup* out, int src_tri, int flags, int sx0, int sy0,
                              int sx1, int sy1, int sx2, int sy2, float z0, float w0, float z1,
                              float w1, float z2, float w2, float b00, float b01, float b02,
@@ -488,9 +504,9 @@ inline int setup_triangle(int i, __global const TriIn* tris, __global const ucha
 }
 
 /* The fast path of primitive i: the whole setup of a triangle that needs no clipping, on
-   scalars and without branches, so that PoCL vectorizes it across work-items.  Returns its
-   record count, 0 or 1, and sets *slow (count 0) for a primitive the general path must take:
-   a line or point, or a triangle not culled that crosses the near plane or the guard band.
+   scalars and without branches, so that LLVM vectorizes the batch loops calling it.  Returns
+   its record count, 0 or 1, and sets *slow (count 0) for a primitive the general path must
+   take: a line or point, or a triangle not culled that crosses the near plane or the guard band.
    With emit, writes the record to *out whatever the count (the caller points out at a spare
    record when there is none to write). */
 CLR_INLINE int fast_triangle(int i, __global const TriIn* tris, __global const uchar* tri_flags,
@@ -500,7 +516,8 @@ CLR_INLINE int fast_triangle(int i, __global const TriIn* tris, __global const u
                              bool* slow)
 {
     int kind = tri_flags[i];
-    int ia = tris[i].v[0], ib = tris[i].v[1], ic = tris[i].v[2];
+    ulong v_ab = ((__global const ulong*)&tris[i].v[0])[0];
+    int ia = (int)PAIR_FIRST(v_ab), ib = (int)PAIR_SECOND(v_ab), ic = tris[i].v[2];
     __global const VertexOut* va = &verts[ia];
     __global const VertexOut* vb = &verts[ib];
     __global const VertexOut* vc = &verts[ic];
@@ -773,6 +790,15 @@ inline int setup_segment(int i, __global const TriIn* tris, __global const uchar
     return 1;
 }
 
+/* whether classes[begin, end) holds a SLOW primitive: an OR of the bytes, a loop LLVM
+   vectorizes, so that the general-path kernels skip most chunks at once */
+CLR_INLINE bool chunk_has_slow(__global const uchar* classes, int begin, int end)
+{
+    uint any = 0;
+    for (int i = begin; i < end; ++i) any |= classes[i];
+    return any != SETUP_CLASS_FAST;
+}
+
 /* General path of primitive i: its count (out NULL) or its records from out on */
 inline int setup_general(int i, __global const TriIn* tris, __global const uchar* tri_flags,
                          __global const VertexOut* verts, __global const int* vert_material,
@@ -794,6 +820,7 @@ __kernel void setup_classify(__global const TriIn* restrict tris,
                              __global const Material* restrict materials,
                              __constant const FrameUniforms* restrict u,
                              __constant const Light* restrict lights, const int batch,
+                             const int general_only,   /* 1: every primitive SLOW (tests) */
                              __global uint* restrict counts,     /* the padded size + 1 */
                              __global uchar* restrict classes)   /* the padded size */
 {
@@ -806,7 +833,8 @@ __kernel void setup_classify(__global const TriIn* restrict tris,
         bool slow;
         int count = fast_triangle(in_range ? i : n_tris - 1, tris, tri_flags, verts,
                                   vert_material, materials, &f, lights, false, 0, &slow);
-        counts[i] = in_range ? (uint)count : 0u;
+        slow |= general_only != 0;
+        counts[i] = in_range && !slow ? (uint)count : 0u;
         classes[i] = in_range && slow ? SETUP_CLASS_SLOW : SETUP_CLASS_FAST;
     }
 }
@@ -823,6 +851,7 @@ __kernel void setup_count_slow(__global const TriIn* tris, __global const uchar*
 {
     int begin = get_global_id(0) * chunk;
     int end = IMIN(begin + chunk, n_tris);
+    if (!chunk_has_slow(classes, begin, end)) return;
     for (int i = begin; i < end; ++i)
         if (classes[i] == SETUP_CLASS_SLOW)
             counts[i] = setup_general(i, tris, tri_flags, verts, vert_material, materials, u,
@@ -862,6 +891,7 @@ __kernel void setup_emit_slow(__global const TriIn* tris, __global const uchar* 
 {
     int begin = get_global_id(0) * chunk;
     int end = IMIN(begin + chunk, n_tris);
+    if (!chunk_has_slow(classes, begin, end)) return;
     for (int i = begin; i < end; ++i) {
         uint o = offsets[i], o_end = offsets[i + 1];
         if (classes[i] != SETUP_CLASS_SLOW || o == o_end) continue;

@@ -1,9 +1,10 @@
 """Setup stage (kernels/setup.cl): cull, clip, snap; counted, scanned, emitted in order.
 
 Most triangles need no clipping: setup_classify counts them exactly, and setup_emit_fast
-writes their records, both branch-free so that PoCL vectorizes them across work-items.  The
-rest (triangles crossing the near plane or the guard band, lines and points) take the
-general path in setup_count_slow and setup_emit_slow, a work-item per chunk of primitives."""
+writes their records, each work-item a branch-free loop over a batch that LLVM vectorizes.
+The rest (triangles crossing the near plane or the guard band, lines and points) take the
+general path in setup_count_slow and setup_emit_slow, a work-item per chunk of primitives;
+both paths give the same records (tests/test_setup_paths.py)."""
 import numpy as np
 
 from .. import layout
@@ -26,8 +27,10 @@ class SetupStage:
         self.scan = scan
         self.pool = BufferPool(context)
 
-    def run(self, queue, variant, dscene, verts, uniforms, lights):
-        """Returns (TriSetup buffer, n_setup): the triangles', then the lines' and points'."""
+    def run(self, queue, variant, dscene, verts, uniforms, lights, general_only=False):
+        """Returns (TriSetup buffer, n_setup): the triangles', then the lines' and points'.
+        general_only: every primitive takes the general path (the records are the same; tests
+        compare the two paths)."""
         n = dscene.n_primitives
         if n == 0:
             return self.pool.get("tri_setup", layout.TRI_SETUP.itemsize), 0
@@ -43,7 +46,8 @@ class SetupStage:
         # n_setup); one per work-item, padding included, so that no store is conditional
         offsets = self.pool.get("offsets", (n_items + 1) * 4)
         classes = self.pool.get("classes", n_items)
-        prog.setup_classify(queue, g, (LOCAL,), *args, batch, offsets, classes)
+        prog.setup_classify(queue, g, (LOCAL,), *args, batch, np.int32(general_only), offsets,
+                            classes)
         prog.setup_count_slow(queue, g_chunks, (LOCAL,), *args, chunk, classes, offsets)
         n_setup = self.scan.run(queue, variant, offsets, n, "setup triangles")
         # setup_map, setup_emit_slow, setup_emit_fast -> n_setup TriSetup (bin, raster and
