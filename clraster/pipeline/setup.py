@@ -42,19 +42,23 @@ class SetupStage:
         chunk = np.int32(SLOW_CHUNK)
         args = (dscene.tri_in, dscene.tri_flags, np.int32(n), verts, dscene.vert_material,
                 dscene.materials, uniforms, lights)
-        # setup_classify, setup_count_slow -> scan: counts then offsets (offsets[n] =
-        # n_setup); one per work-item, padding included, so that no store is conditional
+        # setup_classify, setup_count_slow -> scan: (n_items + 1) uint, the counts, then
+        # their offsets (offsets[n] = n_setup); n_items uchar, the class of each primitive
+        # (FAST / SLOW, kernels/setup.cl); padded to whole batches, so no store is conditional
         offsets = self.pool.get("offsets", (n_items + 1) * 4)
         classes = self.pool.get("classes", n_items)
         prog.setup_classify(queue, g, (LOCAL,), *args, batch, np.int32(general_only), offsets,
                             classes)
         prog.setup_count_slow(queue, g_chunks, (LOCAL,), *args, chunk, classes, offsets)
         n_setup = self.scan.run(queue, variant, offsets, n, "setup triangles")
-        # setup_map, setup_emit_slow, setup_emit_fast -> n_setup TriSetup (bin, raster and
-        # shade read them) and a spare one past them that the branch-free kernels write
-        # where they have nothing to write
+        # -> (n_setup + 1) TriSetup (bin, raster and shade read the first n_setup); the
+        # spare record and the spare src_of slot take the branch-free kernels' writes that
+        # have no place
         out = self.pool.get("tri_setup", (n_setup + 1) * layout.TRI_SETUP.itemsize)
         if n_setup:
+            # setup_map -> (n_setup + 1) int, the source of each FAST record;
+            # setup_emit_slow writes the SLOW records and marks theirs -1 there, which
+            # setup_emit_fast, run after it, skips
             src_of = self.pool.get("src_of", (n_setup + 1) * 4)
             n_s = np.int32(n_setup)
             prog.setup_map(queue, g, (LOCAL,), offsets, classes, np.int32(n), n_s, batch,
