@@ -40,6 +40,13 @@
 #include "lighting.h"
 #include "fixed_point.h"
 
+/* The batch loops ask LLVM to vectorize them (assume_safety: their iterations store apart,
+   or to the spare record whose contents nobody reads).  Where it cannot (flat shading
+   with some light sets, e.g. scenes/primitives_and_lights.wrl: the emit loop then holds
+   the whole lighting model), the loop runs scalar, with the same results; the "loop not
+   vectorized" warning would only fill the build log. */
+#pragma clang diagnostic ignored "-Wpass-failed"
+
 #if SETUP_FP64
 #pragma OPENCL EXTENSION cl_khr_fp64 : enable
 typedef double real;
