@@ -153,8 +153,14 @@ CLR_INLINE int view_outcode(float4 c, float far_key)
     return outcode_xyzw(c.x, c.y, c.z, c.w, far_key);
 }
 
-/* clip space -> subpixel grid, one axis; image row 0 at the top (y flips).  Rounding to
-   nearest even, as convert_int_rte, through llvm.rint (no library call). */
+/* round to nearest even, as convert_int_rte, without a library call (llvm.rint vectorizes) */
+#if defined(__clang__)
+#define RINT_F(x) __builtin_rintf(x)
+#else
+#define RINT_F(x) rint(x)
+#endif
+
+/* clip space -> subpixel grid, one axis; image row 0 at the top (y flips) */
 CLR_INLINE int snap_x_subpx(float x, float w, float width_px)
 {
 #if FAST_MATH
@@ -162,7 +168,7 @@ CLR_INLINE int snap_x_subpx(float x, float w, float width_px)
 #endif
     float x_ndc = x / w;
     float x_px = x_ndc * (0.5f * width_px) + 0.5f * width_px;
-    return (int)__builtin_rintf(x_px * (float)SUBPIXEL_SCALE);
+    return (int)RINT_F(x_px * (float)SUBPIXEL_SCALE);
 }
 
 CLR_INLINE int snap_y_subpx(float y, float w, float height_px)
@@ -172,7 +178,7 @@ CLR_INLINE int snap_y_subpx(float y, float w, float height_px)
 #endif
     float y_ndc = y / w;
     float y_px = -y_ndc * (0.5f * height_px) + 0.5f * height_px;
-    return (int)__builtin_rintf(y_px * (float)SUBPIXEL_SCALE);
+    return (int)RINT_F(y_px * (float)SUBPIXEL_SCALE);
 }
 
 CLR_INLINE int2 snap_to_subpixel(float4 c, float width_px, float height_px)
