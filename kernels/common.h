@@ -25,10 +25,11 @@ CLR_INLINE float4 mat_rows_mul(__constant const float4* rows, float4 p)
    select, vloadn / vstoren,
    log2, ...) are calls into its kernel library that stay calls in the compiled work-group
    loop (POCL_VECTORIZER_REMARKS=1 lists them), so the helpers below are plain arithmetic,
-   clang's sqrt intrinsic and polynomial exp2/log2.  Transform and setup are not vectorized
-   across work-items (LLVM 14 refuses their float3 code), so their early-outs stay branches;
-   the lighting model itself is scalar and branch-free (lighting.h) so that shade's loop over
-   a run of pixels on one triangle vectorizes. */
+   clang's sqrt intrinsic and polynomial exp2/log2.  PoCL does not vectorize transform or
+   setup across work-items (LLVM 14 refuses their float3 code), so their early-outs stay
+   branches; setup's fast path (triangles needing no clipping) is a branch-free scalar loop
+   over a batch that LLVM's loop vectorizer takes instead, and the lighting model is scalar
+   and branch-free (lighting.h) so that shade's loop over a span of pixels vectorizes. */
 /* any lane of v negative (a mask of -1 / 0 lanes: any lane set), as OR folds of its halves:
    the builtin any() is such a library call, taken per triangle and row by raster */
 CLR_INLINE bool any_row(row_int v)
