@@ -5,13 +5,16 @@
                        log2 of the larger screen-space derivative of the texel position,
                        taken analytically from the interpolation planes); wrap REPEAT or
                        CLAMP per axis                                                      */
+/* floor, fmin, fmax, min, max and clamp as clang builtins or common.h's helpers: PoCL's are
+   library calls (a tenth of a textured frame); length and log2 stay PoCL's, whose roundings
+   the images keep. */
 #ifndef CLRASTER_TEXTURE_H
 #define CLRASTER_TEXTURE_H
 #include "common.h"
 
 CLR_INLINE int wrap_texel(int i, int size, bool clamp_mode)
 {
-    if (clamp_mode) return clamp(i, 0, size - 1);
+    if (clamp_mode) return min_int(max_int(i, 0), size - 1);
     int m = i % size;
     return m < 0 ? m + size : m;
 }
@@ -22,8 +25,8 @@ CLR_INLINE TextureInfo texture_level(TextureInfo ti, int level)
     int w = ti.width, h = ti.height, off = ti.offset;
     for (int k = 0; k < level; ++k) {
         off += w * h;
-        w = max(1, w >> 1);
-        h = max(1, h >> 1);
+        w = max_int(1, w >> 1);
+        h = max_int(1, h >> 1);
     }
     ti.offset = off;
     ti.width = w;
@@ -41,7 +44,7 @@ CLR_INLINE float4 fetch_texel(__global const uchar4* texels, TextureInfo ti, int
 CLR_INLINE float4 sample_bilinear(__global const uchar4* texels, TextureInfo ti, float2 st)
 {
     float x = st.x * (float)ti.width - 0.5f, y = st.y * (float)ti.height - 0.5f;
-    float fx = floor(x), fy = floor(y);
+    float fx = __builtin_floorf(x), fy = __builtin_floorf(y);
     int x0 = (int)fx, y0 = (int)fy;
     float ax = x - fx, ay = y - fy;
     float4 c00 = fetch_texel(texels, ti, x0, y0), c10 = fetch_texel(texels, ti, x0 + 1, y0);
@@ -55,17 +58,17 @@ CLR_INLINE float4 sample_texture(__global const uchar4* texels, TextureInfo ti, 
                              float2 d_dx, float2 d_dy)
 {
 #if TEXTURE_FILTER == TEXTURE_FILTER_NEAREST
-    return fetch_texel(texels, ti, (int)floor(st.x * (float)ti.width),
-                       (int)floor(st.y * (float)ti.height));
+    return fetch_texel(texels, ti, (int)__builtin_floorf(st.x * (float)ti.width),
+                       (int)__builtin_floorf(st.y * (float)ti.height));
 #elif TEXTURE_FILTER == TEXTURE_FILTER_BILINEAR
     return sample_bilinear(texels, ti, st);
 #else
     float2 size = (float2)((float)ti.width, (float)ti.height);
-    float rho = fmax(length(d_dx * size), length(d_dy * size));
+    float rho = __builtin_fmaxf(length(d_dx * size), length(d_dy * size));
     float lod = rho > 1.0f ? log2(rho) : 0.0f;
-    lod = fmin(lod, (float)(ti.levels - 1));
-    int l0 = (int)floor(lod);
-    int l1 = min(l0 + 1, ti.levels - 1);
+    lod = __builtin_fminf(lod, (float)(ti.levels - 1));
+    int l0 = (int)__builtin_floorf(lod);
+    int l1 = min_int(l0 + 1, ti.levels - 1);
     float a = lod - (float)l0;
     float4 c0 = sample_bilinear(texels, texture_level(ti, l0), st);
     if (a == 0.0f) return c0;
