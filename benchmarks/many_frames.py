@@ -21,7 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 import clraster  # noqa: E402
-from clraster.cli.values import parse_size  # noqa: E402
+from clraster.values import parse_size  # noqa: E402
 from clraster.scene import meshes  # noqa: E402
 from clraster.frames.workers import local_pool, render_many  # noqa: E402
 

@@ -5,7 +5,7 @@ import pytest
 import clraster
 from clraster.scene import meshes
 from clraster.scene.cameras import _corners, orbit, world_up
-from clraster.cli.values import parse_vector
+from clraster.values import parse_vector
 from clraster.frames.camera_spec import CameraSpec
 
 

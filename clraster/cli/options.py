@@ -5,7 +5,7 @@ from dataclasses import fields
 
 from ..errors import RenderOptionError, printable
 from ..options import RenderOptions, convert_text
-from .values import parse_size, parse_vector
+from ..values import parse_size, parse_vector
 from ..frames.camera_spec import CameraSpec
 
 

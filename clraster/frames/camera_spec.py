@@ -9,7 +9,7 @@ import numpy as np
 
 from ..errors import RenderOptionError
 from ..math3d import MAX_COORDINATE
-from ..cli.values import convert, parse_bool, parse_vector
+from ..values import convert, parse_bool, parse_vector
 from ..scene.cameras import OrthographicCamera, PerspectiveCamera, scene_camera, world_up
 
 

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from ..errors import RenderOptionError, printable, quote
 from ..options import RenderOptions, convert_text
-from ..cli.values import convert, parse_bool, parse_size
+from ..values import convert, parse_bool, parse_size
 from ..scene.cameras import OrthographicCamera, PerspectiveCamera
 from .camera_spec import CameraSpec
 

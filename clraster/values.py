@@ -1,7 +1,7 @@
 """Text to values, the same for command-line options and job files (JSON, CSV cells)."""
 import numpy as np
 
-from ..errors import RenderOptionError, printable, quote
+from .errors import RenderOptionError, printable, quote
 
 
 def _shown(value):
