@@ -44,19 +44,22 @@
 #include "texture.h"
 #endif
 
+/* The scene and frame data every pixel function below reads, as parameters and as the
+   arguments that pass them on */
+#define SHADE_SCENE_PARAMS __global const TriIn* tri_in, __global const VertexOut* verts, \
+    __global const int* vert_material, __global const float2* vert_uv, \
+    __global const Material* materials, __global const TextureInfo* texture_info, \
+    __global const uchar4* texels, __constant const FrameUniforms* u, \
+    __constant const Light* lights
+#define SHADE_SCENE_ARGS tri_in, verts, vert_material, vert_uv, materials, texture_info, \
+    texels, u, lights
+
 /* The colour (c_r, c_g, c_b) of setup triangle t at pixel (x, y), lit and textured, clamped
    to [0, 1], and its opacity (1 - transparency) * texel alpha, which only the blend of
    transparent fragments reads.  Run once for the opaque surface and once per transparent
    fragment. */
 CLR_INLINE void shade_triangle(__global const TriSetup* t, int x, int y,
-                               __global const TriIn* tri_in, __global const VertexOut* verts,
-                               __global const int* vert_material,
-                               __global const float2* vert_uv,
-                               __global const Material* materials,
-                               __global const TextureInfo* texture_info,
-                               __global const uchar4* texels,
-                               __constant const FrameUniforms* u,
-                               __constant const Light* lights, float* c_r, float* c_g,
+                               SHADE_SCENE_PARAMS, float* c_r, float* c_g,
                                float* c_b, float* opacity)
 {
     __global const TriIn* src = &tri_in[t->src_tri];
@@ -261,14 +264,7 @@ CLR_INLINE void sort_fragments(__global Fragment* f, uint n)
 /* Pixel i at (x, y) on setup triangle s (-1: nothing covers it), with its transparent
    fragments blended when the variant has them: the general path */
 CLR_INLINE void shade_any_pixel(int i, int x, int y, __global const TriSetup* tris,
-                                __global const TriIn* tri_in, __global const VertexOut* verts,
-                                __global const int* vert_material,
-                                __global const float2* vert_uv,
-                                __global const Material* materials,
-                                __global const TextureInfo* texture_info,
-                                __global const uchar4* texels,
-                                __constant const FrameUniforms* u,
-                                __constant const Light* lights,
+                                SHADE_SCENE_PARAMS,
                                 __global const float* depth_key, __global const int* vis_tri,
                                 __global const uint* frag_offsets, __global Fragment* frags,
                                 __global uint* color, __global float* depth_view,
@@ -282,8 +278,7 @@ CLR_INLINE void shade_any_pixel(int i, int x, int y, __global const TriSetup* tr
     } else {
         depth_view[i] = view_distance(depth_key[i], u);
         tri_id[i] = tris[s].src_tri;
-        shade_triangle(&tris[s], x, y, tri_in, verts, vert_material, vert_uv, materials,
-                       texture_info, texels, u, lights, &r, &g, &b, &opacity);
+        shade_triangle(&tris[s], x, y, SHADE_SCENE_ARGS, &r, &g, &b, &opacity);
     }
 #if TRANSPARENCY
     /* The pixel's transparent fragments (fragments.cl: all nearer than the opaque surface,
@@ -297,8 +292,7 @@ CLR_INLINE void shade_any_pixel(int i, int x, int y, __global const TriSetup* tr
     float acc_r = 0.0f, acc_g = 0.0f, acc_b = 0.0f, transmit = 1.0f;
     for (uint k = begin; k < end && transmit != 0.0f; ++k) {   /* nothing shows past T = 0 */
         float f_r, f_g, f_b, f_a;
-        shade_triangle(&tris[frags[k].setup], x, y, tri_in, verts, vert_material, vert_uv,
-                       materials, texture_info, texels, u, lights, &f_r, &f_g, &f_b, &f_a);
+        shade_triangle(&tris[frags[k].setup], x, y, SHADE_SCENE_ARGS, &f_r, &f_g, &f_b, &f_a);
         float w = transmit * f_a;
         acc_r += w * f_r;
         acc_g += w * f_g;
@@ -316,21 +310,12 @@ CLR_INLINE void shade_any_pixel(int i, int x, int y, __global const TriSetup* tr
    transparent fragments: the body of the loops over a run on one triangle, whose loads of
    the triangle's data LLVM hoists out of the loop before vectorizing it */
 CLR_INLINE void shade_uniform_pixel(__global const TriSetup* t, int src_tri, int base, int k,
-                                    int x0, int y, __global const TriIn* tri_in,
-                                    __global const VertexOut* verts,
-                                    __global const int* vert_material,
-                                    __global const float2* vert_uv,
-                                    __global const Material* materials,
-                                    __global const TextureInfo* texture_info,
-                                    __global const uchar4* texels,
-                                    __constant const FrameUniforms* u,
-                                    __constant const Light* lights,
+                                    int x0, int y, SHADE_SCENE_PARAMS,
                                     __global const float* depth_key, __global uint* color,
                                     __global float* depth_view, __global int* tri_id)
 {
     float r, g, b, opacity;
-    shade_triangle(t, x0 + k, y, tri_in, verts, vert_material, vert_uv, materials, texture_info,
-                   texels, u, lights, &r, &g, &b, &opacity);
+    shade_triangle(t, x0 + k, y, SHADE_SCENE_ARGS, &r, &g, &b, &opacity);
     color[base + k] = pack_rgba8(r, g, b);
     depth_view[base + k] = view_distance(depth_key[base + k], u);
     tri_id[base + k] = src_tri;
@@ -345,15 +330,7 @@ CLR_INLINE void shade_uniform_pixel(__global const TriSetup* t, int src_tri, int
    compiles the work-group function); the same shade_triangle per lane gives the same bits
    as the per-pixel path.  Variants with textures shade such spans per pixel. */
 CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int base, int x0,
-                                 int y, int n, __global const TriIn* tri_in,
-                                 __global const VertexOut* verts,
-                                 __global const int* vert_material,
-                                 __global const float2* vert_uv,
-                                 __global const Material* materials,
-                                 __global const TextureInfo* texture_info,
-                                 __global const uchar4* texels,
-                                 __constant const FrameUniforms* u,
-                                 __constant const Light* lights,
+                                 int y, int n, SHADE_SCENE_PARAMS,
                                  __global const float* depth_key,
                                  __global const int* vis_tri, __global uint* color,
                                  __global float* depth_view, __global int* tri_id)
@@ -363,8 +340,7 @@ CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int ba
         bool empty = s < 0;
         __global const TriSetup* t = &tris[empty ? some : s];
         float r, g, b, opacity;
-        shade_triangle(t, x0 + k, y, tri_in, verts, vert_material, vert_uv, materials,
-                       texture_info, texels, u, lights, &r, &g, &b, &opacity);
+        shade_triangle(t, x0 + k, y, SHADE_SCENE_ARGS, &r, &g, &b, &opacity);
         color[base + k] = empty ? 0xff000000u : pack_rgba8(r, g, b);
         depth_view[base + k] = empty ? INFINITY : view_distance(depth_key[base + k], u);
         tri_id[base + k] = empty ? -1 : t->src_tri;
@@ -375,12 +351,7 @@ CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int ba
 /* Pixels base .. base + n - 1 of row y from column x0 on (a run of at most TILE_PX): cleared,
    shaded as one triangle's run, or each on its own (the general path) */
 CLR_INLINE void shade_run(int base, int x0, int y, int n, __global const TriSetup* tris,
-                          __global const TriIn* tri_in, __global const VertexOut* verts,
-                          __global const int* vert_material, __global const float2* vert_uv,
-                          __global const Material* materials,
-                          __global const TextureInfo* texture_info,
-                          __global const uchar4* texels, __constant const FrameUniforms* u,
-                          __constant const Light* lights, __global const float* depth_key,
+                          SHADE_SCENE_PARAMS, __global const float* depth_key,
                           __global const int* vis_tri, __global const uint* frag_offsets,
                           __global Fragment* frags, __global uint* color,
                           __global float* depth_view, __global int* tri_id)
@@ -403,13 +374,11 @@ CLR_INLINE void shade_run(int base, int x0, int y, int n, __global const TriSetu
         __global const TriSetup* t = &tris[first];
         int src_tri = t->src_tri;
         for (int k = 0; k < n; ++k)
-            shade_uniform_pixel(t, src_tri, base, k, x0, y, tri_in, verts, vert_material,
-                                vert_uv, materials, texture_info, texels, u, lights, depth_key,
+            shade_uniform_pixel(t, src_tri, base, k, x0, y, SHADE_SCENE_ARGS, depth_key,
                                 color, depth_view, tri_id);
     } else {
         for (int k = 0; k < n; ++k)
-            shade_any_pixel(base + k, x0 + k, y, tris, tri_in, verts, vert_material, vert_uv,
-                            materials, texture_info, texels, u, lights, depth_key, vis_tri,
+            shade_any_pixel(base + k, x0 + k, y, tris, SHADE_SCENE_ARGS, depth_key, vis_tri,
                             frag_offsets, frags, color, depth_view, tri_id);
     }
 }
@@ -462,20 +431,17 @@ __kernel void shade(__global const TriSetup* restrict tris,
            loop once lighting.h's light loops unroll. */
 #pragma clang loop vectorize_width(16) interleave_count(2)
         for (int k = 0; k < n; ++k)
-            shade_uniform_pixel(t, src_tri, base, k, x0, y, tri_in, verts, vert_material,
-                                vert_uv, materials, texture_info, texels, u, lights, depth_key,
+            shade_uniform_pixel(t, src_tri, base, k, x0, y, SHADE_SCENE_ARGS, depth_key,
                                 color, depth_view, tri_id);
         return;
     }
     if (opaque && 4 * covered >= 3 * n) {
-        shade_mixed_span(tris, some, base, x0, y, n, tri_in, verts, vert_material, vert_uv,
-                         materials, texture_info, texels, u, lights, depth_key, vis_tri,
+        shade_mixed_span(tris, some, base, x0, y, n, SHADE_SCENE_ARGS, depth_key, vis_tri,
                          color, depth_view, tri_id);
         return;
     }
 #endif
     for (int k = 0; k < n; k += TILE_PX)
-        shade_run(base + k, x0 + k, y, min_int(TILE_PX, n - k), tris, tri_in, verts, vert_material,
-                  vert_uv, materials, texture_info, texels, u, lights, depth_key, vis_tri,
-                  frag_offsets, frags, color, depth_view, tri_id);
+        shade_run(base + k, x0 + k, y, min_int(TILE_PX, n - k), tris, SHADE_SCENE_ARGS,
+                  depth_key, vis_tri, frag_offsets, frags, color, depth_view, tri_id);
 }
