@@ -823,16 +823,18 @@ inline int setup_general(int i, __global const TriIn* tris, __global const uchar
         : setup_triangle(i, tris, tri_flags, verts, vert_material, materials, u, lights, out);
 }
 
+/* The scene and frame data the setup kernels read (their first parameters; `restrict` for
+   the fast path's loops, which LLVM vectorizes) */
+#define SETUP_SCENE_PARAMS(RESTRICT) __global const TriIn* RESTRICT tris, \
+    __global const uchar* RESTRICT tri_flags, const int n_tris, \
+    __global const VertexOut* RESTRICT verts, __global const int* RESTRICT vert_material, \
+    __global const Material* RESTRICT materials, __constant const FrameUniforms* RESTRICT u, \
+    __constant const Light* RESTRICT lights
+
 /* One work-item per batch of primitives, a loop that LLVM vectorizes (branch-free body,
    restrict pointers, the uniforms loaded before it).  The padding (primitives past n_tris:
    the last one again) writes count 0, class FAST, so that no store is conditional. */
-__kernel void setup_classify(__global const TriIn* restrict tris,
-                             __global const uchar* restrict tri_flags, const int n_tris,
-                             __global const VertexOut* restrict verts,
-                             __global const int* restrict vert_material,
-                             __global const Material* restrict materials,
-                             __constant const FrameUniforms* restrict u,
-                             __constant const Light* restrict lights, const int batch,
+__kernel void setup_classify(SETUP_SCENE_PARAMS(restrict), const int batch,
                              const int general_only,   /* 1: every primitive SLOW (tests) */
                              __global uint* restrict counts,     /* the padded size + 1 */
                              __global uchar* restrict classes)   /* the padded size */
@@ -854,12 +856,7 @@ __kernel void setup_classify(__global const TriIn* restrict tris,
 
 /* One work-item per chunk of primitives: the counts of the SLOW ones (rare: a loop with a
    branch, not vectorized) */
-__kernel void setup_count_slow(__global const TriIn* tris, __global const uchar* tri_flags,
-                               const int n_tris, __global const VertexOut* verts,
-                               __global const int* vert_material,
-                               __global const Material* materials,
-                               __constant const FrameUniforms* u,
-                               __constant const Light* lights, const int chunk,
+__kernel void setup_count_slow(SETUP_SCENE_PARAMS(), const int chunk,
                                __global const uchar* classes, __global uint* counts)
 {
     int begin = get_global_id(0) * chunk;
@@ -891,12 +888,7 @@ __kernel void setup_map(__global const uint* restrict offsets,   /* n_tris + 1, 
 }
 
 /* One work-item per chunk: the SLOW primitives' records, their src_of entries set to -1 */
-__kernel void setup_emit_slow(__global const TriIn* tris, __global const uchar* tri_flags,
-                              const int n_tris, __global const VertexOut* verts,
-                              __global const int* vert_material,
-                              __global const Material* materials,
-                              __constant const FrameUniforms* u,
-                              __constant const Light* lights, const int chunk,
+__kernel void setup_emit_slow(SETUP_SCENE_PARAMS(), const int chunk,
                               __global const uchar* classes,
                               __global const uint* offsets,      /* n_tris + 1 */
                               __global int* src_of,              /* n_setup + 1 */
@@ -916,13 +908,7 @@ __kernel void setup_emit_slow(__global const TriIn* tris, __global const uchar* 
 /* One work-item per batch of records, a loop that LLVM vectorizes: the FAST records; the
    iterations of a SLOW record or past n_setup write the spare record out[n_setup] instead
    (no conditional store) */
-__kernel void setup_emit_fast(__global const TriIn* restrict tris,
-                              __global const uchar* restrict tri_flags, const int n_tris,
-                              __global const VertexOut* restrict verts,
-                              __global const int* restrict vert_material,
-                              __global const Material* restrict materials,
-                              __constant const FrameUniforms* restrict u,
-                              __constant const Light* restrict lights, const int batch,
+__kernel void setup_emit_fast(SETUP_SCENE_PARAMS(restrict), const int batch,
                               __global const int* restrict src_of,   /* n_setup + 1 */
                               const int n_setup,
                               __global TriSetup* restrict out)       /* n_setup + 1 */
