@@ -192,6 +192,23 @@ CLR_INLINE void shade_point_xyz(float p_x, float p_y, float p_z, float n_x, floa
 }
 
 /* shade_point_xyz on float3 values and a private Material (transform, setup) */
+/* shade_point_xyz with the ambient, specular, emissive colours and exponent of material
+   *mat read as scalars in global memory (shade per pixel, setup's fast path per triangle) */
+CLR_INLINE void shade_point_material(float p_x, float p_y, float p_z, float n_x, float n_y,
+                                     float n_z, float kd_r, float kd_g, float kd_b,
+                                     __global const Material* mat,
+                                     __constant const Light* lights, float ambient,
+                                     uint light_mask, float* c_r, float* c_g, float* c_b)
+{
+    shade_point_xyz(p_x, p_y, p_z, n_x, n_y, n_z, kd_r, kd_g, kd_b,
+                    GLOBAL_SCALAR_OF(mat, ambient, 0), GLOBAL_SCALAR_OF(mat, ambient, 1),
+                    GLOBAL_SCALAR_OF(mat, ambient, 2), GLOBAL_SCALAR_OF(mat, specular, 0),
+                    GLOBAL_SCALAR_OF(mat, specular, 1), GLOBAL_SCALAR_OF(mat, specular, 2),
+                    GLOBAL_SCALAR_OF(mat, emissive, 0), GLOBAL_SCALAR_OF(mat, emissive, 1),
+                    GLOBAL_SCALAR_OF(mat, emissive, 2), GLOBAL_SCALAR_OF(mat, emissive, 3),
+                    lights, ambient, light_mask, c_r, c_g, c_b);
+}
+
 CLR_INLINE float3 shade_point(float3 view_pos, float3 n, float3 kd, Material mat,
                               __constant const Light* lights, float ambient, uint light_mask)
 {

@@ -296,13 +296,8 @@ CLR_INLINE void flat_triangle_color(float p0x, float p0y, float p0z, float p1x, 
     float cx = (p0x + p1x + p2x) * (1.0f / 3.0f);
     float cy = (p0y + p1y + p2y) * (1.0f / 3.0f);
     float cz = (p0z + p1z + p2z) * (1.0f / 3.0f);
-    shade_point_xyz(cx, cy, cz, fx, fy, fz, kd_r, kd_g, kd_b,
-                    GLOBAL_SCALAR_OF(mat, ambient, 0), GLOBAL_SCALAR_OF(mat, ambient, 1),
-                    GLOBAL_SCALAR_OF(mat, ambient, 2), GLOBAL_SCALAR_OF(mat, specular, 0),
-                    GLOBAL_SCALAR_OF(mat, specular, 1), GLOBAL_SCALAR_OF(mat, specular, 2),
-                    GLOBAL_SCALAR_OF(mat, emissive, 0), GLOBAL_SCALAR_OF(mat, emissive, 1),
-                    GLOBAL_SCALAR_OF(mat, emissive, 2), GLOBAL_SCALAR_OF(mat, emissive, 3),
-                    lights, ambient, light_mask, r, g, b);
+    shade_point_material(cx, cy, cz, fx, fy, fz, kd_r, kd_g, kd_b, mat, lights, ambient,
+                         light_mask, r, g, b);
 }
 
 /* The diffuse colour at a triangle's centroid, channel k: the material's, or the mean of

@@ -129,13 +129,8 @@ CLR_INLINE void shade_triangle(__global const TriSetup* t, int x, int y,
     float kd_b = GLOBAL_SCALAR_OF(mat, diffuse, 2);
 #endif
     float r, g, b;
-    shade_point_xyz(p_x, p_y, p_z, n_x, n_y, n_z, kd_r, kd_g, kd_b,
-                    GLOBAL_SCALAR_OF(mat, ambient, 0), GLOBAL_SCALAR_OF(mat, ambient, 1),
-                    GLOBAL_SCALAR_OF(mat, ambient, 2), GLOBAL_SCALAR_OF(mat, specular, 0),
-                    GLOBAL_SCALAR_OF(mat, specular, 1), GLOBAL_SCALAR_OF(mat, specular, 2),
-                    GLOBAL_SCALAR_OF(mat, emissive, 0), GLOBAL_SCALAR_OF(mat, emissive, 1),
-                    GLOBAL_SCALAR_OF(mat, emissive, 2), GLOBAL_SCALAR_OF(mat, emissive, 3),
-                    lights, CONSTANT_SCALAR_OF(u, depth, 3), src->light_mask, &r, &g, &b);
+    shade_point_material(p_x, p_y, p_z, n_x, n_y, n_z, kd_r, kd_g, kd_b, mat, lights,
+                         CONSTANT_SCALAR_OF(u, depth, 3), src->light_mask, &r, &g, &b);
 #endif
     /* lines and points without normals: the material's diffuse colour, unlit (VRML 1.0) */
     bool unlit = (t->flags & SETUP_FLAG_UNLIT) != 0;
