@@ -44,6 +44,17 @@ def bin_mode(n_setup, n_tiles):
     return "tiles" if n_setup * n_groups <= TILE_MODE_BOX_TESTS_MAX else "batches"
 
 
+#: bins average at least this many entries a triangle when their triangles span several
+#: tiles (a finely tessellated mesh gives about 1.2): the shape coarse and raster choose by
+LARGE_TRIANGLE_TILES = 4.0
+
+
+def large_triangles(n_setup, n_entries):
+    """Whether bins of ``n_entries`` entries of ``n_setup`` triangles hold mostly triangles
+    spanning several tiles (LARGE_TRIANGLE_TILES a triangle or more)."""
+    return n_setup > 0 and n_entries >= LARGE_TRIANGLE_TILES * n_setup
+
+
 @dataclass(frozen=True)
 class Bins:
     """The bin stage's output: per (tile, batch) slot, ``offsets`` (n_tiles * n_batches + 1

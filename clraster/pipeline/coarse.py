@@ -4,23 +4,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .bin import large_triangles
 from .buffers import BufferPool, round_up
 
 LOCAL = 8                       # coarse: tiles per work-group
 LOCAL_RECORDS = 64              # key_ranges: setup records per work-group
-#: the culling pass runs when the bins average at least this many tiles a triangle: only a
-#: triangle spanning several tiles can cover a whole one, so bins of small triangles (a
-#: finely tessellated mesh: about 1.2 entries a triangle) would pay the walk for nothing
-#: (measured at 1920x1080: 2-3 ms for the 1M-triangle sphere's 1.2M entries)
-CULL_MIN_TILES_PER_TRIANGLE = 4.0
-#: ... and at least this many entries a tile: with less there is no depth to cull
+#: the culling pass runs on bins of large triangles (bin.large_triangles): only a triangle
+#: spanning several tiles can cover a whole one, so bins of small triangles would pay the
+#: walk for nothing (measured at 1920x1080: 2-3 ms for the 1M-triangle sphere's 1.2M
+#: entries); and with at least this many entries a tile: with less there is no depth to cull
 CULL_MIN_ENTRIES_PER_TILE = 2.0
 
 
 def culls(n_setup, n_entries, n_tiles):
     """Whether the coarse stage runs its culling pass (the cost model above); the lists are
     the same pixels' either way."""
-    return (n_setup > 0 and n_entries >= CULL_MIN_TILES_PER_TRIANGLE * n_setup
+    return (large_triangles(n_setup, n_entries)
             and n_entries >= CULL_MIN_ENTRIES_PER_TILE * n_tiles)
 
 

@@ -3,23 +3,23 @@ import numpy as np
 
 from .. import layout
 from ..errors import RenderOptionError
+from .bin import large_triangles
 from .buffers import BufferPool, round_up
 
 LOCAL_TILES = 8                 # raster_tiles: work-items (tiles) per work-group
-#: raster_rows is taken when the bins average at least this many tiles a triangle: its
-#: work-item per row walks the whole list for every row of the tile, which pays when the
-#: entries meet most rows (large triangles: in registers, it is the faster of the two),
-#: while raster_tiles walks the list once and visits only the rows an entry's box meets (a
-#: fine mesh's triangles meet one or two).  Measured at 1920x1080: the 1M-triangle sphere
-#: (1.2 entries a triangle) 23 -> 12 ms with raster_tiles; 64 layers after coarse culling
-#: (8,000 entries a triangle) 5.6 ms with raster_rows against 7.7 with raster_tiles.
-ROWS_MIN_TILES_PER_TRIANGLE = 4.0
+# raster_rows is taken for bins of large triangles (bin.large_triangles): its work-item per
+# row walks the whole list for every row of the tile, which pays when the
+# entries meet most rows (large triangles: in registers, it is the faster of the two),
+# while raster_tiles walks the list once and visits only the rows an entry's box meets (a
+# fine mesh's triangles meet one or two).  Measured at 1920x1080: the 1M-triangle sphere
+# (1.2 entries a triangle) 23 -> 12 ms with raster_tiles; 64 layers after coarse culling
+# (8,000 entries a triangle) 5.6 ms with raster_rows against 7.7 with raster_tiles.
 
 
 def raster_mode(n_setup, n_entries):
     """"rows" or "tiles": the kernel for bins of ``n_entries`` entries of ``n_setup``
     triangles (the cost model above; the same pixels either way)."""
-    return "rows" if n_entries >= ROWS_MIN_TILES_PER_TRIANGLE * max(n_setup, 1) else "tiles"
+    return "rows" if large_triangles(n_setup, n_entries) else "tiles"
 
 
 class RasterStage:
