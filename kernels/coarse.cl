@@ -36,15 +36,6 @@ typedef struct {
     long sx0, sx1, sy0, sy1;        /* subpx */
 } TileRect;
 
-CLR_INLINE float quantised_key(float d, __constant const FrameUniforms* u)
-{
-#if DEPTH_FORMAT == DEPTH_FORMAT_INT24 || DEPTH_FORMAT == DEPTH_FORMAT_INT16
-    float steps = u->depth_format.y;       /* as row_depth_key (coverage.h) */
-    d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);
-#endif
-    return d;
-}
-
 /* (least, greatest) depth key of t over the pixel centres [cx0, cx1] x [cy0, cy1] (px),
    widened (see above) */
 CLR_INLINE float2 key_range(__global const TriSetup* t, float cx0, float cx1, float cy0,
@@ -58,7 +49,7 @@ CLR_INLINE float2 key_range(__global const TriSetup* t, float cx0, float cx1, fl
                                + __builtin_fmaxf(__builtin_fabsf(v0), __builtin_fabsf(v1)));
     float lo = c + __builtin_fminf(u0, u1) + __builtin_fminf(v0, v1) - slack;
     float hi = c + __builtin_fmaxf(u0, u1) + __builtin_fmaxf(v0, v1) + slack;
-    return (float2)(quantised_key(lo, u), quantised_key(hi, u));
+    return (float2)(QUANTISED_KEY(lo, u), QUANTISED_KEY(hi, u));
 }
 
 CLR_INLINE float2 tile_key_range(__global const TriSetup* t, const TileRect* r,

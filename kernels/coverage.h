@@ -79,6 +79,15 @@ CLR_INLINE row_int row_coverage(__global const TriSetup* t, const TileRow* r)
     return convert_row_int((e0 | e1 | e2) >= 0) & lane_mask;
 }
 
+/* Depth key d (a float or a row_float) in the variant's DEPTH_FORMAT: the integer formats
+   quantise it to u->depth_format.y steps (monotone, as coarse.cl's culling relies on) */
+#if DEPTH_FORMAT == DEPTH_FORMAT_INT24 || DEPTH_FORMAT == DEPTH_FORMAT_INT16
+#define QUANTISED_KEY(d, u) \
+    (2.0f - floor((2.0f - (d)) * (u)->depth_format.y + 0.5f) * (1.0f / (u)->depth_format.y))
+#else
+#define QUANTISED_KEY(d, u) (d)
+#endif
+
 /* The depth key of t at the pixel centres of row r, in the variant's
    DEPTH_FORMAT (larger is nearer; see raster.cl) */
 CLR_INLINE row_float row_depth_key(__global const TriSetup* t, const TileRow* r,
@@ -86,11 +95,7 @@ CLR_INLINE row_float row_depth_key(__global const TriSetup* t, const TileRow* r,
 {
     row_float d = t->plane_c.w + t->plane_dx.w * (r->center_x - t->ref_px.x)
                 + t->plane_dy.w * (r->center_y - t->ref_px.y);
-#if DEPTH_FORMAT == DEPTH_FORMAT_INT24 || DEPTH_FORMAT == DEPTH_FORMAT_INT16
-    float steps = u->depth_format.y;
-    d = 2.0f - floor((2.0f - d) * steps + 0.5f) * (1.0f / steps);
-#endif
-    return d;
+    return QUANTISED_KEY(d, u);
 }
 
 #endif
