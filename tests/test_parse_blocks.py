@@ -230,3 +230,43 @@ def test_bodies_a_template_cannot_take_stop_being_tried():
         "Separator { PointLight { on 2 } }\n" * 3
     p, message, _ = same_both_ways(text)
     assert "TRUE or FALSE" in message and p.template_hits == 0
+
+
+def alternating(i):
+    """Two templates in turn, as exporters write a ShapeHints every few shapes."""
+    body = shape(i)
+    return body if i % 3 else body.replace(
+        "  ShapeHints { vertexOrdering COUNTERCLOCKWISE creaseAngle 0.5 }\n", "", 1)
+
+
+@pytest.mark.parametrize("window", [64, 700, 1 << 20])
+def test_bodies_across_the_digit_window(monkeypatch, window):
+    """Bodies checked against the templates last used, their digits read through a window
+    of the text: bodies that straddle its edge, or lie past it, are read alike."""
+    monkeypatch.setattr(vrml_parse, "ZERO_WINDOW_CHARS", window)
+    text = HEADER + "Separator {\n" + "".join(alternating(i) for i in range(60)) + "}\n"
+    p, tree, warnings = same_both_ways(text)
+    assert len(used_templates(p)) == 2 and p.template_hits == 58 and not warnings
+
+
+@pytest.mark.parametrize("old, new", [
+    ("-1, 3, 1, -1 ]", "-1, 3, 1, -1 " + "7 " * 2100 + "]"),      # a list past the cap
+    ("-1, 3, 1, -1 ]", "-1, 3, 1, -1 # ]\n ]"),                    # a comment in a list
+    ("point [", "point [ 1 [ 2 3 ]"),                             # a bracket inside
+    ("0.200000 0.300000", "0.200000 0.3000000"),                  # a digit more
+    ("vertexOrdering", "vertexOrdering "),                        # a space more
+    ("Object_", "Object_\u00e9"),                                 # text not ASCII
+])
+def test_bodies_near_the_template_last_used(old, new):
+    """One body that the template used just before almost fits: read as the token by
+    token reading reads it (or not by that template), and the bodies after it too."""
+    shapes = [alternating(i) for i in range(12)]
+    shapes[7] = shapes[7].replace(old, new, 1)
+    p, tree, warnings = same_both_ways(HEADER + "".join(shapes))
+    assert used_templates(p)
+
+
+def test_list_never_closed_after_templates():
+    text = HEADER + "".join(shape(i) for i in range(5)) + shape(5).split("-1, 5")[0]
+    _, message, _ = same_both_ways(text)
+    assert isinstance(message, str)

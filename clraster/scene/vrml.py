@@ -11,6 +11,7 @@ from pathlib import Path
 from ..errors import BudgetError, ClrasterError, SceneError, printable
 from ..limits import DEFAULT_LIMITS, LoadLimits
 from .files import FileTooLarge, LoadWarning, read_vrml_text, routed_warnings, shown
+from . import collector
 from .vrml_build import Builder
 from .vrml_parse import parse_text
 from .warnings_log import WarningLog
@@ -120,7 +121,7 @@ def loads(text, filename="<string>", *, limits=None, max_triangles=None, confine
     if not isinstance(text, str):
         raise SceneError(f"{shown(filename)}: VRML text must be a str, not "
                          f"{type(text).__name__}")
-    with _resource_guard(shown(filename)):
+    with _resource_guard(shown(filename)), collector.paused():
         log = WarningLog()
         with routed_warnings(_python_warning_sink(log, shown(Path(filename).name))):
             if len(text) > limits.max_file_bytes:
@@ -131,6 +132,7 @@ def loads(text, filename="<string>", *, limits=None, max_triangles=None, confine
             root = parse_text(text, filename, log)
             scene = _build(root, Path(filename).name, log,
                            _inline_loader(log, limits, len(text)), limits)
+            del root                           # freed before the collector runs again
         scene.warnings = log.messages()       # with those raised as the scene was assembled
         return scene
 
@@ -150,7 +152,7 @@ def load(path, *, limits=None, max_triangles=None, confine=None):
     loading (numpy's, Pillow's) become lines of ``scene.warnings`` too."""
     limits = _limits(limits, max_triangles, confine)
     path = _scene_path(path)
-    with _resource_guard(shown(path)):
+    with _resource_guard(shown(path)), collector.paused():
         log = WarningLog()
         with routed_warnings(_python_warning_sink(log, shown(Path(path).name))):
             text = read_vrml_text(path, limits)
@@ -159,5 +161,6 @@ def load(path, *, limits=None, max_triangles=None, confine=None):
             del text                           # the node tree is built: free the text
             scene = _build(root, Path(path).name, log,
                            _inline_loader(log, limits, text_bytes), limits)
+            del root                           # freed before the collector runs again
         scene.warnings = log.messages()       # with those raised as the scene was assembled
         return scene

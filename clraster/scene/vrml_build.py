@@ -53,8 +53,6 @@ not positive draws nothing, and coordinates that are not finite or past
 :data:`clraster.math3d.MAX_COORDINATE` drop their triangles, each with a warning naming file
 and line.  numpy's floating-point warnings are silenced here: the conditions are tested."""
 import bisect
-import contextlib
-import gc
 import itertools
 import operator
 from typing import NamedTuple
@@ -72,7 +70,7 @@ from .lod import Lod
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
 from .normals import crease_vertices, stable_order
 from .primitives import cone, cube, cylinder, max_triangles, sphere
-from . import text
+from . import collector, text
 from .textures import TextureLoadError, load_image, sfimage_to_rgba
 from .triangulate import triangulate
 from .line_sets import LineSetBuilder, join_lines_points, line_point_bound
@@ -729,7 +727,7 @@ class Builder:
 
     # -- traversal -----------------------------------------------------------------------
     def traverse(self, root):
-        with np.errstate(all="ignore"), _collector_paused():
+        with np.errstate(all="ignore"), collector.paused():
             try:
                 root_path = str(Path(root.filename).resolve())
             except (OSError, RuntimeError, ValueError):
@@ -1497,7 +1495,7 @@ class Builder:
 
     # -- the flattened scene -------------------------------------------------------------
     def scene(self, name):
-        with np.errstate(all="ignore"), _collector_paused():
+        with np.errstate(all="ignore"), collector.paused():
             return self._scene(name)
 
     def _blocks(self):
@@ -1927,21 +1925,6 @@ class Builder:
                     triangles=out_tris, v_chunk=v_chunk[perm] if perm is not None else v_chunk,
                     tri_chunk=tri_chunk, tri_material=tri_mat, tri_texture=cat["tri_texture"],
                     tri_mask=cat["tri_mask"], tri_cull=cat["tri_cull"])
-
-
-@contextlib.contextmanager
-def _collector_paused():
-    """Python's cyclic garbage collector paused meanwhile: the builder makes a small object
-    or two per node and shape (states, records, tuples), and the collector's passes over
-    them and the whole node tree would cost a tenth of a node-heavy build; what it would
-    have found is collected once it runs again."""
-    collecting = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if collecting:
-            gc.enable()
 
 
 def _vertex_indices(ci, tri_c, n_points):

@@ -22,13 +22,13 @@ in magnitude, and whole numbers written as floats in integer lists.  Anything el
 32-bit integers (``-2^31`` to ``2^32 - 1``, hex or decimal, at most 10 digits); the texture
 takes from each pixel the bytes its component count uses."""
 import bisect
-import gc
 import itertools
 import re
 
 import numpy as np
 
 from ..errors import ParseError, printable, quote
+from . import collector
 
 NODE_FIELDS = {
     "AsciiText": {"string": "MFString", "spacing": "SFFloat", "justification": "SFEnum",
@@ -107,6 +107,10 @@ SMALL_LIST_CHARS = 4096
 GROUP_BODY_CHARS = 4 * SMALL_LIST_CHARS
 #: distinct group bodies (up to their digits and lists) a file gets templates for
 TEMPLATE_KEYS = 256
+#: templates whose needles a group body is tried against before its key is worked out
+RECENT_TEMPLATES = 4
+#: characters of text whose digits are turned to '0' at once for those needles
+ZERO_WINDOW_CHARS = 1 << 20
 #: groups read token by token (each costs a template's look-up besides) after which, while
 #: they outnumber those read by template, a file's groups are no longer tried
 TEMPLATE_MISSES = 32
@@ -324,6 +328,9 @@ class Parser:
         self.self_described = []      # extension nodes with a `fields [...]` list, in order
         self.pending, self.pending_chars = [], 0   # small numeric lists not read yet
         self.templates = {}           # group body key -> template (simple_group), or None
+        self.recent_templates = []    # (group type, needles, template), last used first
+        self.ascii = text.isascii()   # templates are tried by needles in ASCII text
+        self.zeroed, self.zeroed_at = b"", 0    # see template_cuts
         self.template_hits = self.template_misses = 0
 
     # -- positions and messages ----------------------------------------------------------
@@ -1058,13 +1065,32 @@ class Parser:
         whatever its fields.  The leaves become ``group.children``, their shapes go to
         ``shapes``, their numbers are deferred as parse_tree defers them.  Else -1, nothing
         stored: parse_tree reads the group token by token.  Returns (position, leaves,
-        whether a leaf drops the census)."""
+        whether a leaf drops the census).
+
+        The templates used last are tried first, each by its needles (see
+        :meth:`template_cuts`), so that a body of the shapes an exporter repeats is cut and
+        checked by a few C-level comparisons."""
         misses = self.template_misses
         if misses > TEMPLATE_MISSES and misses > self.template_hits:
             return -1, 0, False               # a file whose groups seldom repeat
         self.template_misses += 1             # until read by a template
-        text = self.text
-        m = _SIMPLE_GROUP.match(text, pos, pos + GROUP_BODY_CHARS)
+        text, recent = self.text, self.recent_templates
+        limit = pos + GROUP_BODY_CHARS
+        if recent and self.ascii:
+            for i, (group_type, needles, template) in enumerate(recent):
+                if group_type != group.type:
+                    continue
+                part_at = self.template_cuts(needles, pos)
+                if part_at is None:
+                    continue
+                if i:                         # most recently used first
+                    recent.insert(0, recent.pop(i))
+                read = self.instantiate(template, group, part_at, part_at[-1], shapes)
+                if read[0] >= 0:
+                    self.template_misses -= 1
+                    self.template_hits += 1
+                return read
+        m = _SIMPLE_GROUP.match(text, pos, limit)
         if m is None:
             return -1, 0, False
         close = m.end() - 1
@@ -1077,23 +1103,60 @@ class Parser:
             return -1, 0, False
         key = (group.type, "[]".join(parts[0::2]).encode("utf-8", "surrogatepass")
                .translate(_DIGITS_TO_ZERO))
+        part_at = list(itertools.accumulate(map(len, parts), initial=pos))
         template = self.templates.get(key, False)
         if template is False:
             if len(self.templates) >= TEMPLATE_KEYS:
                 return -1, 0, False
-            template = self.templates[key] = self.group_template(pos, close, parts)
+            template = self.templates[key] = self.group_template(pos, close, parts, part_at)
             if template is None:
                 return -1, 0, False
-            return self.instantiate(template, group, parts, pos, close, shapes)
+            needles = [part.encode("ascii", "replace").translate(_DIGITS_TO_ZERO) + b"["
+                       for part in parts[0:-1:2]]
+            needles.append(parts[-1].encode("ascii", "replace").translate(_DIGITS_TO_ZERO)
+                           + b"}")
+            recent.insert(0, (group.type, needles, template))
+            del recent[RECENT_TEMPLATES:]
+            return self.instantiate(template, group, part_at, close, shapes)
         if template is None:
             return -1, 0, False
-        read = self.instantiate(template, group, parts, pos, close, shapes)
+        read = self.instantiate(template, group, part_at, close, shapes)
         if read[0] >= 0:
             self.template_misses -= 1
             self.template_hits += 1
         return read
 
-    def group_template(self, pos, close, parts):
+    def template_cuts(self, needles, pos):
+        """The part offsets (as :meth:`simple_group` cuts a body, the last: its closing
+        '}') of the group body at ``pos`` when its key is that of the template whose
+        ``needles`` are given, else None.  A needle is a part outside the lists, its digits
+        as '0', and the bracket or brace after it; the body's text, its digits as '0', is
+        read from a window of the (ASCII) text translated once per ZERO_WINDOW_CHARS, so
+        that each needle is one comparison, each list a search for its ']'."""
+        text, find = self.text, self.text.find
+        z, base = self.zeroed, self.zeroed_at
+        if pos < base or pos + GROUP_BODY_CHARS > base + len(z) < len(text):
+            base = self.zeroed_at = pos
+            z = self.zeroed = text[pos:pos + ZERO_WINDOW_CHARS].encode("ascii") \
+                .translate(_DIGITS_TO_ZERO)
+        part_at, at, last = [pos], pos, len(needles) - 1
+        for k, needle in enumerate(needles):
+            if not z.startswith(needle, at - base):
+                return None
+            at += len(needle)
+            if k == last:
+                if at - pos > GROUP_BODY_CHARS:
+                    return None
+                part_at.append(at - 1)
+                return part_at
+            end = find("]", at, at + SMALL_LIST_CHARS + 1)
+            if end < 0 or find("#", at, end) >= 0:
+                return None
+            part_at.append(at - 1)
+            part_at.append(end + 1)
+            at = end + 1
+
+    def group_template(self, pos, close, parts, part_at):
         """The template of the group body text[pos:close], cut into ``parts`` (see
         :meth:`simple_group`), or None when it is not a run of simple leaves each giving a
         field at most once: (per leaf its type, where its first token and its type word
@@ -1102,7 +1165,6 @@ class Parser:
         whether a leaf drops the census), every position as (part, offset in the part) and
         every word with a digit read from the text of each body."""
         text = self.text
-        part_at = list(itertools.accumulate(map(len, parts), initial=pos))
 
         def ref(offset):                      # (part, offset in it) of a character
             j = bisect.bisect_right(part_at, offset) - 1
@@ -1163,12 +1225,12 @@ class Parser:
         return (leaves, [i for i, role in enumerate(roles) if role == 1],
                 any(role == 2 for role in roles))
 
-    def instantiate(self, template, group, parts, pos, close, shapes):
-        """:meth:`simple_group` for a body cut into ``parts`` whose template is known: the
-        leaves' fields start as a copy of the template's (its constants in their places),
-        then the values of this body fill them."""
+    def instantiate(self, template, group, part_at, close, shapes):
+        """:meth:`simple_group` for a body whose template is known, cut into parts starting
+        at ``part_at`` (the last: the offset of its closing '}', ``close``): the leaves'
+        fields start as a copy of the template's (its constants in their places), then the
+        values of this body fill them."""
         text, src = self.text, self.source
-        part_at = list(itertools.accumulate(map(len, parts), initial=pos))
         leaves, shape_indices, drops_census = template
         children, records, named = [], [], []
         for node_type, (j, w), type_ref, name, base, lists, runs, words, order in leaves:
@@ -1268,14 +1330,7 @@ def parse_text(text, filename, log):
     p = Parser(text, filename, log)
     nl = text.find("\n")
     p.pos = len(text) if nl < 0 else nl
-    # The tree holds no reference cycles, and the cyclic collector's passes over a growing
-    # tree of small objects would cost as much as the parse itself: paused meanwhile.
-    collecting = gc.isenabled()
-    gc.disable()
-    try:
+    with collector.paused():              # see scene/collector.py
         root = p.parse()
         p.resolve_is_a()
-    finally:
-        if collecting:
-            gc.enable()
     return root
