@@ -126,6 +126,19 @@ def test_primitive_without_a_positive_size_draws_nothing(node):
     assert_drawn_with_warning(s, "size that is not positive")
 
 
+@pytest.mark.parametrize("node", ["Cone { height 1e-320 }", "Cone { height 4e-324 bottomRadius 9 }",
+                                  "Cylinder { height 1e-320 }", "Cone { height 1e-320 parts SIDES }",
+                                  "Cone { height 1e-300 bottomRadius 1e-10 }"])
+def test_primitive_flat_as_a_subnormal_has_unit_normals(node):
+    """A size far below the others (a cone side whose slope overflows): drawn, its normals
+    unit and finite in the device's float32."""
+    s = load_quietly(HEADER + node + "\n")
+    assert s.n_triangles > 0
+    normals = s.normals.astype(np.float32)
+    assert np.isfinite(normals).all()
+    assert np.allclose(np.linalg.norm(normals, axis=1), 1.0, atol=1e-6)
+
+
 # -- coordinates the device cannot hold -----------------------------------------------------
 @pytest.mark.parametrize("bad", ["nan", "inf", "2e38", "-1e39"])
 def test_coordinates_past_the_device_range_drop_their_triangles(bad):

@@ -72,19 +72,34 @@ def _disc(y, radius, up, segments, part):
     return pos, nrm, uv, tris, np.full(segments, part)
 
 
+#: a side slope past which its square would overflow a double: normals taken from 1 / slope
+STEEP_SLOPE = 1e150
+
+
+def _side_normals(dirs, r_bottom, r_top, height):
+    """Unit normals of a cone or cylinder side along the outward unit ``dirs``: dirs plus
+    the slope (r_bottom - r_top) / height upwards; for a slope whose square would
+    overflow (a height below the radius by more than 150 orders of magnitude), the same
+    direction as dirs scaled by 1 / slope plus one upwards."""
+    slope = (r_bottom - r_top) / height
+    if abs(slope) < STEEP_SLOPE:
+        n = dirs + np.array([0, slope, 0])
+    else:
+        n = dirs * (height / (r_bottom - r_top)) + np.array([0, np.sign(slope), 0])
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
 def _side(r_bottom, r_top, height, segments, part):
     ang = np.linspace(0, 2 * np.pi, segments + 1)
     s = ang / (2 * np.pi)
-    slope = (r_bottom - r_top) / height
     dirs = np.column_stack([-np.sin(ang), np.zeros_like(ang), -np.cos(ang)])
-    n = dirs + np.array([0, slope, 0])
-    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    n = _side_normals(dirs, r_bottom, r_top, height)
     bottom = dirs * r_bottom + (0, -height / 2, 0)
     top = dirs * r_top + (0, height / 2, 0)
     if r_top == 0:              # cone apex: one vertex per segment, normal at mid-angle
         mid = (ang[:-1] + ang[1:]) / 2
-        md = np.column_stack([-np.sin(mid), np.zeros_like(mid), -np.cos(mid)]) + (0, slope, 0)
-        md /= np.linalg.norm(md, axis=1, keepdims=True)
+        md = _side_normals(np.column_stack([-np.sin(mid), np.zeros_like(mid), -np.cos(mid)]),
+                           r_bottom, r_top, height)
         top = np.tile([0, height / 2, 0], (segments, 1))
         pos = np.vstack([bottom, top])
         nrm = np.vstack([n, md])
