@@ -101,6 +101,11 @@ _CHUNK, _NODE, _STATE = (operator.itemgetter(i) for i in range(3))  # of (chunk,
 _MATERIAL_FIELDS = (("ambientColor", 3), ("diffuseColor", 3), ("specularColor", 3),
                     ("emissiveColor", 3), ("shininess", 1), ("transparency", 1))
 _MATERIAL_DEFAULTS = np.array([0.2] * 3 + [0.8] * 3 + [0.0] * 6 + [0.2, 0.0])
+#: each of those fields' default as the parser gives one entry: (1, 3) colours, (1,) factors
+_MATERIAL_ENTRIES = {name: _MATERIAL_DEFAULTS[col:col + width].reshape((1, 3) if width == 3
+                                                                         else (1,))
+                     for (name, width), col in zip(_MATERIAL_FIELDS, (0, 3, 6, 9, 12, 13))}
+_DTYPE, _NBYTES = operator.attrgetter("dtype"), operator.attrgetter("nbytes")
 #: triangles per slice where a big shape's arrays are converted a slice at a time
 _ROWS_PER_SLICE = 1 << 16
 
@@ -123,6 +128,9 @@ class _State:
     identity: bool = True                    # matrix is the identity (no transform above)
     font_style: object = None                # the FontStyle Node (None: its defaults)
     branch: int = -1                         # LOD branch of the shapes (scene/lod.py), -1 none
+    #: the walk's number for the values but material and coords: states of one group
+    #: differ in those two only (the walk gives a state a new group for any other change)
+    group: int = 0
 
     def copy(self):
         """A snapshot: matrices are replaced by the traversal, never changed in place, so
@@ -130,6 +138,11 @@ class _State:
         new = _State.__new__(_State)
         new.__dict__ = self.__dict__.copy()
         return new
+
+
+#: the numbers of _State.group, unique in the process (0: the walk's first state)
+_STATE_GROUPS = itertools.count(1)
+_GROUP, _DTYPE_NDIM = operator.attrgetter("group"), operator.attrgetter("dtype", "ndim")
 
 
 class _At:
@@ -155,6 +168,42 @@ class _Batch:
 
     def __init__(self, **kw):
         self.__dict__.update(kw)
+
+
+class _Groups:
+    """The states of a batch of shapes by their walk group (_State.group): ``states``, one
+    state of each group (those of a group differ in material and coords only, so values
+    but those two are read once per group), and ``of``, each shape's group in it."""
+
+    def __init__(self, states, of=None):
+        if of is None:
+            numbers = np.fromiter(map(_GROUP, states), np.int64, len(states))
+            _, first, of = np.unique(numbers, return_index=True, return_inverse=True)
+            states = [states[i] for i in first.tolist()]
+        self.states, self.of = states, of.reshape(-1)
+
+    def spread(self, values, dtype):
+        """(shapes,) ``dtype`` array of ``values`` given per group."""
+        return np.asarray(values, dtype)[self.of]
+
+    def subset(self, keep):
+        """The groups of the shapes ``keep`` (a bool mask) selects."""
+        return _Groups(self.states, self.of[keep])
+
+
+def _joined(arrays, dtype, count):
+    """np.concatenate of ``arrays`` flattened, for arrays all of ``dtype`` holding ``count``
+    values in all: their bytes joined (several times faster than np.concatenate for
+    thousands of small arrays), or np.concatenate where one is not C-contiguous.  The
+    result is writable."""
+    try:
+        out = np.frombuffer(bytearray().join(arrays), dtype)
+    except TypeError:                           # not C-contiguous
+        out = None
+    if out is None or len(out) != count:
+        out = np.concatenate([np.asarray(a, dtype).reshape(-1) for a in arrays]
+                             + [np.zeros(0, dtype)])
+    return out
 
 
 def _primitive_key(node):
@@ -336,18 +385,18 @@ class Builder:
         cis = None
         if set(map(_TYPE, shapes)) == {"IndexedFaceSet"}:      # read by C-level maps
             cis = list(map(dict.get, map(_FIELDS, shapes), itertools.repeat("coordIndex")))
-            if set(map(type, cis)) != {np.ndarray} or {c.dtype for c in cis} != {_INT64} \
-                    or {c.ndim for c in cis} != {1}:
+            if set(map(type, cis)) != {np.ndarray} or \
+                    set(map(_DTYPE_NDIM, cis)) != {(_INT64, 1)}:
                 cis = None
         if cis is not None:
             lengths = np.fromiter(map(len, cis), np.int64, len(cis))
             is_small = (lengths >= 3) & (lengths < _EXACT_BOUND_CORNERS)
             if is_small.all():
-                small = list(zip(shapes, cis))
+                small = (shapes, cis, lengths)
             else:
-                small = [(n, ci) for n, ci, x in zip(shapes, cis, is_small.tolist()) if x]
-                total += sum(self._own_bound(n) for n, x in zip(shapes, is_small.tolist())
-                             if not x)
+                keep = is_small.tolist()
+                small = [(n, ci) for n, ci, x in zip(shapes, cis, keep) if x]
+                total += sum(self._own_bound(n) for n, x in zip(shapes, keep) if not x)
         else:
             for node in shapes:
                 ci = node.fields.get("coordIndex") if node.type == "IndexedFaceSet" else None
@@ -356,11 +405,13 @@ class Builder:
                     small.append((node, ci))
                 else:
                     total += self._own_bound(node)
+        if type(small) is list and small:
+            nodes, small_cis = zip(*small)
+            small = (nodes, small_cis, np.fromiter(map(len, small_cis), np.int64, len(small)))
         if small:
             # the small-face-set bound of _own_bound for each list at once
-            nodes, small_cis = zip(*small)
-            lengths = np.fromiter(map(len, small_cis), np.int64, len(small))
-            joined = np.concatenate(small_cis)
+            nodes, small_cis, lengths = small
+            joined = _joined(small_cis, _INT64, int(lengths.sum()))
             ends = np.cumsum(lengths)
             seps = np.add.reduceat((joined < 0).astype(np.int64), ends - lengths)
             open_end = joined[ends - 1] >= 0
@@ -506,7 +557,7 @@ class Builder:
         warning (not finite, out of range) or are not the parser's arrays are all made
         one by one, so their warnings and numbers are those of :meth:`material_id`."""
         material_of = self._material_of
-        keys = [(id(node), 0) for node in nodes]
+        keys = list(zip(map(id, nodes), itertools.repeat(0)))
         node_of = dict(zip(keys, nodes))            # the distinct nodes, in order
         if not material_of.keys().isdisjoint(node_of):
             node_of = {k: v for k, v in node_of.items() if k not in material_of}
@@ -543,20 +594,36 @@ class Builder:
         and emissive colours, shininess and transparency (the defaults where a field is
         absent or empty; a "pre-lit" node's first three colours 0), as
         :meth:`material_id` reads them; None when a value is not a parser's array of its
-        field or lies outside what material_id takes without a warning."""
+        field or lies outside what material_id takes without a warning.  A field that
+        every node gives as one entry (or not at all) is read by its bytes; the fields no
+        node gives are skipped."""
         fields = list(map(_FIELDS, nodes)) if None not in nodes else \
             [node.fields if node is not None else {} for node in nodes]
         n = len(fields)
         rows = np.tile(_MATERIAL_DEFAULTS, (n, 1))
+        named = set().union(*fields)
         empty = []
         for (name, width), col in zip(_MATERIAL_FIELDS, (0, 3, 6, 9, 12, 13)):
-            values = list(map(dict.get, fields, itertools.repeat(name, n)))
-            ids = list(map(id, values))         # (counted by id: arrays do not compare)
-            missing = ids.count(id(None))
             is_empty = np.zeros(n, bool)
             empty.append(is_empty)
-            if missing == n:
+            if name not in named:
                 continue
+            # one entry per node, or the default's: the field's column by its bytes
+            default = _MATERIAL_ENTRIES[name]
+            values = list(map(dict.get, fields, itertools.repeat(name, n),
+                              itertools.repeat(default, n)))
+            try:                        # (one entry: one row of the field's width)
+                one_entry = (set(map(len, values)) == {1}
+                             and set(map(_DTYPE, values)) == {_FLOAT64}
+                             and set(map(_NBYTES, values)) == {default.nbytes})
+            except (AttributeError, TypeError):     # a value that is not an array
+                one_entry = False
+            if one_entry:
+                rows[:, col:col + width] = _joined(values, _FLOAT64, n * width).reshape(n, width)
+                continue
+            values = [v if v is not default else None for v in values]
+            ids = list(map(id, values))         # (counted by id: arrays do not compare)
+            missing = ids.count(id(None))
             given = np.arange(n) if not missing else \
                 np.flatnonzero(np.array(ids) != id(None))
             arrays = values if not missing else [values[i] for i in given.tolist()]
@@ -740,95 +807,92 @@ class Builder:
 
     def _walk(self, root, root_path):
         st = _State(np.eye(4), np.zeros((1, 3)), tex_matrix=np.eye(3))
-        # nodes to visit, and (operation, argument) tuples run when the traversal gets back
-        # to them: "restore" a saved state, "restore_matrix", "end_inline"
-        stack = [root]
-        push, extend = stack.append, stack.extend
+        # the groups being visited, innermost last: (iterator over the nodes left to visit,
+        # the (operation, argument) steps run once they are done: "restore" a saved state,
+        # "restore_matrix", "end_inline" and an LOD's steps).  A group's nodes are visited
+        # by the inner ``for``, without a round trip through a stack per node; entering a
+        # group pushes its frame and goes on there.
+        frames = [(iter((root,)), ())]
+        push = frames.append
         active_inlines = [root_path]           # the files being read, outermost first
         max_nodes, max_tris = self.limits.max_nodes, self.limits.max_triangles
-        own_triangles = self._own_triangles
-        records = self.records
+        own_triangles, own_bound = self._own_triangles, self._own_bound
+        record = self.records.append
+        record_line = self.line_records.append
+        copy, state_node, groups = _State.copy, self._state_node, _STATE_GROUPS
+        ndarray, float64 = np.ndarray, _FLOAT64
+        triangles = self._triangles            # (kept here, and in self while others add)
         visits = 0
         # copy on write: ``st`` may be shared (saved for a restore, or recorded with a
-        # shape) unless ``owned``; it is copied before its first change then
+        # shape) unless ``owned``; it is copied before its first change then; any change
+        # but of the material or coordinates gives it a new ``group``
         owned = True
-        while stack:
-            node = stack.pop()
-            if type(node) is tuple:
-                op, arg = node
-                if op == "restore":
-                    st, owned = arg, False
-                elif op == "restore_matrix":
-                    if not owned:
-                        st, owned = st.copy(), True
-                    st.matrix, st.identity = arg
-                elif op == "lod_branch":        # entering a level of an LOD (_lod_ops)
-                    if not owned:
-                        st, owned = st.copy(), True
-                    st.branch = arg
-                elif op == "lod_hold":          # leaving the first level: its state goes on
-                    arg[0], owned = st, False
-                elif op == "lod_release":       # after the last level: the held state
-                    held, parent = arg
-                    st, owned = held[0].copy(), True
-                    st.branch = parent
-                else:                           # end_inline
-                    active_inlines.pop()
-                continue
-            visits += 1
-            if visits > max_nodes:
-                self._budget("max_nodes", visits, "nodes")
-            k = node.is_a or node.type
-            # the kinds in the order of how often files hold them: a Separator, Material,
-            # Coordinate3 and IndexedFaceSet per shape as exporters write them
-            if k == "Separator" or k == "WWWAnchor":
-                push(("restore", st))
-                owned = False
-                extend(reversed(node.children))
-            elif k == "Material":
-                if not owned:
-                    st, owned = st.copy(), True
-                st.material = node
-            elif k == "Coordinate3":
-                if not owned:
-                    st, owned = st.copy(), True
-                st.coords = _points(node.fields.get("point"), 3, 1)
-            elif k == "IndexedFaceSet" or k in _PRIMITIVES:
-                bound = own_triangles.get(id(node))
-                self._triangles += self._own_bound(node) if bound is None else bound
-                if self._triangles > max_tris:
-                    self._budget("max_triangles", self._triangles, "triangles")
-                records.append((node, st))
-                owned = False
-            elif k == "IndexedLineSet" or k == "PointSet":
-                self._triangles += line_point_bound(node, st)
-                if self._triangles > max_tris:
-                    self._budget("max_triangles", self._triangles, "triangles")
-                self.line_records.append((node, st))
-                owned = False
-            elif k in _TRANSFORMS:
-                matrix = st.matrix @ transform_matrix(node)
-                if not owned:
-                    st, owned = st.copy(), True
-                st.matrix = matrix
-                st.identity = False
-            elif k == "Group":
-                extend(reversed(node.children))
-            elif k == "TransformSeparator":
-                push(("restore_matrix", (st.matrix, st.identity)))
-                extend(reversed(node.children))
-            elif k == "LOD":
-                ops = self._lod_ops(node, st)
-                if ops is None:             # no range: the first level, as a Group
-                    extend(reversed(node.children[:1]))
-                else:
-                    extend(reversed(ops))
+        while frames:
+            nodes, steps = frames[-1]
+            for node in nodes:
+                visits += 1
+                if visits > max_nodes:
+                    self._budget("max_nodes", visits, "nodes")
+                k = node.is_a or node.type
+                # the kinds in the order of how often files hold them: a Separator,
+                # Material, Coordinate3 and IndexedFaceSet per shape as exporters write them
+                if k == "Separator" or k == "WWWAnchor":
+                    push((iter(node.children), (("restore", st),)))
                     owned = False
-            elif k == "Switch":
-                extend(reversed(self._children(node)))
-            elif k == "WWWInline":          # read as if it were a Separator here
-                root, path = self.inline(node)
-                if root is not None:
+                    break
+                elif k == "Material":
+                    if not owned:
+                        st, owned = copy(st), True
+                    st.material = node
+                elif k == "Coordinate3":
+                    if not owned:
+                        st, owned = copy(st), True
+                    point = node.fields.get("point")
+                    if point.__class__ is not ndarray or point.ndim != 2 \
+                            or point.shape[1] != 3 or point.dtype is not float64:
+                        point = _points(point, 3, 1)
+                    st.coords = point
+                elif k == "IndexedFaceSet" or k in _PRIMITIVES:
+                    bound = own_triangles.get(id(node))
+                    triangles += own_bound(node) if bound is None else bound
+                    if triangles > max_tris:
+                        self._budget("max_triangles", triangles, "triangles")
+                    record((node, st))
+                    owned = False
+                elif k == "IndexedLineSet" or k == "PointSet":
+                    triangles += line_point_bound(node, st)
+                    if triangles > max_tris:
+                        self._budget("max_triangles", triangles, "triangles")
+                    record_line((node, st))
+                    owned = False
+                elif k in _TRANSFORMS:
+                    matrix = st.matrix @ transform_matrix(node)
+                    if not owned:
+                        st, owned = copy(st), True
+                    st.matrix = matrix
+                    st.identity = False
+                    st.group = next(groups)
+                elif k == "Group":
+                    push((iter(node.children), ()))
+                    break
+                elif k == "TransformSeparator":
+                    push((iter(node.children), (("restore_matrix", (st.matrix, st.identity)),)))
+                    break
+                elif k == "LOD":
+                    ops = self._lod_ops(node, st)
+                    if ops is None:             # no range: the first level, as a Group
+                        push((iter(node.children[:1]), ()))
+                    else:
+                        frames.extend(reversed(self._step_frames(ops)))
+                        owned = False
+                    break
+                elif k == "Switch":
+                    push((iter(self._children(node)), ()))
+                    break
+                elif k == "WWWInline":          # read as if it were a Separator here
+                    inline_root, path = self.inline(node)
+                    if inline_root is None:
+                        continue
                     if path in active_inlines:
                         chain = " -> ".join(Path(p).name for p in active_inlines
                                             [active_inlines.index(path):] + [path])
@@ -837,14 +901,54 @@ class Builder:
                                       f"read {path} again ({chain}); cycle cut")
                         continue
                     active_inlines.append(path)
-                    push(("restore", st))
+                    push((iter((inline_root,)), (("end_inline", path), ("restore", st))))
                     owned = False
-                    push(("end_inline", path))
-                    push(root)
+                    break
+                else:
+                    if not owned:
+                        st, owned = copy(st), True
+                    self._triangles = triangles      # (AsciiText adds its triangles)
+                    state_node(k, node, st)
+                    triangles = self._triangles
+                    st.group = next(groups)
+            else:                               # the group's nodes are done
+                frames.pop()
+                for op, arg in steps:
+                    if op == "restore":
+                        st, owned = arg, False
+                    elif op == "restore_matrix":
+                        if not owned:
+                            st, owned = copy(st), True
+                        st.matrix, st.identity = arg
+                        st.group = next(groups)
+                    elif op == "lod_branch":    # entering a level of an LOD (_lod_ops)
+                        if not owned:
+                            st, owned = copy(st), True
+                        st.branch = arg
+                        st.group = next(groups)
+                    elif op == "lod_hold":      # leaving the first level: its state goes on
+                        arg[0], owned = st, False
+                    elif op == "lod_release":   # after the last level: the held state
+                        held, parent = arg
+                        st, owned = copy(held[0]), True
+                        st.branch = parent
+                        st.group = next(groups)
+                    else:                       # end_inline
+                        active_inlines.pop()
+        self._triangles = triangles
+
+    @staticmethod
+    def _step_frames(steps):
+        """Frames of :meth:`_walk` for a list of nodes and (operation, argument) steps (an
+        LOD's, from :meth:`_lod_ops`), in the order they run: a frame per node, with the
+        steps that follow it, after a frame without nodes for the steps before the first."""
+        frames = [(iter(()), [])]
+        for item in steps:
+            if type(item) is tuple:
+                frames[-1][1].append(item)
             else:
-                if not owned:
-                    st, owned = st.copy(), True
-                self._state_node(k, node, st)
+                frames.append((iter((item,)), []))
+        return [(nodes, tuple(after)) for nodes, after in frames]
 
     def _lod_ops(self, node, st):
         """What the traversal runs for an LOD node with a range: every level built, each
@@ -1358,52 +1462,78 @@ class Builder:
                            np.arange(len(tris)), _At(use.node), ordering="COUNTERCLOCKWISE")
 
     # -- many small face sets at once ----------------------------------------------------
-    def _batch_face_sets(self, batch):
+    def _batch_face_sets(self, batch, groups=None):
         """Face sets (chunk, node, state) without textures or given normals, triangulated
         together: a _Batch (None for none) holding, per shape, what face_set computes for
-        it alone, and the list of the shapes that must be built alone (bad indices)."""
+        it alone, and the list of the shapes that must be built alone (bad indices).
+        ``groups``: the _Groups of the batch's states, when known.  The shapes' arrays are
+        joined by their bytes (several times faster than np.concatenate for thousands of
+        small arrays) where they are C-contiguous arrays of one dtype."""
         alone = []
+        states = list(map(_STATE, batch))
+        if groups is None:
+            groups = _Groups(states)
         cis = list(map(dict.get, map(_FIELDS, map(_NODE, batch)),
                        itertools.repeat("coordIndex"), itertools.repeat(_DEFAULT_COORD_INDEX)))
-        if set(map(type, cis)) != {np.ndarray} or {c.dtype for c in cis} != {_INT64}:
-            cis = [np.asarray(ci, np.int64) for ci in cis]
+        if set(map(type, cis)) != {np.ndarray} or set(map(_DTYPE_NDIM, cis)) != {(_INT64, 1)}:
+            cis = [np.asarray(ci, np.int64).reshape(-1) for ci in cis]
         n_ci = np.fromiter(map(len, cis), np.int64, len(cis))
-        n_co = np.fromiter(map(len, map(_COORDS, map(_STATE, batch))), np.int64, len(batch))
+        worlds = list(map(_COORDS, states))
+        n_co = np.fromiter(map(len, worlds), np.int64, len(batch))
         if len(batch) == 1:
-            return self._single_face_set(batch, cis[0], n_ci, n_co)
-        ci_all = np.concatenate(cis) if cis else np.zeros(0, np.int64)
-        limit = np.repeat(n_co, n_ci)
-        bad = (ci_all >= limit) | (ci_all < -1)
-        if bad.any():                       # built alone, which drops the bad faces
-            bad_rec = np.zeros(len(batch), bool)
-            bad_rec[np.repeat(np.arange(len(batch)), n_ci)[bad]] = True
-            alone = [b for b, x in zip(batch, bad_rec) if x]
+            done, alone = self._single_face_set(batch, cis[0], n_ci, n_co)
+            if done is not None:
+                done.groups = groups
+            return done, alone
+        ci_all = _joined(cis, _INT64, n_ci.sum())
+        # bad indices: past the shape's points, or below -1 (per shape, by its extremes)
+        has_ci = n_ci > 0
+        ci_start = np.cumsum(n_ci) - n_ci
+        bad_rec = np.zeros(len(batch), bool)
+        if len(ci_all):
+            starts = ci_start[has_ci]
+            bad_rec[has_ci] = ((np.maximum.reduceat(ci_all, starts) >= n_co[has_ci])
+                               | (np.minimum.reduceat(ci_all, starts) < -1))
+        if bad_rec.any():                   # built alone, which drops the bad faces
+            alone = [b for b, x in zip(batch, bad_rec.tolist()) if x]
             keep = ~bad_rec
-            batch = [b for b, x in zip(batch, keep) if x]
-            cis = [c for c, x in zip(cis, keep) if x]
-            n_ci, n_co = n_ci[keep], n_co[keep]
-            ci_all = np.concatenate(cis) if cis else np.zeros(0, np.int64)
+            kept = np.flatnonzero(keep).tolist()
+            batch = [batch[i] for i in kept]
+            cis = [cis[i] for i in kept]
+            worlds = [worlds[i] for i in kept]
+            n_ci, n_co, has_ci = n_ci[keep], n_co[keep], has_ci[keep]
+            groups = groups.subset(keep)
+            ci_all = _joined(cis, _INT64, n_ci.sum())
+            ci_start = np.cumsum(n_ci) - n_ci
         if not batch:
             return None, alone
         # positions: the identity transform leaves a point as it is but for -0.0, which
         # transform_points' added zero translation turns to 0.0
-        states = list(map(_STATE, batch))
-        ident = np.array(list(map(_IDENTITY, states)))
-        worlds = list(map(_COORDS, states))
-        if not ident.all():
+        ident_of = [st.identity for st in groups.states]
+        if all(ident_of):
+            world = _joined(worlds, _FLOAT64, 3 * n_co.sum()).reshape(-1, 3)
+            np.add(world, 0.0, out=world)
+        else:
+            ident = groups.spread(ident_of, bool)
             worlds = [w if i else math3d.transform_points(item[2].matrix, w)
                       for item, i, w in zip(batch, ident.tolist(), worlds)]
-        world = np.concatenate(worlds)
-        if ident.any():
-            np.add(world, 0.0, out=world, where=np.repeat(ident, n_co)[:, None])
-        co_off = np.r_[0, np.cumsum(n_co)[:-1]]
+            world = _joined(worlds, _FLOAT64, 3 * n_co.sum()).reshape(-1, 3)
+            if ident.any():
+                np.add(world, 0.0, out=world, where=np.repeat(ident, n_co)[:, None])
+        co_off = np.cumsum(n_co) - n_co
         # one coordIndex: each shape's indices moved past the points before it, each shape
-        # closed by a -1
+        # closed by a -1 (its own last entry, or one put after it)
         n = len(ci_all)
-        rec_of = np.repeat(np.arange(len(batch)), n_ci)
-        ci_full = np.full(n + len(batch), -1, np.int64)
-        ci_full[np.arange(n) + rec_of] = np.where(ci_all >= 0, ci_all + co_off[rec_of], -1)
-        ci_start = np.r_[0, np.cumsum(n_ci + 1)[:-1]]
+        ends = ci_start + n_ci - 1
+        closed = bool(has_ci.all()) and bool((ci_all[ends] < 0).all())
+        if closed:
+            ci_full = ci_all + np.repeat(co_off, n_ci)
+            np.copyto(ci_full, -1, where=ci_all < 0)
+        else:
+            rec_of = np.repeat(np.arange(len(batch)), n_ci)
+            ci_full = np.full(n + len(batch), -1, np.int64)
+            ci_full[np.arange(n) + rec_of] = np.where(ci_all >= 0, ci_all + co_off[rec_of], -1)
+            ci_start = np.cumsum(n_ci + 1) - (n_ci + 1)
         warned = []
         tri_c, faces, _ = triangulate(ci_full, world, warn=warned.append)
         if warned:                          # say which shapes: triangulate them one by one
@@ -1414,10 +1544,12 @@ class Builder:
         # face numbers -> shapes: faces are numbered over the non-empty ones in order
         nonneg = ci_full >= 0
         face_start = np.flatnonzero(nonneg & ~np.r_[False, nonneg[:-1]])
-        tri_rec = np.searchsorted(ci_start, face_start[faces], side="right") - 1
+        face_base = np.searchsorted(face_start, ci_start)
+        face_rec = np.repeat(np.arange(len(batch)), np.diff(np.r_[face_base, len(face_start)]))
+        tri_rec = face_rec[faces]
         return _Batch(batch=batch, world=world, n_co=n_co, co_off=co_off, ci_start=ci_start,
-                      face_base=np.searchsorted(face_start, ci_start), tris=ci_full[tri_c],
-                      tri_c=tri_c, faces=faces, tri_rec=tri_rec,
+                      face_base=face_base, tris=ci_full[tri_c], tri_c=tri_c, faces=faces,
+                      tri_rec=tri_rec, groups=groups,
                       bounds=np.r_[0, np.cumsum(np.bincount(tri_rec, minlength=len(batch)))]), \
             alone
 
@@ -1505,20 +1637,23 @@ class Builder:
         batch, alone = [], []
         instanced = self._instanced()
         nodes, states = zip(*self.records) if self.records else ((), ())
+        groups = _Groups(states)
         if (not instanced and set(map(_IS_A, nodes)) == {""}
                 and set(map(_TYPE, nodes)) == {"IndexedFaceSet"}
-                and max(map(_TEXTURE, states)) < 0
-                and list(map(id, map(_NORMALS, states))).count(id(None)) == len(states)):
-            # face sets only, none textured or with normals (read by C-level maps)
+                and max(map(_TEXTURE, groups.states)) < 0
+                and set(map(id, map(_NORMALS, groups.states))) == {id(None)}):
+            # face sets only, none textured or with normals (read by C-level maps, the
+            # state's values once per group)
             batch = list(zip(range(len(nodes)), nodes, states))
         else:
+            groups = None
             for chunk, (node, st) in enumerate(self.records):
                 if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
                     if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
                         batch.append((chunk, node, st))
                     else:
                         alone.append(chunk)
-        done, rebuilt = self._batch_face_sets(batch)
+        done, rebuilt = self._batch_face_sets(batch, groups)
         alone = set(alone) | {item[0] for item in rebuilt}
         rows = [] if done is None else done.batch
         n_batch = len(rows)
@@ -1557,22 +1692,20 @@ class Builder:
                     blocks.append(block)
         if n_batch:
             self._batch_materials(done, rows_numbered, n_batch, mats, special)
-            # per shape of the batch: what a shape alone takes from its state (read by
-            # C-level maps; culling and light masks worked out once per distinct value)
-            states = list(map(_STATE, rows))
-            ordering, shape_type, lights, crease, identity = zip(*map(_STATE_OF_BATCH, states))
-            flip = list(map(operator.eq, ordering, itertools.repeat("CLOCKWISE")))
-            if not all(identity):
-                mirrors = self._mirrors
-                flip = [f != (not i and mirrors(st))
-                        for f, i, st in zip(flip, identity, states)]
-            hints = list(zip(shape_type, ordering))
-            cull_of = {h: h[0] == "SOLID" and h[1] in _KNOWN_ORDERINGS for h in set(hints)}
-            cull = list(map(cull_of.__getitem__, hints))
-            light_mask = self._light_mask
-            mask_of = {key: light_mask(st) for key, st in dict(zip(lights, states)).items()}
-            mask = list(map(mask_of.__getitem__, lights))
-            block = self._batch_block(done, mats, special, flip, cull, mask, list(crease))
+            # per shape of the batch: what a shape alone takes from its state, worked out
+            # once per group of states (culling, light mask, mirroring) and spread to the
+            # shapes of the group
+            of = done.groups
+            flip, cull, mask, crease = [], [], [], []
+            light_mask, mirrors = self._light_mask, self._mirrors
+            for st in of.states:
+                flip.append((st.vertex_ordering == "CLOCKWISE") != mirrors(st))
+                cull.append(_culls(st))
+                mask.append(light_mask(st))
+                crease.append(st.crease_angle)
+            block = self._batch_block(done, mats, special, of.spread(flip, bool).tolist(),
+                                      of.spread(cull, bool), of.spread(mask, np.uint64),
+                                      of.spread(crease, np.float64))
             if len(block.tris):
                 blocks.append(block)
         prim_blocks, prim_parts = self._primitive_groups(primitive_uses)
@@ -1585,15 +1718,19 @@ class Builder:
         numbered in row order: into ``mats`` (one per row) for a row of one material, into
         ``special`` ({row: (T, 3) corner materials}) for one of several by its binding."""
         rows = (np.flatnonzero(np.diff(done.bounds[first:end + 1])) + first).tolist()
-        states = [done.batch[r][2] for r in rows] if len(rows) < len(done.batch) else \
-            list(map(_STATE, done.batch))
-        bindings = list(map(_MATERIAL_BINDING, states))
+        if not rows:
+            return
+        of = done.groups
+        states = list(map(_STATE, done.batch)) if len(rows) == len(done.batch) else \
+            [done.batch[r][2] for r in rows]
+        bindings = [st.material_binding for st in of.states]
         if set(bindings) <= {"OVERALL", "DEFAULT"}:      # one material a shape: one block
             plain = [True] * len(rows)
         else:
             count = self.material_count
-            plain = [binding == "OVERALL" or binding == "DEFAULT" or count(st.material) == 1
-                     for binding, st in zip(bindings, states)]
+            by_binding = of.spread([b == "OVERALL" or b == "DEFAULT" for b in bindings],
+                                   bool)[rows].tolist()
+            plain = [by or count(st.material) == 1 for by, st in zip(by_binding, states)]
         at = 0
         while at < len(rows):
             try:
