@@ -393,6 +393,7 @@ class Builder:
             is_small = (lengths >= 3) & (lengths < _EXACT_BOUND_CORNERS)
             if is_small.all():
                 small = (shapes, cis, lengths)
+                self._face_set_lists = small    # (with their joined coordIndex, below)
             else:
                 keep = is_small.tolist()
                 small = [(n, ci) for n, ci, x in zip(shapes, cis, keep) if x]
@@ -412,6 +413,8 @@ class Builder:
             # the small-face-set bound of _own_bound for each list at once
             nodes, small_cis, lengths = small
             joined = _joined(small_cis, _INT64, int(lengths.sum()))
+            if self._face_set_lists is small:
+                self._face_set_lists = small + (joined,)
             ends = np.cumsum(lengths)
             seps = np.add.reduceat((joined < 0).astype(np.int64), ends - lengths)
             open_end = joined[ends - 1] >= 0
@@ -802,17 +805,21 @@ class Builder:
             except (OSError, RuntimeError, ValueError):
                 root_path = root.filename
             self._shares_nodes = getattr(root, "census", None) is None
+            # (census shapes, their coordIndex arrays, lengths, joined): every shape of a
+            # tree of small face sets, as the budget pass read them for the batch to reuse
+            self._face_set_lists = None
             self._check_budgets(root, root_path)
             self._walk(root, root_path)
 
     def _walk(self, root, root_path):
         st = _State(np.eye(4), np.zeros((1, 3)), tex_matrix=np.eye(3))
         # the groups being visited, innermost last: (iterator over the nodes left to visit,
-        # the (operation, argument) steps run once they are done: "restore" a saved state,
-        # "restore_matrix", "end_inline" and an LOD's steps).  A group's nodes are visited
+        # the state restored once they are done (a Separator's) or None, and the
+        # (operation, argument) steps run then: "restore" a saved state, "restore_matrix",
+        # "end_inline" and an LOD's steps).  A group's nodes are visited
         # by the inner ``for``, without a round trip through a stack per node; entering a
         # group pushes its frame and goes on there.
-        frames = [(iter((root,)), ())]
+        frames = [(iter((root,)), None, ())]
         push = frames.append
         active_inlines = [root_path]           # the files being read, outermost first
         max_nodes, max_tris = self.limits.max_nodes, self.limits.max_triangles
@@ -820,6 +827,7 @@ class Builder:
         record = self.records.append
         record_line = self.line_records.append
         copy, state_node, groups = _State.copy, self._state_node, _STATE_GROUPS
+        new_state = _State.__new__
         ndarray, float64 = np.ndarray, _FLOAT64
         triangles = self._triangles            # (kept here, and in self while others add)
         visits = 0
@@ -828,7 +836,7 @@ class Builder:
         # but of the material or coordinates gives it a new ``group``
         owned = True
         while frames:
-            nodes, steps = frames[-1]
+            nodes, saved, steps = frames[-1]
             for node in nodes:
                 visits += 1
                 if visits > max_nodes:
@@ -837,12 +845,13 @@ class Builder:
                 # the kinds in the order of how often files hold them: a Separator,
                 # Material, Coordinate3 and IndexedFaceSet per shape as exporters write them
                 if k == "Separator" or k == "WWWAnchor":
-                    push((iter(node.children), (("restore", st),)))
+                    push((iter(node.children), st, ()))
                     owned = False
                     break
                 elif k == "Material":
-                    if not owned:
-                        st, owned = copy(st), True
+                    if not owned:                   # (copy(st), without the call)
+                        shared, st, owned = st, new_state(_State), True
+                        st.__dict__ = shared.__dict__.copy()
                     st.material = node
                 elif k == "Coordinate3":
                     if not owned:
@@ -873,21 +882,22 @@ class Builder:
                     st.identity = False
                     st.group = next(groups)
                 elif k == "Group":
-                    push((iter(node.children), ()))
+                    push((iter(node.children), None, ()))
                     break
                 elif k == "TransformSeparator":
-                    push((iter(node.children), (("restore_matrix", (st.matrix, st.identity)),)))
+                    push((iter(node.children), None,
+                          (("restore_matrix", (st.matrix, st.identity)),)))
                     break
                 elif k == "LOD":
                     ops = self._lod_ops(node, st)
                     if ops is None:             # no range: the first level, as a Group
-                        push((iter(node.children[:1]), ()))
+                        push((iter(node.children[:1]), None, ()))
                     else:
                         frames.extend(reversed(self._step_frames(ops)))
                         owned = False
                     break
                 elif k == "Switch":
-                    push((iter(self._children(node)), ()))
+                    push((iter(self._children(node)), None, ()))
                     break
                 elif k == "WWWInline":          # read as if it were a Separator here
                     inline_root, path = self.inline(node)
@@ -901,7 +911,7 @@ class Builder:
                                       f"read {path} again ({chain}); cycle cut")
                         continue
                     active_inlines.append(path)
-                    push((iter((inline_root,)), (("end_inline", path), ("restore", st))))
+                    push((iter((inline_root,)), st, (("end_inline", path),)))
                     owned = False
                     break
                 else:
@@ -913,6 +923,8 @@ class Builder:
                     st.group = next(groups)
             else:                               # the group's nodes are done
                 frames.pop()
+                if saved is not None:
+                    st, owned = saved, False
                 for op, arg in steps:
                     if op == "restore":
                         st, owned = arg, False
@@ -948,7 +960,7 @@ class Builder:
                 frames[-1][1].append(item)
             else:
                 frames.append((iter((item,)), []))
-        return [(nodes, tuple(after)) for nodes, after in frames]
+        return [(nodes, None, tuple(after)) for nodes, after in frames]
 
     def _lod_ops(self, node, st):
         """What the traversal runs for an LOD node with a range: every level built, each
@@ -1462,22 +1474,29 @@ class Builder:
                            np.arange(len(tris)), _At(use.node), ordering="COUNTERCLOCKWISE")
 
     # -- many small face sets at once ----------------------------------------------------
-    def _batch_face_sets(self, batch, groups=None):
+    def _batch_face_sets(self, batch, groups=None, lists=None):
         """Face sets (chunk, node, state) without textures or given normals, triangulated
         together: a _Batch (None for none) holding, per shape, what face_set computes for
         it alone, and the list of the shapes that must be built alone (bad indices).
-        ``groups``: the _Groups of the batch's states, when known.  The shapes' arrays are
-        joined by their bytes (several times faster than np.concatenate for thousands of
-        small arrays) where they are C-contiguous arrays of one dtype."""
+        ``groups``: the _Groups of the batch's states, when known; ``lists``: the shapes'
+        coordIndex arrays (int64), their lengths and the arrays joined, when known.  The
+        shapes' arrays are joined by their bytes (several times faster than np.concatenate
+        for thousands of small arrays) where they are C-contiguous arrays of one dtype."""
         alone = []
         states = list(map(_STATE, batch))
         if groups is None:
             groups = _Groups(states)
-        cis = list(map(dict.get, map(_FIELDS, map(_NODE, batch)),
-                       itertools.repeat("coordIndex"), itertools.repeat(_DEFAULT_COORD_INDEX)))
-        if set(map(type, cis)) != {np.ndarray} or set(map(_DTYPE_NDIM, cis)) != {(_INT64, 1)}:
-            cis = [np.asarray(ci, np.int64).reshape(-1) for ci in cis]
-        n_ci = np.fromiter(map(len, cis), np.int64, len(cis))
+        if lists is not None:
+            cis, n_ci, ci_all = lists
+        else:
+            cis = list(map(dict.get, map(_FIELDS, map(_NODE, batch)),
+                           itertools.repeat("coordIndex"),
+                           itertools.repeat(_DEFAULT_COORD_INDEX)))
+            if set(map(type, cis)) != {np.ndarray} or \
+                    set(map(_DTYPE_NDIM, cis)) != {(_INT64, 1)}:
+                cis = [np.asarray(ci, np.int64).reshape(-1) for ci in cis]
+            n_ci = np.fromiter(map(len, cis), np.int64, len(cis))
+            ci_all = None
         worlds = list(map(_COORDS, states))
         n_co = np.fromiter(map(len, worlds), np.int64, len(batch))
         if len(batch) == 1:
@@ -1485,7 +1504,8 @@ class Builder:
             if done is not None:
                 done.groups = groups
             return done, alone
-        ci_all = _joined(cis, _INT64, n_ci.sum())
+        if ci_all is None:
+            ci_all = _joined(cis, _INT64, n_ci.sum())
         # bad indices: past the shape's points, or below -1 (per shape, by its extremes)
         has_ci = n_ci > 0
         ci_start = np.cumsum(n_ci) - n_ci
@@ -1653,7 +1673,12 @@ class Builder:
                         batch.append((chunk, node, st))
                     else:
                         alone.append(chunk)
-        done, rebuilt = self._batch_face_sets(batch, groups)
+        known = getattr(self, "_face_set_lists", None)
+        if groups is None or known is None or len(known) < 4 or len(known[0]) != len(nodes) \
+                or not all(map(operator.is_, known[0], nodes)):
+            known = None
+        done, rebuilt = self._batch_face_sets(batch, groups,
+                                              None if known is None else known[1:])
         alone = set(alone) | {item[0] for item in rebuilt}
         rows = [] if done is None else done.batch
         n_batch = len(rows)
@@ -1667,7 +1692,8 @@ class Builder:
         # materials are numbered in the traversal's order, shape by shape: the rows of the
         # batch before each other shape get theirs (as a block) before that shape does
         rows_numbered = 0
-        for chunk in [c for c in range(len(self.records)) if c not in in_batch]:
+        for chunk in ([] if len(in_batch) == len(self.records) else
+                      [c for c in range(len(self.records)) if c not in in_batch]):
             upto = bisect.bisect_left(batch_chunks, chunk, lo=rows_numbered)
             if upto > rows_numbered:
                 self._batch_materials(done, rows_numbered, upto, mats, special)
