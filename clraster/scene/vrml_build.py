@@ -1477,7 +1477,8 @@ class Builder:
     def _batch_face_sets(self, batch, groups=None, lists=None):
         """Face sets (chunk, node, state) without textures or given normals, triangulated
         together: a _Batch (None for none) holding, per shape, what face_set computes for
-        it alone, and the list of the shapes that must be built alone (bad indices).
+        it alone (and ``states``, the shapes' states, and ``groups``, their _Groups), and
+        the list of the shapes that must be built alone (bad indices).
         ``groups``: the _Groups of the batch's states, when known; ``lists``: the shapes'
         coordIndex arrays (int64), their lengths and the arrays joined, when known.  The
         shapes' arrays are joined by their bytes (several times faster than np.concatenate
@@ -1502,7 +1503,7 @@ class Builder:
         if len(batch) == 1:
             done, alone = self._single_face_set(batch, cis[0], n_ci, n_co)
             if done is not None:
-                done.groups = groups
+                done.groups, done.states = groups, states
             return done, alone
         if ci_all is None:
             ci_all = _joined(cis, _INT64, n_ci.sum())
@@ -1519,6 +1520,7 @@ class Builder:
             keep = ~bad_rec
             kept = np.flatnonzero(keep).tolist()
             batch = [batch[i] for i in kept]
+            states = [states[i] for i in kept]
             cis = [cis[i] for i in kept]
             worlds = [worlds[i] for i in kept]
             n_ci, n_co, has_ci = n_ci[keep], n_co[keep], has_ci[keep]
@@ -1569,7 +1571,7 @@ class Builder:
         tri_rec = face_rec[faces]
         return _Batch(batch=batch, world=world, n_co=n_co, co_off=co_off, ci_start=ci_start,
                       face_base=face_base, tris=ci_full[tri_c], tri_c=tri_c, faces=faces,
-                      tri_rec=tri_rec, groups=groups,
+                      tri_rec=tri_rec, groups=groups, states=states,
                       bounds=np.r_[0, np.cumsum(np.bincount(tri_rec, minlength=len(batch)))]), \
             alone
 
@@ -1682,8 +1684,8 @@ class Builder:
         alone = set(alone) | {item[0] for item in rebuilt}
         rows = [] if done is None else done.batch
         n_batch = len(rows)
-        batch_chunks = list(map(_CHUNK, rows))
-        in_batch = set(batch_chunks)
+        every = n_batch == len(self.records)       # (then the rows are the records)
+        batch_chunks = range(n_batch) if every else list(map(_CHUNK, rows))
         mats, special = np.zeros(n_batch, np.int64), {}
         blocks = []
         instances, templates = [], {}
@@ -1692,7 +1694,8 @@ class Builder:
         # materials are numbered in the traversal's order, shape by shape: the rows of the
         # batch before each other shape get theirs (as a block) before that shape does
         rows_numbered = 0
-        for chunk in ([] if len(in_batch) == len(self.records) else
+        in_batch = () if every else set(batch_chunks)
+        for chunk in ([] if every else
                       [c for c in range(len(self.records)) if c not in in_batch]):
             upto = bisect.bisect_left(batch_chunks, chunk, lo=rows_numbered)
             if upto > rows_numbered:
@@ -1747,8 +1750,8 @@ class Builder:
         if not rows:
             return
         of = done.groups
-        states = list(map(_STATE, done.batch)) if len(rows) == len(done.batch) else \
-            [done.batch[r][2] for r in rows]
+        states = done.states if len(rows) == len(done.batch) else \
+            [done.states[r] for r in rows]
         bindings = [st.material_binding for st in of.states]
         if set(bindings) <= {"OVERALL", "DEFAULT"}:      # one material a shape: one block
             plain = [True] * len(rows)
