@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 
+import clraster
 from clraster.scene import vrml_build
 from clraster.scene.vrml import loads
 from clraster.scene.vrml_build import Builder, _joined
@@ -304,3 +305,35 @@ def test_the_batch_reads_states_once_per_group(monkeypatch):
         builder._blocks()
     assert len(calls) == len(set(calls)) == 21
     assert vrml_build._Groups([st for _, st in builder.records]).of.max() == 20
+
+
+# -- the triangle budget of a tree the budget pass counted ------------------------------------
+QUAD = ("Separator { Coordinate3 { point [ 0 0 0, 1 0 0, 1 1 0, 0 1 0 ] }\n"
+        "  IndexedFaceSet { coordIndex [ 0, 1, 2, 3, -1 ] } }\n")
+LINES = ("Separator { Coordinate3 { point [ 0 0 0, 1 0 0, 1 1 0 ] }\n"
+         "  IndexedLineSet { coordIndex [ 0, 1, 2, -1 ] } }\n")
+TEXT = 'Separator { AsciiText { string "hi" } }\n'
+
+
+def budget_error(text, max_triangles):
+    with pytest.raises(clraster.BudgetError) as error:
+        loads(text, max_triangles=max_triangles)
+    return re.search(r"up to (\d+) triangles", str(error.value)).group(1)
+
+
+def test_shapes_after_lines_count_against_the_budget_with_them():
+    # the budget pass bounds the 5 quads (10 triangles); the walk adds the 2 segments
+    text = HEADER + QUAD * 3 + LINES + QUAD * 2
+    assert budget_error(text, 11) == "12"
+    assert loads(text, max_triangles=14).n_lines == 2
+
+
+def test_shapes_after_text_count_against_the_budget_with_it():
+    text_triangles = loads(HEADER + TEXT).n_triangles
+    if not text_triangles:
+        pytest.skip("no font to lay out text with")
+    text = HEADER + QUAD * 3 + TEXT + QUAD * 2
+    at_text = 6 + text_triangles
+    assert budget_error(text, at_text - 1) == str(at_text)
+    assert budget_error(text, at_text) == str(at_text + 2)   # at the quad after the text
+    assert loads(text, max_triangles=at_text + 4).n_triangles == at_text + 4

@@ -419,7 +419,12 @@ class Builder:
             seps = np.add.reduceat((joined < 0).astype(np.int64), ends - lengths)
             open_end = joined[ends - 1] >= 0
             bounds = np.maximum(lengths - 3 * seps - 2 * open_end, 0)
-            self._own_triangles.update(zip(map(id, nodes), bounds.tolist()))
+            if self._face_set_lists is not None and self._face_set_lists[0] is nodes:
+                # every shape of the tree, in the order the walk meets them: its running
+                # sums stand for a count per shape
+                self._shape_prefix = np.r_[0, np.cumsum(bounds)].tolist()
+            else:
+                self._own_triangles.update(zip(map(id, nodes), bounds.tolist()))
             total += int(bounds.sum())
         return total
 
@@ -808,6 +813,9 @@ class Builder:
             # (census shapes, their coordIndex arrays, lengths, joined): every shape of a
             # tree of small face sets, as the budget pass read them for the batch to reuse
             self._face_set_lists = None
+            # the bounds of the shapes before each shape, in the walk's order, where the
+            # budget pass has them (a tree of small face sets that is its own expansion)
+            self._shape_prefix = None
             self._check_budgets(root, root_path)
             self._walk(root, root_path)
 
@@ -824,7 +832,12 @@ class Builder:
         active_inlines = [root_path]           # the files being read, outermost first
         max_nodes, max_tris = self.limits.max_nodes, self.limits.max_triangles
         own_triangles, own_bound = self._own_triangles, self._own_bound
-        record = self.records.append
+        records, text_records = self.records, self._text_of_chunk
+        record = records.append
+        # a tree's shapes bounded by the budget pass (within max_triangles together): the
+        # walk counts the other triangles (lines, points, text) and adds the shapes' met so
+        # far where it checks or hands on the count
+        prefix = self._shape_prefix
         record_line = self.line_records.append
         copy, state_node, groups = _State.copy, self._state_node, _STATE_GROUPS
         new_state = _State.__new__
@@ -862,16 +875,23 @@ class Builder:
                         point = _points(point, 3, 1)
                     st.coords = point
                 elif k == "IndexedFaceSet" or k in _PRIMITIVES:
-                    bound = own_triangles.get(id(node))
-                    triangles += own_bound(node) if bound is None else bound
-                    if triangles > max_tris:
-                        self._budget("max_triangles", triangles, "triangles")
+                    if prefix is None:
+                        bound = own_triangles.get(id(node))
+                        triangles += own_bound(node) if bound is None else bound
+                        if triangles > max_tris:
+                            self._budget("max_triangles", triangles, "triangles")
+                    elif triangles:             # with the lines, points or text before
+                        total = triangles + prefix[len(records) - len(text_records) + 1]
+                        if total > max_tris:
+                            self._budget("max_triangles", total, "triangles")
                     record((node, st))
                     owned = False
                 elif k == "IndexedLineSet" or k == "PointSet":
                     triangles += line_point_bound(node, st)
-                    if triangles > max_tris:
-                        self._budget("max_triangles", triangles, "triangles")
+                    total = triangles if prefix is None else \
+                        triangles + prefix[len(records) - len(text_records)]
+                    if total > max_tris:
+                        self._budget("max_triangles", total, "triangles")
                     record_line((node, st))
                     owned = False
                 elif k in _TRANSFORMS:
@@ -917,9 +937,10 @@ class Builder:
                 else:
                     if not owned:
                         st, owned = copy(st), True
-                    self._triangles = triangles      # (AsciiText adds its triangles)
+                    shapes = 0 if prefix is None else prefix[len(records) - len(text_records)]
+                    self._triangles = triangles + shapes    # (AsciiText adds its triangles)
                     state_node(k, node, st)
-                    triangles = self._triangles
+                    triangles = self._triangles - shapes
                     st.group = next(groups)
             else:                               # the group's nodes are done
                 frames.pop()
@@ -947,7 +968,8 @@ class Builder:
                         st.group = next(groups)
                     else:                       # end_inline
                         active_inlines.pop()
-        self._triangles = triangles
+        self._triangles = triangles + (0 if prefix is None else
+                                       prefix[len(records) - len(text_records)])
 
     @staticmethod
     def _step_frames(steps):
