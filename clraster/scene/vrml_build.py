@@ -594,6 +594,8 @@ class Builder:
                         materials.append(Material(*value))
                     ids.append(mid)
             material_of.update(zip(node_of, ids))
+            if len(node_of) == len(keys):           # every node new and met once
+                return list(ids)
         return list(map(material_of.__getitem__, keys))
 
     @staticmethod
@@ -1768,7 +1770,8 @@ class Builder:
         """Scene materials of the rows first:end of the batch ``done`` that have triangles,
         numbered in row order: into ``mats`` (one per row) for a row of one material, into
         ``special`` ({row: (T, 3) corner materials}) for one of several by its binding."""
-        rows = (np.flatnonzero(np.diff(done.bounds[first:end + 1])) + first).tolist()
+        row_array = np.flatnonzero(np.diff(done.bounds[first:end + 1])) + first
+        rows = row_array.tolist()
         if not rows:
             return
         of = done.groups
@@ -1789,8 +1792,8 @@ class Builder:
             except ValueError:
                 upto = len(rows)
             if upto > at:
-                mats[rows[at:upto]] = self._first_materials(list(map(_MATERIAL_NODE,
-                                                                     states[at:upto])))
+                mats[row_array[at:upto]] = self._first_materials(
+                    list(map(_MATERIAL_NODE, states[at:upto])))
             if upto < len(rows):
                 r, b = rows[upto], done
                 lo, hi = int(b.bounds[r]), int(b.bounds[r + 1])
