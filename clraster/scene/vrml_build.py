@@ -93,7 +93,7 @@ _NO_INDEX = np.array([-1], np.int64)
 _INT64, _FLOAT64 = np.dtype(np.int64), np.dtype(np.float64)
 _FIELDS, _TYPE, _IS_A = (operator.attrgetter(name) for name in ("fields", "type", "is_a"))
 _TEXTURE, _NORMALS = operator.attrgetter("texture"), operator.attrgetter("normals")
-_COORDS, _IDENTITY = operator.attrgetter("coords"), operator.attrgetter("identity")
+_COORDS = operator.attrgetter("coords")
 _CHUNK, _NODE, _STATE = (operator.itemgetter(i) for i in range(3))  # of (chunk, node, state)
 #: a Material node's fields as Builder.material_id reads them (name, values per entry), and
 #: their defaults in that order (ambient, diffuse, specular, emissive, shininess,
@@ -378,10 +378,12 @@ class Builder:
         return bound
 
     def _shapes_bound(self, shapes):
-        """The sum of :meth:`_own_bound` over the shape nodes ``shapes``, each shape's bound
-        kept for the traversal; the small face sets (most shapes of a node-heavy file) are
-        bounded together by numpy."""
-        small, total = [], 0
+        """The sum of :meth:`_own_bound` over the shape nodes ``shapes`` (every shape of a
+        tree, in the order the walk meets them), each shape's bound kept for the traversal;
+        the small face sets (most shapes of a node-heavy file) are bounded together by
+        numpy.  When all are small face sets, the walk gets the bounds' running sums and
+        the batch the coordIndex lists (``_shape_prefix``, ``_face_set_lists``)."""
+        small, total, lists = [], 0, None
         cis = None
         if set(map(_TYPE, shapes)) == {"IndexedFaceSet"}:      # read by C-level maps
             cis = list(map(dict.get, map(_FIELDS, shapes), itertools.repeat("coordIndex")))
@@ -392,8 +394,7 @@ class Builder:
             lengths = np.fromiter(map(len, cis), np.int64, len(cis))
             is_small = (lengths >= 3) & (lengths < _EXACT_BOUND_CORNERS)
             if is_small.all():
-                small = (shapes, cis, lengths)
-                self._face_set_lists = small    # (with their joined coordIndex, below)
+                small = lists = (shapes, cis, lengths)
             else:
                 keep = is_small.tolist()
                 small = [(n, ci) for n, ci, x in zip(shapes, cis, keep) if x]
@@ -413,15 +414,12 @@ class Builder:
             # the small-face-set bound of _own_bound for each list at once
             nodes, small_cis, lengths = small
             joined = _joined(small_cis, _INT64, int(lengths.sum()))
-            if self._face_set_lists is small:
-                self._face_set_lists = small + (joined,)
             ends = np.cumsum(lengths)
             seps = np.add.reduceat((joined < 0).astype(np.int64), ends - lengths)
             open_end = joined[ends - 1] >= 0
             bounds = np.maximum(lengths - 3 * seps - 2 * open_end, 0)
-            if self._face_set_lists is not None and self._face_set_lists[0] is nodes:
-                # every shape of the tree, in the order the walk meets them: its running
-                # sums stand for a count per shape
+            if lists is not None:               # every shape: running sums, no dict
+                self._face_set_lists = lists + (joined,)
                 self._shape_prefix = np.r_[0, np.cumsum(bounds)].tolist()
             else:
                 self._own_triangles.update(zip(map(id, nodes), bounds.tolist()))
@@ -826,9 +824,9 @@ class Builder:
         # the groups being visited, innermost last: (iterator over the nodes left to visit,
         # the state restored once they are done (a Separator's) or None, and the
         # (operation, argument) steps run then: "restore" a saved state, "restore_matrix",
-        # "end_inline" and an LOD's steps).  A group's nodes are visited
-        # by the inner ``for``, without a round trip through a stack per node; entering a
-        # group pushes its frame and goes on there.
+        # "end_inline" and an LOD's steps).  A group's nodes are visited by the inner
+        # ``for``, without a round trip through a stack per node; entering a group pushes
+        # its frame and goes on there.
         frames = [(iter((root,)), None, ())]
         push = frames.append
         active_inlines = [root_path]           # the files being read, outermost first
@@ -1699,8 +1697,9 @@ class Builder:
                         batch.append((chunk, node, st))
                     else:
                         alone.append(chunk)
+        # the budget pass's coordIndex lists, when its shapes are these (in this order)
         known = getattr(self, "_face_set_lists", None)
-        if groups is None or known is None or len(known) < 4 or len(known[0]) != len(nodes) \
+        if groups is None or known is None or len(known[0]) != len(nodes) \
                 or not all(map(operator.is_, known[0], nodes)):
             known = None
         done, rebuilt = self._batch_face_sets(batch, groups,
@@ -2183,11 +2182,7 @@ def _similarity(matrix):
 
 
 _KNOWN_ORDERINGS = ("CLOCKWISE", "COUNTERCLOCKWISE")
-_MATERIAL_BINDING, _MATERIAL_NODE = (operator.attrgetter("material_binding"),
-                                     operator.attrgetter("material"))
-#: what Builder._blocks reads of the state of each shape of the batch
-_STATE_OF_BATCH = operator.attrgetter("vertex_ordering", "shape_type", "lights",
-                                      "crease_angle", "identity")
+_MATERIAL_NODE = operator.attrgetter("material")
 
 
 #: the parts that close a Cone or Cylinder (VRML 1.0 ``parts``; ALL stands for them all)
