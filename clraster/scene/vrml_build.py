@@ -1697,8 +1697,10 @@ class Builder:
                         batch.append((chunk, node, st))
                     else:
                         alone.append(chunk)
-        # the budget pass's coordIndex lists, when its shapes are these (in this order)
+        # the budget pass's coordIndex lists, when its shapes are these (in this order);
+        # the batch holds them from here
         known = getattr(self, "_face_set_lists", None)
+        self._face_set_lists = None
         if groups is None or known is None or len(known[0]) != len(nodes) \
                 or not all(map(operator.is_, known[0], nodes)):
             known = None
