@@ -1682,28 +1682,28 @@ class Builder:
         instanced = self._instanced()
         nodes, states = zip(*self.records) if self.records else ((), ())
         groups = _Groups(states)
-        if (not instanced and set(map(_IS_A, nodes)) == {""}
-                and set(map(_TYPE, nodes)) == {"IndexedFaceSet"}
+        # the budget pass's coordIndex lists, when its shapes (small face sets, no others)
+        # are these, in this order; the batch holds them from here
+        known = getattr(self, "_face_set_lists", None)
+        self._face_set_lists = None
+        if known is not None and (len(known[0]) != len(nodes)
+                                  or not all(map(operator.is_, known[0], nodes))):
+            known = None
+        if (not instanced and (known is not None or (set(map(_IS_A, nodes)) == {""} and
+                                                     set(map(_TYPE, nodes)) == {"IndexedFaceSet"}))
                 and max(map(_TEXTURE, groups.states)) < 0
                 and set(map(id, map(_NORMALS, groups.states))) == {id(None)}):
             # face sets only, none textured or with normals (read by C-level maps, the
             # state's values once per group)
             batch = list(zip(range(len(nodes)), nodes, states))
         else:
-            groups = None
+            groups = known = None
             for chunk, (node, st) in enumerate(self.records):
                 if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
                     if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
                         batch.append((chunk, node, st))
                     else:
                         alone.append(chunk)
-        # the budget pass's coordIndex lists, when its shapes are these (in this order);
-        # the batch holds them from here
-        known = getattr(self, "_face_set_lists", None)
-        self._face_set_lists = None
-        if groups is None or known is None or len(known[0]) != len(nodes) \
-                or not all(map(operator.is_, known[0], nodes)):
-            known = None
         done, rebuilt = self._batch_face_sets(batch, groups,
                                               None if known is None else known[1:])
         alone = set(alone) | {item[0] for item in rebuilt}
