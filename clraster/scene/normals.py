@@ -61,72 +61,133 @@ def face_normals(positions, triangles, faces_of_tri=None):
 BLOCK_MAX_DEGREE = 12
 
 
-def _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_crease, out, dest):
-    """Normals of the corners at creased vertices, into ``out[dest]``.  The corners are
-    sorted by vertex (groups given by starts/lengths; ``tri_of``: each one's triangle,
-    ``counts``: whether it counts its face at its vertex); a corner's normal is the
-    normalised sum of the unit normals ``fn`` of the faces at its vertex within the crease
-    angle (its own face always; each face once); ``cos_crease`` is one cosine or one per
-    corner.  Every corner sums its vertex's faces in the same (group) order, so corners
-    taking the same faces get bit-identical normals and merge into one vertex later.
+def _pairwise(fn, face_id, tri_of, counts, lengths, cos_crease):
+    """((n, 3) normals, (n,) first equal corners) of the n corners at creased vertices,
+    sorted by vertex, the vertices ordered by min(degree, BLOCK_MAX_DEGREE + 1) (see
+    :func:`_by_degree`; ``lengths``: each vertex's corners; ``tri_of``: each corner's
+    triangle, ``counts``: whether it counts its face at its vertex).  A corner's normal is
+    the normalised sum of the unit normals ``fn`` of the faces at its vertex within the
+    crease angle (its own face always; each face once); ``cos_crease`` is one cosine or
+    one per corner.  Every corner sums its vertex's faces in the same (group) order, so
+    corners taking the same faces get bit-identical normals; the second array gives each
+    corner the first corner of its vertex whose normal equals its own (zero signs aside):
+    the corners that make one vertex of the scene.
 
-    Vertices of the same degree d (up to BLOCK_MAX_DEGREE) go as (vertices, d) blocks (see
+    Vertices of the same degree d (up to BLOCK_MAX_DEGREE) go as (d, vertices) blocks (see
     :func:`_pairwise_block`), ROWS_PER_SLICE corners at a time; higher degrees go through
     :func:`_pairwise_prefix`.  Work is the sum over vertices of degree**2; a face that is
     not taken adds nothing (rather than 0.0, which leaves a sum that starts at +0.0 as it
     is)."""
+    n = len(tri_of)
     per_corner = np.ndim(cos_crease) > 0
-    fn_xyz = tuple(np.ascontiguousarray(fn[:, c]) for c in range(3))    # for the blocks
-    # (np.unique would import numpy.ma on its first call: 15 ms of a first load)
-    degrees = np.flatnonzero(np.bincount(np.minimum(lengths, BLOCK_MAX_DEGREE + 1)))
-    for d in degrees[degrees <= BLOCK_MAX_DEGREE].tolist():
-        of_d = starts[lengths == d]
-        step = max(1, ROWS_PER_SLICE // d)            # vertices a slice: small temporaries
-        for at in range(0, len(of_d), step):
-            rows = (of_d[at:at + step, None] + np.arange(d)).reshape(-1)
-            _pairwise_block(fn, fn_xyz, face_id, tri_of[rows], counts[rows], d,
-                            cos_crease[rows].reshape(-1, d, 1) if per_corner else cos_crease,
-                            out, dest[rows])
-    high = lengths > BLOCK_MAX_DEGREE
-    if high.any():
-        h_len = lengths[high]
-        h_start = np.cumsum(h_len) - h_len
-        rows = np.repeat(starts[high] - h_start, h_len) + np.arange(int(h_len.sum()))
-        tris = tri_of[rows]
-        sums = _pairwise_prefix(np.take(fn, tris, axis=0), face_id[tris], counts[rows],
-                                h_start, h_len, cos_crease[rows] if per_corner else cos_crease)
-        out[dest[rows]] = _normalized(sums, out=sums)
+    unit, equal_to = np.empty((n, 3)), np.empty(n, np.intp)
+    degree = np.minimum(lengths, BLOCK_MAX_DEGREE + 1)
+    # each degree's vertices are one run of groups, so its corners are rows at..end
+    group_at = np.searchsorted(degree, np.arange(1, BLOCK_MAX_DEGREE + 3))
+    row_at = np.r_[0, np.cumsum(lengths)][group_at]
+    for d in range(1, BLOCK_MAX_DEGREE + 1):
+        step = max(1, ROWS_PER_SLICE // d) * d        # whole vertices: small temporaries
+        for at in range(row_at[d - 1], row_at[d], step):
+            rows = slice(at, min(at + step, row_at[d]))
+            first_equal = _pairwise_block(fn, face_id, tri_of[rows], counts[rows], d,
+                                          cos_crease[rows] if per_corner else cos_crease,
+                                          unit[rows])
+            equal_to[rows] = (np.arange(at, rows.stop, d) + first_equal).T.reshape(-1)
+    at = row_at[BLOCK_MAX_DEGREE]
+    if at < n:
+        h_len = lengths[group_at[BLOCK_MAX_DEGREE]:]
+        tris = tri_of[at:]
+        sums = _pairwise_prefix(np.take(fn, tris, axis=0), face_id[tris], counts[at:],
+                                np.cumsum(h_len) - h_len, h_len,
+                                cos_crease[at:] if per_corner else cos_crease)
+        unit[at:] = _normalized(sums, out=sums)
+        equal_to[at:] = at + _first_equal_rows(np.repeat(np.arange(len(h_len)), h_len),
+                                               unit[at:])
+    return unit, equal_to
 
 
-def _pairwise_block(fn, fn_xyz, face_id, tris, counts, d, limit, out, dest):
+def _by_degree(lengths):
+    """(groups, rows): the groups of corners (``lengths``, in order) ordered by
+    min(length, BLOCK_MAX_DEGREE + 1), keeping their order otherwise, and the rows that put
+    the corners in that order (None when they already are)."""
+    degree = np.minimum(lengths, BLOCK_MAX_DEGREE + 1)
+    if not (degree[1:] < degree[:-1]).any():
+        return lengths, None
+    by_degree = stable_order(degree)
+    moved = lengths[by_degree]
+    starts = np.cumsum(lengths) - lengths
+    rows = np.repeat(starts[by_degree] - (np.cumsum(moved) - moved), moved) \
+        + np.arange(int(moved.sum()))
+    return moved, rows
+
+
+def _pairwise_block(fn, face_id, tris, counts, d, limit, out):
     """_pairwise for the corners of vertices of degree ``d``, each vertex's d corners in a
-    row (``fn_xyz``: the face normals' x, y and z columns; ``tris``: each corner's
-    triangle; ``limit``: the cosine, or one per corner shaped (vertices, d, 1)): the
-    (d, d, vertices) angles at once, then d passes, pass k adding the face of each
-    vertex's corner k to the corners of that vertex that take it.  The arrays are laid
-    out (d, vertices), so that every operation runs along the vertices (a few corners of
-    a vertex make inner loops too short); the angles are einsum's, as in
-    :func:`_pairwise_prefix`."""
+    row (``tris``: each corner's triangle; ``limit``: the cosine, or one per corner), their
+    normals into ``out``: the cosine of each of a vertex's d * (d - 1) / 2 pairs of faces
+    gives which corners take which faces; a corner taking its own face alone gets that
+    face's normal, normalised as its sum would be, and the vertices with a corner taking
+    more go through d passes, pass k adding the face of each vertex's corner k to the
+    corners of that vertex that take it.  The arrays are laid out (d, vertices), so that
+    every operation runs along the vertices (a few corners of a vertex make inner loops
+    too short); the cosines are einsum's over (vertices, 3) rows, as in
+    :func:`_pairwise_prefix`.  Returns (d, vertices): for each corner, the first corner of
+    its vertex with an equal normal (zero signs aside)."""
     corner = tris.reshape(-1, d).T                       # (d, vertices)
     normals = np.take(fn, corner, axis=0)                # (d, vertices, 3)
-    # [k, j, g]: the cosine between the faces of corners j and k of vertex g
-    cosines = np.einsum("jgc,kgc->kjg", normals, normals)
-    x, y, z = (np.take(column, corner) for column in fn_xyz)
+    n_v = corner.shape[1]
     face = face_id[corner]
     counted = counts.reshape(-1, d).T
-    if np.ndim(limit):
-        limit = limit.reshape(-1, d).T
-    sx, sy, sz = np.zeros_like(x), np.zeros_like(x), np.zeros_like(x)
-    for k in range(d):
-        # [j, g]: corner j of vertex g takes the face of its corner k
-        take = cosines[k] > limit
-        take |= face == face[k]
-        take &= counted[k]
-        np.add(sx, x[k], out=sx, where=take)
-        np.add(sy, y[k], out=sy, where=take)
-        np.add(sz, z[k], out=sz, where=take)
-    sums = np.stack([sx.T, sy.T, sz.T], axis=-1).reshape(-1, 3)
-    out[dest] = _normalized(sums, out=sums)
+    limits = limit.reshape(-1, d).T if np.ndim(limit) else (limit,) * d
+    # [k, j, g]: corner j of vertex g takes the face of its corner k (a pair's cosine is
+    # the same both ways; its own face when it counts it)
+    take = np.empty((d, d, n_v), bool)
+    for j in range(d):
+        take[j, j] = counted[j]
+        for k in range(j + 1, d):
+            cosine = np.einsum("ij,ij->i", normals[j], normals[k])
+            same_face = face[j] == face[k]
+            np.greater(cosine, limits[j], out=take[k, j])
+            take[k, j] |= same_face
+            take[k, j] &= counted[k]
+            np.greater(cosine, limits[k], out=take[j, k])
+            take[j, k] |= same_face
+            take[j, k] &= counted[j]
+    # 0.0 + its own face's normal (a sum from +0.0), normalised
+    unit = _normalized(normals.reshape(-1, 3) + 0.0).reshape(d, n_v, 3)
+    busy = np.flatnonzero(((take.sum(axis=0) != 1) | ~counted).any(axis=0))
+    if len(busy):
+        part, taken = normals[:, busy], take[:, :, busy]
+        sums = np.zeros_like(part)
+        for k in range(d):
+            for c in range(3):              # by component: a (d, busy, 1) mask runs slowly
+                np.add(sums[:, :, c], part[k, :, c], out=sums[:, :, c], where=taken[k])
+        unit[:, busy] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3)) \
+            .reshape(d, len(busy), 3)
+    void_rows = np.dtype((np.void, 24))                  # rows moved as 24-byte items
+    out.view(void_rows).reshape(n_v, d)[:] = unit.view(void_rows)[..., 0].T
+    bits = (unit + 0.0).view(np.uint64)
+    first_equal = np.broadcast_to(np.arange(d)[:, None], (d, n_v)).copy()
+    for j in range(1, d):
+        for i in range(j - 1, -1, -1):               # the lowest i equal to j is kept
+            same = bits[i, :, 0] == bits[j, :, 0]
+            same &= bits[i, :, 1] == bits[j, :, 1]
+            same &= bits[i, :, 2] == bits[j, :, 2]
+            np.copyto(first_equal[j], i, where=same)
+    return first_equal
+
+
+def _first_equal_rows(group, rows):
+    """(n,) for each of the (n, 3) ``rows`` the first row of its ``group`` equal to it
+    (zero signs aside), by one stable sort of (group, bits)."""
+    bits = (rows + 0.0).view(np.uint64)
+    order = np.lexsort((bits[:, 2], bits[:, 1], bits[:, 0], group))
+    g, b = group[order], bits[order]
+    new = np.r_[True, (g[1:] != g[:-1]) | (b[1:] != b[:-1]).any(axis=1)]
+    run_first = order[np.maximum.accumulate(np.where(new, np.arange(len(order)), 0))]
+    out = np.empty(len(rows), np.intp)
+    out[order] = run_first
+    return out
 
 
 def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease):
@@ -153,20 +214,25 @@ def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease):
     return acc
 
 
-def _first_corners(corner_vertex, tri_face, shared):
-    """(C,) bool: the corners that count their face at their vertex (``tri_face``: each
-    triangle's face).  A face counts once per vertex, so of a polygon's triangles meeting
-    at a vertex only the first corner does (a triangle touches a vertex once, so without
-    shared faces every corner counts)."""
-    first = np.ones(len(corner_vertex), bool)
-    if shared and not _first_by_lags(corner_vertex, tri_face, first):
+def _first_corners(corner_vertex, tri_face):
+    """((C,) bool, (C,) ints): the corners that count their face at their vertex
+    (``tri_face``: each triangle's face), and for each corner how many corners before it
+    is the first corner of its face at its vertex (0 for that corner itself).  A face
+    counts once per vertex, so of a polygon's triangles meeting at a vertex only the first
+    corner does."""
+    back = _first_by_lags(corner_vertex, tri_face)
+    if back is None:
         # one int64 key per (face, vertex); a stable sort keeps equal keys in corner order,
         # and is near linear here because the corners already come face by face
         key = (_dense_ids(np.repeat(tri_face, 3)).astype(np.int64)
                * (int(corner_vertex.max()) + 1) + corner_vertex)
         vf = stable_order(key)
-        first[vf[1:]] = key[vf[1:]] != key[vf[:-1]]
-    return first
+        new = np.empty(len(vf), bool)
+        new[:1] = True
+        new[1:] = key[vf[1:]] != key[vf[:-1]]
+        back = np.empty(len(vf), np.intp)
+        back[vf] = vf - vf[np.maximum.accumulate(np.where(new, np.arange(len(vf)), 0))]
+    return back == 0, back
 
 
 def _polygon_sums(n, faces):
@@ -199,38 +265,40 @@ def _face_runs(face):
 MAX_LAG = 6
 
 
-def _first_by_lags(corner_vertex, face, first):
-    """_first_corners without a sort, for faces whose triangles are adjacent and at most
-    MAX_LAG + 1 (small polygons, as exporters write them): each corner is compared with the
-    corners before it in its triangle and in the triangles before it in its face.  Sets
-    ``first`` and returns True, or returns False (``first`` untouched) for other faces."""
+def _first_by_lags(corner_vertex, face):
+    """The offsets of :func:`_first_corners` without a sort, for faces whose triangles are
+    adjacent and at most MAX_LAG + 1 (small polygons, as exporters write them), as (C,)
+    int8; None for other faces.  Each corner is compared with the corners before it in its
+    triangle and in the triangles before it in its face, the nearest first, so that the
+    earliest equal corner is the one kept."""
     run = _face_runs(face)
     if run is None:
-        return False
-    tri = corner_vertex.reshape(-1, 3)
-    out = first.reshape(-1, 3)
-    out[:, 1] = tri[:, 1] != tri[:, 0]
-    out[:, 2] = (tri[:, 2] != tri[:, 0]) & (tri[:, 2] != tri[:, 1])
+        return None
     m = int(run.max())
-    if m == int(run.min()):                 # equal faces (quads): over (faces, m, 3) views
-        tri_f, out_f = tri.reshape(-1, m, 3), out.reshape(-1, m, 3)
-        for t in range(1, m):
-            for j in range(3):
-                c = tri_f[:, t, j]
-                for earlier in range(t):
-                    e = tri_f[:, earlier]
-                    out_f[:, t, j] &= (e[:, 0] != c) & (e[:, 1] != c) & (e[:, 2] != c)
-        return True
+    if m == int(run.min()):                 # equal faces (quads): over (faces, 3 m) views
+        corners = corner_vertex.reshape(-1, 3 * m)
+        back = np.zeros(corners.shape, np.int8)
+        for p in range(1, 3 * m):
+            c, out = corners[:, p], back[:, p]
+            for q in range(p - 1, -1, -1):
+                np.copyto(out, p - q, where=corners[:, q] == c)
+        return back.reshape(-1)
+    tri = corner_vertex.reshape(-1, 3)
+    back = np.zeros(tri.shape, np.int8)
+    np.copyto(back[:, 1], 1, where=tri[:, 1] == tri[:, 0])
+    np.copyto(back[:, 2], 1, where=tri[:, 2] == tri[:, 1])
+    np.copyto(back[:, 2], 2, where=tri[:, 2] == tri[:, 0])
     for lag in range(1, m):
         rows = np.flatnonzero(face[lag:] == face[:-lag])     # triangles rows + lag
         if not len(rows):
             break
         earlier, now = np.take(tri, rows, axis=0), np.take(tri, rows + lag, axis=0)
         for j in range(3):
-            c = now[:, j]
-            seen = (earlier[:, 0] == c) | (earlier[:, 1] == c) | (earlier[:, 2] == c)
-            out[rows[seen] + lag, j] = False
-    return True
+            c, out = now[:, j], back[rows + lag, j]
+            for i in range(2, -1, -1):
+                np.copyto(out, 3 * lag + j - i, where=earlier[:, i] == c)
+            back[rows + lag, j] = out
+    return back.reshape(-1)
 
 
 def _dense_ids(ids):
@@ -253,11 +321,13 @@ def _normalized(v, out=None):
     ROWS_PER_SLICE rows at a time."""
     out = np.empty_like(v) if out is None else out
     for rows in _slices(len(v)):
-        part = v[rows]
-        length = np.sqrt(np.einsum("ij,ij->i", part, part))[:, None]
+        part, to = v[rows], out[rows]
+        length = np.sqrt(np.einsum("ij,ij->i", part, part))
         zero = ~(length > 0)                             # NaN too
-        np.divide(part, np.where(zero, 1.0, length), out=out[rows])
-        out[rows][zero[:, 0]] = 0.0
+        length[zero] = 1.0
+        for c in range(part.shape[1]):      # by column: a (rows, 1) divisor runs row by row
+            np.divide(part[:, c], length, out=to[:, c])
+        to[zero] = 0.0
     return out
 
 
@@ -289,9 +359,10 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         else len(np.unique(face_id)) < n_t)
     fn = face_normals(positions, tri, face_id if shared else None)
     if shared:
-        first = _first_corners(tri.reshape(-1), face_id, True).reshape(n_t, 3)
+        first, back = _first_corners(tri.reshape(-1), face_id)
+        first = first.reshape(n_t, 3)
     else:                               # without shared faces every corner counts
-        first = np.broadcast_to(True, (n_t, 3))
+        first, back = np.broadcast_to(True, (n_t, 3)), None
 
     # the fast path works a triangle column at a time (corner k of every triangle), so no
     # (corners, 3) array is made: on a million triangles those are 72 MB each
@@ -315,60 +386,90 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
             ok = (np.einsum("ij,ij->i", f, np.take(mean, t[:, k], axis=0)) > limit) | flat_face
             creased[t[~ok, k]] = True
 
-    def corner_normals(subset=None):
+    def corner_normals(subset=None, keys=False):
         """(S, 3, 3) normals of the corners of triangles ``subset`` (default: all); a
-        creased vertex's triangles must all be in it."""
-        sub = np.arange(n_t) if subset is None else np.asarray(subset)
-        corner_vertex = (tri if subset is None else tri[sub]).reshape(-1).astype(np.intp)
+        creased vertex's triangles must all be in it.  keys=True returns instead the
+        vertices the corners make: ((S * 3,) int64 keys, normals of keys) -- two corners
+        get the same key exactly when they have the same position and the same normal
+        (zero signs aside), the keys are ints from 0 below n_p + 3 S (a corner at a smooth
+        vertex gets its position index), and the function gives the (k, 3) normals of k
+        keys, the rows the (S, 3, 3) array would hold."""
+        sub = None if subset is None else np.asarray(subset)
+        corner_vertex = (tri if sub is None else tri[sub]).reshape(-1)
         slow = np.flatnonzero(creased[corner_vertex])
+        key = corner_vertex.astype(np.int64) if keys else None
+        unit = copies = order = None
+        if len(slow):
+            counts_all = first.reshape(-1) if sub is None else first[sub].reshape(-1)
+            cos_full = _per_triangle_cos(crease_angle, n_t, False)
+            summed = slow
+            if back is not None:
+                later = slow[~counts_all[slow]]
+                if len(later):
+                    copies = _later_corners(later, back, sub, cos_full)
+                if copies is not None:              # only the first corners are summed
+                    summed = slow[counts_all[slow]]
+            order = summed[stable_order(corner_vertex[summed])]
+            sorted_v = corner_vertex[order]
+            starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
+            lengths, rows = _by_degree(np.diff(np.r_[starts, len(sorted_v)]))
+            if rows is not None:
+                order = order[rows]
+            tri_of = order // 3 if sub is None else sub[order // 3]
+            if np.ndim(cos_full):
+                cos_full = cos_full[tri_of]
+            unit, equal_to = _pairwise(fn, face_id, tri_of, counts_all[order], lengths,
+                                       cos_full)
+        if keys:
+            if order is not None:
+                key[order] = n_p + equal_to
+                if copies is not None:
+                    key[copies[0]] = key[copies[1]]
+
+            def normals_of(k):
+                at_slow = k >= n_p
+                out = np.take(mean, np.where(at_slow, 0, k), axis=0)
+                if unit is not None and at_slow.any():
+                    out[at_slow] = unit[k[at_slow] - n_p]
+                return out
+            return key, normals_of
         if len(slow) == len(corner_vertex):          # every corner is set below
             acc = np.empty((len(corner_vertex), 3))
         else:                                         # normalised; the others set below
             acc = np.take(mean, corner_vertex, axis=0)
-        if len(slow):
-            order = slow[stable_order(corner_vertex[slow])]
-            counts = first[sub].reshape(-1)[order]
-            tri_of = sub[order // 3]
-            cos_full = _per_triangle_cos(crease_angle, n_t, False)
-            if np.ndim(cos_full):
-                cos_full = cos_full[tri_of]
-            copies = _later_corners(order, counts, corner_vertex, face_id[tri_of], cos_full)
-            if copies is not None:              # only the first corners are summed
-                keep = counts
-                order, tri_of, counts = order[keep], tri_of[keep], counts[keep]
-                if np.ndim(cos_full):
-                    cos_full = cos_full[keep]
-            sorted_v = corner_vertex[order]
-            starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
-            lengths = np.diff(np.r_[starts, len(sorted_v)])
-            _pairwise(fn, face_id, tri_of, counts, starts, lengths, cos_full, acc, order)
-            if copies is not None:              # rows copied as 24-byte items: one gather
-                rows = acc.view(np.dtype((np.void, acc.itemsize * 3))).reshape(-1)
+        if order is not None:                       # rows moved as 24-byte items
+            rows = acc.view(np.dtype((np.void, acc.itemsize * 3))).reshape(-1)
+            rows[order] = unit.view(rows.dtype).reshape(-1)
+            if copies is not None:
                 rows[copies[0]] = rows[copies[1]]
-        return acc.reshape(len(sub), 3, 3)
+        return acc.reshape(-1, 3, 3)
     return mean, creased, corner_normals
 
 
-def _later_corners(order, counts, corner_vertex, face, cos):
-    """(corners, their sources) for the corners ``order`` (sorted by vertex; ``face``: each
-    one's face, ``cos``: the cosine, or each one's) that do not count their face at their
-    vertex (``counts`` False): such a corner takes the faces that the first corner of its
-    face there takes (with the same face normal, face and angle: the same numbers), so its
-    sum is that corner's, bit for bit.  The source is the last
-    counting corner before it, which is that first corner when a face's triangles are
-    adjacent (as the builder gives them); None when every corner counts, or when a source
-    differs in vertex, face or angle (then every corner is summed)."""
-    if counts.all():
-        return None
-    later = np.flatnonzero(~counts)
-    src = np.maximum.accumulate(np.where(counts, np.arange(len(order)), 0))[later]
-    same = face[src] == face[later]
-    same &= corner_vertex[order[src]] == corner_vertex[order[later]]
+def _later_corners(later, back, subset, cos):
+    """(corners, their sources) for the corners ``later`` of the triangles ``subset``
+    (None: all) that do not count their face at their vertex, ``back`` (of every corner)
+    giving how far before each one the first corner of its face at its vertex is: a later
+    corner takes the faces that its source takes (with the same face normal and face: the
+    same numbers), so its sum is the source's, bit for bit, when their crease angles agree
+    (``cos``: the cosine, or each triangle's).  None where an angle differs or a source is
+    not in the subset (then every corner is summed)."""
+    if subset is None:
+        src = later - back[later]
+    else:
+        at = subset[later // 3] * 3 + later % 3               # corners of all triangles
+        src_all = at - back[at]
+        local = np.full(len(back) // 3, -1, np.intp)
+        local[subset] = np.arange(len(subset))
+        src_tri = local[src_all // 3]
+        if (src_tri < 0).any():
+            return None
+        src = src_tri * 3 + src_all % 3
     if np.ndim(cos):
-        same &= cos[src] == cos[later]
-    if not same.all():
-        return None
-    return order[later], order[src]
+        tri_of = (later, src) if subset is None else (at, src_all)
+        if not (cos[tri_of[0] // 3] == cos[tri_of[1] // 3]).all():
+            return None
+    return later, src
 
 
 def crease_normals(positions, triangles, crease_angle, faces_of_tri=None, per_vertex=False):

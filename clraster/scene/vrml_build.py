@@ -1874,9 +1874,22 @@ class Builder:
         if len(dedupe):
             t_d = tris if all_dedupe else tris[dedupe]
             is_given = given[dedupe]
-            if not is_given.any():                  # generated normals only: no copy
-                cn = corner_normals(None if gen is every and all_dedupe else
-                                    dedupe if gen is every else np.searchsorted(gen, dedupe))
+            # a vertex per distinct (position, normal, material, texture coordinate)
+            corner_pos = t_d.reshape(-1)
+            others = [(corner_mat if all_dedupe else corner_mat[dedupe]).reshape(-1)]
+            if textured:
+                uv_all = np.concatenate([b.uv if b.uv is not None else
+                                         np.zeros((len(b.tris), 3, 2)) for b in blocks])
+                uv_sel = uv_all[dedupe if order is None else order[dedupe]]
+                others.append(uv_sel.reshape(-1, 2) + 0.0)
+            if not is_given.any():
+                # generated normals only: the crease analysis numbers each corner's
+                # (position, normal), so the normals of the vertices alone are made
+                keys, normals_of = corner_normals(
+                    None if gen is every and all_dedupe else
+                    dedupe if gen is every else np.searchsorted(gen, dedupe), keys=True)
+                first, inverse = _first_seen_keyed(keys, others)
+                v_nrm.append(normals_of(keys[first]) + 0.0)           # -0.0 -> 0.0
             else:
                 cn = np.empty((len(dedupe), 3, 3))
                 rows = np.flatnonzero(is_given)
@@ -1889,24 +1902,15 @@ class Builder:
                     gen_pos = dedupe[rows] if gen is every else np.searchsorted(gen,
                                                                                 dedupe[rows])
                     cn[rows] = corner_normals(gen_pos)
-            # a vertex per distinct (position, normal, material, texture coordinate)
-            corner_pos = t_d.reshape(-1)
-            np.add(cn, 0.0, out=cn)                                 # -0.0 -> 0.0
-            columns = [cn.reshape(-1, 3),
-                       (corner_mat if all_dedupe else corner_mat[dedupe]).reshape(-1)]
-            if textured:
-                uv_all = np.concatenate([b.uv if b.uv is not None else
-                                         np.zeros((len(b.tris), 3, 2)) for b in blocks])
-                uv_sel = uv_all[dedupe if order is None else order[dedupe]]
-                columns.append(uv_sel.reshape(-1, 2) + 0.0)
-            first, inverse = _first_seen_corners(corner_pos, columns)
+                np.add(cn, 0.0, out=cn)                             # -0.0 -> 0.0
+                first, inverse = _first_seen_corners(corner_pos, [cn.reshape(-1, 3)] + others)
+                v_nrm.append(cn.reshape(-1, 3)[first])
             src = corner_pos[first].astype(np.int64)
             v_pos.append(positions[src])
-            v_nrm.append(columns[0][first])
-            v_mat.append(columns[1][first].astype(np.int64))
+            v_mat.append(others[0][first].astype(np.int64))
             v_chunk.append(pos_chunk[src])
             if textured:
-                v_uv.append(columns[2][first])
+                v_uv.append(others[1][first])
             if all_dedupe:
                 out_tris = inverse.reshape(-1, 3).astype(np.int64, copy=False)
             else:
@@ -2089,6 +2093,30 @@ def _first_seen_corners(positions, columns):
         first, inverse = _first_seen(key.view(np.dtype((np.void, 8 * key.shape[1])))
                                      .reshape(-1))
     return first, inverse
+
+
+def _first_seen_keyed(keys, columns):
+    """(first, inverse) as :func:`_first_seen_corners` gives them, of corners given by
+    ``keys`` (ints from 0 that stand for their position and normal, equal exactly when
+    both are) and the int64 or float64 ``columns`` ((n,) or (n, k) each), by exact bits.
+    Where every corner's columns are those of its key's first corner (one material and
+    texture coordinate per vertex, as most shapes have them) the keys alone number the
+    vertices, by one pass over a table of the keys; else the columns are hashed, grouped
+    by key."""
+    n = len(keys)
+    if not n:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    index = np.arange(n)
+    first_of = np.full(int(keys.max()) + 1, n, np.intp)
+    np.minimum.at(first_of, keys, index)
+    rep = first_of[keys]                                # each corner's key's first corner
+    bits = [np.ascontiguousarray(c).view(np.uint64) for c in columns]
+    if not all(np.array_equal(b[rep], b) for b in bits):
+        return _first_seen_corners(keys, columns)
+    first = np.flatnonzero(rep == index)
+    rank = np.empty(n, np.intp)
+    rank[first] = np.arange(len(first))
+    return first, rank[rep]
 
 
 def _first_seen_grouped(values, groups):
