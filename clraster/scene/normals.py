@@ -21,8 +21,9 @@ def stable_order(keys):
         return np.argsort(keys, kind="stable")
     order, shift = None, 0
     while order is None or top >> shift:
-        digits = ((keys if order is None else keys[order]) >> shift) & 0xFFFF
-        step = np.argsort(digits.astype(np.uint16), kind="stable")
+        part = keys if order is None else keys[order]
+        # the cast keeps the low 16 bits of the (non-negative) keys
+        step = np.argsort((part >> shift if shift else part).astype(np.uint16), kind="stable")
         order = step if order is None else order[step]
         shift += 16
     return order
@@ -40,7 +41,13 @@ def face_normals(positions, triangles, faces_of_tri=None):
     per component: np.cross's general machinery costs twice as much on a million
     triangles, for the same operations in the same order; it runs ROWS_PER_SLICE
     triangles at a time, so its temporaries stay small."""
-    tri = np.asarray(triangles)
+    faces = None if faces_of_tri is None else np.asarray(faces_of_tri)
+    return _face_normals(positions, np.asarray(triangles), faces,
+                         None if faces is None else _face_runs(faces))
+
+
+def _face_normals(positions, tri, faces, runs):
+    """:func:`face_normals`, given the faces' runs of triangles (:func:`_face_runs`)."""
     n = np.empty((len(tri), 3))
     for rows in _slices(len(tri)):
         t = tri[rows]
@@ -51,8 +58,8 @@ def face_normals(positions, triangles, faces_of_tri=None):
         out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
         out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
         out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    if faces_of_tri is not None and len(tri):
-        _polygon_sums(n, np.asarray(faces_of_tri))
+    if faces is not None and len(tri):
+        _polygon_sums(n, faces, runs)
     return _normalized(n, out=n)
 
 
@@ -62,16 +69,16 @@ BLOCK_MAX_DEGREE = 12
 
 
 def _pairwise(fn, face_id, tri_of, counts, lengths, cos_crease):
-    """((n, 3) normals, (n,) first equal corners) of the n corners at creased vertices,
-    sorted by vertex, the vertices ordered by min(degree, BLOCK_MAX_DEGREE + 1) (see
-    :func:`_by_degree`; ``lengths``: each vertex's corners; ``tri_of``: each corner's
-    triangle, ``counts``: whether it counts its face at its vertex).  A corner's normal is
-    the normalised sum of the unit normals ``fn`` of the faces at its vertex within the
-    crease angle (its own face always; each face once); ``cos_crease`` is one cosine or
-    one per corner.  Every corner sums its vertex's faces in the same (group) order, so
-    corners taking the same faces get bit-identical normals; the second array gives each
-    corner the first corner of its vertex whose normal equals its own (zero signs aside):
-    the corners that make one vertex of the scene.
+    """((n, 3) normals, (n,) first equal corners) of the n corners at creased vertices in
+    the layout of :func:`_block_layout` (``lengths``: each vertex's corners, in that
+    order; ``tri_of``: each corner's triangle, ``counts``: whether it counts its face at
+    its vertex).  A corner's normal is the normalised sum of the unit normals ``fn`` of the
+    faces at its vertex within the crease angle (its own face always; each face once);
+    ``cos_crease`` is one cosine or one per corner.  Every corner sums its vertex's faces
+    in the same order (the corners' order), so corners taking the same faces get
+    bit-identical normals; the second array gives each corner the first corner of its
+    vertex whose normal equals its own (zero signs aside): the corners that make one
+    vertex of the scene.
 
     Vertices of the same degree d (up to BLOCK_MAX_DEGREE) go as (d, vertices) blocks (see
     :func:`_pairwise_block`), ROWS_PER_SLICE corners at a time; higher degrees go through
@@ -81,21 +88,20 @@ def _pairwise(fn, face_id, tri_of, counts, lengths, cos_crease):
     n = len(tri_of)
     per_corner = np.ndim(cos_crease) > 0
     unit, equal_to = np.empty((n, 3)), np.empty(n, np.intp)
-    degree = np.minimum(lengths, BLOCK_MAX_DEGREE + 1)
-    # each degree's vertices are one run of groups, so its corners are rows at..end
-    group_at = np.searchsorted(degree, np.arange(1, BLOCK_MAX_DEGREE + 3))
-    row_at = np.r_[0, np.cumsum(lengths)][group_at]
-    for d in range(1, BLOCK_MAX_DEGREE + 1):
-        step = max(1, ROWS_PER_SLICE // d) * d        # whole vertices: small temporaries
-        for at in range(row_at[d - 1], row_at[d], step):
-            rows = slice(at, min(at + step, row_at[d]))
-            first_equal = _pairwise_block(fn, face_id, tri_of[rows], counts[rows], d,
-                                          cos_crease[rows] if per_corner else cos_crease,
-                                          unit[rows])
-            equal_to[rows] = (np.arange(at, rows.stop, d) + first_equal).T.reshape(-1)
-    at = row_at[BLOCK_MAX_DEGREE]
-    if at < n:
-        h_len = lengths[group_at[BLOCK_MAX_DEGREE]:]
+    blocks, high = _block_runs(lengths)
+    # what a corner taking its own face alone gets, 0.0 + the face's normal normalised:
+    # each triangle's once, when the blocks hold more corners than there are triangles
+    lone = _normalized(fn + 0.0) if blocks and blocks[-1][2] >= len(fn) else None
+    for d, at, end in blocks:
+        rows = slice(at, end)
+        first_equal = _pairwise_block(fn, lone, face_id, tri_of[rows], counts[rows], d,
+                                      cos_crease[rows] if per_corner else cos_crease,
+                                      unit[rows].reshape(d, -1, 3))
+        n_v = (end - at) // d
+        equal_to[rows] = (first_equal * n_v + np.arange(at, at + n_v)).reshape(-1)
+    if high < len(lengths):
+        at = int(np.sum(lengths[:high]))
+        h_len = lengths[high:]
         tris = tri_of[at:]
         sums = _pairwise_prefix(np.take(fn, tris, axis=0), face_id[tris], counts[at:],
                                 np.cumsum(h_len) - h_len, h_len,
@@ -106,67 +112,98 @@ def _pairwise(fn, face_id, tri_of, counts, lengths, cos_crease):
     return unit, equal_to
 
 
-def _by_degree(lengths):
-    """(groups, rows): the groups of corners (``lengths``, in order) ordered by
-    min(length, BLOCK_MAX_DEGREE + 1), keeping their order otherwise, and the rows that put
-    the corners in that order (None when they already are)."""
+def _block_runs(lengths):
+    """([(d, first row, end row)], first high group) of corners grouped by vertex
+    (``lengths``: each vertex's corners), the vertices ordered by min(degree,
+    BLOCK_MAX_DEGREE + 1): the blocks of :func:`_pairwise`, up to ROWS_PER_SLICE corners
+    of vertices of one degree each, and the first vertex of a higher degree."""
     degree = np.minimum(lengths, BLOCK_MAX_DEGREE + 1)
-    if not (degree[1:] < degree[:-1]).any():
-        return lengths, None
-    by_degree = stable_order(degree)
-    moved = lengths[by_degree]
-    starts = np.cumsum(lengths) - lengths
-    rows = np.repeat(starts[by_degree] - (np.cumsum(moved) - moved), moved) \
-        + np.arange(int(moved.sum()))
-    return moved, rows
+    group_at = np.searchsorted(degree, np.arange(1, BLOCK_MAX_DEGREE + 2)).tolist()
+    row_at = np.r_[0, np.cumsum(lengths)][group_at].tolist()
+    blocks = []
+    for d in range(1, BLOCK_MAX_DEGREE + 1):
+        step = max(1, ROWS_PER_SLICE // d) * d        # whole vertices: small temporaries
+        blocks += [(d, at, min(at + step, row_at[d])) for at in range(row_at[d - 1],
+                                                                       row_at[d], step)]
+    return blocks, group_at[BLOCK_MAX_DEGREE]
 
 
-def _pairwise_block(fn, face_id, tris, counts, d, limit, out):
-    """_pairwise for the corners of vertices of degree ``d``, each vertex's d corners in a
-    row (``tris``: each corner's triangle; ``limit``: the cosine, or one per corner), their
-    normals into ``out``: the cosine of each of a vertex's d * (d - 1) / 2 pairs of faces
-    gives which corners take which faces; a corner taking its own face alone gets that
-    face's normal, normalised as its sum would be, and the vertices with a corner taking
-    more go through d passes, pass k adding the face of each vertex's corner k to the
-    corners of that vertex that take it.  The arrays are laid out (d, vertices), so that
-    every operation runs along the vertices (a few corners of a vertex make inner loops
-    too short); the cosines are einsum's over (vertices, 3) rows, as in
-    :func:`_pairwise_prefix`.  Returns (d, vertices): for each corner, the first corner of
-    its vertex with an equal normal (zero signs aside)."""
-    corner = tris.reshape(-1, d).T                       # (d, vertices)
+def _block_layout(lengths, order):
+    """(lengths, order) for corners ``order`` sorted by vertex (``lengths``: each vertex's
+    corners): the vertices ordered by min(degree, BLOCK_MAX_DEGREE + 1), keeping their
+    order otherwise, and in each block of :func:`_block_runs` the corners laid out
+    (d, vertices) (corner 0 of each vertex, then corner 1, ...), so that a block's arrays
+    are read and written in place.  ``order`` is changed in place unless the vertices move."""
+    degree = np.minimum(lengths, BLOCK_MAX_DEGREE + 1)
+    if (degree[1:] < degree[:-1]).any():
+        by_degree = stable_order(degree)
+        moved = lengths[by_degree]
+        starts = np.cumsum(lengths) - lengths
+        order = order[np.repeat(starts[by_degree] - (np.cumsum(moved) - moved), moved)
+                      + np.arange(len(order))]
+        lengths = moved
+    for d, at, end in _block_runs(lengths)[0]:
+        if d > 1:
+            order[at:end] = order[at:end].reshape(-1, d).T.reshape(-1)
+    return lengths, order
+
+
+def _pairwise_block(fn, lone, face_id, tris, counts, d, limit, out):
+    """_pairwise for the corners of vertices of degree ``d`` laid out (d, vertices)
+    (``tris``: each corner's triangle; ``limit``: the cosine, or one per corner), their
+    normals into ``out`` (d, vertices, 3): the cosine of each of a vertex's d * (d - 1) / 2
+    pairs of faces gives which corners take which faces; a corner taking its own face
+    alone gets that face's normal, normalised as its sum would be (``lone``: those of the
+    triangles, or None), and the vertices with a
+    corner taking more go through d passes, pass k adding the face of each vertex's corner
+    k to the corners of that vertex that take it.  Every operation runs along the vertices
+    (a few corners of a vertex make inner loops too short); the cosines are einsum's over
+    (vertices, 3) rows, as in :func:`_pairwise_prefix`.  Returns (d, vertices): for each
+    corner, the first corner of its vertex with an equal normal (zero signs aside)."""
+    corner = tris.reshape(d, -1)                         # (d, vertices)
     normals = np.take(fn, corner, axis=0)                # (d, vertices, 3)
     n_v = corner.shape[1]
-    face = face_id[corner]
-    counted = counts.reshape(-1, d).T
-    limits = limit.reshape(-1, d).T if np.ndim(limit) else (limit,) * d
+    counted = counts.reshape(d, n_v)
+    # a vertex's counted corners have faces of their own: faces are compared only where
+    # a corner does not count its face (it takes it from the corner that does)
+    face = None if counts.all() else face_id[corner]
+    limits = limit.reshape(d, n_v) if np.ndim(limit) else (limit,) * d
     # [k, j, g]: corner j of vertex g takes the face of its corner k (a pair's cosine is
     # the same both ways; its own face when it counts it)
     take = np.empty((d, d, n_v), bool)
+    busy = np.zeros(n_v, bool)                   # a corner takes more than its own face
     for j in range(d):
         take[j, j] = counted[j]
         for k in range(j + 1, d):
             cosine = np.einsum("ij,ij->i", normals[j], normals[k])
-            same_face = face[j] == face[k]
             np.greater(cosine, limits[j], out=take[k, j])
-            take[k, j] |= same_face
-            take[k, j] &= counted[k]
             np.greater(cosine, limits[k], out=take[j, k])
-            take[j, k] |= same_face
-            take[j, k] &= counted[j]
+            if face is not None:
+                same_face = face[j] == face[k]
+                take[k, j] |= same_face
+                take[k, j] &= counted[k]
+                take[j, k] |= same_face
+                take[j, k] &= counted[j]
+            busy |= take[k, j]
+            busy |= take[j, k]
+    if face is not None:
+        busy |= ~counted.all(axis=0)
     # 0.0 + its own face's normal (a sum from +0.0), normalised
-    unit = _normalized(normals.reshape(-1, 3) + 0.0).reshape(d, n_v, 3)
-    busy = np.flatnonzero(((take.sum(axis=0) != 1) | ~counted).any(axis=0))
+    if lone is not None:
+        np.take(lone, corner, axis=0, out=out)
+    else:
+        np.add(normals, 0.0, out=out)
+        _normalized(out.reshape(-1, 3), out=out.reshape(-1, 3))
+    busy = np.flatnonzero(busy)
     if len(busy):
         part, taken = normals[:, busy], take[:, :, busy]
         sums = np.zeros_like(part)
         for k in range(d):
             for c in range(3):              # by component: a (d, busy, 1) mask runs slowly
                 np.add(sums[:, :, c], part[k, :, c], out=sums[:, :, c], where=taken[k])
-        unit[:, busy] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3)) \
+        out[:, busy] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3)) \
             .reshape(d, len(busy), 3)
-    void_rows = np.dtype((np.void, 24))                  # rows moved as 24-byte items
-    out.view(void_rows).reshape(n_v, d)[:] = unit.view(void_rows)[..., 0].T
-    bits = (unit + 0.0).view(np.uint64)
+    bits = (out + 0.0).view(np.uint64)
     first_equal = np.broadcast_to(np.arange(d)[:, None], (d, n_v)).copy()
     for j in range(1, d):
         for i in range(j - 1, -1, -1):               # the lowest i equal to j is kept
@@ -214,13 +251,13 @@ def _pairwise_prefix(own, own_face, first, starts, lengths, cos_crease):
     return acc
 
 
-def _first_corners(corner_vertex, tri_face):
+def _first_corners(corner_vertex, tri_face, runs):
     """((C,) bool, (C,) ints): the corners that count their face at their vertex
     (``tri_face``: each triangle's face), and for each corner how many corners before it
     is the first corner of its face at its vertex (0 for that corner itself).  A face
     counts once per vertex, so of a polygon's triangles meeting at a vertex only the first
-    corner does."""
-    back = _first_by_lags(corner_vertex, tri_face)
+    corner does.  ``runs``: :func:`_face_runs` of the faces."""
+    back = _first_by_lags(corner_vertex, tri_face, runs)
     if back is None:
         # one int64 key per (face, vertex); a stable sort keeps equal keys in corner order,
         # and is near linear here because the corners already come face by face
@@ -235,17 +272,19 @@ def _first_corners(corner_vertex, tri_face):
     return back == 0, back
 
 
-def _polygon_sums(n, faces):
+def _polygon_sums(n, faces, run):
     """Each row of ``n`` replaced, in place, by the sum of the rows of its face (rows in
-    order, from 0.0, as bincount sums them).  When every face has the same number of
-    adjacent triangles (a mesh of quads) the sums run over a (faces, m, 3) view."""
-    run = _face_runs(faces)
+    order, from 0.0, as bincount sums them; ``run``: :func:`_face_runs` of the faces).
+    When every face has the same number of adjacent triangles (a mesh of quads) the sums
+    run over a (faces, m, 3) view."""
     if run is not None and int(run.min()) == int(run.max()):
         per_face = n.reshape(len(run), int(run[0]), 3)
-        sums = per_face[:, 0] + 0.0
-        for lag in range(1, per_face.shape[1]):
-            sums += per_face[:, lag]
-        per_face[:] = sums[:, None]
+        for c in range(3):                  # by component: rows of 3 make short loops
+            sums = per_face[:, 0, c] + 0.0
+            for lag in range(1, per_face.shape[1]):
+                sums += per_face[:, lag, c]
+            for lag in range(per_face.shape[1]):
+                per_face[:, lag, c] = sums
         return
     face = _dense_ids(faces)
     np.take(_sum_rows_by(face, n, None, int(face.max()) + 1), face, axis=0, out=n)
@@ -265,13 +304,12 @@ def _face_runs(face):
 MAX_LAG = 6
 
 
-def _first_by_lags(corner_vertex, face):
+def _first_by_lags(corner_vertex, face, run):
     """The offsets of :func:`_first_corners` without a sort, for faces whose triangles are
     adjacent and at most MAX_LAG + 1 (small polygons, as exporters write them), as (C,)
     int8; None for other faces.  Each corner is compared with the corners before it in its
     triangle and in the triangles before it in its face, the nearest first, so that the
-    earliest equal corner is the one kept."""
-    run = _face_runs(face)
+    earliest equal corner is the one kept (``run``: :func:`_face_runs` of the faces)."""
     if run is None:
         return None
     m = int(run.max())
@@ -354,12 +392,14 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
     tri = np.asarray(triangles)
     n_t, n_p = len(tri), len(positions)
     face_id = np.arange(n_t) if faces_of_tri is None else np.asarray(faces_of_tri)
+    runs = None if faces_of_tri is None else _face_runs(face_id)
     shared = faces_of_tri is not None and (
+        len(runs) < n_t if runs is not None else
         (face_id[1:] == face_id[:-1]).any() if (face_id[1:] >= face_id[:-1]).all()
         else len(np.unique(face_id)) < n_t)
-    fn = face_normals(positions, tri, face_id if shared else None)
+    fn = _face_normals(positions, tri, face_id if shared else None, runs)
     if shared:
-        first, back = _first_corners(tri.reshape(-1), face_id)
+        first, back = _first_corners(tri.reshape(-1), face_id, runs)
         first = first.reshape(n_t, 3)
     else:                               # without shared faces every corner counts
         first, back = np.broadcast_to(True, (n_t, 3)), None
@@ -369,8 +409,10 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
     total = np.zeros((n_p, 3))
     for k in range(3):
         corner_k = np.ascontiguousarray(tri[:, k], np.intp)
+        # (weights times True are the weights themselves)
+        counts_k = first[:, k] if shared and not first[:, k].all() else None
         for d in range(3):
-            w = fn[:, d] * first[:, k] if shared else fn[:, d]
+            w = fn[:, d] if counts_k is None else fn[:, d] * counts_k
             total[:, d] += np.bincount(corner_k, weights=w, minlength=n_p)
         del corner_k
     # normalised in place: a corner that takes its vertex's whole sum gets this row
@@ -396,44 +438,49 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         keys, the rows the (S, 3, 3) array would hold."""
         sub = None if subset is None else np.asarray(subset)
         corner_vertex = (tri if sub is None else tri[sub]).reshape(-1)
-        slow = np.flatnonzero(creased[corner_vertex])
-        key = corner_vertex.astype(np.int64) if keys else None
+        slow = creased[corner_vertex]
         unit = copies = order = None
-        if len(slow):
+        if slow.any():
             counts_all = first.reshape(-1) if sub is None else first[sub].reshape(-1)
             cos_full = _per_triangle_cos(crease_angle, n_t, False)
             summed = slow
             if back is not None:
-                later = slow[~counts_all[slow]]
+                later = np.flatnonzero(slow & ~counts_all)
                 if len(later):
                     copies = _later_corners(later, back, sub, cos_full)
                 if copies is not None:              # only the first corners are summed
-                    summed = slow[counts_all[slow]]
+                    summed = slow & counts_all
+            summed = np.flatnonzero(summed)
             order = summed[stable_order(corner_vertex[summed])]
+            del summed
             sorted_v = corner_vertex[order]
             starts = np.flatnonzero(np.r_[True, sorted_v[1:] != sorted_v[:-1]])
-            lengths, rows = _by_degree(np.diff(np.r_[starts, len(sorted_v)]))
-            if rows is not None:
-                order = order[rows]
+            del sorted_v
+            lengths, order = _block_layout(np.diff(np.r_[starts, len(order)]), order)
             tri_of = order // 3 if sub is None else sub[order // 3]
             if np.ndim(cos_full):
                 cos_full = cos_full[tri_of]
             unit, equal_to = _pairwise(fn, face_id, tri_of, counts_all[order], lengths,
                                        cos_full)
+            del tri_of
         if keys:
+            key = corner_vertex.astype(np.int64)
             if order is not None:
-                key[order] = n_p + equal_to
+                key[order] = np.add(equal_to, n_p, out=equal_to)
                 if copies is not None:
                     key[copies[0]] = key[copies[1]]
 
             def normals_of(k):
-                at_slow = k >= n_p
-                out = np.take(mean, np.where(at_slow, 0, k), axis=0)
-                if unit is not None and at_slow.any():
-                    out[at_slow] = unit[k[at_slow] - n_p]
+                at_slow = np.flatnonzero(k >= n_p)
+                if len(at_slow) == len(k) and unit is not None:
+                    return np.take(unit, k - n_p, axis=0)
+                out = np.take(mean, np.minimum(k, n_p - 1), axis=0)
+                if len(at_slow):                    # rows moved as 24-byte items
+                    rows = out.view(np.dtype((np.void, 24))).reshape(-1)
+                    rows[at_slow] = unit.view(rows.dtype).reshape(-1)[k[at_slow] - n_p]
                 return out
             return key, normals_of
-        if len(slow) == len(corner_vertex):          # every corner is set below
+        if slow.all():                               # every corner is set below
             acc = np.empty((len(corner_vertex), 3))
         else:                                         # normalised; the others set below
             acc = np.take(mean, corner_vertex, axis=0)

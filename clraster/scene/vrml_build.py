@@ -1889,7 +1889,9 @@ class Builder:
                     None if gen is every and all_dedupe else
                     dedupe if gen is every else np.searchsorted(gen, dedupe), keys=True)
                 first, inverse = _first_seen_keyed(keys, others)
-                v_nrm.append(normals_of(keys[first]) + 0.0)           # -0.0 -> 0.0
+                nrm = normals_of(keys[first])
+                v_nrm.append(np.add(nrm, 0.0, out=nrm))              # -0.0 -> 0.0
+                del keys, normals_of
             else:
                 cn = np.empty((len(dedupe), 3, 3))
                 rows = np.flatnonzero(is_given)
@@ -1905,9 +1907,11 @@ class Builder:
                 np.add(cn, 0.0, out=cn)                             # -0.0 -> 0.0
                 first, inverse = _first_seen_corners(corner_pos, [cn.reshape(-1, 3)] + others)
                 v_nrm.append(cn.reshape(-1, 3)[first])
-            src = corner_pos[first].astype(np.int64)
-            v_pos.append(positions[src])
-            v_mat.append(others[0][first].astype(np.int64))
+            # the crease analysis' arrays freed before the vertices' are made
+            mean = corner_normals = None
+            src = corner_pos[first].astype(np.int64, copy=False)
+            v_pos.append(np.take(positions, src, axis=0))
+            v_mat.append(others[0][first].astype(np.int64, copy=False))
             v_chunk.append(pos_chunk[src])
             if textured:
                 v_uv.append(others[1][first])
@@ -2101,22 +2105,29 @@ def _first_seen_keyed(keys, columns):
     both are) and the int64 or float64 ``columns`` ((n,) or (n, k) each), by exact bits.
     Where every corner's columns are those of its key's first corner (one material and
     texture coordinate per vertex, as most shapes have them) the keys alone number the
-    vertices, by one pass over a table of the keys; else the columns are hashed, grouped
-    by key."""
+    vertices, by passes over a table of the keys; else the columns are hashed, grouped by
+    key."""
     n = len(keys)
     if not n:
         return np.zeros(0, np.intp), np.zeros(0, np.intp)
     index = np.arange(n)
-    first_of = np.full(int(keys.max()) + 1, n, np.intp)
+    first_of = np.full(int(keys.max()) + 1, n, np.intp)      # each key's first corner
     np.minimum.at(first_of, keys, index)
-    rep = first_of[keys]                                # each corner's key's first corner
-    bits = [np.ascontiguousarray(c).view(np.uint64) for c in columns]
-    if not all(np.array_equal(b[rep], b) for b in bits):
-        return _first_seen_corners(keys, columns)
-    first = np.flatnonzero(rep == index)
-    rank = np.empty(n, np.intp)
-    rank[first] = np.arange(len(first))
-    return first, rank[rep]
+    rep = first_of[keys]
+    is_first = rep == index
+    del index
+    joined = np.flatnonzero(~is_first)                      # corners of an earlier vertex
+    to = rep[joined]
+    del rep
+    for c in columns:
+        bits = np.ascontiguousarray(c).view(np.uint64).reshape(n, -1)
+        if not np.array_equal(bits[joined], bits[to]):
+            return _first_seen_corners(keys, columns)
+    del joined, to
+    first = np.flatnonzero(is_first)
+    rank = first_of                                   # each key's vertex, in first-seen order
+    rank[keys[first]] = np.arange(len(first))
+    return first, rank[keys]
 
 
 def _first_seen_grouped(values, groups):
