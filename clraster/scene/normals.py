@@ -59,7 +59,21 @@ def _face_normals(positions, tri, faces, runs):
         out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
         out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
     if faces is not None and len(tri):
-        _polygon_sums(n, faces, runs)
+        if runs is not None and int(runs.min()) == int(runs.max()):
+            # every face of m adjacent triangles (a mesh of quads): each face's sum,
+            # normalised once, is the row of its m triangles
+            per_face = n.reshape(len(runs), int(runs[0]), 3)
+            sums = np.empty((len(runs), 3))
+            for c in range(3):              # by component: rows of 3 make short loops
+                np.add(per_face[:, 0, c], 0.0, out=sums[:, c])
+                for lag in range(1, per_face.shape[1]):
+                    sums[:, c] += per_face[:, lag, c]
+            _normalized(sums, out=sums)
+            for lag in range(per_face.shape[1]):
+                for c in range(3):
+                    per_face[:, lag, c] = sums[:, c]
+            return n
+        _polygon_sums(n, faces)
     return _normalized(n, out=n)
 
 
@@ -89,12 +103,9 @@ def _pairwise(fn, face_id, tri_of, counts, lengths, cos_crease):
     per_corner = np.ndim(cos_crease) > 0
     unit, equal_to = np.empty((n, 3)), np.empty(n, np.intp)
     blocks, high = _block_runs(lengths)
-    # what a corner taking its own face alone gets, 0.0 + the face's normal normalised:
-    # each triangle's once, when the blocks hold more corners than there are triangles
-    lone = _normalized(fn + 0.0) if blocks and blocks[-1][2] >= len(fn) else None
     for d, at, end in blocks:
         rows = slice(at, end)
-        first_equal = _pairwise_block(fn, lone, face_id, tri_of[rows], counts[rows], d,
+        first_equal = _pairwise_block(fn, face_id, tri_of[rows], counts[rows], d,
                                       cos_crease[rows] if per_corner else cos_crease,
                                       unit[rows].reshape(d, -1, 3))
         n_v = (end - at) // d
@@ -148,13 +159,12 @@ def _block_layout(lengths, order):
     return lengths, order
 
 
-def _pairwise_block(fn, lone, face_id, tris, counts, d, limit, out):
+def _pairwise_block(fn, face_id, tris, counts, d, limit, out):
     """_pairwise for the corners of vertices of degree ``d`` laid out (d, vertices)
     (``tris``: each corner's triangle; ``limit``: the cosine, or one per corner), their
     normals into ``out`` (d, vertices, 3): the cosine of each of a vertex's d * (d - 1) / 2
     pairs of faces gives which corners take which faces; a corner taking its own face
-    alone gets that face's normal, normalised as its sum would be (``lone``: those of the
-    triangles, or None), and the vertices with a
+    alone gets that face's normal, normalised as its sum would be, and the vertices with a
     corner taking more go through d passes, pass k adding the face of each vertex's corner
     k to the corners of that vertex that take it.  Every operation runs along the vertices
     (a few corners of a vertex make inner loops too short); the cosines are einsum's over
@@ -189,11 +199,8 @@ def _pairwise_block(fn, lone, face_id, tris, counts, d, limit, out):
     if face is not None:
         busy |= ~counted.all(axis=0)
     # 0.0 + its own face's normal (a sum from +0.0), normalised
-    if lone is not None:
-        np.take(lone, corner, axis=0, out=out)
-    else:
-        np.add(normals, 0.0, out=out)
-        _normalized(out.reshape(-1, 3), out=out.reshape(-1, 3))
+    np.add(normals, 0.0, out=out)
+    _normalized(out.reshape(-1, 3), out=out.reshape(-1, 3))
     busy = np.flatnonzero(busy)
     if len(busy):
         part, taken = normals[:, busy], take[:, :, busy]
@@ -272,20 +279,9 @@ def _first_corners(corner_vertex, tri_face, runs):
     return back == 0, back
 
 
-def _polygon_sums(n, faces, run):
+def _polygon_sums(n, faces):
     """Each row of ``n`` replaced, in place, by the sum of the rows of its face (rows in
-    order, from 0.0, as bincount sums them; ``run``: :func:`_face_runs` of the faces).
-    When every face has the same number of adjacent triangles (a mesh of quads) the sums
-    run over a (faces, m, 3) view."""
-    if run is not None and int(run.min()) == int(run.max()):
-        per_face = n.reshape(len(run), int(run[0]), 3)
-        for c in range(3):                  # by component: rows of 3 make short loops
-            sums = per_face[:, 0, c] + 0.0
-            for lag in range(1, per_face.shape[1]):
-                sums += per_face[:, lag, c]
-            for lag in range(per_face.shape[1]):
-                per_face[:, lag, c] = sums
-        return
+    order, from 0.0, as bincount sums them)."""
     face = _dense_ids(faces)
     np.take(_sum_rows_by(face, n, None, int(face.max()) + 1), face, axis=0, out=n)
 
@@ -407,14 +403,16 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
     # the fast path works a triangle column at a time (corner k of every triangle), so no
     # (corners, 3) array is made: on a million triangles those are 72 MB each
     total = np.zeros((n_p, 3))
+    fn_xyz = [np.ascontiguousarray(fn[:, d]) for d in range(3)]   # bincount's weights
     for k in range(3):
         corner_k = np.ascontiguousarray(tri[:, k], np.intp)
         # (weights times True are the weights themselves)
         counts_k = first[:, k] if shared and not first[:, k].all() else None
         for d in range(3):
-            w = fn[:, d] if counts_k is None else fn[:, d] * counts_k
+            w = fn_xyz[d] if counts_k is None else fn_xyz[d] * counts_k
             total[:, d] += np.bincount(corner_k, weights=w, minlength=n_p)
         del corner_k
+    del fn_xyz
     # normalised in place: a corner that takes its vertex's whole sum gets this row
     mean = _normalized(total, out=total)
     del total
@@ -428,18 +426,14 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
             ok = (np.einsum("ij,ij->i", f, np.take(mean, t[:, k], axis=0)) > limit) | flat_face
             creased[t[~ok, k]] = True
 
-    def corner_normals(subset=None, keys=False):
+    def corner_normals(subset=None, vertices=False):
         """(S, 3, 3) normals of the corners of triangles ``subset`` (default: all); a
-        creased vertex's triangles must all be in it.  keys=True returns instead the
-        vertices the corners make: ((S * 3,) int64 keys, normals of keys) -- two corners
-        get the same key exactly when they have the same position and the same normal
-        (zero signs aside), the keys are ints from 0 below n_p + 3 S (a corner at a smooth
-        vertex gets its position index), and the function gives the (k, 3) normals of k
-        keys, the rows the (S, 3, 3) array would hold."""
+        creased vertex's triangles must all be in it.  vertices=True returns instead the
+        vertices the corners make (see :func:`_vertex_corners`)."""
         sub = None if subset is None else np.asarray(subset)
         corner_vertex = (tri if sub is None else tri[sub]).reshape(-1)
         slow = creased[corner_vertex]
-        unit = copies = order = None
+        unit = copies = order = equal_to = None
         if slow.any():
             counts_all = first.reshape(-1) if sub is None else first[sub].reshape(-1)
             cos_full = _per_triangle_cos(crease_angle, n_t, False)
@@ -463,23 +457,9 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
             unit, equal_to = _pairwise(fn, face_id, tri_of, counts_all[order], lengths,
                                        cos_full)
             del tri_of
-        if keys:
-            key = corner_vertex.astype(np.int64)
-            if order is not None:
-                key[order] = np.add(equal_to, n_p, out=equal_to)
-                if copies is not None:
-                    key[copies[0]] = key[copies[1]]
-
-            def normals_of(k):
-                at_slow = np.flatnonzero(k >= n_p)
-                if len(at_slow) == len(k) and unit is not None:
-                    return np.take(unit, k - n_p, axis=0)
-                out = np.take(mean, np.minimum(k, n_p - 1), axis=0)
-                if len(at_slow):                    # rows moved as 24-byte items
-                    rows = out.view(np.dtype((np.void, 24))).reshape(-1)
-                    rows[at_slow] = unit.view(rows.dtype).reshape(-1)[k[at_slow] - n_p]
-                return out
-            return key, normals_of
+        if vertices:
+            return _vertex_corners(corner_vertex, slow, order, equal_to if unit is not None
+                                   else None, copies, mean, unit)
         if slow.all():                               # every corner is set below
             acc = np.empty((len(corner_vertex), 3))
         else:                                         # normalised; the others set below
@@ -491,6 +471,47 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
                 rows[copies[0]] = rows[copies[1]]
         return acc.reshape(-1, 3, 3)
     return mean, creased, corner_normals
+
+
+def _vertex_corners(corner_vertex, slow, order, equal_to, copies, mean, unit):
+    """The vertices that corners make, for :func:`crease_vertices`' corner normals: ((C,)
+    each corner's first corner with the same position and normal (zero signs aside),
+    normals of corners) -- the function gives the (k, 3) normals of k corners, the rows
+    the (C / 3, 3, 3) array would hold (zero signs aside).  ``slow``: the corners at creased
+    vertices; ``order``: those summed, in :func:`_pairwise`'s layout, with its normals
+    ``unit`` and first equal corners ``equal_to``; ``copies``: the (corners, sources) that
+    take their source's normal."""
+    n = len(corner_vertex)
+    first = np.empty(n, np.intp)
+    smooth = None if order is not None and len(order) + (
+        0 if copies is None else len(copies[0])) == n else np.flatnonzero(~slow)
+    if smooth is not None and len(smooth):      # a smooth vertex's corners share its mean
+        first_at = np.full(len(mean), n, np.intp)
+        at = corner_vertex[smooth]
+        np.minimum.at(first_at, at, smooth)
+        first[smooth] = first_at[at]
+        del first_at, at
+    row = None
+    if order is not None:
+        first[order] = order[equal_to]          # (corners sorted by vertex: the first)
+        if copies is not None:
+            first[copies[0]] = first[copies[1]]
+        row = np.empty(n, np.intp)              # each summed corner's row of ``unit``
+        row[order] = np.arange(len(order))
+
+    def normals_of(corners):
+        if row is None:
+            return np.take(mean, corner_vertex[corners], axis=0)
+        corners = first[corners]
+        at_slow = slow[corners]
+        if at_slow.all():
+            return np.take(unit, row[corners], axis=0)
+        out = np.take(mean, corner_vertex[corners], axis=0)
+        rows = np.flatnonzero(at_slow)                  # moved as 24-byte items
+        out.view(np.dtype((np.void, 24))).reshape(-1)[rows] = \
+            unit.view(np.dtype((np.void, 24))).reshape(-1)[row[corners[rows]]]
+        return out
+    return first, normals_of
 
 
 def _later_corners(later, back, subset, cos):

@@ -1885,13 +1885,13 @@ class Builder:
             if not is_given.any():
                 # generated normals only: the crease analysis numbers each corner's
                 # (position, normal), so the normals of the vertices alone are made
-                keys, normals_of = corner_normals(
+                rep, normals_of = corner_normals(
                     None if gen is every and all_dedupe else
-                    dedupe if gen is every else np.searchsorted(gen, dedupe), keys=True)
-                first, inverse = _first_seen_keyed(keys, others)
-                nrm = normals_of(keys[first])
+                    dedupe if gen is every else np.searchsorted(gen, dedupe), vertices=True)
+                first, inverse = _first_seen_by_rep(rep, others)
+                nrm = normals_of(first)
                 v_nrm.append(np.add(nrm, 0.0, out=nrm))              # -0.0 -> 0.0
-                del keys, normals_of
+                del rep, normals_of
             else:
                 cn = np.empty((len(dedupe), 3, 3))
                 rows = np.flatnonzero(is_given)
@@ -2099,35 +2099,27 @@ def _first_seen_corners(positions, columns):
     return first, inverse
 
 
-def _first_seen_keyed(keys, columns):
+def _first_seen_by_rep(rep, columns):
     """(first, inverse) as :func:`_first_seen_corners` gives them, of corners given by
-    ``keys`` (ints from 0 that stand for their position and normal, equal exactly when
-    both are) and the int64 or float64 ``columns`` ((n,) or (n, k) each), by exact bits.
-    Where every corner's columns are those of its key's first corner (one material and
-    texture coordinate per vertex, as most shapes have them) the keys alone number the
-    vertices, by passes over a table of the keys; else the columns are hashed, grouped by
-    key."""
-    n = len(keys)
-    if not n:
-        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    ``rep`` (each corner's first corner with the same position and normal) and the int64
+    or float64 ``columns`` ((n,) or (n, k) each), by exact bits.  Where every corner's
+    columns are those of its first corner (one material and texture coordinate per
+    vertex, as most shapes have them) those first corners are the vertices; else the
+    columns are hashed, grouped by ``rep``."""
+    n = len(rep)
     index = np.arange(n)
-    first_of = np.full(int(keys.max()) + 1, n, np.intp)      # each key's first corner
-    np.minimum.at(first_of, keys, index)
-    rep = first_of[keys]
     is_first = rep == index
-    del index
     joined = np.flatnonzero(~is_first)                      # corners of an earlier vertex
     to = rep[joined]
-    del rep
     for c in columns:
         bits = np.ascontiguousarray(c).view(np.uint64).reshape(n, -1)
         if not np.array_equal(bits[joined], bits[to]):
-            return _first_seen_corners(keys, columns)
+            return _first_seen_corners(rep, columns)
     del joined, to
     first = np.flatnonzero(is_first)
-    rank = first_of                                   # each key's vertex, in first-seen order
-    rank[keys[first]] = np.arange(len(first))
-    return first, rank[keys]
+    rank = index                                # a first corner's vertex, in first-seen order
+    rank[first] = np.arange(len(first))
+    return first, rank[rep]
 
 
 def _first_seen_grouped(values, groups):
