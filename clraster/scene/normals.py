@@ -388,31 +388,29 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
     tri = np.asarray(triangles)
     n_t, n_p = len(tri), len(positions)
     face_id = np.arange(n_t) if faces_of_tri is None else np.asarray(faces_of_tri)
-    runs = None if faces_of_tri is None else _face_runs(face_id)
     shared = faces_of_tri is not None and (
-        len(runs) < n_t if runs is not None else
         (face_id[1:] == face_id[:-1]).any() if (face_id[1:] >= face_id[:-1]).all()
         else len(np.unique(face_id)) < n_t)
+    runs = _face_runs(face_id) if shared else None
     fn = _face_normals(positions, tri, face_id if shared else None, runs)
     if shared:
         first, back = _first_corners(tri.reshape(-1), face_id, runs)
         first = first.reshape(n_t, 3)
     else:                               # without shared faces every corner counts
         first, back = np.broadcast_to(True, (n_t, 3)), None
+    del runs
 
     # the fast path works a triangle column at a time (corner k of every triangle), so no
     # (corners, 3) array is made: on a million triangles those are 72 MB each
     total = np.zeros((n_p, 3))
-    fn_xyz = [np.ascontiguousarray(fn[:, d]) for d in range(3)]   # bincount's weights
     for k in range(3):
         corner_k = np.ascontiguousarray(tri[:, k], np.intp)
         # (weights times True are the weights themselves)
         counts_k = first[:, k] if shared and not first[:, k].all() else None
         for d in range(3):
-            w = fn_xyz[d] if counts_k is None else fn_xyz[d] * counts_k
+            w = fn[:, d] if counts_k is None else fn[:, d] * counts_k
             total[:, d] += np.bincount(corner_k, weights=w, minlength=n_p)
         del corner_k
-    del fn_xyz
     # normalised in place: a corner that takes its vertex's whole sum gets this row
     mean = _normalized(total, out=total)
     del total
@@ -425,6 +423,8 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         for k in range(3):
             ok = (np.einsum("ij,ij->i", f, np.take(mean, t[:, k], axis=0)) > limit) | flat_face
             creased[t[~ok, k]] = True
+    if not creased.any():                   # (the offsets serve creased corners only)
+        back = None
 
     def corner_normals(subset=None, vertices=False):
         """(S, 3, 3) normals of the corners of triangles ``subset`` (default: all); a

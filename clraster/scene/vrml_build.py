@@ -1793,17 +1793,16 @@ class Builder:
         if len(blocks) > 1 or order is not None:
             # each face's triangles are adjacent: number them 0, 1, ... in order
             faces = np.r_[0, np.cumsum(np.diff(faces) != 0)] if len(faces) else faces
-        # tri_chunk is sorted: dense chunk numbers by counting its steps
+        # tri_chunk is sorted: each chunk's triangles are a run, found by its steps
         if tri_chunk[0] == tri_chunk[-1]:
-            chunk_of_tri, n_chunks = None, 1
+            chunk_start = None
         else:
-            chunk_of_tri = np.r_[0, np.cumsum(np.diff(tri_chunk) != 0)]
-            n_chunks = int(chunk_of_tri[-1]) + 1
+            chunk_start = np.flatnonzero(np.r_[True, tri_chunk[1:] != tri_chunk[:-1]])
 
         def per_chunk_all(flags):
-            if n_chunks == 1:
+            if chunk_start is None:
                 return np.array([flags.all()])
-            return np.bincount(chunk_of_tri, weights=~flags, minlength=n_chunks) == 0
+            return np.logical_and.reduceat(flags, chunk_start)
 
         # generated normals: crease analysis of every such shape at once
         every = slice(None)
@@ -1837,8 +1836,8 @@ class Builder:
                     flags = np.ones(len(tris), bool)
                     flags[gen] = (vmat[g_tris] == corner_mat[gen]).all(axis=1)
                     ok &= per_chunk_all(flags)
-                smooth_tri = (np.full(len(tris), ok[0]) if chunk_of_tri is None
-                              else ok[chunk_of_tri])
+                smooth_tri = (np.full(len(tris), ok[0]) if chunk_start is None
+                              else np.repeat(ok, np.diff(np.r_[chunk_start, len(tris)])))
         dedupe = np.flatnonzero(~smooth_tri)
         smooth = np.flatnonzero(smooth_tri)
 
