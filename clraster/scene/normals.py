@@ -210,7 +210,9 @@ def _pairwise_block(fn, face_id, tris, counts, d, limit, out):
                 np.add(sums[:, :, c], part[k, :, c], out=sums[:, :, c], where=taken[k])
         out[:, busy] = _normalized(sums.reshape(-1, 3), out=sums.reshape(-1, 3)) \
             .reshape(d, len(busy), 3)
-    bits = (out + 0.0).view(np.uint64)
+    # a unit normal normalised again has no -0.0 (its components over a length of about 1
+    # do not round to zero); a sum of several may
+    bits = (out + 0.0 if len(busy) else out).view(np.uint64)
     first_equal = np.broadcast_to(np.arange(d)[:, None], (d, n_v)).copy()
     for j in range(1, d):
         for i in range(j - 1, -1, -1):               # the lowest i equal to j is kept
