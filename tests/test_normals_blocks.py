@@ -66,9 +66,11 @@ def quad_boxes(n, seed):
     return positions, tris, faces
 
 
+@pytest.mark.parametrize("few", [0, normals.FEW_VERTICES])
 @pytest.mark.parametrize("angle", ANGLES)
-def test_blocks_give_the_bits_of_the_prefix_passes(monkeypatch, angle):
+def test_blocks_give_the_bits_of_the_prefix_passes(monkeypatch, angle, few):
     meshes = [random_mesh(seed) for seed in range(40)] + [quad_boxes(30, 1)]
+    monkeypatch.setattr(normals, "FEW_VERTICES", few)         # 0: every block pair by pair
     got = [crease_normals(p, t, angle_of(angle, t, f, i), f)
            for i, (p, t, f) in enumerate(meshes)]
     monkeypatch.setattr(normals, "BLOCK_MAX_DEGREE", 0)       # every vertex by the passes
@@ -132,8 +134,10 @@ def test_first_corner_offsets_by_lags_and_by_sort_agree(seed):
         assert src[c] == (earlier[0] if len(earlier) else c)
 
 
+@pytest.mark.parametrize("few", [0, normals.FEW_VERTICES])
 @pytest.mark.parametrize("angle", ANGLES)
-def test_vertices_of_corners_are_their_positions_and_normals(angle):
+def test_vertices_of_corners_are_their_positions_and_normals(monkeypatch, angle, few):
+    monkeypatch.setattr(normals, "FEW_VERTICES", few)
     for seed in range(30):
         p, t, f = random_mesh(seed + 300) if seed else quad_boxes(20, 3)
         a = angle_of(angle, t, f, seed)

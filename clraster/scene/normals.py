@@ -80,6 +80,10 @@ def _face_normals(positions, tri, faces, runs):
 #: vertices of up to this many corners go through _pairwise's blocks; those of more through
 #: the passes of _pairwise_prefix
 BLOCK_MAX_DEGREE = 12
+#: blocks of up to this many vertices compare all their pairs of corners at once; larger
+#: ones pair by pair (the per-call cost of the d * (d - 1) / 2 pairs ruled small blocks;
+#: the (d, d, vertices) temporaries large ones)
+FEW_VERTICES = 256
 
 
 def _pairwise(fn, face_id, tri_of, counts, lengths, cos_crease):
@@ -167,8 +171,9 @@ def _pairwise_block(fn, face_id, tris, counts, d, limit, out):
     alone gets that face's normal, normalised as its sum would be, and the vertices with a
     corner taking more go through d passes, pass k adding the face of each vertex's corner
     k to the corners of that vertex that take it.  Every operation runs along the vertices
-    (a few corners of a vertex make inner loops too short); the cosines are einsum's over
-    (vertices, 3) rows, as in :func:`_pairwise_prefix`.  Returns (d, vertices): for each
+    (a few corners of a vertex make inner loops too short); the cosines are einsum's sums
+    of three products, as in :func:`_pairwise_prefix` (over (vertices, 3) rows pair by
+    pair, or over the block at once: the same sums).  Returns (d, vertices): for each
     corner, the first corner of its vertex with an equal normal (zero signs aside)."""
     corner = tris.reshape(d, -1)                         # (d, vertices)
     normals = np.take(fn, corner, axis=0)                # (d, vertices, 3)
@@ -178,24 +183,34 @@ def _pairwise_block(fn, face_id, tris, counts, d, limit, out):
     # a corner does not count its face (it takes it from the corner that does)
     face = None if counts.all() else face_id[corner]
     limits = limit.reshape(d, n_v) if np.ndim(limit) else (limit,) * d
-    # [k, j, g]: corner j of vertex g takes the face of its corner k (a pair's cosine is
-    # the same both ways; its own face when it counts it)
-    take = np.empty((d, d, n_v), bool)
-    busy = np.zeros(n_v, bool)                   # a corner takes more than its own face
-    for j in range(d):
-        take[j, j] = counted[j]
-        for k in range(j + 1, d):
-            cosine = np.einsum("ij,ij->i", normals[j], normals[k])
-            np.greater(cosine, limits[j], out=take[k, j])
-            np.greater(cosine, limits[k], out=take[j, k])
-            if face is not None:
-                same_face = face[j] == face[k]
-                take[k, j] |= same_face
-                take[k, j] &= counted[k]
-                take[j, k] |= same_face
-                take[j, k] &= counted[j]
-            busy |= take[k, j]
-            busy |= take[j, k]
+    # [k, j, g]: corner j of vertex g takes the face of its corner k (its own face when
+    # it counts it).  Few vertices go at once, in (d, d, vertices) arrays; many pair by
+    # pair (a pair's cosine is the same both ways), which keeps the temporaries small
+    if n_v <= FEW_VERTICES:
+        take = np.einsum("jgc,kgc->kjg", normals, normals) > (
+            limits[None] if np.ndim(limit) else limit)
+        if face is not None:
+            take |= face[None] == face[:, None]
+            take &= counted[:, None]
+        take[np.arange(d), np.arange(d)] = counted
+        busy = (take.sum(axis=0) != 1).any(axis=0)
+    else:
+        take = np.empty((d, d, n_v), bool)
+        busy = np.zeros(n_v, bool)               # a corner takes more than its own face
+        for j in range(d):
+            take[j, j] = counted[j]
+            for k in range(j + 1, d):
+                cosine = np.einsum("ij,ij->i", normals[j], normals[k])
+                np.greater(cosine, limits[j], out=take[k, j])
+                np.greater(cosine, limits[k], out=take[j, k])
+                if face is not None:
+                    same_face = face[j] == face[k]
+                    take[k, j] |= same_face
+                    take[k, j] &= counted[k]
+                    take[j, k] |= same_face
+                    take[j, k] &= counted[j]
+                busy |= take[k, j]
+                busy |= take[j, k]
     if face is not None:
         busy |= ~counted.all(axis=0)
     # 0.0 + its own face's normal (a sum from +0.0), normalised
@@ -213,6 +228,11 @@ def _pairwise_block(fn, face_id, tris, counts, d, limit, out):
     # a unit normal normalised again has no -0.0 (its components over a length of about 1
     # do not round to zero); a sum of several may
     bits = (out + 0.0 if len(busy) else out).view(np.uint64)
+    if n_v <= FEW_VERTICES:                 # [i, j, g]: corners i and j of g are equal
+        same = bits[:, None, :, 0] == bits[None, :, :, 0]
+        same &= bits[:, None, :, 1] == bits[None, :, :, 1]
+        same &= bits[:, None, :, 2] == bits[None, :, :, 2]
+        return same.argmax(axis=0)                   # the first (j itself at the latest)
     first_equal = np.broadcast_to(np.arange(d)[:, None], (d, n_v)).copy()
     for j in range(1, d):
         for i in range(j - 1, -1, -1):               # the lowest i equal to j is kept
