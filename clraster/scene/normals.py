@@ -405,8 +405,11 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
     shapes, each with its own ShapeHints; shapes must not share positions).  A vertex is
     creased when one of its faces is more than half the crease angle from its mean normal;
     the corner normals function returns the (T, 3, 3) corner normals, computed pairwise only
-    at creased vertices.  Every number is the one :func:`crease_normals` gives each shape
-    alone: sums run per vertex in triangle order, thresholds are the same scalars."""
+    at creased vertices (or, for the builder, the vertices the corners make: each corner's
+    first corner of the same position and normal, and those normals).  Every number is the
+    one :func:`crease_normals` gives each shape alone: sums run per vertex in triangle
+    order, thresholds are the same scalars.  Of a polygon's corners at a vertex only the
+    first is summed; the others take its sum."""
     tri = np.asarray(triangles)
     n_t, n_p = len(tri), len(positions)
     face_id = np.arange(n_t) if faces_of_tri is None else np.asarray(faces_of_tri)

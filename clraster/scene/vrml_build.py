@@ -2106,6 +2106,8 @@ def _first_seen_by_rep(rep, columns):
     vertex, as most shapes have them) those first corners are the vertices; else the
     columns are hashed, grouped by ``rep``."""
     n = len(rep)
+    if not n:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
     index = np.arange(n)
     is_first = rep == index
     joined = np.flatnonzero(~is_first)                      # corners of an earlier vertex
