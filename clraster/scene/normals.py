@@ -447,7 +447,7 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         flat_face = (f[:, 0] == 0) & (f[:, 1] == 0) & (f[:, 2] == 0)
         for k in range(3):
             ok = (np.einsum("ij,ij->i", f, np.take(mean, t[:, k], axis=0)) > limit) | flat_face
-            creased[t[~ok, k]] = True
+            creased[t[:, k][~ok]] = True
     if not creased.any():                   # (the offsets serve creased corners only)
         back = None
 
@@ -521,13 +521,14 @@ def _vertex_corners(corner_vertex, slow, order, equal_to, copies, mean, unit):
         first[order] = order[equal_to]          # (corners sorted by vertex: the first)
         if copies is not None:
             first[copies[0]] = first[copies[1]]
-        row = np.empty(n, np.intp)              # each summed corner's row of ``unit``
+        row = np.empty(n, np.intp)              # each creased corner's row of ``unit``
         row[order] = np.arange(len(order))
+        if copies is not None:
+            row[copies[0]] = row[copies[1]]
 
     def normals_of(corners):
         if row is None:
             return np.take(mean, corner_vertex[corners], axis=0)
-        corners = first[corners]
         at_slow = slow[corners]
         if at_slow.all():
             return np.take(unit, row[corners], axis=0)
