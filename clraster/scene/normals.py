@@ -50,14 +50,15 @@ def _face_normals(positions, tri, faces, runs):
     """:func:`face_normals`, given the faces' runs of triangles (:func:`_face_runs`)."""
     n = np.empty((len(tri), 3))
     for rows in _slices(len(tri)):
-        t = tri[rows]
-        p0 = np.take(positions, t[:, 0], axis=0)
-        e1 = np.take(positions, t[:, 1], axis=0) - p0
-        e2 = np.take(positions, t[:, 2], axis=0) - p0
+        # the corners' positions in one gather (rows, corner, xyz); edges by component
+        p = np.take(positions, tri[rows], axis=0)
+        e1 = [p[:, 1, c] - p[:, 0, c] for c in range(3)]
+        e2 = [p[:, 2, c] - p[:, 0, c] for c in range(3)]
+        del p
         out = n[rows]
-        out[:, 0] = e1[:, 1] * e2[:, 2] - e1[:, 2] * e2[:, 1]
-        out[:, 1] = e1[:, 2] * e2[:, 0] - e1[:, 0] * e2[:, 2]
-        out[:, 2] = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        out[:, 0] = e1[1] * e2[2] - e1[2] * e2[1]
+        out[:, 1] = e1[2] * e2[0] - e1[0] * e2[2]
+        out[:, 2] = e1[0] * e2[1] - e1[1] * e2[0]
     if faces is not None and len(tri):
         if runs is not None and int(runs.min()) == int(runs.max()):
             # every face of m adjacent triangles (a mesh of quads): each face's sum,
@@ -445,8 +446,9 @@ def crease_vertices(positions, triangles, crease_angle, faces_of_tri=None):
         t, f = tri[rows], fn[rows]
         limit = cos_half[rows] if np.ndim(cos_half) else cos_half
         flat_face = (f[:, 0] == 0) & (f[:, 1] == 0) & (f[:, 2] == 0)
+        at = np.take(mean, t, axis=0)       # (rows, corner, xyz): one gather
         for k in range(3):
-            ok = (np.einsum("ij,ij->i", f, np.take(mean, t[:, k], axis=0)) > limit) | flat_face
+            ok = (np.einsum("ij,ij->i", f, at[:, k]) > limit) | flat_face
             creased[t[:, k][~ok]] = True
     if not creased.any():                   # (the offsets serve creased corners only)
         back = None
