@@ -1983,17 +1983,16 @@ class Builder:
         if len(blocks) > 1 or order is not None:
             # each face's triangles are adjacent: number them 0, 1, ... in order
             faces = np.r_[0, np.cumsum(np.diff(faces) != 0)] if len(faces) else faces
-        # tri_chunk is sorted: dense chunk numbers by counting its steps
+        # tri_chunk is sorted: each chunk's triangles are a run, found by its steps
         if tri_chunk[0] == tri_chunk[-1]:
-            chunk_of_tri, n_chunks = None, 1
+            chunk_start = None
         else:
-            chunk_of_tri = np.r_[0, np.cumsum(np.diff(tri_chunk) != 0)]
-            n_chunks = int(chunk_of_tri[-1]) + 1
+            chunk_start = np.flatnonzero(np.r_[True, tri_chunk[1:] != tri_chunk[:-1]])
 
         def per_chunk_all(flags):
-            if n_chunks == 1:
+            if chunk_start is None:
                 return np.array([flags.all()])
-            return np.bincount(chunk_of_tri, weights=~flags, minlength=n_chunks) == 0
+            return np.logical_and.reduceat(flags, chunk_start)
 
         # generated normals: crease analysis of every such shape at once
         every = slice(None)
@@ -2027,8 +2026,8 @@ class Builder:
                     flags = np.ones(len(tris), bool)
                     flags[gen] = (vmat[g_tris] == corner_mat[gen]).all(axis=1)
                     ok &= per_chunk_all(flags)
-                smooth_tri = (np.full(len(tris), ok[0]) if chunk_of_tri is None
-                              else ok[chunk_of_tri])
+                smooth_tri = (np.full(len(tris), ok[0]) if chunk_start is None
+                              else np.repeat(ok, np.diff(np.r_[chunk_start, len(tris)])))
         dedupe = np.flatnonzero(~smooth_tri)
         smooth = np.flatnonzero(smooth_tri)
 
@@ -2064,9 +2063,24 @@ class Builder:
         if len(dedupe):
             t_d = tris if all_dedupe else tris[dedupe]
             is_given = given[dedupe]
-            if not is_given.any():                  # generated normals only: no copy
-                cn = corner_normals(None if gen is every and all_dedupe else
-                                    dedupe if gen is every else np.searchsorted(gen, dedupe))
+            # a vertex per distinct (position, normal, material, texture coordinate)
+            corner_pos = t_d.reshape(-1)
+            others = [(corner_mat if all_dedupe else corner_mat[dedupe]).reshape(-1)]
+            if textured:
+                uv_all = np.concatenate([b.uv if b.uv is not None else
+                                         np.zeros((len(b.tris), 3, 2)) for b in blocks])
+                uv_sel = uv_all[dedupe if order is None else order[dedupe]]
+                others.append(uv_sel.reshape(-1, 2) + 0.0)
+            if not is_given.any():
+                # generated normals only: the crease analysis numbers each corner's
+                # (position, normal), so the normals of the vertices alone are made
+                rep, normals_of = corner_normals(
+                    None if gen is every and all_dedupe else
+                    dedupe if gen is every else np.searchsorted(gen, dedupe), vertices=True)
+                first, inverse = _first_seen_by_rep(rep, others)
+                nrm = normals_of(first)
+                v_nrm.append(np.add(nrm, 0.0, out=nrm))              # -0.0 -> 0.0
+                del rep, normals_of
             else:
                 cn = np.empty((len(dedupe), 3, 3))
                 rows = np.flatnonzero(is_given)
@@ -2079,24 +2093,17 @@ class Builder:
                     gen_pos = dedupe[rows] if gen is every else np.searchsorted(gen,
                                                                                 dedupe[rows])
                     cn[rows] = corner_normals(gen_pos)
-            # a vertex per distinct (position, normal, material, texture coordinate)
-            corner_pos = t_d.reshape(-1)
-            np.add(cn, 0.0, out=cn)                                 # -0.0 -> 0.0
-            columns = [cn.reshape(-1, 3),
-                       (corner_mat if all_dedupe else corner_mat[dedupe]).reshape(-1)]
-            if textured:
-                uv_all = np.concatenate([b.uv if b.uv is not None else
-                                         np.zeros((len(b.tris), 3, 2)) for b in blocks])
-                uv_sel = uv_all[dedupe if order is None else order[dedupe]]
-                columns.append(uv_sel.reshape(-1, 2) + 0.0)
-            first, inverse = _first_seen_corners(corner_pos, columns)
-            src = corner_pos[first].astype(np.int64)
-            v_pos.append(positions[src])
-            v_nrm.append(columns[0][first])
-            v_mat.append(columns[1][first].astype(np.int64))
+                np.add(cn, 0.0, out=cn)                             # -0.0 -> 0.0
+                first, inverse = _first_seen_corners(corner_pos, [cn.reshape(-1, 3)] + others)
+                v_nrm.append(cn.reshape(-1, 3)[first])
+            # the crease analysis' arrays freed before the vertices' are made
+            mean = corner_normals = None
+            src = corner_pos[first].astype(np.int64, copy=False)
+            v_pos.append(np.take(positions, src, axis=0))
+            v_mat.append(others[0][first].astype(np.int64, copy=False))
             v_chunk.append(pos_chunk[src])
             if textured:
-                v_uv.append(columns[2][first])
+                v_uv.append(others[1][first])
             if all_dedupe:
                 out_tris = inverse.reshape(-1, 3).astype(np.int64, copy=False)
             else:
@@ -2260,6 +2267,31 @@ def _first_seen_corners(positions, columns):
         first, inverse = _first_seen(key.view(np.dtype((np.void, 8 * key.shape[1])))
                                      .reshape(-1))
     return first, inverse
+
+
+def _first_seen_by_rep(rep, columns):
+    """(first, inverse) as :func:`_first_seen_corners` gives them, of corners given by
+    ``rep`` (each corner's first corner with the same position and normal) and the int64
+    or float64 ``columns`` ((n,) or (n, k) each), by exact bits.  Where every corner's
+    columns are those of its first corner (one material and texture coordinate per
+    vertex, as most shapes have them) those first corners are the vertices; else the
+    columns are hashed, grouped by ``rep``."""
+    n = len(rep)
+    if not n:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    index = np.arange(n)
+    is_first = rep == index
+    joined = np.flatnonzero(~is_first)                      # corners of an earlier vertex
+    to = rep[joined]
+    for c in columns:
+        bits = np.ascontiguousarray(c).view(np.uint64).reshape(n, -1)
+        if not np.array_equal(bits[joined], bits[to]):
+            return _first_seen_corners(rep, columns)
+    del joined, to
+    first = np.flatnonzero(is_first)
+    rank = index                                # a first corner's vertex, in first-seen order
+    rank[first] = np.arange(len(first))
+    return first, rank[rep]
 
 
 def _first_seen_grouped(values, groups):
