@@ -1233,21 +1233,24 @@ class Parser:
         text, src = self.text, self.source
         leaves, shape_indices, drops_census = template
         children, records, named = [], [], []
+        chars = 0                             # of the records' text, as defer counts it
         for node_type, (j, w), type_ref, name, base, lists, runs, words, order in leaves:
             if type_ref is not None and not text.startswith(node_type, part_at[type_ref[0]] +
                                                             type_ref[1]):
                 return -1, 0, False
             fields = base.copy()
             for field, jl, width, integer in lists:
-                start = part_at[jl]
-                r = fields[field] = (fields, field, start + 1, part_at[jl + 1] - 1, width,
-                                     integer, True, start, node_type, False, False)
+                start, end = part_at[jl], part_at[jl + 1] - 1
+                r = fields[field] = (fields, field, start + 1, end, width, integer, True, start,
+                                     node_type, False, False)
                 records.append(r)
+                chars += end - start
             for field, j1, w1, j2, w2, width, integer, single in runs:
-                begin = part_at[j1] + w1
-                r = fields[field] = (fields, field, begin, part_at[j2] + w2 + 1, width, integer,
-                                     False, begin, node_type, False, single)
+                begin, end = part_at[j1] + w1, part_at[j2] + w2 + 1
+                r = fields[field] = (fields, field, begin, end, width, integer, False, begin,
+                                     node_type, False, single)
                 records.append(r)
+                chars += end - begin + 1
             if order is not None:
                 n = len(order)
                 records[-n:] = [records[i - n] for i in order]
@@ -1276,15 +1279,15 @@ class Parser:
         group.children = children
         for i in shape_indices:
             shapes.append(children[i])
-        defs = self.defs
-        for name, child in named:
-            defs[name] = child
-        pend = self.pending.append
-        for r in records:
-            pend(r)
-            self.pending_chars += r[3] - r[2] + 1
-            if self.pending_chars > NUMBER_BLOCK_CHARS:
-                self.flush_numbers()
+        if named:
+            defs = self.defs
+            for name, child in named:
+                defs[name] = child
+        # deferred as defer keeps them, the block's size checked once for the group
+        self.pending.extend(records)
+        self.pending_chars += chars
+        if self.pending_chars > NUMBER_BLOCK_CHARS:
+            self.flush_numbers()
         return close + 1, len(children), drops_census
 
     # -- extension nodes ---------------------------------------------------------------
