@@ -10,13 +10,19 @@ traversal is iterative: deep files cannot overflow the stack.
 Cost.  The traversal only records each shape with its state, copied on write: one state
 object serves the shapes and saved states (Separator) that see it unchanged, and a node that
 changes it changes a shallow copy (matrices are replaced, never changed in place, so copies
-share them).  :meth:`Builder.scene` then does the numeric work in batches: the face sets
-without textures or given normals -- the small shapes exporters write by the thousand -- are
-concatenated and triangulated in one call, crease normals are computed once over every shape
-whose normals are generated, and vertices are shared in one pass, grouped by position (a
-position's few vertices found without a sort).  Shapes never share positions, and every
-sum and threshold runs per vertex in the same order as for a shape alone, so the arrays
-are bit for bit those of building shape by shape.  The materials of the batch are read as
+share them).  A group's nodes are visited by one frame per group, and states that differ
+only in their material and coordinates share a group number (``_State.group``), so the
+batch reads every other state value once per group.  :meth:`Builder.scene` then does the
+numeric work in batches: the face sets without textures or given normals -- the small
+shapes exporters write by the thousand -- are joined and triangulated in one call, crease
+normals are computed once over every shape whose normals are generated (creased corners
+summed per vertex degree in contiguous blocks, a vertex of one face without the pairwise
+passes), and vertices are shared in one pass: the corner normals give each corner its first
+corner of the same position and normal, and only corners whose material or texture
+coordinate differs from that corner's are hashed (grouped by position where normals are
+given).  Shapes never share positions, and every sum and threshold runs per vertex in the
+same order as for a shape alone, so the arrays are bit for bit those of building shape by
+shape.  The materials of the batch are read as
 one block: the Material nodes' first entries in a (nodes, 14) array, checked at once, and
 numbered in the traversal's order (the batch's shapes before each other shape get theirs
 before it); nodes whose values need a warning are made one by one, as for a shape alone.

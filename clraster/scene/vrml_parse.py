@@ -8,7 +8,9 @@ out only when a message or a node's ``line`` asks for them (the line starts of a
 indexed once, on the first such question, then bisected).  A Separator, Group or
 TransformSeparator of simple leaves (plain fields, no comments or strings: how exporters write
 shapes) is read whole, by a template shared by the bodies equal to it but for their digits
-and list contents, to the same nodes, values, DEF names and messages as token by token.
+and list contents, to the same nodes, values, DEF names and messages as token by token; the
+templates used last are tried first by comparing the body's text outside its lists, digits
+read as '0', with theirs (a few C-level comparisons a body, in ASCII text).
 
 Errors are :class:`ParseError` with file, line and column; every token a message quotes goes
 through :func:`clraster.errors.quote`.  What can be skipped is skipped with a warning (unknown
