@@ -844,8 +844,6 @@ class Builder:
         prefix = self._shape_prefix
         record_line = self.line_records.append
         copy, state_node, groups = _State.copy, self._state_node, _STATE_GROUPS
-        new_state = _State.__new__
-        ndarray, float64 = np.ndarray, _FLOAT64
         triangles = self._triangles            # (kept here, and in self while others add)
         visits = 0
         # copy on write: ``st`` may be shared (saved for a restore, or recorded with a
@@ -866,18 +864,13 @@ class Builder:
                     owned = False
                     break
                 elif k == "Material":
-                    if not owned:                   # (copy(st), without the call)
-                        shared, st, owned = st, new_state(_State), True
-                        st.__dict__ = shared.__dict__.copy()
+                    if not owned:
+                        st, owned = copy(st), True
                     st.material = node
                 elif k == "Coordinate3":
                     if not owned:
                         st, owned = copy(st), True
-                    point = node.fields.get("point")
-                    if point.__class__ is not ndarray or point.ndim != 2 \
-                            or point.shape[1] != 3 or point.dtype is not float64:
-                        point = _points(point, 3, 1)
-                    st.coords = point
+                    st.coords = _points(node.fields.get("point"), 3, 1)
                 elif k == "IndexedFaceSet" or k in _PRIMITIVES:
                     if prefix is None:
                         bound = own_triangles.get(id(node))
