@@ -1137,6 +1137,7 @@ class Parser:
         that each needle is one comparison, each list a search for its ']'."""
         text, find = self.text, self.text.find
         z, base = self.zeroed, self.zeroed_at
+        # a new window where this body may run past the current one (unless it ends the text)
         if pos < base or pos + GROUP_BODY_CHARS > base + len(z) < len(text):
             base = self.zeroed_at = pos
             z = self.zeroed = text[pos:pos + ZERO_WINDOW_CHARS].encode("ascii") \
