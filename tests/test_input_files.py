@@ -393,3 +393,27 @@ def test_text_of_all_inlines_is_held_to_a_total_budget(tmp_path):
     assert s.n_triangles == 36
     assert len(s.warnings) == 1 and "i2.wrl.gz" in s.warnings[0]
     assert "max_total_bytes" in s.warnings[0]
+
+
+@pytest.mark.parametrize("stated", [0, 1, 100, 10**9])
+@pytest.mark.parametrize("gzipped", [False, True])
+def test_file_read_whatever_size_it_states(tmp_path, monkeypatch, stated, gzipped):
+    """A file is read into one buffer of the size its descriptor states; a file that turns
+    out shorter or longer than that (one being written, a /proc-like file of size 0) is
+    still read whole, and the byte budget still counts what it holds."""
+    text = "#VRML V1.0 ascii\nSeparator { Cube { } }\n" + "# padding\n" * 2000
+    path = tmp_path / "w.wrl"
+    path.write_bytes(gzip.compress(text.encode()) if gzipped else text.encode())
+    real_fstat = os.fstat
+
+    class Stated:
+        def __init__(self, st):
+            self.st_mode, self.st_size = st.st_mode, stated
+            self.st_dev, self.st_ino = st.st_dev, st.st_ino
+
+    monkeypatch.setattr(files.os, "fstat", lambda fd: Stated(real_fstat(fd)))
+    assert files.read_vrml_text(str(path), clraster.LoadLimits()) == text
+    assert clraster.load(path).n_triangles == 12
+    small = clraster.LoadLimits(max_file_bytes=len(text) - 1)
+    with pytest.raises(clraster.errors.BudgetError):
+        files.read_vrml_text(str(path), small)

@@ -191,21 +191,30 @@ def open_regular(path, what="file", confine=None):
 
 
 def _read_upto(fd, max_bytes, where):
-    """At most ``max_bytes + 1`` bytes of ``fd`` (one past the cap tells it is exceeded)."""
-    buf = bytearray()
+    """At most ``max_bytes + 1`` bytes of ``fd`` (one past the cap tells it is exceeded).
+    The rest of the file as its size says is one read into one buffer (no chunk copies,
+    no joined copy, each page touched once); a file that turns out longer (one being
+    written, one of no stated size) is read on a chunk at a time."""
+    limit = max_bytes + 1
     try:
-        while len(buf) <= max_bytes:
-            chunk = os.read(fd, min(_CHUNK_BYTES, max_bytes + 1 - len(buf)))
+        left = os.fstat(fd).st_size - os.lseek(fd, 0, os.SEEK_CUR)
+        data = os.read(fd, min(limit, max(left, 0) + 1))     # (+1: a longer file shows)
+        buf = None
+        while data and len(data if buf is None else buf) < limit:
+            got = len(data if buf is None else buf)
+            chunk = os.read(fd, min(_CHUNK_BYTES, limit - got))
             if not chunk:
                 break
+            if buf is None:
+                buf = bytearray(data)
             buf += chunk
     except OSError as exc:
         raise FileRefused(f"{where}: {_reason(exc)}") from None
-    return buf
+    return data if buf is None else buf
 
 
 def read_bytes(path, max_bytes, what="file", budget="max_file_bytes", confine=None):
-    """The bytes (a bytearray) of the regular file ``path``, at most ``max_bytes`` of them
+    """The bytes (bytes or a bytearray) of the regular file ``path``, at most ``max_bytes`` of them
     (:class:`FileTooLarge` naming the LoadLimits field ``budget`` past it), read as
     :func:`open_regular` opens; ``confine``: the folder it must lie in, or None."""
     fd = open_regular(path, what, confine)
@@ -284,13 +293,11 @@ def read_vrml_text(path, limits, what="scene file", confined=False, max_bytes=No
     cap = limits.max_file_bytes if max_bytes is None else max_bytes
     fd = open_regular(path, what, limits.confine if confined else None)
     try:
-        data = _read_upto(fd, 1, where)    # up to 2 bytes: the gzip magic or not
-        if data[:2] == _GZIP_MAGIC:
+        data = _read_upto(fd, cap, where)
+        if data[:2] == _GZIP_MAGIC:           # inflated from what was read, then the rest
             data = _gunzip(fd, data, cap, where, budget)
-        else:
-            data += _read_upto(fd, cap - len(data), where)
-            if len(data) > cap:
-                raise FileTooLarge(f"{where}: larger than {cap} bytes (LoadLimits.{budget})")
+        elif len(data) > cap:
+            raise FileTooLarge(f"{where}: larger than {cap} bytes (LoadLimits.{budget})")
     finally:
         os.close(fd)
     if b"\r" in data:
