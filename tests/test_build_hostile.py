@@ -249,6 +249,23 @@ def test_given_normals_and_texture_coordinates_that_are_not_finite():
     assert any("texture coordinates that are NaN" in w for w in s.warnings), s.warnings
 
 
+@pytest.mark.parametrize("vector, scale", [("1e308 0 1", "1 1 1"), ("3e19 4e19 0", "1 1 1"),
+                                           ("0 0 1", "1e-30 1e-30 1e-30")])
+def test_normals_past_the_device_range_keep_their_direction(vector, scale):
+    """Given normals (or normals under a scale near zero) too large for the device's float32
+    arithmetic to normalise: drawn, their direction kept, finite and normalisable there."""
+    s = load_quietly(HEADER + f"Scale {{ scaleFactor {scale} }}\n"
+                     f"Normal {{ vector [ {vector} ] }} NormalBinding {{ value OVERALL }}\n"
+                     + TRIANGLE)
+    assert s.n_triangles == 1
+    normals = s.normals.astype(np.float32)
+    assert np.isfinite((normals ** 2).sum(axis=1)).all()
+    given = np.array(vector.split(), float)
+    given /= np.abs(given).max()
+    unit = normals / np.linalg.norm(normals, axis=1, keepdims=True)
+    assert np.allclose(unit, given / np.linalg.norm(given), atol=1e-6)
+
+
 def test_lights_doubled_by_def_use_are_capped_by_the_light_budget(tmp_path):
     """2**18 uses of one light: the scene keeps LoadLimits.max_lights of them and says so,
     the rest of the world is drawn, and the load ends (in a subprocess under a time limit:

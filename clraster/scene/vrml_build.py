@@ -1903,7 +1903,7 @@ class Builder:
                 lp[f"{kind}_lights"] = mask.astype(np.uint32) if scoped else None
                 if not self.lods:
                     del lp[f"{kind}_branch"]
-        return Scene(out["positions"], out["normals"], out["triangles"],
+        return Scene(out["positions"], _device_normals(out["normals"]), out["triangles"],
                      triangle_material=out["tri_material"],
                      vertex_material=out["vertex_material"].astype(np.int32),
                      triangle_cull=out["tri_cull"], uv=out["uv"] if textured else None,
@@ -2159,6 +2159,24 @@ def _points(value, width, default_rows):
             and (value.dtype is _FLOAT64 or value.dtype == np.float64):
         return value
     return np.asarray(value, np.float64).reshape(-1, width)
+
+
+#: the largest normal component the device's float32 arithmetic normalises (its square
+#: must stay finite); given normals (1e308 0 1) and normals under a scale near zero go past it
+MAX_NORMAL_COMPONENT = 1e18
+
+
+def _device_normals(normals):
+    """``normals`` with every row of a component past MAX_NORMAL_COMPONENT divided by its
+    largest magnitude (the same direction, one a float32 device can normalise); the others
+    as they are, bit for bit.  Checked by one reduction; a copy only where rows change."""
+    if not len(normals) or np.abs(normals).max() <= MAX_NORMAL_COMPONENT:
+        return normals
+    size = np.abs(normals).max(axis=1)
+    rows = size > MAX_NORMAL_COMPONENT
+    normals = normals.copy()
+    normals[rows] /= size[rows, None]
+    return normals
 
 
 def _similarity(matrix):
