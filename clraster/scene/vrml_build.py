@@ -2296,8 +2296,7 @@ def _first_seen_by_rep(rep, columns):
     n = len(rep)
     if not n:
         return np.zeros(0, np.intp), np.zeros(0, np.intp)
-    index = np.arange(n)
-    is_first = rep == index
+    is_first = rep == np.arange(n)
     joined = np.flatnonzero(~is_first)                      # corners of an earlier vertex
     to = rep[joined]
     for c in columns:
@@ -2305,10 +2304,17 @@ def _first_seen_by_rep(rep, columns):
         if not np.array_equal(bits[joined], bits[to]):
             return _first_seen_corners(rep, columns)
     del joined, to
-    first = np.flatnonzero(is_first)
-    rank = index                                # a first corner's vertex, in first-seen order
-    rank[first] = np.arange(len(first))
-    return first, rank[rep]
+    return _numbered_by_rep(rep, is_first)
+
+
+def _numbered_by_rep(rep, is_first=None):
+    """(first, inverse) as :func:`_first_seen` gives them, of entries given by ``rep``
+    (each entry's first equal entry; ``is_first``: ``rep == arange``, when known): the
+    representatives in index order are the first-seen order."""
+    if is_first is None:
+        is_first = rep == np.arange(len(rep))
+    rank = np.cumsum(is_first) - 1              # a representative's number
+    return np.flatnonzero(is_first), rank[rep]
 
 
 def _first_seen_grouped(values, groups):
@@ -2339,9 +2345,7 @@ def _first_seen_grouped(values, groups):
         sub_first, sub_inverse = _first_seen(_row_hash([values[left],
                                                         groups[left].astype(np.uint64)]))
         rep[left] = left[sub_first[sub_inverse]]
-    is_first = rep == np.arange(n)
-    rank = np.cumsum(is_first) - 1
-    return np.flatnonzero(is_first), rank[rep], rep
+    return _numbered_by_rep(rep) + (rep,)
 
 
 def _first_seen(values):
