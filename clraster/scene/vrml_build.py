@@ -387,7 +387,9 @@ class Builder:
         the small face sets (most shapes of a node-heavy file) are bounded together by
         numpy.  When all are small face sets, the walk gets the bounds' running sums and
         the batch the coordIndex lists (``_shape_prefix``, ``_face_set_lists``)."""
-        small, total, lists = [], 0, None
+        # the small face sets: all of them as (nodes, coordIndex arrays, lengths), or the
+        # (node, coordIndex) pairs of some
+        small, pairs, total, lists = None, [], 0, None
         cis = None
         if set(map(_TYPE, shapes)) == {"IndexedFaceSet"}:      # read by C-level maps
             cis = list(map(dict.get, map(_FIELDS, shapes), itertools.repeat("coordIndex")))
@@ -401,20 +403,20 @@ class Builder:
                 small = lists = (shapes, cis, lengths)
             else:
                 keep = is_small.tolist()
-                small = [(n, ci) for n, ci, x in zip(shapes, cis, keep) if x]
+                pairs = [(n, ci) for n, ci, x in zip(shapes, cis, keep) if x]
                 total += sum(self._own_bound(n) for n, x in zip(shapes, keep) if not x)
         else:
             for node in shapes:
                 ci = node.fields.get("coordIndex") if node.type == "IndexedFaceSet" else None
                 if (isinstance(ci, np.ndarray) and ci.dtype == np.int64 and ci.ndim == 1
                         and 3 <= len(ci) < _EXACT_BOUND_CORNERS):
-                    small.append((node, ci))
+                    pairs.append((node, ci))
                 else:
                     total += self._own_bound(node)
-        if type(small) is list and small:
-            nodes, small_cis = zip(*small)
-            small = (nodes, small_cis, np.fromiter(map(len, small_cis), np.int64, len(small)))
-        if small:
+        if pairs:
+            nodes, small_cis = zip(*pairs)
+            small = (nodes, small_cis, np.fromiter(map(len, small_cis), np.int64, len(pairs)))
+        if small is not None:
             # the small-face-set bound of _own_bound for each list at once
             nodes, small_cis, lengths = small
             joined = _joined(small_cis, _INT64, int(lengths.sum()))
