@@ -105,10 +105,13 @@ _CHUNK, _NODE, _STATE = (operator.itemgetter(i) for i in range(3))  # of (chunk,
 _MATERIAL_FIELDS = (("ambientColor", 3), ("diffuseColor", 3), ("specularColor", 3),
                     ("emissiveColor", 3), ("shininess", 1), ("transparency", 1))
 _MATERIAL_DEFAULTS = np.array([0.2] * 3 + [0.8] * 3 + [0.0] * 6 + [0.2, 0.0])
+#: where each of those fields starts in a row of the defaults' layout
+_MATERIAL_COLUMNS = tuple(itertools.accumulate((w for _, w in _MATERIAL_FIELDS[:-1]),
+                                               initial=0))
 #: each of those fields' default as the parser gives one entry: (1, 3) colours, (1,) factors
 _MATERIAL_ENTRIES = {name: _MATERIAL_DEFAULTS[col:col + width].reshape((1, 3) if width == 3
                                                                          else (1,))
-                     for (name, width), col in zip(_MATERIAL_FIELDS, (0, 3, 6, 9, 12, 13))}
+                     for (name, width), col in zip(_MATERIAL_FIELDS, _MATERIAL_COLUMNS)}
 _DTYPE, _NBYTES = operator.attrgetter("dtype"), operator.attrgetter("nbytes")
 #: triangles per slice where a big shape's arrays are converted a slice at a time
 _ROWS_PER_SLICE = 1 << 16
@@ -617,7 +620,7 @@ class Builder:
         rows = np.tile(_MATERIAL_DEFAULTS, (n, 1))
         named = set().union(*fields)
         empty = []
-        for (name, width), col in zip(_MATERIAL_FIELDS, (0, 3, 6, 9, 12, 13)):
+        for (name, width), col in zip(_MATERIAL_FIELDS, _MATERIAL_COLUMNS):
             is_empty = np.zeros(n, bool)
             empty.append(is_empty)
             if name not in named:
