@@ -177,6 +177,36 @@ def test_bad_number_in_a_templated_list_names_its_line(bad):
     assert message.startswith(f"blocks.wrl:{line}:")
 
 
+def test_template_bodies_lists_read_as_columns():
+    """The bodies read by one template have their lists read together, a column per field:
+    each body's points are a slice of one array."""
+    text = HEADER + "".join(shape(i) for i in range(40))
+    p, tree, _ = same_both_ways(text)
+    points = [p.defs[f"Object_{i:05d}"].children[2].fields["point"] for i in range(40)]
+    assert len({id(pt.base) for pt in points}) == 1
+    assert points[7][3].tolist() == [7.000003, 3.5, -0.25]
+
+
+@pytest.mark.parametrize("first", [False, True])
+def test_template_columns_that_numpy_cannot_read_keep_file_order(first):
+    """A hex index in one template's column and a bad number in another's: the column that
+    fails sends every pending list, of both templates and of the token reading, to the
+    list by list reading in file order, so the hex value is read and the first bad number
+    is the one reported, wherever the columns stand."""
+    shapes = [alternating(i) if i % 3 else shape(i) for i in range(60)]
+    hex_at, bad_at = (10, 40) if first else (40, 10)
+    shapes[hex_at] = shapes[hex_at].replace("-1", "0x1", 1)
+    bad_text = shapes[bad_at].replace("]", "1.2.3 ]", 1)
+    shapes[bad_at] = bad_text
+    text = HEADER + "".join(shapes)
+    p, message, _ = same_both_ways(text)
+    line = text[:text.index("1.2.3")].count("\n") + 1
+    assert isinstance(message, str) and message.startswith(f"blocks.wrl:{line}:")
+    shapes[bad_at] = bad_text.replace("1.2.3 ", "")
+    p, tree, _ = same_both_ways(HEADER + "".join(shapes))
+    assert isinstance(tree, tuple)
+
+
 def test_unclosed_group_after_templates():
     text = HEADER + "".join(shape(i) for i in range(20)) + shape(20)[:-2]
     _, message, _ = same_both_ways(text)

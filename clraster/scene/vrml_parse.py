@@ -25,12 +25,14 @@ in magnitude, and whole numbers written as floats in integer lists.  Anything el
 takes from each pixel the bytes its component count uses."""
 import bisect
 import itertools
+import operator
 import re
 
 import numpy as np
 
 from ..errors import ParseError, printable, quote
 from . import collector
+from .decimals import read_decimals
 
 NODE_FIELDS = {
     "AsciiText": {"string": "MFString", "spacing": "SFFloat", "justification": "SFEnum",
@@ -172,6 +174,7 @@ _HEADER_VERSION = re.compile(r'[ \t]*#VRML[ \t]+(V?\d[\w.]{0,15})')
 _SEPARATORS = " \t\n\r\v\f\x1c\x1d\x1e\x1f,"
 _TO_SPACES_BYTES = bytes(32 if chr(i) in _SEPARATORS else i for i in range(256))
 _IS_TOKEN_CHAR = bytes(0 if chr(i) in _SEPARATORS else 1 for i in range(256))
+_BEGIN = operator.itemgetter(2)               # a deferred record's first character
 _INT_BYTES = re.compile(_INT_TOKEN.pattern.encode())
 _FLOAT_BYTES = re.compile(_FLOAT_TOKEN.pattern.encode(), re.I)
 
@@ -184,12 +187,67 @@ def _lone_sign(flat):
     return b"- " in flat or b"+ " in flat
 
 
+def _floats(flat, count):
+    """The ``count`` numbers of the bytes ``flat`` of a numeric list (separators turned to
+    spaces, its last token checked) as float64: decimal fractions by their digits
+    (scene/decimals.py), else numpy's float reading; ValueError at a token it cannot read."""
+    arr = read_decimals(flat, count)
+    return np.fromstring(flat, np.float64, count=count, sep=" ") if arr is None else arr
+
+
 def _count_tokens(flat):
     """Tokens in the bytes ``flat`` of a numeric list: starts of runs of non-separators."""
     if not flat:
         return 0
     is_token = np.frombuffer(flat.translate(_IS_TOKEN_CHAR), np.bool_)
     return int(np.count_nonzero(is_token[1:] > is_token[:-1])) + int(is_token[0])
+
+
+def _joined_numbers(pieces, integer, width, each=None):
+    """The numbers of the numeric lists ``pieces`` (texts) read in one numpy call: (the
+    values, them as rows of ``width``, the offsets where each piece's values start and the
+    end) or None when numpy cannot read them all or a piece's count is not a multiple of
+    ``width``.  With ``each``, the tokens every piece is known to hold, the pieces are not
+    counted and the offsets are None."""
+    joined = " ".join(pieces)
+    if not joined.isascii():
+        return None
+    flat = joined.encode("ascii").translate(_TO_SPACES_BYTES)
+    if each is None:
+        is_token = np.frombuffer(flat.translate(_IS_TOKEN_CHAR), np.bool_)
+        starts = np.flatnonzero(is_token[1:] > is_token[:-1]) + 1
+        if is_token.size and is_token[0]:
+            starts = np.concatenate([np.zeros(1, np.int64), starts])
+        piece_at = np.zeros(len(pieces) + 1, np.int64)
+        np.cumsum(np.fromiter(map(len, pieces), np.int64, len(pieces)) + 1,
+                  out=piece_at[1:])
+        cuts, count = np.searchsorted(starts, piece_at).tolist(), starts.size
+    else:
+        cuts, count = None, each * len(pieces)
+        if each % width:
+            return None
+    dtype = np.int64 if integer else np.float64
+    if count:
+        stripped = flat.rstrip(b" ")
+        last = stripped[stripped.rfind(b" ") + 1:]
+        if not (_INT_BYTES if integer else _FLOAT_BYTES).fullmatch(last):
+            return None
+        if integer and _lone_sign(flat):
+            return None
+        try:
+            arr = np.fromstring(flat, dtype, count=count, sep=" ") if integer else \
+                _floats(flat, count)
+        except ValueError:
+            return None
+        if integer and not (arr.max() < INT_RANGE and arr.min() > -INT_RANGE):
+            return None
+    else:
+        arr = np.zeros(0, dtype)
+    if width == 1:
+        return arr, arr, cuts
+    if cuts is not None and (np.diff(cuts) % width).any():
+        return None
+    return arr, arr.reshape(-1, width), cuts     # every cut is a multiple of the width
 
 
 class Source:
@@ -329,6 +387,7 @@ class Parser:
         self.log = log
         self.self_described = []      # extension nodes with a `fields [...]` list, in order
         self.pending, self.pending_chars = [], 0   # small numeric lists not read yet
+        self.pending_templates = []   # templates whose bodies' lists are not read yet
         self.templates = {}           # group body key -> template (simple_group), or None
         self.recent_templates = []    # (group type, needles, template), last used first
         self.ascii = text.isascii()   # templates are tried by needles in ASCII text
@@ -550,14 +609,18 @@ class Parser:
     def flush_numbers(self):
         """Read the pending small numeric lists: those of each number type and width joined
         into one text that numpy reads at once, then cut at the lists' token counts (at
-        multiples of the width, so that each list is a slice of one reshaped array).  If
-        that fails
-        (hex or octal values, an error), each list is read on its own, in file order, so
-        that the first bad token is the one reported."""
+        multiples of the width, so that each list is a slice of one reshaped array); the
+        lists of the group bodies read by a template (:meth:`instantiate`), a column per
+        template field.  If that fails (hex or octal values, an error), each list is read
+        on its own, in file order, so that the first bad token is the one reported."""
         pending = self.pending[:]
         self.pending.clear()
+        columns = [(template, template[4][:]) for template in self.pending_templates]
+        for template in self.pending_templates:
+            template[4].clear()
+        self.pending_templates.clear()
         self.pending_chars = 0
-        if not pending:
+        if not pending and not columns:
             return
         groups = {}                           # (integer, width) -> records in file order
         for r in pending:
@@ -568,8 +631,13 @@ class Parser:
             else:
                 group.append(r)
         if all(self.read_joined(group, integer, width)
-                for (integer, width), group in groups.items()):
+               for (integer, width), group in groups.items()) and \
+                all(self.read_columns(template, rows) for template, rows in columns):
             return
+        if columns:                           # the template bodies' lists as records too
+            for template, rows in columns:
+                pending += self.row_records(template, rows)
+            pending.sort(key=_BEGIN)
         for r in pending:
             fields, name, begin, end, width, integer, bracketed, start, node_type, comments, \
                 single = r
@@ -595,47 +663,65 @@ class Parser:
             pieces = [self.block_text(r[2], r[3], r[9]) for r in group]
         else:
             pieces = [text[r[2]:r[3]] for r in group]
-        joined = " ".join(pieces)
-        if not joined.isascii():
+        read = _joined_numbers(pieces, integer, width)
+        if read is None:
             return False
-        flat = joined.encode("ascii").translate(_TO_SPACES_BYTES)
-        is_token = np.frombuffer(flat.translate(_IS_TOKEN_CHAR), np.bool_)
-        starts = np.flatnonzero(is_token[1:] > is_token[:-1]) + 1
-        if is_token.size and is_token[0]:
-            starts = np.concatenate([np.zeros(1, np.int64), starts])
-        piece_at = np.zeros(len(pieces) + 1, np.int64)
-        np.cumsum(np.fromiter(map(len, pieces), np.int64, len(pieces)) + 1, out=piece_at[1:])
-        cuts = np.searchsorted(starts, piece_at).tolist()
-        dtype = np.int64 if integer else np.float64
-        if starts.size:
-            stripped = flat.rstrip(b" ")
-            last = stripped[stripped.rfind(b" ") + 1:]
-            if not (_INT_BYTES if integer else _FLOAT_BYTES).fullmatch(last):
-                return False
-            if integer and _lone_sign(flat):
-                return False
-            try:
-                arr = np.fromstring(flat, dtype, count=starts.size, sep=" ")
-            except ValueError:
-                return False
-            if integer and not (arr.max() < INT_RANGE and arr.min() > -INT_RANGE):
-                return False
-        else:
-            arr = np.zeros(0, dtype)
-        if (np.diff(cuts) % width).any():
-            return False
+        arr, rows, cuts = read
         if width == 1:
             for r, a, b in zip(group, cuts, cuts[1:]):
                 fields, name = r[0], r[1]
                 if fields.get(name) is r:     # not overwritten by a later value
                     fields[name] = arr[a:b]
             return True
-        rows = arr.reshape(-1, width)         # every cut is a multiple of the width
         for r, a, b in zip(group, cuts, cuts[1:]):
             fields, name = r[0], r[1]
             if fields.get(name) is r:         # not overwritten by a later value
                 fields[name] = arr[a:b] if r[10] else rows[a // width:b // width]
         return True
+
+    def read_columns(self, template, rows):
+        """Read the lists of the group bodies ``rows`` ((part offsets, leaves) each) of
+        ``template``, a column per template field (one numpy call each), into the leaves'
+        fields; False when numpy cannot read a column or a list has a wrong length (the
+        columns read before it stay stored)."""
+        text = self.text
+        for leaf, field, j1, w1, j2, w2, width, integer, single, bracketed, _ in template[3]:
+            pieces = [text[part_at[j1] + w1:part_at[j2] + w2] for part_at, _ in rows]
+            # a run of number words is the same words in every body but for their digits:
+            # as many numbers in each
+            each = None if bracketed else \
+                len(pieces[0].encode("ascii", "replace").translate(_TO_SPACES_BYTES).split())
+            read = _joined_numbers(pieces, integer, width, each)
+            if read is None:
+                return False
+            arr, arr_rows, cuts = read
+            if each is not None:
+                values = arr.reshape(len(rows), each) if single or width == 1 else \
+                    arr.reshape(len(rows), each // width, width)
+                for (_, leaves), value in zip(rows, values):
+                    leaves[leaf].fields[field] = value
+            elif width == 1 or single:
+                for (_, leaves), a, b in zip(rows, cuts, cuts[1:]):
+                    leaves[leaf].fields[field] = arr[a:b]
+            else:
+                for (_, leaves), a, b in zip(rows, cuts, cuts[1:]):
+                    leaves[leaf].fields[field] = arr_rows[a // width:b // width]
+        return True
+
+    def row_records(self, template, rows):
+        """The records (as :meth:`defer` keeps them) of the lists of the group bodies
+        ``rows`` of ``template``, each put in its field as defer puts it."""
+        records = []
+        for leaf, field, j1, w1, j2, w2, width, integer, single, bracketed, node_type in \
+                template[3]:
+            for part_at, leaves in rows:
+                fields = leaves[leaf].fields
+                begin = part_at[j1] + w1
+                r = fields[field] = (fields, field, begin, part_at[j2] + w2, width, integer,
+                                     bracketed, begin - 1 if bracketed else begin, node_type,
+                                     False, single)
+                records.append(r)
+        return records
 
     def large_number_list(self, begin, end, integer, what, has_comments):
         """The numbers of text[begin:end], cut into blocks at line ends (or, in a list on
@@ -704,7 +790,7 @@ class Parser:
                     return arr
             if _FLOAT_BYTES.fullmatch(last):
                 try:
-                    arr = np.fromstring(flat, np.float64, count=count, sep=" ")
+                    arr = _floats(flat, count)
                 except ValueError:
                     arr = None
                 if arr is not None and not integer:
@@ -1163,10 +1249,13 @@ class Parser:
         """The template of the group body text[pos:close], cut into ``parts`` (see
         :meth:`simple_group`), or None when it is not a run of simple leaves each giving a
         field at most once: (per leaf its type, where its first token and its type word
-        stand, its DEF name, its fields in order with their constants, its bracketed lists,
-        its runs of number words, its words with digits; the indices of the shape leaves;
-        whether a leaf drops the census), every position as (part, offset in the part) and
-        every word with a digit read from the text of each body."""
+        stand, its DEF name, its fields with their constants, its words with digits; the
+        indices of the shape leaves; whether a leaf drops the census; its columns: per
+        numeric list or run of number words its leaf, field, first and end character (each
+        (part, offset in the part)), width, whether integer, whether a single value, whether
+        bracketed, the leaf's type; the bodies read by it whose columns are pending), every
+        position as (part, offset in the part) and every word with a digit read from the
+        text of each body."""
         text = self.text
 
         def ref(offset):                      # (part, offset in it) of a character
@@ -1177,7 +1266,7 @@ class Parser:
             tok = _WORD.match(text, offset).group()
             return (value, None) if _DIGIT.search(tok) is None else (None, ref(offset) +
                                                                      (len(tok),))
-        leaves, at = [], pos
+        leaves, columns, at = [], [], pos
         while True:
             m = _TOKEN.match(text, at)
             tok, brace, c = m.groups()
@@ -1200,63 +1289,45 @@ class Parser:
             if read is None:
                 return None
             at, assignments = read
-            base, lists, runs, words, kinds = {}, [], [], [], []
+            base, words = {}, []
             for a in assignments:
                 if a[0] in base:              # a field given twice: read token by token
                     return None
-                if a[1] is not None:          # a deferred number record
+                if a[1] is not None:          # a deferred number record: a column
                     r = a[1]
-                    kinds.append(r[6])
-                    if r[6]:
-                        lists.append((a[0], ref(r[7])[0], r[4], r[5]))
-                    else:
-                        runs.append((a[0],) + ref(r[2]) + ref(r[3] - 1) + (r[4], r[5], r[10]))
+                    if r[6]:                  # a bracketed list: between the brackets
+                        j = ref(r[7])[0]
+                        columns.append((len(leaves), a[0], j, 1, j + 1, -1, r[4], r[5], False,
+                                        True, tok))
+                    else:                     # a run of numbers: its first to last character
+                        columns.append((len(leaves), a[0]) + ref(r[2]) + ref(r[3] - 1)[:1] +
+                                       (ref(r[3] - 1)[1] + 1, r[4], r[5], r[10], False, tok))
                     base[a[0]] = None
                     continue
                 value, read_at = word(a[3], a[2])
                 base[a[0]] = value
                 if read_at is not None:
                     words.append((_OP_READ[a[4]], a[0]) + read_at)
-            # where each record, in file order, is made (the lists' first, then the runs'):
-            # None when that is file order
-            order = [kinds[:i].count(True) if is_list else len(lists) + kinds[:i].count(False)
-                     for i, is_list in enumerate(kinds)]
-            order = None if order == sorted(order) else order
             leaves.append((tok, ref(start), ref(type_at) if _DIGIT.search(tok) else None,
-                           name, base, lists, runs, words, order))
+                           name, base, words))
         roles = [_CENSUS_ROLE.get(leaf[0]) for leaf in leaves]
         return (leaves, [i for i, role in enumerate(roles) if role == 1],
-                any(role == 2 for role in roles))
+                any(role == 2 for role in roles), columns, [])
 
     def instantiate(self, template, group, part_at, close, shapes):
         """:meth:`simple_group` for a body whose template is known, cut into parts starting
         at ``part_at`` (the last: the offset of its closing '}', ``close``): the leaves'
         fields start as a copy of the template's (its constants in their places), then the
-        values of this body fill them."""
+        words of this body fill them; its numeric lists are read with the template's other
+        bodies, a column per field (:meth:`read_columns`)."""
         text, src = self.text, self.source
-        leaves, shape_indices, drops_census = template
-        children, records, named = [], [], []
-        chars = 0                             # of the records' text, as defer counts it
-        for node_type, (j, w), type_ref, name, base, lists, runs, words, order in leaves:
+        leaves, shape_indices, drops_census, _, rows = template
+        children, named = [], []
+        for node_type, (j, w), type_ref, name, base, words in leaves:
             if type_ref is not None and not text.startswith(node_type, part_at[type_ref[0]] +
                                                             type_ref[1]):
                 return -1, 0, False
             fields = base.copy()
-            for field, jl, width, integer in lists:
-                start, end = part_at[jl], part_at[jl + 1] - 1
-                r = fields[field] = (fields, field, start + 1, end, width, integer, True, start,
-                                     node_type, False, False)
-                records.append(r)
-                chars += end - start
-            for field, j1, w1, j2, w2, width, integer, single in runs:
-                begin, end = part_at[j1] + w1, part_at[j2] + w2 + 1
-                r = fields[field] = (fields, field, begin, end, width, integer, False, begin,
-                                     node_type, False, single)
-                records.append(r)
-                chars += end - begin + 1
-            if order is not None:
-                n = len(order)
-                records[-n:] = [records[i - n] for i in order]
             for kind, field, jw, ww, length in words:
                 at = part_at[jw] + ww
                 tok = text[at:at + length]
@@ -1286,9 +1357,12 @@ class Parser:
             defs = self.defs
             for name, child in named:
                 defs[name] = child
-        # deferred as defer keeps them, the block's size checked once for the group
-        self.pending.extend(records)
-        self.pending_chars += chars
+        # deferred with the template's other bodies, the block's size (the body's, a bound
+        # of its lists') checked once for the group
+        if not rows:
+            self.pending_templates.append(template)
+        rows.append((part_at, children))
+        self.pending_chars += close - part_at[0]
         if self.pending_chars > NUMBER_BLOCK_CHARS:
             self.flush_numbers()
         return close + 1, len(children), drops_census
