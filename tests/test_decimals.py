@@ -101,3 +101,34 @@ def test_random_lists_bit_for_bit(seed):
             answered += 1
             assert same_bits(got, ref), (flat, got, ref)
     assert answered > 600                     # the fast path is taken, not only refused
+
+
+def _points_of(text):
+    from clraster.scene.vrml_parse import parse_text
+    from clraster.scene.warnings_log import WarningLog
+    root = parse_text("#VRML V1.0 ascii\n" + text, "d.wrl", WarningLog())
+    found = []
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if node.type == "Coordinate3":
+            found.append(node.fields["point"])
+        stack.extend(node.children)
+    return found
+
+
+@pytest.mark.parametrize("numbers", [
+    "-0.000000 0.500000 1.250000, 2.000000 -0.000000 -3.125000",      # one width: digits
+    "-0.0 0.5 1.25, 2 -0.0 -3.125",                                   # mixed: numpy
+    "1e-3 -0.0 0.5, 1.000000 2.000000 3.000000",                      # an exponent: numpy
+    "0.1 0.2 0.3, 0.4 0.5 0.6"])
+def test_parsed_points_are_the_decimal_values(numbers):
+    """Small lists (joined with other lists) and a large one (its own block), whichever
+    reader takes them: the values Python's float gives, negative zeros kept."""
+    small = "".join(f"Separator {{ Coordinate3 {{ point [ {numbers} ] }} }}\n" for _ in range(3))
+    large = "Coordinate3 { point [ " + ", ".join([numbers] * 20000) + " ] }\n"
+    expected = np.array([float(t) for t in numbers.replace(",", " ").split()]).reshape(-1, 3)
+    for found in (_points_of(small), _points_of(large)):
+        for points in found:
+            reps = len(points) // len(expected)
+            assert same_bits(points, np.tile(expected, (reps, 1)))

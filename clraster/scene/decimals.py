@@ -20,6 +20,8 @@ EXACT_TENS = np.array([float(10 ** k) for k in range(23)])
 EXACT_INT = 2 ** 53
 _SPACE, _POINT, _MINUS, _ZERO = 32, 46, 45, 48
 _INTEGER = re.compile(rb"[+-]?[0-9]+")
+#: points looked at before the passes over the whole list
+LOOK_AHEAD = 16
 
 
 def read_decimals(flat, count):
@@ -29,6 +31,8 @@ def read_decimals(flat, count):
     with numpy's float reader then)."""
     if count == 0 or flat.count(b".") != count:
         return None                           # (a C-speed count first: lists of integers)
+    if not _same_widths_ahead(flat):
+        return None                           # (mixed widths, seen in the first tokens)
     if flat.translate(None, b"0123456789+-. "):
         return None                           # another character: an exponent, nan, inf
     flat += b" "                              # every token ends at a space
@@ -56,6 +60,22 @@ def read_decimals(flat, count):
     if zero.size and b"-" in flat:
         values[zero[_negative(u, points[zero])]] = -0.0
     return values
+
+
+def _same_widths_ahead(flat):
+    """Whether the first LOOK_AHEAD points of ``flat`` each have as many characters after
+    them to the next space: a few C-speed finds that turn a list of mixed widths away before
+    any pass over the whole list."""
+    point = flat.find(b".")
+    width = flat.find(b" ", point) - point
+    for _ in range(LOOK_AHEAD):
+        point = flat.find(b".", point + 1)
+        if point < 0:
+            return True
+        end = flat.find(b" ", point)
+        if (end if end >= 0 else len(flat)) - point != width:
+            return False
+    return True
 
 
 def _fraction_digits(flat, u, points):

@@ -11,7 +11,7 @@ from pathlib import Path
 from ..errors import BudgetError, ClrasterError, SceneError, printable
 from ..limits import DEFAULT_LIMITS, LoadLimits
 from .files import FileTooLarge, LoadWarning, read_vrml_text, routed_warnings, shown
-from . import collector
+from . import collector, pages
 from .vrml_build import Builder
 from .vrml_parse import parse_text
 from .warnings_log import WarningLog
@@ -121,7 +121,7 @@ def loads(text, filename="<string>", *, limits=None, max_triangles=None, confine
     if not isinstance(text, str):
         raise SceneError(f"{shown(filename)}: VRML text must be a str, not "
                          f"{type(text).__name__}")
-    with _resource_guard(shown(filename)), collector.paused():
+    with _resource_guard(shown(filename)), collector.paused(), pages.ordinary_pages():
         log = WarningLog()
         with routed_warnings(_python_warning_sink(log, shown(Path(filename).name))):
             if len(text) > limits.max_file_bytes:
@@ -152,7 +152,7 @@ def load(path, *, limits=None, max_triangles=None, confine=None):
     loading (numpy's, Pillow's) become lines of ``scene.warnings`` too."""
     limits = _limits(limits, max_triangles, confine)
     path = _scene_path(path)
-    with _resource_guard(shown(path)), collector.paused():
+    with _resource_guard(shown(path)), collector.paused(), pages.ordinary_pages():
         log = WarningLog()
         with routed_warnings(_python_warning_sink(log, shown(Path(path).name))):
             text = read_vrml_text(path, limits)
