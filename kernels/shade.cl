@@ -16,6 +16,9 @@
                  several triangles, at least 3/4 of the pixels covered, no transparent
                  fragment, no textures in the variant -> a mixed span: each lane gathers its
                      own triangle's data in a branch-free loop that LLVM vectorizes (8 lanes)
+                 fewer covered, but some, no transparent fragment, no textures -> a sparse
+                     span: the span cleared, its covered pixels listed, and the list shaded
+                     in one loop with per-pixel gathers, so background costs no shading
                  otherwise, run by run of TILE_PX pixels (a raster tile row):
                      nothing covers it                  -> the run is cleared
                      one triangle, no fragment          -> a uniform run (8-lane vectors)
@@ -26,8 +29,10 @@
    ones are bound by the latency of their loads (visibility, setup record, source triangle,
    vertices, material, one after another), which the mixed span's gathers do not shorten;
    the coverage rule keeps a span that is mostly background off it, since its empty lanes
-   would cost a full pixel each.  Textured triangles sample in loops and branches (mip
-   levels, wrap modes), so textured variants keep per-run shading.
+   would cost a full pixel each: such a span lists its covered pixels instead (the
+   outlines of 1000 small spheres at 1920x1080: their shade 36 -> 33 CPU ms, against
+   shading those spans run by run and pixel by pixel).  Textured triangles sample in loops
+   and branches (mip levels, wrap modes), so textured variants keep per-run shading.
    Variant options read here:
      TEXTURES          1: textured triangles modulate their lit colour by a texel (course
                        text 8.4; VRML 1.0 modulates); the texture coordinates interpolate
@@ -343,6 +348,36 @@ CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int ba
 }
 #endif
 
+/* Pixels base .. base + n - 1 of row y from column x0 on, each on its own setup triangle or
+   none, without transparent fragments, few of them covered: every pixel cleared, then the
+   covered ones, gathered into a list, shaded in a loop over that list */
+CLR_INLINE void shade_sparse_span(__global const TriSetup* tris, int base, int x0, int y,
+                                  int n, SHADE_SCENE_PARAMS, __global const float* depth_key,
+                                  __global const int* vis_tri, __global uint* color,
+                                  __global float* depth_view, __global int* tri_id)
+{
+    int lanes[SHADE_SPAN_PX];
+    int m = 0;
+    for (int k = 0; k < n; ++k) {
+        lanes[m] = k;
+        m += vis_tri[base + k] >= 0;
+    }
+    for (int k = 0; k < n; ++k) {
+        color[base + k] = 0xff000000u;
+        depth_view[base + k] = INFINITY;
+        tri_id[base + k] = -1;
+    }
+    for (int j = 0; j < m; ++j) {
+        int k = lanes[j];
+        __global const TriSetup* t = &tris[vis_tri[base + k]];
+        float r, g, b, opacity;
+        shade_triangle(t, x0 + k, y, SHADE_SCENE_ARGS, &r, &g, &b, &opacity);
+        color[base + k] = pack_rgba8(r, g, b);
+        depth_view[base + k] = view_distance(depth_key[base + k], u);
+        tri_id[base + k] = t->src_tri;
+    }
+}
+
 /* Pixels base .. base + n - 1 of row y from column x0 on (a run of at most TILE_PX): cleared,
    shaded as one triangle's run, or each on its own (the general path) */
 CLR_INLINE void shade_run(int base, int x0, int y, int n, __global const TriSetup* tris,
@@ -433,6 +468,11 @@ __kernel void shade(__global const TriSetup* restrict tris,
     if (opaque && 4 * covered >= 3 * n) {
         shade_mixed_span(tris, some, base, x0, y, n, SHADE_SCENE_ARGS, depth_key, vis_tri,
                          color, depth_view, tri_id);
+        return;
+    }
+    if (opaque && covered > 0) {
+        shade_sparse_span(tris, base, x0, y, n, SHADE_SCENE_ARGS, depth_key, vis_tri, color,
+                          depth_view, tri_id);
         return;
     }
 #endif

@@ -1,6 +1,7 @@
 """The shade kernel's paths give the same bits: a span of one triangle (16-lane vectors), a
-span of several triangles (per-lane gathers, branch-free, background lanes masked), a run on
-one triangle and a pixel on its own (kernels/shade.cl).
+span of several triangles (per-lane gathers, branch-free, background lanes masked), a span
+mostly background (its covered pixels gathered into a list), a run on one triangle and a
+pixel on its own (kernels/shade.cl).
 
 Which path a pixel takes depends on its neighbours and on the variant, never on its own
 inputs, so the tests render the same pixels through different paths: variants with
@@ -68,18 +69,22 @@ def plus_hidden_textured_triangle(s):
 
 
 def span_kinds(vis, width):
-    """(uniform spans on a triangle, mixed spans) of a visibility image: the spans the kernel
-    shades in one triangle's vector loop, and those it shades with per-lane gathers (several
-    triangles, at least 3/4 of the pixels covered)"""
-    uniform = mixed = 0
+    """(uniform spans on a triangle, mixed spans, sparse spans) of a visibility image: the
+    spans the kernel shades in one triangle's vector loop, those it shades with per-lane
+    gathers (several triangles, at least 3/4 of the pixels covered) and those whose covered
+    pixels it gathers into a list first (fewer covered)"""
+    uniform = mixed = sparse = 0
     for row in vis:
         for x0 in range(0, width, SPAN_PX):
             span = row[x0:x0 + SPAN_PX]
+            covered = (span >= 0).sum()
             if (span == span[0]).all():
                 uniform += span[0] >= 0
+            elif 4 * covered >= 3 * len(span):
+                mixed += 1
             else:
-                mixed += 4 * (span >= 0).sum() >= 3 * len(span)
-    return uniform, mixed
+                sparse += covered > 0
+    return uniform, mixed, sparse
 
 
 def assert_same_frame(a, b, mask=None, depth_ulps=0):
@@ -105,11 +110,31 @@ def test_mixed_spans_match_per_pixel_shading(renderer, shading, vertex_materials
     assert not st_plain.variant.textures and st_tex.variant.textures
     assert st_plain.variant.vertex_materials == vertex_materials
     vis = renderer.read(st_plain.vis_tri, np.int32, w * h).reshape(h, w)
-    uniform, mixed = span_kinds(vis, w)
+    uniform, mixed, _ = span_kinds(vis, w)
     assert uniform >= 10 and mixed >= 100, (uniform, mixed)     # both paths are exercised
     a = renderer.render(plain, w, h, shading=shading)
     b = renderer.render(textured, w, h, shading=shading)
     assert (a.triangle_id >= 0).mean() > 0.5
+    assert_same_frame(a, b)
+
+
+@pytest.mark.parametrize("shading", ["phong", "gouraud", "flat"])
+def test_sparse_spans_match_per_pixel_shading(renderer, shading):
+    """The sphere without the quad behind it, small in the view: its outline makes spans
+    mostly background, whose covered pixels are gathered into a list and shaded there"""
+    plain = tiny_triangle_scene()
+    keep = np.arange(len(plain.triangles) - 2)              # the sphere's triangles
+    sphere = clraster.Scene(plain.positions, plain.normals, plain.triangles[keep],
+                            materials=plain.materials, lights=plain.lights,
+                            triangle_material=plain.triangle_material[keep])
+    sphere.cameras = [clraster.PerspectiveCamera(position=(0.2, 0.1, 6.0))]
+    w, h = 150, 100
+    st = renderer.run_stages(sphere, w, h, shading=shading)
+    vis = renderer.read(st.vis_tri, np.int32, w * h).reshape(h, w)
+    _, _, sparse = span_kinds(vis, w)
+    assert sparse >= 20, sparse
+    a = renderer.render(sphere, w, h, shading=shading)
+    b = renderer.render(plus_hidden_textured_triangle(sphere), w, h, shading=shading)
     assert_same_frame(a, b)
 
 
