@@ -109,15 +109,20 @@ VERTEX_OUT = np.dtype([
 ])
 
 #: One rasterizable triangle (setup → bin, raster, shade).  Count: setup's counted total.
+#: Laid out by who reads it: bytes 0-63 (one cache line) hold all that shade reads of a
+#: record, bytes 64-127 all that bin reads; raster reads both lines, coarse the bounds and
+#: the depth plane.  With small triangles each pixel or tile entry reads a different record,
+#: so the lines a stage touches per record are what its loads cost.
 TRI_SETUP = np.dtype([
-    ("edge_a", np.int32, 3), ("src_tri", np.int32),   # dE/dx per edge (subpx); source triangle
-    ("edge_b", np.int32, 3), ("flags", np.int32),     # dE/dy per edge; SETUP_FLAG_*
-    ("edge_c", np.int64, 4),                          # E at subpx (0,0), fill-rule bias in
-    ("bbox_px", _i4),                                 # x0, y0, x1, y1: pixel centres, inclusive
     ("plane_dx", _f4),                                # d/dx_px of (l0/w, l1/w, l2/w, depth key)
     ("plane_dy", _f4),
     ("plane_c", _f4),                                 # value at ref_px
-    ("ref_px", _f4),                                  # x, y (pixels) where plane_c holds
+    ("ref_px", np.float32, 2),                        # x, y (pixels) where plane_c holds
+    ("src_tri", np.int32),                            # source triangle
+    ("flags", np.int32),                              # SETUP_FLAG_*
+    ("edge_a", np.int32, 3), ("edge_b", np.int32, 3),  # dE/dx, dE/dy per edge (subpx)
+    ("edge_c", np.int64, 3),                          # E at subpx (0,0), fill-rule bias in
+    ("bbox_px", _i4),                                 # x0, y0, x1, y1: pixel centres, inclusive
     ("flat_color", _f4),                              # flat shading: colour lit at the centroid
 ])
 
@@ -173,8 +178,8 @@ def _c_field(name, sub):
     cname = _C_SCALARS[base]
     if shape == ():
         return f"{cname} {name};"
-    if len(shape) == 1 and shape[0] == 4:
-        return f"{cname}4 {name};"
+    if len(shape) == 1 and shape[0] in (2, 4):
+        return f"{cname}{shape[0]} {name};"
     if len(shape) == 1 and shape[0] == 3:
         return f"{cname} {name}[3];"
     if len(shape) == 2 and shape[1] == 4:

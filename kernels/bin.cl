@@ -34,7 +34,7 @@ inline bool tile_overlaps(__global const TriSetup* t, int tx, int ty)
     int y0 = max_int(ty << TILE_LOG2, t->bbox_px.y);
     int y1 = min_int((ty << TILE_LOG2) + TILE_PX - 1, t->bbox_px.w);
     if (x0 > x1 || y0 > y1) return false;
-    long ec[3] = {t->edge_c.x, t->edge_c.y, t->edge_c.z};
+    long ec[3] = {t->edge_c[0], t->edge_c[1], t->edge_c[2]};
     for (int k = 0; k < 3; ++k) {
         int a = t->edge_a[k], b = t->edge_b[k];
         long x = (long)(a > 0 ? x1 : x0) * SUBPIXEL_SCALE + SUBPIXEL_HALF;
@@ -99,7 +99,7 @@ inline row_int tile_overlaps_row(__global const TriSetup* t, row_int tx, row_int
     if ((box.x >> TILE_LOG2) == (box.z >> TILE_LOG2)
         && (box.y >> TILE_LOG2) == (box.w >> TILE_LOG2))
         return hit;                   /* a box within one tile: listed there, as bin_walk does */
-    long ec[3] = {t->edge_c.x, t->edge_c.y, t->edge_c.z};
+    long ec[3] = {t->edge_c[0], t->edge_c[1], t->edge_c[2]};
     for (int k = 0; k < 3; ++k) {
         int a = t->edge_a[k], b = t->edge_b[k];
         row_long x = convert_row_long(a > 0 ? x1 : x0) * SUBPIXEL_SCALE + SUBPIXEL_HALF;

@@ -77,7 +77,7 @@ CLR_INLINE bool covers_tile(__global const TriSetup* t, const TileRect* r)
     if (t->flags & (TRI_FLAG_BLEND | TRI_FLAG_ALPHA_TEST)) return false;
     int4 b = t->bbox_px;
     if (b.x > r->x0 || b.z < r->x1 || b.y > r->y0 || b.w < r->y1) return false;
-    long c[3] = {t->edge_c.x, t->edge_c.y, t->edge_c.z};
+    long c[3] = {t->edge_c[0], t->edge_c[1], t->edge_c[2]};
     for (int k = 0; k < 3; ++k) {
         long a = t->edge_a[k], e = t->edge_b[k];
         if (a * (a >= 0 ? r->sx0 : r->sx1) + e * (e >= 0 ? r->sy0 : r->sy1) + c[k] < 0)

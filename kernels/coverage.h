@@ -66,9 +66,9 @@ CLR_INLINE row_int row_coverage(__global const TriSetup* t, const TileRow* r)
     row_int lane_mask = r->valid & (r->lane_x >= t->bbox_px.x) & (r->lane_x <= t->bbox_px.z);
     const long row_span_subpx = (long)(TILE_PX - 1) * SUBPIXEL_SCALE;   /* lane 0 -> last */
     long a0 = t->edge_a[0], a1 = t->edge_a[1], a2 = t->edge_a[2];
-    long s0 = a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c.x;
-    long s1 = a1 * x_subpx + (long)t->edge_b[1] * y_subpx + t->edge_c.y;
-    long s2 = a2 * x_subpx + (long)t->edge_b[2] * y_subpx + t->edge_c.z;
+    long s0 = a0 * x_subpx + (long)t->edge_b[0] * y_subpx + t->edge_c[0];
+    long s1 = a1 * x_subpx + (long)t->edge_b[1] * y_subpx + t->edge_c[1];
+    long s2 = a2 * x_subpx + (long)t->edge_b[2] * y_subpx + t->edge_c[2];
     long f0 = s0 + a0 * row_span_subpx, f1 = s1 + a1 * row_span_subpx;
     long f2 = s2 + a2 * row_span_subpx;
     if ((s0 < 0 && f0 < 0) || (s1 < 0 && f1 < 0) || (s2 < 0 && f2 < 0)) return (row_int)(0);

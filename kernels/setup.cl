@@ -358,16 +358,14 @@ CLR_INLINE void write_record(__global TriSetup* out, int src_tri, int flags, int
     plane_through(depth_key_at_vertex(z0, w0, f), depth_key_at_vertex(z1, w1, f),
                   depth_key_at_vertex(z2, w2, f), ux, uy, vx, vy, area, &dx3, &dy3, &c3);
 
-    /* the record in 64-bit pairs of adjacent fields (layout.TRI_SETUP: src_tri follows
-       edge_a, flags edge_b; the rest are 4-vectors) */
-    __global ulong* a_src = (__global ulong*)&out->edge_a[0];
-    a_src[0] = PAIR(ea0, ea1);
-    a_src[1] = PAIR(ea2, src_tri);
-    __global ulong* b_flags = (__global ulong*)&out->edge_b[0];
-    b_flags[0] = PAIR(eb0, eb1);
-    b_flags[1] = PAIR(eb2, flags);
-    __global long* ec = (__global long*)&out->edge_c;
-    ec[0] = ec0; ec[1] = ec1; ec[2] = ec2; ec[3] = 0;
+    /* the record in 64-bit pairs of adjacent fields (layout.TRI_SETUP: edge_b follows
+       edge_a, src_tri and flags follow ref_px; the planes and the box are 4-vectors) */
+    __global ulong* ab = (__global ulong*)&out->edge_a[0];
+    ab[0] = PAIR(ea0, ea1);
+    ab[1] = PAIR(ea2, eb0);
+    ab[2] = PAIR(eb1, eb2);
+    __global long* ec = (__global long*)&out->edge_c[0];
+    ec[0] = ec0; ec[1] = ec1; ec[2] = ec2;
     __global ulong* box = (__global ulong*)&out->bbox_px;
     box[0] = PAIR(x0, y0);
     box[1] = PAIR(x1, y1);
@@ -382,7 +380,7 @@ CLR_INLINE void write_record(__global TriSetup* out, int src_tri, int flags, int
     pc[1] = PAIR(as_uint(c2), as_uint(c3));
     __global ulong* ref = (__global ulong*)&out->ref_px;
     ref[0] = PAIR(as_uint((float)px0), as_uint((float)py0));
-    ref[1] = 0;
+    ref[1] = PAIR(src_tri, flags);
     __global ulong* fc = (__global ulong*)&out->flat_color;
     fc[0] = PAIR(as_uint(fc_r), as_uint(fc_g));
     fc[1] = PAIR(as_uint(fc_b), as_uint(fc_a));
@@ -744,7 +742,7 @@ inline int setup_segment(int i, __global const TriIn* tris, __global const uchar
     t.edge_a[0] = (int)ea0; t.edge_b[0] = (int)eb0;
     t.edge_a[1] = (int)ea1; t.edge_b[1] = (int)eb1;
     t.edge_a[2] = 0; t.edge_b[2] = 0;
-    t.edge_c = (long4)(ec0, ec1, 0, 0);
+    t.edge_c[0] = ec0; t.edge_c[1] = ec1; t.edge_c[2] = 0;
     t.bbox_px = (int4)(x0, y0, x1, y1);
 
     /* 4. planes along the major axis, through the two snapped endpoints */
@@ -772,8 +770,7 @@ inline int setup_segment(int i, __global const TriIn* tris, __global const uchar
     t.plane_dx = x_major ? grad : (float4)(0.0f);
     t.plane_dy = x_major ? (float4)(0.0f) : grad;
     t.plane_c = (float4)(g_c[0], g_c[1], g_c[2], g_c[3]);
-    t.ref_px = (float4)((float)((real)s0.x * inv_scale), (float)((real)s0.y * inv_scale),
-                        0.0f, 0.0f);
+    t.ref_px = (float2)((float)((real)s0.x * inv_scale), (float)((real)s0.y * inv_scale));
 
     float4 flat_color = (float4)(0.0f);
 #if SHADING == SHADING_FLAT     /* one colour: at the midpoint, the mean of the normals */
