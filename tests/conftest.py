@@ -102,6 +102,20 @@ def run_limited(args, timeout=10.0, memory_bytes=2 << 30, cwd=ROOT, input=None):
         pytest.fail(f"python {' '.join(map(str, args))[:200]} ran past {timeout} s")
 
 
+def load_both_ways(path, text):
+    """Yield after loading ``text`` from the file ``path`` (written here) and then from the
+    string, a ParseError passed over: for checks of what a load, good or failed, leaves."""
+    from clraster.errors import ParseError
+    from clraster.scene import vrml
+    path.write_text(text)
+    for load, arg in ((vrml.load, path), (vrml.loads, text)):
+        try:
+            load(arg)
+        except ParseError:
+            pass
+        yield
+
+
 def assert_one_line_error(proc):
     """The CLI's promise for a bad input: exit status 2 and one line on stderr, no
     traceback."""

@@ -4,7 +4,8 @@ when the caller had disabled it; and the node tree of a load is freed before it 
 import gc
 import pytest
 
-from clraster.errors import ParseError
+from conftest import load_both_ways
+
 from clraster.scene import vrml, vrml_parse
 from clraster.scene.warnings_log import WarningLog
 
@@ -22,13 +23,7 @@ def collector_state():
 @pytest.mark.parametrize("text", [WORLD, "#VRML V1.0 ascii\nSeparator { Cube { }\n"])
 def test_load_leaves_the_collector_as_it_was(collector_state, tmp_path, enabled, text):
     (gc.enable if enabled else gc.disable)()
-    path = tmp_path / "w.wrl"
-    path.write_text(text)
-    for load, arg in ((vrml.load, path), (vrml.loads, text)):
-        try:
-            load(arg)
-        except ParseError:
-            pass
+    for _ in load_both_ways(tmp_path / "w.wrl", text):
         assert gc.isenabled() == enabled
 
 

@@ -2,7 +2,7 @@
 caller had it after a load or a failed load."""
 import pytest
 
-from clraster.errors import ParseError
+from conftest import load_both_ways
 from clraster.scene import pages, vrml, vrml_parse
 
 WORLD = "#VRML V1.0 ascii\nSeparator { Material { diffuseColor 1 0 0 } Cube { } }\n"
@@ -31,12 +31,6 @@ def test_load_turns_the_advice_off_and_leaves_it_as_it_was(advice_state, monkeyp
         return parse_text(*args)
 
     monkeypatch.setattr(vrml, "parse_text", watched)
-    path = tmp_path / "w.wrl"
-    path.write_text(text)
-    for load, arg in ((vrml.load, path), (vrml.loads, text)):
-        try:
-            load(arg)
-        except ParseError:
-            pass
+    for _ in load_both_ways(tmp_path / "w.wrl", text):
         assert pages._get_madvise_hugepage() == advising
     assert seen == [False, False]
