@@ -5,7 +5,6 @@ import gc
 import pytest
 
 from conftest import load_both_ways
-
 from clraster.scene import vrml, vrml_parse
 from clraster.scene.warnings_log import WarningLog
 
