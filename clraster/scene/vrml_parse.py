@@ -27,6 +27,7 @@ import bisect
 import itertools
 import operator
 import re
+from typing import NamedTuple
 
 import numpy as np
 
@@ -185,6 +186,22 @@ def _lone_sign(flat):
     ("- 3" as -3) and leave the list one number short, so such lists go to the token by
     token reader, which names the sign."""
     return b"- " in flat or b"+ " in flat
+
+
+class _Column(NamedTuple):
+    """A numeric list or run of number words of a template's leaf: each body's text of it is
+    text[part_at[first_part] + first_at:part_at[end_part] + end_at]."""
+    leaf: int                 # the leaf's index in the template
+    field: str
+    first_part: int
+    first_at: int
+    end_part: int
+    end_at: int
+    width: int
+    integer: bool
+    single: bool              # a single-valued field (SFVec3f ...): a flat array
+    bracketed: bool
+    node_type: str
 
 
 def _floats(flat, count):
@@ -1250,10 +1267,8 @@ class Parser:
         :meth:`simple_group`), or None when it is not a run of simple leaves each giving a
         field at most once: (per leaf its type, where its first token and its type word
         stand, its DEF name, its fields with their constants, its words with digits; the
-        indices of the shape leaves; whether a leaf drops the census; its columns: per
-        numeric list or run of number words its leaf, field, first and end character (each
-        (part, offset in the part)), width, whether integer, whether a single value, whether
-        bracketed, the leaf's type; the bodies read by it whose columns are pending), every
+        indices of the shape leaves; whether a leaf drops the census; its numeric lists and
+        runs of number words as _Column; the bodies read by it whose columns are pending), every
         position as (part, offset in the part) and every word with a digit read from the
         text of each body."""
         text = self.text
@@ -1297,11 +1312,12 @@ class Parser:
                     r = a[1]
                     if r[6]:                  # a bracketed list: between the brackets
                         j = ref(r[7])[0]
-                        columns.append((len(leaves), a[0], j, 1, j + 1, -1, r[4], r[5], False,
-                                        True, tok))
+                        columns.append(_Column(len(leaves), a[0], j, 1, j + 1, -1, r[4], r[5],
+                                               False, True, tok))
                     else:                     # a run of numbers: its first to last character
-                        columns.append((len(leaves), a[0]) + ref(r[2]) + ref(r[3] - 1)[:1] +
-                                       (ref(r[3] - 1)[1] + 1, r[4], r[5], r[10], False, tok))
+                        (j1, w1), (j2, w2) = ref(r[2]), ref(r[3] - 1)
+                        columns.append(_Column(len(leaves), a[0], j1, w1, j2, w2 + 1, r[4],
+                                               r[5], r[10], False, tok))
                     base[a[0]] = None
                     continue
                 value, read_at = word(a[3], a[2])
