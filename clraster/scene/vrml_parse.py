@@ -1268,9 +1268,9 @@ class Parser:
         field at most once: (per leaf its type, where its first token and its type word
         stand, its DEF name, its fields with their constants, its words with digits; the
         indices of the shape leaves; whether a leaf drops the census; its numeric lists and
-        runs of number words as _Column; the bodies read by it whose columns are pending), every
-        position as (part, offset in the part) and every word with a digit read from the
-        text of each body."""
+        runs of number words as _Column; the bodies read by it whose columns are pending),
+        every position as (part, offset in the part) and every word with a digit read from
+        the text of each body."""
         text = self.text
 
         def ref(offset):                      # (part, offset in it) of a character
