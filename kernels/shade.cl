@@ -15,7 +15,8 @@
                      for this, see lighting.h)
                  several triangles, at least 3/4 of the pixels covered, no transparent
                  fragment, no textures in the variant -> a mixed span: each lane gathers its
-                     own triangle's data in a branch-free loop that LLVM vectorizes (8 lanes)
+                     own triangle's data in a branch-free loop that LLVM vectorizes (8 lanes,
+                     four vector iterations interleaved, so that their loads overlap)
                  fewer covered, but some, no transparent fragment, no textures -> a sparse
                      span: the span cleared, its covered pixels listed, and the list shaded
                      in one loop with per-pixel gathers, so background costs no shading
@@ -27,12 +28,14 @@
    Every path runs the same shade_triangle in the same operation order, so they give the
    same bits (tests/test_shade_paths.py).  Large triangles make most spans uniform.  Small
    ones are bound by the latency of their loads (visibility, setup record, source triangle,
-   vertices, material, one after another), which the mixed span's gathers do not shorten;
-   the coverage rule keeps a span that is mostly background off it, since its empty lanes
-   would cost a full pixel each: such a span lists its covered pixels instead (the
-   outlines of 1000 small spheres at 1920x1080: their shade 36 -> 33 CPU ms, against
-   shading those spans run by run and pixel by pixel).  Textured triangles sample in loops
-   and branches (mip levels, wrap modes), so textured variants keep per-run shading.
+   vertices, material, one after another), which the mixed span's gathers do not shorten
+   but its interleaved iterations overlap (the 1M-triangle sphere's shade 33-36 -> 24-34
+   CPU ms at 1920x1080); the coverage rule keeps a span that is mostly background off it,
+   since its empty lanes would cost a full pixel each: such a span lists its covered
+   pixels instead (the outlines of 1000 small spheres at 1920x1080: their shade 36 -> 33
+   CPU ms, against shading those spans run by run and pixel by pixel).  Textured triangles
+   sample in loops and branches (mip levels, wrap modes), so textured variants keep
+   per-run shading.
    Variant options read here:
      TEXTURES          1: textured triangles modulate their lit colour by a texel (course
                        text 8.4; VRML 1.0 modulates); the texture coordinates interpolate
@@ -335,6 +338,9 @@ CLR_INLINE void shade_mixed_span(__global const TriSetup* tris, int some, int ba
                                  __global const int* vis_tri, __global uint* color,
                                  __global float* depth_view, __global int* tri_id)
 {
+    /* four 8-lane iterations in flight: their chains of dependent loads overlap (an
+       interleave hint LLVM honours; a vector-width hint it declines here) */
+#pragma clang loop interleave_count(4)
     for (int k = 0; k < n; ++k) {
         int s = vis_tri[base + k];
         bool empty = s < 0;
