@@ -23,7 +23,8 @@
    negative at the tile corner (clamped to the box) where that edge is largest: exact integers,
    conservative (never misses a covered pixel).  A box within one tile is listed there
    without the edge test: most triangles of a fine mesh, whose records are then read for
-   their box alone (one cache line of the record instead of two). */
+   their box alone (the box and the edges share the record's second cache line, see
+   layout.TRI_SETUP). */
 #include "common.h"
 #include "fixed_point.h"
 
