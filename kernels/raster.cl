@@ -139,6 +139,8 @@ __kernel void raster_rows(RASTER_ARGS)
     store_row(&r, width, depth, tri, depth_key, vis_tri);
 }
 
+#define PREFETCH_ENTRIES 8   /* entries ahead whose setup records raster_tiles prefetches */
+
 __kernel void raster_tiles(RASTER_ARGS)
 {
     int tile = get_global_id(0);
@@ -157,6 +159,15 @@ __kernel void raster_tiles(RASTER_ARGS)
     for (uint k = r.list_begin; k < r.list_end; ++k) {
         uint idx = tile_tris[k];
         __global const TriSetup* t = &tris[idx];
+        /* the record of the entry PREFETCH_ENTRIES ahead asked for now (both of its cache
+           lines that raster reads), so that its loads overlap this entry's rows: the
+           entries of a fine mesh's tile are records far apart in memory */
+        if (k + PREFETCH_ENTRIES < r.list_end) {
+            __global const char* ahead =
+                (__global const char*)&tris[tile_tris[k + PREFETCH_ENTRIES]];
+            __builtin_prefetch(ahead);
+            __builtin_prefetch(ahead + 64);
+        }
 #if TRANSPARENCY
         if (t->flags & TRI_FLAG_BLEND) continue;
 #endif
