@@ -12,6 +12,15 @@
    vectorizes a kernel across work-items, and a call left in the loop stops that. */
 #define CLR_INLINE inline __attribute__((always_inline))
 
+/* A hint that the cache line at p will be read soon (no value changes): clang's builtin,
+   a prefetch instruction on PoCL's CPU device (where OpenCL's prefetch() does nothing
+   measurable), OpenCL's prefetch() under other compilers */
+#ifdef __clang__
+#define PREFETCH_LINE(p) __builtin_prefetch(p)
+#else
+#define PREFETCH_LINE(p) prefetch((__global const char*)(p), 64)
+#endif
+
 /* rows[0..3] . p, written out so that no compiler fuses it differently from the numpy twin */
 CLR_INLINE float4 mat_rows_mul(__constant const float4* rows, float4 p)
 {

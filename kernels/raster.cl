@@ -165,8 +165,8 @@ __kernel void raster_tiles(RASTER_ARGS)
         if (k + PREFETCH_ENTRIES < r.list_end) {
             __global const char* ahead =
                 (__global const char*)&tris[tile_tris[k + PREFETCH_ENTRIES]];
-            __builtin_prefetch(ahead);
-            __builtin_prefetch(ahead + 64);
+            PREFETCH_LINE(ahead);
+            PREFETCH_LINE(ahead + 64);
         }
 #if TRANSPARENCY
         if (t->flags & TRI_FLAG_BLEND) continue;
