@@ -50,6 +50,15 @@ def _resource_guard(name):
         raise SceneError(f"{name}: nested too deeply to load") from None
 
 
+@contextmanager
+def _loading(name):
+    """What every load of ``name`` runs under, from the first character read until the Scene
+    is made: its memory and nesting errors named (:func:`_resource_guard`), the cyclic
+    collector paused (scene/collector.py), numpy's huge-page advice off (scene/pages.py)."""
+    with _resource_guard(name), collector.paused(), pages.ordinary_pages():
+        yield
+
+
 def _python_warning_sink(log, name):
     """A :func:`routed_warnings` sink that puts each warning in ``log`` as one line: the
     loader's own :class:`LoadWarning` as it is (it names its file), any other (numpy's,
@@ -121,7 +130,7 @@ def loads(text, filename="<string>", *, limits=None, max_triangles=None, confine
     if not isinstance(text, str):
         raise SceneError(f"{shown(filename)}: VRML text must be a str, not "
                          f"{type(text).__name__}")
-    with _resource_guard(shown(filename)), collector.paused(), pages.ordinary_pages():
+    with _loading(shown(filename)):
         log = WarningLog()
         with routed_warnings(_python_warning_sink(log, shown(Path(filename).name))):
             if len(text) > limits.max_file_bytes:
@@ -152,7 +161,7 @@ def load(path, *, limits=None, max_triangles=None, confine=None):
     loading (numpy's, Pillow's) become lines of ``scene.warnings`` too."""
     limits = _limits(limits, max_triangles, confine)
     path = _scene_path(path)
-    with _resource_guard(shown(path)), collector.paused(), pages.ordinary_pages():
+    with _loading(shown(path)):
         log = WarningLog()
         with routed_warnings(_python_warning_sink(log, shown(Path(path).name))):
             text = read_vrml_text(path, limits)
