@@ -27,7 +27,7 @@ def random_world(seed, n_groups=12):
     sets (closed by a -1 or not, with bad indices, points past the device's range), cubes,
     line sets, and the state nodes between them: materials of one and of several entries,
     values that need a warning, bindings, hints, transforms (mirrors among them), lights,
-    normals and cameras."""
+    normals (every binding, normalIndex lists in and past range, NaN) and cameras."""
     rng = np.random.default_rng(seed)
     defs = []
 
@@ -50,6 +50,9 @@ def random_world(seed, n_groups=12):
                     faces.append(", ".join(map(str, rng.integers(0, top, m))))
             ci = ", -1, ".join(faces) + (", -1" if faces and rng.random() < 0.6 else "")
             index = " materialIndex [ 0, 1, 2, 1 ]" if rng.random() < 0.1 else ""
+            if rng.random() < 0.2:
+                entries = rng.integers(-1, 5, int(rng.integers(1, 12)))
+                index += " normalIndex [ %s ]" % ", ".join(map(str, entries))
             out.append(f"IndexedFaceSet {{ coordIndex [ {ci} ]{index} }}")
         elif r < 0.9:
             out.append("Cube { width %s }" % rng.choice(["1", "2", "0"]))
@@ -83,7 +86,14 @@ def random_world(seed, n_groups=12):
         if c < 0.7:
             return "DirectionalLight { direction 0 0 -1 }"
         if c < 0.73:
-            return "Normal { vector [ 0 0 1, 0 1 0 ] } NormalBinding { value PER_FACE }"
+            vectors = rng.normal(size=(int(rng.integers(1, 7)), 3)).round(3)
+            if rng.random() < 0.05:
+                vectors[-1, 1] = np.nan
+            binding = rng.choice(["DEFAULT", "OVERALL", "PER_PART", "PER_PART_INDEXED",
+                                  "PER_FACE", "PER_FACE_INDEXED", "PER_VERTEX",
+                                  "PER_VERTEX_INDEXED"])
+            return "Normal { vector [ %s ] } NormalBinding { value %s }" % (
+                ", ".join(" ".join(map(str, v)) for v in vectors), binding)
         if c < 0.75:
             return "PerspectiveCamera { position 0 0 10 }"
         return ""
@@ -127,9 +137,10 @@ def scene_arrays(scene):
     faces before the shapes built alone between them, and a kind of warning met again is
     counted on the first one's line, so lines and counts depend on that order."""
     kinds = {re.sub(r"[0-9]+", "#", w.split(": ", 1)[-1]) for w in scene.warnings}
-    return ([np.asarray(getattr(scene, k)).tobytes() for k in (
-        "positions", "normals", "triangles", "triangle_material", "vertex_material",
-        "triangle_cull", "triangle_lights")], repr(scene.materials), sorted(kinds))
+    return ([b"none" if getattr(scene, k) is None else np.asarray(getattr(scene, k)).tobytes()
+             for k in ("positions", "normals", "triangles", "triangle_material",
+                       "vertex_material", "triangle_cull", "triangle_lights", "uv",
+                       "triangle_texture")], repr(scene.materials), sorted(kinds))
 
 
 # -- the walk's groups of states ----------------------------------------------------------
@@ -163,6 +174,116 @@ def test_a_batch_of_face_sets_is_those_face_sets_built_one_by_one(monkeypatch, s
     text = random_world(seed)
     together = scene_arrays(loads(text, "/tmp/batches.wrl"))
     # every face set goes the way of one that cannot join the batch
+    monkeypatch.setattr(Builder, "_batch_face_sets",
+                        lambda self, batch, groups=None, lists=None: (None, batch))
+    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+
+
+def normals_world(seed, n_shapes=60, clockwise=False):
+    """Separators of face sets, most with a Normal node of every binding (normalIndex
+    lists in and past range, NaN values, more or fewer normals than needed), under
+    transforms whose normal matrix is the identity (none, a translation) or not (a
+    rotation, a non-uniform scale, a mirror), with and without ShapeHints (with
+    ``clockwise``: all wound clockwise, no mirror), and shapes without normals between
+    them."""
+    rng = np.random.default_rng(seed)
+    parts = []
+    for _ in range(n_shapes):
+        n = int(rng.integers(3, 9))
+        points = rng.uniform(-5, 5, (n, 3)).round(3)
+        if rng.random() < 0.05:
+            points[0, 0] = 1e39                  # past MAX_COORDINATE: its faces dropped
+        faces = [", ".join(map(str, rng.permutation(n)[:int(rng.integers(3, n + 1))]))
+                 for _ in range(int(rng.integers(1, 5)))]
+        body = [str(rng.choice(["", "Translation { translation 1 -2 3 }",
+                                "Rotation { rotation 0 1 1 0.7 }",
+                                "Scale { scaleFactor 2 0.5 1 }"]
+                               + ([] if clockwise else ["Scale { scaleFactor -1 1 1 }"]))),
+                "ShapeHints { vertexOrdering CLOCKWISE }" if clockwise else
+                str(rng.choice(["", "ShapeHints { vertexOrdering CLOCKWISE }",
+                                "ShapeHints { vertexOrdering COUNTERCLOCKWISE "
+                                "shapeType SOLID creaseAngle 1 }"])),
+                "Material { diffuseColor %.3f %.3f %.3f }" % tuple(rng.random(3)),
+                "Coordinate3 { point [ %s ] }" % ", ".join(" ".join(map(str, p))
+                                                      for p in points)]
+        index = ""
+        if rng.random() < 0.8:
+            vectors = rng.normal(size=(int(rng.integers(1, n + 3)), 3)).round(3)
+            if rng.random() < 0.05:
+                vectors[int(rng.integers(len(vectors))), 0] = np.nan
+            body.append("Normal { vector [ %s ] }" % ", ".join(" ".join(map(str, v))
+                                                             for v in vectors))
+            body.append("NormalBinding { value %s }" % rng.choice(
+                ["DEFAULT", "OVERALL", "PER_PART", "PER_PART_INDEXED", "PER_FACE",
+                 "PER_FACE_INDEXED", "PER_VERTEX", "PER_VERTEX_INDEXED"]))
+            if rng.random() < 0.5:
+                top = len(vectors) + (1 if rng.random() < 0.1 else 0)
+                entries = rng.integers(0, top, int(rng.integers(1, 4 * n)))
+                index = " normalIndex [ %s ]" % ", ".join(map(str, entries))
+        body.append(f"IndexedFaceSet {{ coordIndex [ {', -1, '.join(faces)} ]{index} }}")
+        parts.append("Separator { %s }" % "\n".join(body))
+    return HEADER + "\n".join(parts)
+
+
+@pytest.mark.parametrize("seed,clockwise", [(s, s % 4 == 3) for s in range(12)])
+def test_face_sets_with_given_normals_in_a_batch_are_those_built_one_by_one(monkeypatch,
+                                                                           seed, clockwise):
+    text = normals_world(seed, clockwise=clockwise)
+    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
+    monkeypatch.setattr(Builder, "_batch_face_sets",
+                        lambda self, batch, groups=None, lists=None: (None, batch))
+    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+
+
+def textures_world(seed, n_shapes=60, clockwise=False):
+    """Separators of face sets, most with a Texture2 (one of two inline images), with
+    TextureCoordinate2 points (through a textureCoordIndex in and past range, or by
+    coordinate index) or the default coordinates of the bounding box, a Texture2Transform
+    (none, one near the identity, a rotation and scale, one past the device's range),
+    given normals or not, wound either way (with ``clockwise``: all clockwise, no mirror),
+    and untextured shapes between them."""
+    rng = np.random.default_rng(seed)
+    images = ["image 2 1 3 0xff0000 0x00ff00", "image 1 2 1 0x40 0xc0"]
+    parts = []
+    for _ in range(n_shapes):
+        n = int(rng.integers(3, 9))
+        points = rng.uniform(-5, 5, (n, 3)).round(3)
+        if rng.random() < 0.05:
+            points[0, 0] = 1e39                  # past MAX_COORDINATE: its faces dropped
+        faces = [", ".join(map(str, rng.permutation(n)[:int(rng.integers(3, n + 1))]))
+                 for _ in range(int(rng.integers(1, 5)))]
+        body = ["ShapeHints { vertexOrdering CLOCKWISE }" if clockwise else
+                str(rng.choice(["", "Scale { scaleFactor -1 1 1 }",
+                                "ShapeHints { vertexOrdering CLOCKWISE }"])),
+                "Material { diffuseColor %.3f %.3f %.3f }" % tuple(rng.random(3)),
+                "Coordinate3 { point [ %s ] }" % ", ".join(" ".join(map(str, p))
+                                                      for p in points)]
+        index = ""
+        if rng.random() < 0.85:
+            body.append("Texture2 { %s }" % rng.choice(images))
+            body.append(str(rng.choice(
+                ["", "", "Texture2Transform { rotation 1e-12 }",
+                 "Texture2Transform { rotation 0.7 scaleFactor 2 0.5 translation 0.1 0 }",
+                 "Texture2Transform { scaleFactor 1e39 1 }"])))
+            if rng.random() < 0.6:
+                uv = rng.uniform(-1, 2, (int(rng.integers(1, n + 2)), 2)).round(3)
+                body.append("TextureCoordinate2 { point [ %s ] }"
+                            % ", ".join(" ".join(map(str, p)) for p in uv))
+                if rng.random() < 0.5:
+                    entries = rng.integers(-1, len(uv) + 2, int(rng.integers(1, 4 * n)))
+                    index = " textureCoordIndex [ %s ]" % ", ".join(map(str, entries))
+        if rng.random() < 0.3:
+            body.append("Normal { vector [ 0 0 1, 0 1 0 ] } NormalBinding { value PER_FACE }")
+        body.append(f"IndexedFaceSet {{ coordIndex [ {', -1, '.join(faces)} ]{index} }}")
+        parts.append("Separator { %s }" % "\n".join(body))
+    return HEADER + "\n".join(parts)
+
+
+@pytest.mark.parametrize("seed,clockwise", [(s, s % 4 == 3) for s in range(12)])
+def test_textured_face_sets_in_a_batch_are_those_built_one_by_one(monkeypatch, seed,
+                                                                  clockwise):
+    text = textures_world(seed, clockwise=clockwise)
+    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
     monkeypatch.setattr(Builder, "_batch_face_sets",
                         lambda self, batch, groups=None, lists=None: (None, batch))
     assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together

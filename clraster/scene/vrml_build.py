@@ -13,8 +13,9 @@ changes it changes a shallow copy (matrices are replaced, never changed in place
 share them).  A group's nodes are visited by one frame per group, and states that differ
 only in their material and coordinates share a group number (``_State.group``), so the
 batch reads every other state value once per group.  :meth:`Builder.scene` then does the
-numeric work in batches: the face sets without textures or given normals -- the small
-shapes exporters write by the thousand -- are joined and triangulated in one call, crease
+numeric work in batches: the face sets without textures -- the small shapes exporters
+write by the thousand, with their normals given or not -- are joined and triangulated in one
+call, their given normals picked by their bindings for all at once, crease
 normals are computed once over every shape whose normals are generated (creased corners
 summed per vertex degree in contiguous blocks, a vertex of one face without the pairwise
 passes), and vertices are shared in one pass: the corner normals give each corner its first
@@ -96,7 +97,6 @@ _EXACT_BOUND_CORNERS = 256
 _NO_INDEX = np.array([-1], np.int64)
 _INT64, _FLOAT64 = np.dtype(np.int64), np.dtype(np.float64)
 _FIELDS, _TYPE, _IS_A = (operator.attrgetter(name) for name in ("fields", "type", "is_a"))
-_TEXTURE, _NORMALS = operator.attrgetter("texture"), operator.attrgetter("normals")
 _COORDS = operator.attrgetter("coords")
 _CHUNK, _NODE, _STATE = (operator.itemgetter(i) for i in range(3))  # of (chunk, node, state)
 #: a Material node's fields as Builder.material_id reads them (name, values per entry), and
@@ -251,14 +251,22 @@ class _PrimitiveUse(NamedTuple):
 class _Block:
     """Triangles of one or more shapes (chunks) before vertices are shared.  Positions of
     different chunks never coincide in index; faces are numbered per block, increasing
-    within each chunk."""
-    __slots__ = ("positions", "pos_chunk", "tris", "tri_chunk", "faces", "normals", "uv",
-                 "corner_material", "tri_material", "tri_texture", "tri_mask", "tri_cull",
-                 "tri_crease")
+    within each chunk.  ``normals``: (T, 3, 3) given corner normals or None (generated);
+    ``given``: which triangles' rows of ``normals`` are given, where only some are (else
+    None: all of them when there are normals)."""
+    __slots__ = ("positions", "pos_chunk", "tris", "tri_chunk", "faces", "normals", "given",
+                 "uv", "corner_material", "tri_material", "tri_texture", "tri_mask",
+                 "tri_cull", "tri_crease")
 
     def __init__(self, **kw):
         for k in self.__slots__:
             setattr(self, k, kw.get(k))
+
+    def given_mask(self):
+        """(T,) bool: whether each triangle's normals are given."""
+        if self.given is not None:
+            return self.given
+        return np.full(len(self.tris), self.normals is not None)
 
 
 def _texture_matrix(f):
@@ -330,6 +338,7 @@ class Builder:
         self._primitive_keys = {}             # id(primitive node) -> (kind, sizes, parts)
         self._primitive_materials = {}        # (material node, binding, mesh key) -> ids
         self._normal_matrices = {}            # matrix bytes -> 3x3 normal matrix
+        self._references = {}                 # (file, name) -> resolved path or FileRefused
         self._shares_nodes = True             # False: the parser found no USE nor inline
         self._text_layouts = {}               # (id(AsciiText), id(FontStyle)) -> TextMesh
         self._text_of_chunk = {}              # record number -> TextMesh of an AsciiText
@@ -682,7 +691,7 @@ class Builder:
         wrap = (f.get("wrapS", "REPEAT"), f.get("wrapT", "REPEAT"))
         if filename:
             try:
-                path = resolve_reference(node.filename, filename, self.limits)
+                path = self._resolved(node, filename)
             except FileRefused as exc:
                 self.log.warn("texture-url" if is_url(filename) else ("texture", filename),
                               f"{where}: texture {exc}")
@@ -1174,13 +1183,29 @@ class Builder:
             known = self._inlines[id(node)] = self._read_inline(node)
         return known
 
+    def _resolved(self, node, name):
+        """resolve_reference of a texture or inline ``name`` that ``node``'s file names,
+        once per (file, name): exporters name one image from thousands of Texture2 nodes.
+        Raises FileRefused as resolve_reference does, each time."""
+        key = (node.filename, name)
+        found = self._references.get(key)
+        if found is None:
+            try:
+                found = resolve_reference(node.filename, name, self.limits)
+            except FileRefused as exc:
+                found = exc
+            self._references[key] = found
+        if isinstance(found, FileRefused):
+            raise FileRefused(*found.args)    # (a fresh one: no traceback piles up)
+        return found
+
     def _read_inline(self, node):
         name = node.fields.get("name", "")
         where = _At(node)
         if not name:
             return None, None
         try:
-            path = str(resolve_reference(node.filename, name, self.limits))
+            path = str(self._resolved(node, name))
         except FileRefused as exc:
             self.log.warn("inline-url" if is_url(name) else ("inline", name),
                           f"{where}: WWWInline {exc}")
@@ -1234,7 +1259,8 @@ class Builder:
         finite = _coords_ok(world)
         if not finite.all():
             ok = finite[tris].all(axis=1)
-            self._warn_coords(where, int((~ok).sum()))
+            if not ok.all():                  # (a point no triangle uses is no loss)
+                self._warn_coords(where, int((~ok).sum()))
             keep = np.flatnonzero(ok)
             tris, faces = tris[keep], faces[keep]
             tri_mat, corner_mat = tri_mat[keep], corner_mat[keep]
@@ -1264,6 +1290,14 @@ class Builder:
     def _warn_coords(self, where, dropped):
         self.log.warn("nonfinite", f"{where}: coordinates that are NaN, infinite or beyond "
                       f"{math3d.MAX_COORDINATE:g}; {dropped} triangles dropped")
+
+    def _warn_normal_index(self, where, n_normals):
+        self.log.warn("normalindex", f"{where}: normal index out of range "
+                      f"(there are {n_normals} normals); normals generated")
+
+    def _warn_normal_values(self, where):
+        self.log.warn("normal-values", f"{where}: normals that are NaN or infinite; "
+                      "normals generated")
 
     def _warn_triangulate(self, where):
         """The warn callback of triangulate for one shape: it gets a message fragment with
@@ -1320,7 +1354,8 @@ class Builder:
         return lut[corner_m]
 
     def face_set(self, chunk, node, st):
-        """One IndexedFaceSet built alone (textures, given normals): a _Block or None."""
+        """One IndexedFaceSet built alone (a texture, bad indices, an instance's
+        template): a _Block or None."""
         where = _At(node)
         f = node.fields
         ci = self._valid_coord_index(node, st, where)
@@ -1336,28 +1371,16 @@ class Builder:
         corner_n = None
         if st.normals is not None and len(st.normals):
             ni = np.asarray(f.get("normalIndex", _NO_INDEX), np.int64)
-            ni_default = len(ni) == 0 or (len(ni) == 1 and ni[0] < 0)
-            nb = st.normal_binding
-            if nb in ("DEFAULT", "PER_VERTEX_INDEXED"):
-                sel = tris if ni_default else ni[np.minimum(tri_c, len(ni) - 1)]
-            elif nb == "PER_VERTEX":
-                sel = tris
-            elif nb in ("PER_FACE", "PER_PART"):
-                sel = np.repeat(faces[:, None], 3, axis=1)
-            elif nb in ("PER_FACE_INDEXED", "PER_PART_INDEXED"):
-                sel = np.repeat((faces if ni_default else ni[np.minimum(faces, len(ni) - 1)])
-                                [:, None], 3, axis=1)
-            else:                                   # OVERALL
-                sel = np.zeros_like(tris)
+            indexed = bool(_index_given(len(ni), ni[0] if len(ni) else 0))
+            sel = _normal_indices(_normal_mode(st.normal_binding, indexed), tris, tri_c,
+                                  faces, ni, 0, len(ni))
             if sel.min() < 0 or sel.max() >= len(st.normals):
-                self.log.warn("normalindex", f"{where}: normal index out of range "
-                              f"(there are {len(st.normals)} normals); normals generated")
+                self._warn_normal_index(where, len(st.normals))
             else:
                 corner_n = math3d.transform_normals(st.matrix, st.normals[sel.reshape(-1)]) \
                     .reshape(-1, 3, 3)
                 if not np.isfinite(corner_n).all():
-                    self.log.warn("normal-values", f"{where}: normals that are NaN or "
-                                  "infinite; normals generated")
+                    self._warn_normal_values(where)
                     corner_n = None
 
         # texture coordinates: given, or the spec's default from the bounding box
@@ -1499,7 +1522,7 @@ class Builder:
 
     # -- many small face sets at once ----------------------------------------------------
     def _batch_face_sets(self, batch, groups=None, lists=None):
-        """Face sets (chunk, node, state) without textures or given normals, triangulated
+        """Face sets (chunk, node, state) without textures, triangulated
         together: a _Batch (None for none) holding, per shape, what face_set computes for
         it alone (and ``states``, the shapes' states, and ``groups``, their _Groups), and
         the list of the shapes that must be built alone (bad indices).
@@ -1626,12 +1649,217 @@ class Builder:
                       tri_rec=np.broadcast_to(np.intp(0), (len(tri_c),)),
                       bounds=np.array([0, len(tri_c)], np.int64)), []
 
+    def _batch_normals(self, b):
+        """((T, 3, 3) corner normals, (T,) whether given) of the triangulated batch ``b``:
+        what face_set gives each shape alone, for the shapes with a Normal node at once
+        (the others' rows 0, not given); (None, None) when none has one.  A shape whose
+        normal indices fall outside its normals, or whose normals turn out not finite,
+        has them generated, with face_set's warning.  Under a transform whose normal
+        matrix is exactly the identity a normal is its value (plus 0.0: the product with
+        the identity differs from it in zero signs alone, which the vertices drop); under
+        another the shape's normals go through math3d.transform_normals as one array, as
+        face_set has them (the product's rounding depends on the array's length)."""
+        of = b.groups
+        has_group = [st.normals is not None and len(st.normals) > 0 for st in of.states]
+        if not any(has_group):
+            return None, None
+        rows = np.flatnonzero(of.spread(has_group, bool)).tolist()
+        states = [b.states[r] for r in rows]
+        nodes = [b.batch[r][1] for r in rows]
+        n_rows = len(b.batch)
+        # each shape's normals and normalIndex joined, with where each starts
+        normals = [st.normals for st in states]
+        n_normals = np.zeros(n_rows, np.int64)
+        n_normals[rows] = np.fromiter(map(len, normals), np.int64, len(rows))
+        normal_at = np.cumsum(n_normals) - n_normals
+        all_normals = _joined(normals, _FLOAT64, 3 * int(n_normals.sum())).reshape(-1, 3)
+        indices = list(map(dict.get, map(_FIELDS, nodes), itertools.repeat("normalIndex"),
+                           itertools.repeat(_NO_INDEX)))
+        if set(map(type, indices)) != {np.ndarray} or \
+                set(map(_DTYPE_NDIM, indices)) != {(_INT64, 1)}:
+            indices = [np.asarray(ni, np.int64).reshape(-1) for ni in indices]
+        n_index = np.zeros(n_rows, np.int64)
+        n_index[rows] = np.fromiter(map(len, indices), np.int64, len(rows))
+        index_at = np.cumsum(n_index) - n_index
+        all_index = _joined(indices, _INT64, int(n_index.sum()))
+        # the mode of each shape: its group's binding, and whether it gives a normalIndex
+        firsts = np.r_[all_index, 0][np.where(n_index > 0, index_at, len(all_index))]
+        indexed = _index_given(n_index, firsts)
+        bindings = [st.normal_binding for st in of.states]
+        modes = np.where(indexed,
+                         of.spread([_normal_mode(nb, True) for nb in bindings], np.int64),
+                         of.spread([_normal_mode(nb, False) for nb in bindings], np.int64))
+        # the triangles of those shapes, with their corners counted within the shape
+        tri_rec = b.tri_rec
+        tri_has = np.zeros(n_rows, bool)
+        tri_has[rows] = True
+        tri_has = tri_has[tri_rec]
+        picked = np.flatnonzero(tri_has)
+        rec = tri_rec[picked]
+        tri_modes = modes[rec]
+        if len(tri_modes) and (tri_modes == tri_modes[0]).all():
+            tri_modes = int(tri_modes[0])            # one mode: no masks
+        sel = _normal_indices(tri_modes, b.tris[picked] - b.co_off[rec][:, None],
+                              b.tri_c[picked] - b.ci_start[rec][:, None],
+                              b.faces[picked] - b.face_base[rec], all_index, index_at[rec],
+                              n_index[rec])
+        out_of_range = ((sel < 0) | (sel >= n_normals[rec][:, None])).any(axis=1)
+        bad_index = np.bincount(rec[out_of_range], minlength=n_rows) > 0
+        ok = ~bad_index[rec]
+        picked, rec, sel = picked[ok], rec[ok], sel[ok]
+        corner_n = np.zeros((len(tri_rec), 3, 3))
+        raw = all_normals[sel + normal_at[rec][:, None]]              # (k, 3, 3)
+        # whether each matrix (an object the states share, never changed in place) moves
+        # normals, worked out once per matrix
+        moves, identity = {}, np.eye(3).tobytes()
+        for m in {id(st.matrix): st.matrix for st in states}.values():
+            moves[id(m)] = math3d.normal_matrix(m).tobytes() != identity
+        moved = [r for r, st in zip(rows, states) if moves[id(st.matrix)]]
+        corner_n[picked] = raw + 0.0
+        if moved:                            # shape by shape, as face_set has them
+            lo = np.searchsorted(rec, moved)
+            hi = np.searchsorted(rec, moved, side="right")
+            for r, a, z in zip(moved, lo.tolist(), hi.tolist()):
+                if z > a:
+                    corner_n[picked[a:z]] = math3d.transform_normals(
+                        b.states[r].matrix, raw[a:z].reshape(-1, 3)).reshape(-1, 3, 3)
+        finite = np.isfinite(corner_n[picked]).all(axis=(1, 2))
+        bad_values = np.bincount(rec[~finite], minlength=n_rows) > 0
+        for r in np.flatnonzero(bad_index | bad_values).tolist():     # in the shapes' order
+            where = _At(b.batch[r][1])
+            if bad_index[r]:
+                self._warn_normal_index(where, int(n_normals[r]))
+            else:
+                self._warn_normal_values(where)
+        given = np.zeros(len(tri_rec), bool)
+        given[picked] = ~bad_values[rec]
+        corner_n[~given] = 0.0
+        return corner_n, given
+
+    def _batch_uv(self, b):
+        """((T, 3, 2) corner texture coordinates, (T,) textures) of the triangulated batch
+        ``b``: what face_set gives each textured shape alone (given TextureCoordinate2
+        points through textureCoordIndex, or the spec's default from the shape's bounding
+        box), before the Texture2Transform (see :meth:`_batch_uv_transform`); the rows of
+        the other shapes 0, texture -1.  (None, None) when no shape is textured."""
+        of = b.groups
+        textures = [st.texture for st in of.states]
+        if max(textures) < 0:
+            return None, None
+        row_texture = of.spread(textures, np.int64)
+        rows = np.flatnonzero(row_texture >= 0).tolist()
+        n_rows = len(b.batch)
+        tri_rec = b.tri_rec
+        tri_texture = row_texture[tri_rec]
+        uv = np.zeros((len(tri_rec), 3, 2))
+        states = [b.states[r] for r in rows]
+        given = [st.tex_coords is not None and len(st.tex_coords) > 0 for st in states]
+        for has_coords in (True, False):
+            part = [r for r, g in zip(rows, given) if g == has_coords]
+            if not part:
+                continue
+            is_part = np.zeros(n_rows, bool)
+            is_part[part] = True
+            picked = np.flatnonzero(is_part[tri_rec])
+            rec = tri_rec[picked]
+            tris = b.tris[picked] - b.co_off[rec][:, None]
+            part_states = [b.states[r] for r in part]
+            if has_coords:
+                # the corners' points: by coordinate index, or through textureCoordIndex
+                # (clipped to the points, an entry past the list's end taking its last)
+                coords = [st.tex_coords for st in part_states]
+                n_tc = np.zeros(n_rows, np.int64)
+                n_tc[part] = np.fromiter(map(len, coords), np.int64, len(part))
+                tc_at = np.cumsum(n_tc) - n_tc
+                all_tc = _joined(coords, _FLOAT64, 2 * int(n_tc.sum())).reshape(-1, 2)
+                indices = [np.asarray(b.batch[r][1].fields.get("textureCoordIndex",
+                                                               _NO_INDEX), np.int64)
+                           .reshape(-1) for r in part]
+                n_index = np.zeros(n_rows, np.int64)
+                n_index[part] = np.fromiter(map(len, indices), np.int64, len(part))
+                index_at = np.cumsum(n_index) - n_index
+                all_index = _joined(indices, _INT64, int(n_index.sum()))
+                firsts = np.r_[all_index, 0][np.where(n_index > 0, index_at,
+                                                      len(all_index))]
+                indexed = _index_given(n_index, firsts)[rec]
+                sel = tris.astype(np.int64)
+                if indexed.any():
+                    t = np.flatnonzero(indexed)
+                    r_t = rec[t]
+                    entry = b.tri_c[picked[t]] - b.ci_start[r_t][:, None]
+                    sel[t] = all_index[np.minimum(entry, n_index[r_t][:, None] - 1)
+                                       + index_at[r_t][:, None]]
+                sel = np.clip(sel, 0, n_tc[rec][:, None] - 1)
+                uv[picked] = all_tc[sel + tc_at[rec][:, None]]
+            else:
+                # the spec's default: S along the longest side of the bounding box of the
+                # points the shape's triangles use, T along the second (see _default_uv)
+                coords = [st.coords for st in part_states]
+                n_co = np.zeros(n_rows, np.int64)
+                n_co[part] = np.fromiter(map(len, coords), np.int64, len(part))
+                co_at = np.cumsum(n_co) - n_co
+                all_co = _joined(coords, _FLOAT64, 3 * int(n_co.sum())).reshape(-1, 3)
+                p = all_co[tris + co_at[rec][:, None]]                     # (k, 3, 3)
+                starts = np.flatnonzero(np.r_[True, rec[1:] != rec[:-1]])
+                lo = np.minimum.reduceat(p.min(axis=1), starts)
+                hi = np.maximum.reduceat(p.max(axis=1), starts)
+                size = hi - lo
+                order = np.argsort(-size, axis=1, kind="stable")
+                s_ax, t_ax = order[:, 0], order[:, 1]
+                at = np.arange(len(starts))
+                longest = size[at, s_ax]
+                longest = np.where(longest > 0, longest, 1.0)
+                shape_of = np.repeat(at, np.diff(np.r_[starts, len(rec)]))
+                s_ax, t_ax = s_ax[shape_of], t_ax[shape_of]
+                ax = np.arange(len(rec))
+                lo_s, lo_t = lo[shape_of, s_ax], lo[shape_of, t_ax]
+                longest = longest[shape_of]
+                uv[picked, :, 0] = (p[ax, :, s_ax] - lo_s[:, None]) / longest[:, None]
+                uv[picked, :, 1] = (p[ax, :, t_ax] - lo_t[:, None]) / longest[:, None]
+        return uv, tri_texture
+
+    def _batch_uv_transform(self, b, uv, tri_rec):
+        """``uv`` (the batch's corner texture coordinates, its triangles' shapes
+        ``tri_rec``, after the faces past the device's range were dropped and the
+        windings flipped) under each textured shape's Texture2Transform, as _uv_transform
+        has them for a shape alone: a shape's coordinates through the matrix as one array
+        (the product's rounding depends on the array), values the device cannot hold 0,
+        with a warning per shape."""
+        of = b.groups
+        eye, moves = np.eye(3), {}            # per matrix (shared by states, never changed)
+        for st in of.states:
+            if st.texture >= 0 and id(st.tex_matrix) not in moves:
+                moves[id(st.tex_matrix)] = not np.allclose(st.tex_matrix, eye)
+        moving = [st.texture >= 0 and moves[id(st.tex_matrix)] for st in of.states]
+        textured = of.spread([st.texture >= 0 for st in of.states], bool)
+        if any(moving):
+            rows = np.flatnonzero(of.spread(moving, bool)).tolist()
+            lo = np.searchsorted(tri_rec, rows)
+            hi = np.searchsorted(tri_rec, rows, side="right")
+            for r, a, z in zip(rows, lo.tolist(), hi.tolist()):
+                if z > a:
+                    part = uv[a:z]
+                    h = np.concatenate([part, np.ones(part.shape[:-1] + (1,))], axis=-1)
+                    uv[a:z] = (h @ b.states[r].tex_matrix.T)[..., :2]
+        ok = np.abs(uv) <= math3d.MAX_COORDINATE          # False for NaN too
+        if not ok.all():
+            bad = ~ok.all(axis=(1, 2))
+            bad_rows = np.bincount(tri_rec[bad], minlength=len(b.batch)) > 0
+            for r in np.flatnonzero(bad_rows & textured).tolist():
+                self.log.warn("texcoord-values", f"{_At(b.batch[r][1])}: texture coordinates "
+                              f"that are NaN, infinite or beyond {math3d.MAX_COORDINATE:g}; "
+                              "those take 0")
+            uv = np.where(ok, uv, 0.0)
+        return uv
+
     def _batch_block(self, b, mats, special, flip, cull, mask, crease):
         """The _Block of a triangulated batch, given per shape its scene material (or
         its (T, 3) corner materials in ``special``), mirroring, culling, light mask and
         crease angle."""
         counts = np.diff(b.bounds)
         tris, faces, tri_rec = b.tris, b.faces, b.tri_rec
+        corner_n, given = self._batch_normals(b)
+        uv, tri_texture = self._batch_uv(b)
         if special:
             corner_mat = np.repeat(np.repeat(mats, counts)[:, None], 3, axis=1)
             for r, cm in special.items():
@@ -1650,25 +1878,40 @@ class Builder:
             keep = np.flatnonzero(ok)
             tris, faces, tri_rec, corner_mat = tris[keep], faces[keep], tri_rec[keep], \
                 corner_mat[keep]
+            if given is not None:
+                corner_n, given = corner_n[keep], given[keep]
+            if uv is not None:
+                uv, tri_texture = uv[keep], tri_texture[keep]
             world = np.where(finite[:, None], world, 0.0)
         if all(flip):
             tris = tris[:, [0, 2, 1]]
             if special:
                 corner_mat = corner_mat[:, [0, 2, 1]]
+            if given is not None:
+                corner_n = corner_n[:, [0, 2, 1]]
+            if uv is not None:
+                uv = uv[:, [0, 2, 1]]
         elif any(flip):
             rows = np.flatnonzero(np.asarray(flip)[tri_rec])
             tris = tris.copy()
             tris[rows] = tris[rows][:, [0, 2, 1]]
             if special:             # (else each row's corners share one material)
                 corner_mat[rows] = corner_mat[rows][:, [0, 2, 1]]
+            if given is not None:
+                corner_n[rows] = corner_n[rows][:, [0, 2, 1]]
+            if uv is not None:
+                uv[rows] = uv[rows][:, [0, 2, 1]]
+        if uv is not None:
+            uv = self._batch_uv_transform(b, uv, tri_rec)
         chunk_ids = np.array(list(map(_CHUNK, b.batch)))
         pos_chunk = (np.broadcast_to(chunk_ids, (len(world),)) if len(chunk_ids) == 1
                      else np.repeat(chunk_ids, b.n_co))
         return _Block(positions=world, pos_chunk=pos_chunk, tris=tris,
                       tri_chunk=_per_triangle(chunk_ids, np.int64, tri_rec), faces=faces,
-                      normals=None, uv=None, corner_material=corner_mat,
+                      normals=corner_n, given=given, uv=uv, corner_material=corner_mat,
                       tri_material=corner_mat[:, 0],
-                      tri_texture=np.broadcast_to(np.int64(-1), (len(tris),)),
+                      tri_texture=np.broadcast_to(np.int64(-1), (len(tris),))
+                      if tri_texture is None else tri_texture,
                       tri_mask=_per_triangle(mask, np.uint64, tri_rec),
                       tri_cull=_per_triangle(cull, bool, tri_rec),
                       tri_crease=_per_triangle(crease, np.float64, tri_rec))
@@ -1680,7 +1923,7 @@ class Builder:
 
     def _blocks(self):
         """Every shape as _Blocks, chunk number = record number (the traversal's order)."""
-        batch, alone = [], []
+        batch = []
         instanced = self._instanced()
         nodes, states = zip(*self.records) if self.records else ((), ())
         groups = _Groups(states)
@@ -1691,24 +1934,18 @@ class Builder:
         if known is not None and (len(known[0]) != len(nodes)
                                   or not all(map(operator.is_, known[0], nodes))):
             known = None
-        if (not instanced and (known is not None or (set(map(_IS_A, nodes)) == {""} and
-                                                     set(map(_TYPE, nodes)) == {"IndexedFaceSet"}))
-                and max(map(_TEXTURE, groups.states)) < 0
-                and set(map(id, map(_NORMALS, groups.states))) == {id(None)}):
-            # face sets only, none textured or with normals (read by C-level maps, the
-            # state's values once per group)
+        if not instanced and (known is not None or (
+                set(map(_IS_A, nodes)) == {""} and set(map(_TYPE, nodes)) == {"IndexedFaceSet"})):
+            # face sets only (read by C-level maps, the state's values once per group)
             batch = list(zip(range(len(nodes)), nodes, states))
         else:
             groups = known = None
             for chunk, (node, st) in enumerate(self.records):
                 if (node.is_a or node.type) == "IndexedFaceSet" and chunk not in instanced:
-                    if st.texture < 0 and (st.normals is None or len(st.normals) == 0):
-                        batch.append((chunk, node, st))
-                    else:
-                        alone.append(chunk)
+                    batch.append((chunk, node, st))
         done, rebuilt = self._batch_face_sets(batch, groups,
                                               None if known is None else known[1:])
-        alone = set(alone) | {item[0] for item in rebuilt}
+        alone = {item[0] for item in rebuilt}            # (bad indices: built alone)
         rows = [] if done is None else done.batch
         n_batch = len(rows)
         every = n_batch == len(self.records)       # (then the rows are the records)
@@ -1963,7 +2200,7 @@ class Builder:
             b = blocks[0]
             positions, pos_chunk, tris, faces = b.positions, b.pos_chunk, b.tris, b.faces
             cat = {k: getattr(b, k) for k in fields}
-            given = np.full(len(tris), b.normals is not None)
+            given = b.given_mask()
         else:
             # one set of arrays, triangles in chunk order
             pos_off = np.cumsum([0] + [len(b.positions) for b in blocks])
@@ -1974,8 +2211,7 @@ class Builder:
             tris = np.concatenate([b.tris + o for b, o in zip(blocks, pos_off)])
             cat = {k: np.concatenate([getattr(b, k) for b in blocks]) for k in fields}
             faces = np.concatenate([b.faces + o for b, o in zip(blocks, face_off)])
-            given = np.concatenate([np.full(len(b.tris), b.normals is not None)
-                                    for b in blocks])
+            given = np.concatenate([b.given_mask() for b in blocks])
         tri_chunk = cat["tri_chunk"]
         order = None
         if (tri_chunk[1:] < tri_chunk[:-1]).any():
@@ -2128,6 +2364,58 @@ class Builder:
                     triangles=out_tris, v_chunk=v_chunk[perm] if perm is not None else v_chunk,
                     tri_chunk=tri_chunk, tri_material=tri_mat, tri_texture=cat["tri_texture"],
                     tri_mask=cat["tri_mask"], tri_cull=cat["tri_cull"])
+
+
+#: how a NormalBinding picks each corner's normal (see _normal_mode): by the corner's
+#: coordinate index, by its coordIndex entry through normalIndex, by its face number, by
+#: its face through normalIndex, or the first normal for all
+_BY_VERTEX, _BY_ENTRY_INDEX, _BY_FACE, _BY_FACE_INDEX, _BY_FIRST = range(5)
+
+
+def _normal_mode(binding, indexed):
+    """The way (_BY_*) a shape of NormalBinding ``binding`` picks its normals; ``indexed``:
+    whether it gives a normalIndex (see _index_given)."""
+    if binding in ("DEFAULT", "PER_VERTEX_INDEXED"):
+        return _BY_ENTRY_INDEX if indexed else _BY_VERTEX
+    if binding == "PER_VERTEX":
+        return _BY_VERTEX
+    if binding in ("PER_FACE", "PER_PART"):
+        return _BY_FACE
+    if binding in ("PER_FACE_INDEXED", "PER_PART_INDEXED"):
+        return _BY_FACE_INDEX if indexed else _BY_FACE
+    return _BY_FIRST                                 # OVERALL
+
+
+def _index_given(lengths, firsts):
+    """Whether index lists of ``lengths`` whose first entries are ``firsts`` (anything
+    where a list is empty) are given: an empty list or a lone -1 is the field's default,
+    no index."""
+    return (lengths > 1) | ((lengths == 1) & (firsts >= 0))
+
+
+def _normal_indices(modes, tris, tri_c, faces, normal_index, index_at, index_len):
+    """(T, 3) int64: the normal each corner takes, ``modes`` one _normal_mode or one per
+    triangle; ``tris``, ``tri_c`` and ``faces``: the triangles' coordinate indices,
+    coordIndex entries and face numbers, each counted within its shape; ``normal_index``:
+    normalIndex lists (of several shapes: joined), a triangle's from ``index_at``
+    (``index_len`` entries; scalars or one per triangle).  An entry or face past the end
+    of its normalIndex takes the last entry."""
+    sel = np.zeros(tris.shape, np.int64)
+    for mode in ((modes,) if np.ndim(modes) == 0 else np.unique(modes).tolist()):
+        rows = slice(None) if np.ndim(modes) == 0 else np.flatnonzero(modes == mode)
+        at = index_at if np.ndim(index_at) == 0 else index_at[rows]
+        last = (index_len if np.ndim(index_len) == 0 else index_len[rows]) - 1
+        if mode == _BY_VERTEX:
+            sel[rows] = tris[rows]
+        elif mode == _BY_ENTRY_INDEX:
+            sel[rows] = normal_index[np.minimum(tri_c[rows], np.reshape(last, (-1, 1))
+                                                if np.ndim(last) else last)
+                                     + (np.reshape(at, (-1, 1)) if np.ndim(at) else at)]
+        elif mode == _BY_FACE:
+            sel[rows] = faces[rows][:, None]
+        elif mode == _BY_FACE_INDEX:
+            sel[rows] = normal_index[np.minimum(faces[rows], last) + at][:, None]
+    return sel
 
 
 def _vertex_indices(ci, tri_c, n_points):
