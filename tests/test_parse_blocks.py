@@ -142,6 +142,18 @@ def test_fields_values_dtypes_and_lines_match_token_reading():
     "Separator { }",
     "WWWInline { bboxSize 1 1 1 }",               # drops the census
     "Info { string \"x\" }",
+    'Info { string "two words" }',                # strings a template does not read
+    'Info { string "a,b" }',
+    'Info { string "a\\"b" }',
+    'Info { string "a}b" }',
+    'Info { string "a#b" }',
+    'Info { string "" }',
+    'Info { string bare }',
+    'Info { string "x" string "y" }',
+    'Texture2 { filename "t.png" wrapS "CLAMP" }',  # a quote in a field of another type
+    'Texture2 { filename "t.png"x }',
+    'WWWInline { name "in.wrl" }',                # a string that drops the census
+    'Texture2 { filename "t\u00e9.png" }',
     "Bogus { a 1 }",
 ])
 def test_bodies_near_a_template(variant):
@@ -164,6 +176,21 @@ def test_digits_changing_a_word_of_the_template():
     assert len(used_templates(p)) == 1
     assert [p.defs[f"L{i}"].fields["on"] for i in range(10)] == [bool(i % 2) for i in range(10)]
     assert p.defs["L7"].fields["intensity"] == 0.7
+
+
+def textured_shape(i):
+    """shape(i) with a Texture2 naming an image (its digits depending on ``i``) and an Info."""
+    return shape(i).replace("  Material {", f'  Texture2 {{ filename "tex{i % 3}.png" '
+                            f'wrapS CLAMP }}\n  Info {{ string "" }}\n  Material {{', 1)
+
+
+def test_simple_strings_are_read_from_each_body_by_template():
+    text = HEADER + "".join(textured_shape(i) for i in range(30))
+    p, tree, warnings = same_both_ways(text)
+    assert len(used_templates(p)) == 1 and not warnings
+    assert [p.defs[f"Object_{i:05d}"].children[1].fields["filename"] for i in range(4)] == \
+        ["tex0.png", "tex1.png", "tex2.png", "tex0.png"]
+    assert p.defs["Object_00005"].children[2].fields["string"] == ""
 
 
 @pytest.mark.parametrize("bad", ["1.2.3", "0x", "1e", "--1", "- 1"])

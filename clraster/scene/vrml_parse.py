@@ -154,19 +154,24 @@ _NUMBERS_AFTER = re.compile(r'(?:' + _SKIP_RE + r'(?:[+-]?(?:(?:\d+\.?\d*|\.\d+)
 _PIXEL_RE = r'(?:0[xX][0-9a-fA-F]{1,8}|[+-]?\d{1,10})(?![^\s,{}\[\]"#()|])'
 _PIXELS = re.compile(_SKIP_RE + "(" + _PIXEL_RE + ")")
 _PIXEL_RUN = re.compile("(?:" + _SKIP_RE + _PIXEL_RE + ")*+")
-# a group body of simple leaves: no comment, string, mask or list outside a leaf's lists
-# (what a list holds is numpy's to read, as in parse_tree, but for comments: checked apart);
-# and its cut at lists (each list, brackets included, a part)
-_LEAF_BODY_RE = r'\{(?:[^{}\[\]"#()|]*+\[[^\]]*+\])*+[^{}\[\]"#()|]*+\}'
+# a string a template reads: quoted, without escapes, spaces, commas or the characters that
+# end a word
+_SIMPLE_STRING_RE = r'"[^"\\\s,{}\[\]#()|]*+"'
+_SIMPLE_STRING = re.compile(_SIMPLE_STRING_RE)
+# a group body of simple leaves: no comment, mask or list outside a leaf's lists, strings
+# only simple ones inside a leaf (what a list holds is numpy's to read, as in parse_tree, but
+# for comments: checked apart); and its cut at lists (each list, brackets included, a part)
+_LEAF_TEXT_RE = r'(?:[^{}\[\]"#()|]++|' + _SIMPLE_STRING_RE + r')*+'
+_LEAF_BODY_RE = r'\{(?:' + _LEAF_TEXT_RE + r'\[[^\]]*+\])*+' + _LEAF_TEXT_RE + r'\}'
 _SIMPLE_GROUP = re.compile(r'(?:[^{}\[\]"#()|]*+' + _LEAF_BODY_RE + r')*+[^{}\[\]"#()|]*+\}')
 _LIST_CUT = re.compile(r'(\[[^\]]*+\])')
 _DIGIT = re.compile(r'[0-9]')
 # a group body's key: its text outside lists, every digit a '0' (bytes of its UTF-8)
 _DIGITS_TO_ZERO = bytes(48 if 49 <= i <= 57 else i for i in range(256))
-# a simple leaf node's body: no child, comment, string or mask; each field a name and a
-# bracketed list without nested brackets (group 2: its inside), or a word and the number
-# words after it (group 3: the words, group 4: the first)
-_NOT_LEAF = re.compile(r'[{"#()|]')
+# a simple leaf node's body: no child, comment or mask, strings simple ones; each field a
+# name and a bracketed list without nested brackets (group 2: its inside), or a word and the
+# number words after it (group 3: the words, group 4: the first)
+_NOT_LEAF = re.compile(r'[{#()|]')
 _LEAF_FIELD = re.compile(r'[\s,]*+([^\s,\[\]]++)[\s,]*+(?:\[([^\[\]]*+)\]|(([^\s,\[\]]++)'
                          r'(?:[\s,]++[-+.\d][^\s,\[\]]*+)*+))')
 _HEADER_INDENT = re.compile(r'[ \t]*')
@@ -354,10 +359,11 @@ _LEAF_TABLES = {t: f for t, f in NODE_FIELDS.items()
                 if t not in _CENSUS_GROUPS and t not in ("Switch", "LOD")}
 #: group types whose bodies :meth:`Parser.simple_group` tries to read by template
 _TEMPLATE_GROUPS = frozenset(("Separator", "Group", "TransformSeparator"))
-# how a template's field reads a word with digits from each body: as an SFFloat, SFEnum or
-# SFBool
-_OP_FLOAT, _OP_ENUM, _OP_BOOL = range(3)
-_OP_READ = {"SFFloat": _OP_FLOAT, "SFEnum": _OP_ENUM, "SFBool": _OP_BOOL}
+# how a template's field reads a word with digits from each body: as an SFFloat, SFEnum,
+# SFBool or SFString (a simple one: its quotes dropped)
+_OP_FLOAT, _OP_ENUM, _OP_BOOL, _OP_STRING = range(4)
+_OP_READ = {"SFFloat": _OP_FLOAT, "SFEnum": _OP_ENUM, "SFBool": _OP_BOOL,
+            "SFString": _OP_STRING}
 _BOOL_WORDS = {"TRUE": True, "1": True, "FALSE": False, "0": False}
 
 
@@ -649,7 +655,7 @@ class Parser:
                 group.append(r)
         if all(self.read_joined(group, integer, width)
                for (integer, width), group in groups.items()) and \
-                all(self.read_columns(template, rows) for template, rows in columns):
+                self.read_columns(columns):
             return
         if columns:                           # the template bodies' lists as records too
             for template, rows in columns:
@@ -696,33 +702,51 @@ class Parser:
                 fields[name] = arr[a:b] if r[10] else rows[a // width:b // width]
         return True
 
-    def read_columns(self, template, rows):
-        """Read the lists of the group bodies ``rows`` ((part offsets, leaves) each) of
-        ``template``, a column per template field (one numpy call each), into the leaves'
-        fields; False when numpy cannot read a column or a list has a wrong length (the
-        columns read before it stay stored)."""
+    def read_columns(self, columns):
+        """Read the lists of the group bodies of the templates ``columns`` ((template, its
+        bodies' (part offsets, leaves)) each) into the leaves' fields: the template fields
+        read the same way (number type, width, bracketed or a run of so many number words)
+        go together, whichever template they belong to, in one numpy call each (a file
+        whose bodies differ in their numbers' widths or signs has many templates); False
+        when numpy cannot read one or a list has a wrong length (those read before it stay
+        stored)."""
         text = self.text
-        for leaf, field, j1, w1, j2, w2, width, integer, single, bracketed, _ in template[3]:
-            pieces = [text[part_at[j1] + w1:part_at[j2] + w2] for part_at, _ in rows]
-            # a run of number words is the same words in every body but for their digits:
-            # as many numbers in each
-            each = None if bracketed else \
-                len(pieces[0].encode("ascii", "replace").translate(_TO_SPACES_BYTES).split())
+        together = {}                     # how a column is read -> [(column, rows, pieces)]
+        for template, rows in columns:
+            for column in template[3]:
+                leaf, field, j1, w1, j2, w2, width, integer, single, bracketed, _ = column
+                pieces = [text[part_at[j1] + w1:part_at[j2] + w2] for part_at, _ in rows]
+                # a run of number words is the same words in every body of a template but
+                # for their digits: as many numbers in each
+                each = None if bracketed else len(pieces[0].encode("ascii", "replace")
+                                                  .translate(_TO_SPACES_BYTES).split())
+                key = (integer, width, single or width == 1, each)
+                together.setdefault(key, []).append((column, rows, pieces))
+        for (integer, width, flat_values, each), members in together.items():
+            pieces = members[0][2] if len(members) == 1 else \
+                [p for _, _, member_pieces in members for p in member_pieces]
             read = _joined_numbers(pieces, integer, width, each)
             if read is None:
                 return False
             arr, arr_rows, cuts = read
             if each is not None:
-                values = arr.reshape(len(rows), each) if single or width == 1 else \
-                    arr.reshape(len(rows), each // width, width)
-                for (_, leaves), value in zip(rows, values):
-                    leaves[leaf].fields[field] = value
-            elif width == 1 or single:
-                for (_, leaves), a, b in zip(rows, cuts, cuts[1:]):
-                    leaves[leaf].fields[field] = arr[a:b]
-            else:
-                for (_, leaves), a, b in zip(rows, cuts, cuts[1:]):
-                    leaves[leaf].fields[field] = arr_rows[a // width:b // width]
+                values = arr.reshape(len(pieces), each) if flat_values else \
+                    arr.reshape(len(pieces), each // width, width)
+            at = 0                        # the first piece of each member
+            for column, rows, member_pieces in members:
+                leaf, field = column.leaf, column.field
+                if each is not None:
+                    for (_, leaves), value in zip(rows, values[at:at + len(rows)]):
+                        leaves[leaf].fields[field] = value
+                elif flat_values:
+                    c = cuts[at:at + len(rows) + 1]
+                    for (_, leaves), a, b in zip(rows, c, c[1:]):
+                        leaves[leaf].fields[field] = arr[a:b]
+                else:
+                    c = cuts[at:at + len(rows) + 1]
+                    for (_, leaves), a, b in zip(rows, c, c[1:]):
+                        leaves[leaf].fields[field] = arr_rows[a // width:b // width]
+                at += len(rows)
         return True
 
     def row_records(self, template, rows):
@@ -1103,8 +1127,8 @@ class Parser:
         """(position after the '}' closing the body at ``pos``, its field assignments in
         order) of a node of ``node_type`` (a standard type without children) whose body,
         ending before ``limit``, is simple: known fields with plain values (bracketed numeric
-        lists of at most SMALL_LIST_CHARS characters, numbers, enums, booleans), no child,
-        comment, string or mask.  An assignment is (name, record) for a numeric value
+        lists of at most SMALL_LIST_CHARS characters, numbers, enums, booleans, strings
+        quoted without escapes or spaces), no child, comment or mask.  An assignment is (name, record) for a numeric value
         deferred as parse_tree defers it, or (name, None, value, offset of its word, field
         type) for a value read here.  None when the body is not simple: parse_tree then
         reads it token by token (and reports what this leaves alone)."""
@@ -1112,7 +1136,7 @@ class Parser:
         end = text.find("}", pos, limit)
         if end < 0 or _NOT_LEAF.search(text, pos, end) is not None:
             return None
-        assignments, at = [], pos
+        assignments, at, strings = [], pos, 0
         for m in _LEAF_FIELD.finditer(text, pos, end):
             if m.start() != at:
                 return None
@@ -1151,6 +1175,9 @@ class Parser:
                         return None
                 elif ftype == "SFBool" and word in _BOOL_WORDS:
                     value = _BOOL_WORDS[word]
+                elif ftype == "SFString" and _SIMPLE_STRING.fullmatch(word):
+                    value = word[1:-1]
+                    strings += 1
                 else:
                     return None
                 assignments.append((name, None, value, begin, ftype))
@@ -1158,6 +1185,8 @@ class Parser:
             assignments.append((name, (None, name, begin, after, width, ftype == "MFLong", False,
                                        begin, node_type, False, single)))
         if _SKIP.match(text, at).end() != end:
+            return None
+        if text.count('"', pos, end) != 2 * strings:     # a quote in another field
             return None
         return end + 1, assignments
 
@@ -1278,7 +1307,8 @@ class Parser:
             return j, offset - part_at[j]
 
         def word(offset, value):              # a constant, or (part, offset, length)
-            tok = _WORD.match(text, offset).group()
+            tok = (_SIMPLE_STRING if text.startswith('"', offset) else _WORD) \
+                .match(text, offset).group()
             return (value, None) if _DIGIT.search(tok) is None else (None, ref(offset) +
                                                                      (len(tok),))
         leaves, columns, at = [], [], pos
@@ -1349,6 +1379,8 @@ class Parser:
                 tok = text[at:at + length]
                 if kind == _OP_ENUM:
                     fields[field] = tok
+                elif kind == _OP_STRING:
+                    fields[field] = tok[1:-1]
                 elif kind == _OP_FLOAT:
                     try:
                         fields[field] = float(tok)
