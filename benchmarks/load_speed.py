@@ -10,6 +10,10 @@ Cases (files written into a temp folder, or into --keep DIR):
   separators   6,000 small Separators as exporters write worlds (DEF name, Material,
                Coordinate3 of 8 points, IndexedFaceSet of 6 quads, a ShapeHints every
                tenth), about 4 MB
+  separators_normals   the same, each box giving its face normals (Normal,
+               NormalBinding PER_VERTEX_INDEXED, normalIndex), about 5 MB
+  separators_textured  the same, each box naming one image file (Texture2,
+               TextureCoordinate2, textureCoordIndex), about 5 MB
   polygon      one concave 10,000-corner polygon (a star), about 260 KB
   translations 100,000 flat Translation nodes, then one Cube, about 3.4 MB
   nested       200,000 nested Separators around one Cube
@@ -80,14 +84,22 @@ BOX_QUADS = "0, 1, 2, 3, -1, 7, 6, 5, 4, -1, 0, 4, 5, 1, -1, 1, 5, 6, 2, -1, " \
             "2, 6, 7, 3, -1, 3, 7, 4, 0, -1"
 
 
-def write_separators(path, n_shapes=6000, seed=1):
+def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False):
     """``n_shapes`` boxes, each its own Separator, written the way exporters write scenes
     of many objects (Blender's VRML 1.0 exporter and similar): a DEF name per object, a
     Material, a Coordinate3 of 8 points at 6 decimals, an IndexedFaceSet of 6 quads, a
-    ShapeHints every tenth object."""
+    ShapeHints every tenth object.  ``normals``: each box also gives its face normals
+    (Normal, NormalBinding PER_VERTEX_INDEXED, a normalIndex); ``textured``: each names
+    one image file written beside the world (Texture2, TextureCoordinate2, a
+    textureCoordIndex)."""
     rng = np.random.default_rng(seed)
     corners = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], float)
     corners = corners[[0, 1, 3, 2, 4, 5, 7, 6]] - 0.5
+    face_normals = ", ".join(["0 0 -1", "0 0 1", "0 -1 0", "1 0 0", "0 1 0", "-1 0 0"])
+    normal_index = ", ".join(f"{k}, {k}, {k}, {k}, -1" for k in range(6))
+    uv_index = ", ".join(["0, 1, 2, 3, -1"] * 6)
+    if textured:
+        Path(path).with_name("box.ppm").write_bytes(b"P6 2 2 255\n" + bytes(range(12)))
     with open(path, "w") as f:
         f.write(HEADER + "Separator {\n")
         for k in range(n_shapes):
@@ -102,11 +114,22 @@ def write_separators(path, n_shapes=6000, seed=1):
             f.write("    Material {\n      diffuseColor %.6f %.6f %.6f\n"
                     "      specularColor 0.200000 0.200000 0.200000\n"
                     "      shininess 0.300000\n    }\n" % tuple(colour))
+            if textured:
+                f.write('    Texture2 { filename "box.ppm" }\n'
+                        "    TextureCoordinate2 { point [ 0 0, 1 0, 1 1, 0 1 ] }\n")
             f.write("    Coordinate3 {\n      point [\n")
             f.write("".join("        %.6f %.6f %.6f,\n" % tuple(p) for p in pts))
             f.write("      ]\n    }\n")
+            if normals:
+                f.write(f"    Normal {{ vector [ {face_normals} ] }}\n"
+                        "    NormalBinding { value PER_VERTEX_INDEXED }\n")
             f.write(f"    IndexedFaceSet {{\n      coordIndex [\n        {BOX_QUADS}\n"
-                    "      ]\n    }\n  }\n")
+                    "      ]\n")
+            if normals:
+                f.write(f"      normalIndex [ {normal_index} ]\n")
+            if textured:
+                f.write(f"      textureCoordIndex [ {uv_index} ]\n")
+            f.write("    }\n  }\n")
         f.write("}\n")
 
 
@@ -166,6 +189,10 @@ CASES = {
     "triangles": (lambda p, a: write_mesh(p, a.triangles), "sphere of triangles", True),
     "quads": (lambda p, a: write_quad_mesh(p, a.triangles), "torus of quads", True),
     "separators": (lambda p, a: write_separators(p), "6,000 small Separators", True),
+    "separators_normals": (lambda p, a: write_separators(p, normals=True),
+                           "6,000 Separators with normals", True),
+    "separators_textured": (lambda p, a: write_separators(p, textured=True),
+                            "6,000 textured Separators", True),
     "polygon": (lambda p, a: write_polygon(p), "one 10,000-corner star", False),
     "translations": (lambda p, a: write_translations(p), "100,000 flat Translations", False),
     "nested": (lambda p, a: write_nested(p), "200,000 nested Separators", False),
@@ -363,6 +390,8 @@ def main(argv=None):
         if not args.keep:
             path.unlink()
     if not args.keep:
+        for extra in folder.iterdir():          # (an image a case wrote beside its world)
+            extra.unlink()
         folder.rmdir()
     print(stage_lines(rows, args.runs), end="", flush=True)
     if args.markdown:
