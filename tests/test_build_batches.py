@@ -10,6 +10,7 @@ import pytest
 
 import clraster
 from clraster.scene import vrml_build
+from clraster.scene.primitives import cone, cube, cylinder, sphere
 from clraster.scene.vrml import loads
 from clraster.scene.vrml_build import Builder, _joined
 from clraster.scene.vrml_parse import parse_text
@@ -286,6 +287,53 @@ def test_textured_face_sets_in_a_batch_are_those_built_one_by_one(monkeypatch, s
     together = scene_arrays(loads(text, "/tmp/batches.wrl"))
     monkeypatch.setattr(Builder, "_batch_face_sets",
                         lambda self, batch, groups=None, lists=None: (None, batch))
+    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+
+
+def primitives_world(seed, n_shapes=80):
+    """Cubes, Spheres, Cones and Cylinders (all parts or some) of sizes drawn from a few
+    and of random ones, with materials of one entry or several (bound OVERALL or
+    PER_PART), under translations, rotations, scales and mirrors, some textured, some
+    past the device's range."""
+    rng = np.random.default_rng(seed)
+    parts = []
+    for _ in range(n_shapes):
+        kind = str(rng.choice(["Cube", "Sphere", "Cone", "Cylinder"]))
+        size = lambda: str(rng.choice(["1", "2.5", "%.4f" % rng.uniform(0.1, 3)]))
+        fields = {"Cube": f"width {size()} height {size()} depth {size()}",
+                  "Sphere": f"radius {size()}",
+                  "Cone": f"bottomRadius {size()} height {size()}",
+                  "Cylinder": f"radius {size()} height {size()}"}[kind]
+        if kind in ("Cone", "Cylinder") and rng.random() < 0.3:
+            fields += " parts %s" % rng.choice(["SIDES", "BOTTOM", "(SIDES | TOP)"])
+        body = [str(rng.choice(["", "Translation { translation 1 -2 3 }",
+                                "Rotation { rotation 0 1 1 0.7 }",
+                                "Scale { scaleFactor 2 0.5 1 }",
+                                "Scale { scaleFactor -1 1 1 }",
+                                "Scale { scaleFactor 1e38 1e38 1e38 }"],
+                               p=[0.3, 0.3, 0.1, 0.1, 0.15, 0.05])),
+                "Material { diffuseColor %s }" % (
+                    "%.3f %.3f %.3f" % tuple(rng.random(3)) if rng.random() < 0.7 else
+                    "[ 1 0 0, 0 1 0, 0 0 1 ]"),
+                "MaterialBinding { value %s }" % rng.choice(["OVERALL", "PER_PART"])]
+        if rng.random() < 0.15:
+            body.append("Texture2 { image 2 1 3 0xff0000 0x00ff00 }")
+        body.append(f"{kind} {{ {fields} }}")
+        parts.append("Separator { %s }" % "\n".join(body))
+    return HEADER + "\n".join(parts)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_primitives_grouped_across_sizes_and_materials_are_those_built_alone(monkeypatch,
+                                                                            seed):
+    text = primitives_world(seed)
+    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
+    # each use its own group, each size tessellated by its own call
+    monkeypatch.setattr(Builder, "_primitive_group_key", lambda self, use: (use.chunk,))
+    kinds = {"Cube": cube, "Sphere": sphere}
+    monkeypatch.setattr(Builder, "_tessellated", lambda self, key: vrml_build._Mesh(
+        key, *(kinds[key[0]](*key[1]) if key[0] in kinds else
+               {"Cone": cone, "Cylinder": cylinder}[key[0]](*key[1], key[2]))))
     assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
 
 

@@ -333,10 +333,13 @@ class Builder:
         self._own_triangles = {}              # id(shape node) -> upper bound of its triangles
         self._triangles = 0                   # upper bound of the triangles recorded so far
         self._det_negative = {}               # id(matrix) -> mirrors (det < 0)
+        self._linear_mirrors = {}             # 3x3 bytes -> the same
         self._masks = {}                      # lights tuple -> bit mask
         self._meshes = {}                     # (kind, sizes, parts) -> tessellated primitive
         self._primitive_keys = {}             # id(primitive node) -> (kind, sizes, parts)
-        self._primitive_materials = {}        # (material node, binding, mesh key) -> ids
+        self._primitive_materials = {}        # (material node, binding, kind...) -> ids
+        self._material_patterns = {}          # id(those ids) -> which triangles share one
+                                              # (their count where all do)
         self._normal_matrices = {}            # matrix bytes -> 3x3 normal matrix
         self._references = {}                 # (file, name) -> resolved path or FileRefused
         self._shares_nodes = True             # False: the parser found no USE nor inline
@@ -1234,8 +1237,12 @@ class Builder:
         if st.identity:
             return False
         neg = self._det_negative.get(id(st.matrix))
-        if neg is None:
-            neg = self._det_negative[id(st.matrix)] = bool(np.linalg.det(st.matrix[:3, :3]) < 0)
+        if neg is None:                     # (translations alone share their 3x3)
+            linear = st.matrix[:3, :3]
+            neg = self._linear_mirrors.get(linear.tobytes())
+            if neg is None:
+                neg = self._linear_mirrors[linear.tobytes()] = bool(np.linalg.det(linear) < 0)
+            self._det_negative[id(st.matrix)] = neg
         return neg
 
     def _uv_transform(self, st, uv, where):
@@ -1413,24 +1420,17 @@ class Builder:
         dims, parts = key[1], key[2]
         mesh = self._meshes.get(key)              # many primitives share a tessellation
         if mesh is None:
-            if k == "Cube":
-                mesh = cube(*dims)
-            elif k == "Sphere":
-                mesh = sphere(*dims)
-            elif k == "Cone":
-                mesh = cone(*dims, parts)
-            else:
-                mesh = cylinder(*dims, parts)
-            mesh = self._meshes[key] = _Mesh(key, *mesh)
+            mesh = self._meshes[key] = self._tessellated(key)
         if len(mesh.tris) == 0:
             return None
-        matrix_key = st.matrix.tobytes()
+        matrix_key = st.matrix[:3, :3].tobytes()     # (what the normal matrix depends on)
         normal_m = self._normal_matrices.get(matrix_key)
         if normal_m is None:
             normal_m = self._normal_matrices[matrix_key] = math3d.normal_matrix(st.matrix)
         per_part = st.material_binding in ("PER_PART", "PER_FACE", "PER_PART_INDEXED",
                                            "PER_FACE_INDEXED")
-        mat_key = (id(st.material), per_part, key)
+        # (the parts of a kind's triangles are the same at every size)
+        mat_key = (id(st.material), per_part, key[0], key[2], len(mesh.part))
         tri_mat = self._primitive_materials.get(mat_key)
         if tri_mat is None:
             part = mesh.part
@@ -1441,17 +1441,61 @@ class Builder:
             self._primitive_materials[mat_key] = tri_mat
         return _PrimitiveUse(chunk, node, st, mesh, tri_mat, normal_m)
 
+    def _tessellated(self, key):
+        """The _Mesh of a primitive of ``key`` (kind, sizes, parts).  A Cube's corners are
+        its unit cube's (each coordinate +-1) times half its sizes and a Sphere's points
+        its unit sphere's times its radius, the values cube() and sphere() give; so the
+        unit mesh's triangles, normals and texture coordinates serve every size."""
+        kind, dims, parts = key
+        if kind in ("Cube", "Sphere"):
+            unit_key = (kind, (2.0, 2.0, 2.0) if kind == "Cube" else (1.0,), parts)
+            unit = self._meshes.get(unit_key)
+            if unit is None:
+                unit = self._meshes[unit_key] = _Mesh(unit_key, *(cube() if kind == "Cube"
+                                                                   else sphere()))
+            if dims == unit_key[1]:
+                return unit
+            scale = np.array([d / 2 for d in dims]) if kind == "Cube" else dims[0]
+            return unit._replace(key=key, positions=unit.positions * scale)
+        return _Mesh(key, *(cone(*dims, parts) if kind == "Cone" else
+                            cylinder(*dims, parts)))
+
+    def _primitive_group_key(self, use):
+        """What the uses of one group of :meth:`_primitive_groups` share: the kind and parts
+        (whose tessellation, at any size, has the same triangles, parts and texture
+        coordinates), which of its triangles share a material (so its vertices split by
+        material alike), texture, lights and winding.  Positions, normals and material
+        numbers are each use's own."""
+        st, (kind, _, parts) = use.state, use.mesh.key
+        pattern = self._material_patterns.get(id(use.tri_material))
+        if pattern is None:                 # (the arrays are kept by _primitive_materials)
+            tri_mat = use.tri_material
+            pattern = self._material_patterns[id(tri_mat)] = len(tri_mat) if \
+                (tri_mat == tri_mat[0]).all() else \
+                _first_seen(tri_mat)[1].astype(np.int64).tobytes()
+        return (kind, parts, len(use.mesh.positions), pattern, st.texture,
+                self._light_mask(st), self._mirrors(st),
+                st.tex_matrix.tobytes() if st.texture >= 0 else None)
+
     def _primitive_groups(self, uses):
-        """Primitive uses grouped by all but their transform (same tessellation, materials,
-        texture, lights, winding): (_Blocks for _finish, finished parts).  A group whose
-        every use lies within the device's range is finished at once (see
+        """Primitive uses grouped by all but their transform, sizes and material numbers
+        (see :meth:`_primitive_group_key`): (_Blocks for _finish, finished parts).  A group
+        whose every use lies within the device's range is finished at once (see
         :meth:`_primitive_part`); uses past it are built one by one, with their warnings."""
         groups = {}
         for use in uses:
-            st = use.state
-            key = (use.mesh.key, id(use.tri_material), st.texture, self._light_mask(st),
-                   self._mirrors(st), st.tex_matrix.tobytes() if st.texture >= 0 else None)
-            groups.setdefault(key, []).append(use)
+            groups.setdefault(self._primitive_group_key(use), []).append(use)
+        for key in list(groups):            # (the same topology, checked once per mesh)
+            group = groups[key]
+            first = group[0].mesh
+            for mesh in {id(u.mesh): u.mesh for u in group}.values():
+                if mesh is not first and not all(
+                        a is b or np.array_equal(a, b) for a, b in
+                        ((mesh.tris, first.tris), (mesh.part, first.part), (mesh.uv, first.uv))):
+                    del groups[key]         # by tessellation then
+                    for use in group:
+                        groups.setdefault(key + (use.mesh.key,), []).append(use)
+                    break
         blocks, parts = [], []
         for group in groups.values():
             world, normals = self._primitive_transforms(group)
@@ -1469,14 +1513,20 @@ class Builder:
     def _primitive_transforms(group):
         """(n, P, 3) positions and normals of the uses of one tessellation: one stacked
         matrix product each, whose every use gets the bits its own product would give."""
-        mesh = group[0].mesh
+        meshes = {id(u.mesh): u.mesh for u in group}
+        if len(meshes) == 1:
+            mesh = group[0].mesh
+            positions, normals = mesh.positions[None], mesh.normals[None]
+        else:                               # sizes differ: each use its own points
+            positions = np.stack([u.mesh.positions for u in group])
+            normals = np.stack([u.mesh.normals for u in group])
         matrices = np.stack([u.state.matrix for u in group])
         linear = np.ascontiguousarray(np.transpose(matrices[:, :3, :3], (0, 2, 1)))
         normal_t = np.ascontiguousarray(np.transpose(np.stack([u.normal_matrix for u in group]),
                                                      (0, 2, 1)))
         with np.errstate(all="ignore"):
-            return (np.matmul(mesh.positions[None], linear) + matrices[:, None, :3, 3],
-                    np.matmul(mesh.normals[None], normal_t))
+            return (np.matmul(positions, linear) + matrices[:, None, :3, 3],
+                    np.matmul(normals, normal_t))
 
     def _primitive_part(self, group, world, normals):
         """Finished arrays (as :meth:`_finish` gives) of primitive uses that share all but
@@ -1492,10 +1542,16 @@ class Builder:
                                      .astype(np.float64))
         src = uniq[:, 0].astype(np.int64)                      # (V,) mesh vertex per vertex
         n_v = len(src)
+        _, first = np.unique(inverse, return_index=True)       # each vertex's first corner
+        if all(u.tri_material is tri_mat for u in group):
+            tri_out, vertex_mat = np.tile(tri_mat, n), np.tile(uniq[:, 1].astype(np.int64), n)
+        else:   # the uses' own numbers, in the places the first use's pattern gives them
+            mats = np.stack([u.tri_material for u in group])            # (n, T)
+            tri_out = mats.reshape(-1)
+            vertex_mat = np.repeat(mats, 3, axis=1)[:, first].reshape(-1)
         uv_out = None
         if st.texture >= 0:
             corner_uv = self._uv_transform(st, mesh.uv[local], _At(group[0].node))
-            _, first = np.unique(inverse, return_index=True)   # each vertex's first corner
             uv_out = np.tile(corner_uv.reshape(-1, 2)[first] + 0.0, (n, 1))
         chunks = np.array([u.chunk for u in group])
         out_tris = (inverse.reshape(-1, 3)[None]
@@ -1503,9 +1559,9 @@ class Builder:
         t = n * n_tri
         return dict(positions=world[:, src].reshape(-1, 3),
                     normals=normals[:, src].reshape(-1, 3) + 0.0,
-                    vertex_material=np.tile(uniq[:, 1].astype(np.int64), n), uv=uv_out,
+                    vertex_material=vertex_mat, uv=uv_out,
                     triangles=out_tris, v_chunk=np.repeat(chunks, n_v),
-                    tri_chunk=np.repeat(chunks, n_tri), tri_material=np.tile(tri_mat, n),
+                    tri_chunk=np.repeat(chunks, n_tri), tri_material=tri_out,
                     tri_texture=np.full(t, st.texture),
                     tri_mask=np.full(t, self._light_mask(st), np.uint64),
                     tri_cull=np.full(t, _primitive_solid(mesh.key)))
