@@ -14,6 +14,8 @@ Cases (files written into a temp folder, or into --keep DIR):
                NormalBinding PER_VERTEX_INDEXED, normalIndex), about 5 MB
   separators_textured  the same, each box naming one image file (Texture2,
                TextureCoordinate2, textureCoordIndex), about 5 MB
+  primitives   6,000 Cubes of their own sizes, each in a Separator with its Translation
+               and Material, about 1.2 MB
   polygon      one concave 10,000-corner polygon (a star), about 260 KB
   translations 100,000 flat Translation nodes, then one Cube, about 3.4 MB
   nested       200,000 nested Separators around one Cube
@@ -133,6 +135,21 @@ def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False)
         f.write("}\n")
 
 
+def write_primitives(path, n_shapes=6000, seed=1):
+    """``n_shapes`` Cubes of their own sizes, each in a Separator with its Translation and
+    Material, as hand-made and CAD-exported worlds place primitives."""
+    rng = np.random.default_rng(seed)
+    with open(path, "w") as f:
+        f.write(HEADER + "Separator {\n")
+        for _ in range(n_shapes):
+            f.write("  Separator {\n    Translation { translation %.6f %.6f %.6f }\n"
+                    "    Material { diffuseColor %.6f %.6f %.6f }\n"
+                    "    Cube { width %.6f height %.6f depth %.6f }\n  }\n"
+                    % (tuple(rng.uniform(-50, 50, 3)) + tuple(rng.uniform(0, 1, 3))
+                       + tuple(rng.uniform(0.2, 2.0, 3))))
+        f.write("}\n")
+
+
 def write_polygon(path, n_corners=10_000):
     """One face: a star of ``n_corners`` corners alternating between two radii."""
     ang = np.linspace(0, 2 * np.pi, n_corners, endpoint=False)
@@ -193,6 +210,7 @@ CASES = {
                            "6,000 Separators with normals", True),
     "separators_textured": (lambda p, a: write_separators(p, textured=True),
                             "6,000 textured Separators", True),
+    "primitives": (lambda p, a: write_primitives(p), "6,000 Cubes", True),
     "polygon": (lambda p, a: write_polygon(p), "one 10,000-corner star", False),
     "translations": (lambda p, a: write_translations(p), "100,000 flat Translations", False),
     "nested": (lambda p, a: write_nested(p), "200,000 nested Separators", False),
