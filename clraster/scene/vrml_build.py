@@ -11,23 +11,27 @@ Cost.  The traversal only records each shape with its state, copied on write: on
 object serves the shapes and saved states (Separator) that see it unchanged, and a node that
 changes it changes a shallow copy (matrices are replaced, never changed in place, so copies
 share them).  A group's nodes are visited by one frame per group, and states that differ
-only in their material and coordinates share a group number (``_State.group``), so the
-batch reads every other state value once per group.  :meth:`Builder.scene` then does the
-numeric work in batches: the face sets without textures -- the small shapes exporters
-write by the thousand, with their normals given or not -- are joined and triangulated in one
-call, their given normals picked by their bindings for all at once, crease
-normals are computed once over every shape whose normals are generated (creased corners
-summed per vertex degree in contiguous blocks, a vertex of one face without the pairwise
-passes), and vertices are shared in one pass: the corner normals give each corner its first
-corner of the same position and normal, and only corners whose material or texture
+only in their material and coordinates share a group number (``_State.group``), so the batch
+reads every other state value once per group.  :meth:`Builder.scene` then does the numeric
+work in batches: the face sets -- the small shapes exporters write by the thousand, textured
+or not, their normals given or not -- are joined and triangulated in one call, their given
+normals and texture coordinates picked by their bindings for all at once (a product with a
+transform that is not the identity shape by shape, as its rounding depends on the array),
+crease normals are computed once over every shape whose normals are generated (creased
+corners summed per vertex degree in contiguous blocks, a vertex of one face without the
+pairwise passes), and vertices are shared in one pass: the corner normals give each corner
+its first corner of the same position and normal, and only corners whose material or texture
 coordinate differs from that corner's are hashed (grouped by position where normals are
 given).  Shapes never share positions, and every sum and threshold runs per vertex in the
 same order as for a shape alone, so the arrays are bit for bit those of building shape by
-shape.  The materials of the batch are read as
-one block: the Material nodes' first entries in a (nodes, 14) array, checked at once, and
-numbered in the traversal's order (the batch's shapes before each other shape get theirs
-before it); nodes whose values need a warning are made one by one, as for a shape alone.
-Per shape the Python work is a record and a few C-level maps over the shapes' fields.
+shape.  The materials of the batch are read as one block: the Material nodes' first entries
+in a (nodes, 14) array, checked at once, and numbered in the traversal's order (the batch's
+shapes before each other shape get theirs before it); nodes whose values need a warning are
+made one by one, as for a shape alone.  Per shape the Python work is a record and a few
+C-level maps over the shapes' fields.  Primitives (Cube, Sphere, Cone, Cylinder) go in
+groups that share their kind and parts, which of their triangles share a material, texture,
+lights and winding, whatever their sizes, material numbers and transforms: one stacked
+matrix product a group.
 
 Instancing.  A face set of at least ``INSTANCE_MIN_CORNERS`` coordIndex entries reached more
 than once (DEF/USE) under the same state (the cache key: the node, its Coordinate3, Normal

@@ -6,11 +6,12 @@ expressions, numeric lists go to numpy in blocks of at most :data:`NUMBER_BLOCK_
 characters, unknown nodes are skipped brace to brace, and line and column numbers are worked
 out only when a message or a node's ``line`` asks for them (the line starts of a file are
 indexed once, on the first such question, then bisected).  A Separator, Group or
-TransformSeparator of simple leaves (plain fields, no comments or strings: how exporters write
-shapes) is read whole, by a template shared by the bodies equal to it but for their digits
-and list contents, to the same nodes, values, DEF names and messages as token by token; the
-templates used last are tried first by comparing the body's text outside its lists, digits
-read as '0', with theirs (a few C-level comparisons a body, in ASCII text).
+TransformSeparator of simple leaves (plain fields, no comments, strings only quoted file names
+and the like: how exporters write shapes) is read whole, by a template shared by the bodies
+equal to it but for their digits and list contents, to the same nodes, values, DEF names and
+messages as token by token; the templates used last are tried first by comparing the body's
+text outside its lists, digits read as '0', with theirs (a few C-level comparisons a body, in
+ASCII text).
 
 Errors are :class:`ParseError` with file, line and column; every token a message quotes goes
 through :func:`clraster.errors.quote`.  What can be skipped is skipped with a warning (unknown
@@ -1128,10 +1129,11 @@ class Parser:
         order) of a node of ``node_type`` (a standard type without children) whose body,
         ending before ``limit``, is simple: known fields with plain values (bracketed numeric
         lists of at most SMALL_LIST_CHARS characters, numbers, enums, booleans, strings
-        quoted without escapes or spaces), no child, comment or mask.  An assignment is (name, record) for a numeric value
-        deferred as parse_tree defers it, or (name, None, value, offset of its word, field
-        type) for a value read here.  None when the body is not simple: parse_tree then
-        reads it token by token (and reports what this leaves alone)."""
+        quoted without escapes or spaces), no child, comment or mask.  An assignment is
+        (name, record) for a numeric value deferred as parse_tree defers it, or (name, None,
+        value, offset of its word, field type) for a value read here.  None when the body is
+        not simple: parse_tree then reads it token by token (and reports what this leaves
+        alone)."""
         text = self.text
         end = text.find("}", pos, limit)
         if end < 0 or _NOT_LEAF.search(text, pos, end) is not None:
