@@ -242,7 +242,7 @@ def textures_world(seed, n_shapes=60, clockwise=False):
     coordinate index) or the default coordinates of the bounding box, a Texture2Transform
     (none, one near the identity, a rotation and scale, one past the device's range),
     given normals or not, wound either way (with ``clockwise``: all clockwise, no mirror),
-    and untextured shapes between them."""
+    some without a triangle, and untextured shapes between them."""
     rng = np.random.default_rng(seed)
     images = ["image 2 1 3 0xff0000 0x00ff00", "image 1 2 1 0x40 0xc0"]
     parts = []
@@ -253,6 +253,8 @@ def textures_world(seed, n_shapes=60, clockwise=False):
             points[0, 0] = 1e39                  # past MAX_COORDINATE: its faces dropped
         faces = [", ".join(map(str, rng.permutation(n)[:int(rng.integers(3, n + 1))]))
                  for _ in range(int(rng.integers(1, 5)))]
+        if rng.random() < 0.1:
+            faces = ["0, 1"]                     # no triangle at all
         body = ["ShapeHints { vertexOrdering CLOCKWISE }" if clockwise else
                 str(rng.choice(["", "Scale { scaleFactor -1 1 1 }",
                                 "ShapeHints { vertexOrdering CLOCKWISE }"])),
@@ -334,6 +336,21 @@ def test_primitives_grouped_across_sizes_and_materials_are_those_built_alone(mon
     monkeypatch.setattr(Builder, "_tessellated", lambda self, key: vrml_build._Mesh(
         key, *(kinds[key[0]](*key[1]) if key[0] in kinds else
                {"Cone": cone, "Cylinder": cylinder}[key[0]](*key[1], key[2]))))
+    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+
+
+def test_textured_face_sets_without_triangles_in_a_batch(monkeypatch):
+    # the only shape taking the default texture coordinates makes no triangle
+    text = HEADER + (
+        "Texture2 { image 1 1 1 0x80 }\n"
+        "Separator { Coordinate3 { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+        "  TextureCoordinate2 { point [ 0 0, 1 0, 0 1 ] }\n"
+        "  IndexedFaceSet { coordIndex [ 0, 1, 2, -1 ] } }\n"
+        "Separator { Coordinate3 { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
+        "  IndexedFaceSet { coordIndex [ 0, 1, -1 ] } }\n")
+    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
+    monkeypatch.setattr(Builder, "_batch_face_sets",
+                        lambda self, batch, groups=None, lists=None: (None, batch))
     assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
 
 

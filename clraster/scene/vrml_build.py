@@ -1383,8 +1383,8 @@ class Builder:
         if st.normals is not None and len(st.normals):
             ni = np.asarray(f.get("normalIndex", _NO_INDEX), np.int64)
             indexed = bool(_index_given(len(ni), ni[0] if len(ni) else 0))
-            sel = _normal_indices(_normal_mode(st.normal_binding, indexed), tris, tri_c,
-                                  faces, ni, 0, len(ni))
+            sel = _normal_indices(_normal_mode(st.normal_binding, indexed), len(tris), tris,
+                                  tri_c, faces, ni, 0, len(ni))
             if sel.min() < 0 or sel.max() >= len(st.normals):
                 self._warn_normal_index(where, len(st.normals))
             else:
@@ -1749,51 +1749,76 @@ class Builder:
         modes = np.where(indexed,
                          of.spread([_normal_mode(nb, True) for nb in bindings], np.int64),
                          of.spread([_normal_mode(nb, False) for nb in bindings], np.int64))
-        # the triangles of those shapes, with their corners counted within the shape
-        tri_rec = b.tri_rec
-        tri_has = np.zeros(n_rows, bool)
-        tri_has[rows] = True
-        tri_has = tri_has[tri_rec]
-        picked = np.flatnonzero(tri_has)
-        rec = tri_rec[picked]
+        # the triangles of those shapes (a slice where they are all), with their corners
+        # counted within their shape (as they are in a batch of one shape)
+        tri_rec, one = b.tri_rec, n_rows == 1
+        if len(rows) == n_rows:
+            picked, rec = slice(None), tri_rec
+        else:
+            tri_has = np.zeros(n_rows, bool)
+            tri_has[rows] = True
+            picked = np.flatnonzero(tri_has[tri_rec])
+            rec = tri_rec[picked]
         tri_modes = modes[rec]
         if len(tri_modes) and (tri_modes == tri_modes[0]).all():
             tri_modes = int(tri_modes[0])            # one mode: no masks
-        sel = _normal_indices(tri_modes, b.tris[picked] - b.co_off[rec][:, None],
-                              b.tri_c[picked] - b.ci_start[rec][:, None],
-                              b.faces[picked] - b.face_base[rec], all_index, index_at[rec],
-                              n_index[rec])
-        out_of_range = ((sel < 0) | (sel >= n_normals[rec][:, None])).any(axis=1)
-        bad_index = np.bincount(rec[out_of_range], minlength=n_rows) > 0
+        need = {tri_modes} if np.ndim(tri_modes) == 0 else set(np.unique(tri_modes).tolist())
+
+        def local(values, offsets, wanted):
+            if not need & wanted:
+                return None
+            v = values[picked]
+            return v if one else v - (offsets[rec][:, None] if v.ndim == 2 else offsets[rec])
+        sel = _normal_indices(tri_modes, len(rec), local(b.tris, b.co_off, {_BY_VERTEX}),
+                              local(b.tri_c, b.ci_start, {_BY_ENTRY_INDEX}),
+                              local(b.faces, b.face_base, {_BY_FACE, _BY_FACE_INDEX}),
+                              all_index, 0 if one else index_at[rec],
+                              int(n_index[0]) if one else n_index[rec])
+        if one:
+            bad_index = np.array([bool(sel.size) and (int(sel.min()) < 0 or
+                                                      int(sel.max()) >= int(n_normals[0]))])
+        else:
+            out_of_range = ((sel < 0) | (sel >= n_normals[rec][:, None])).any(axis=1)
+            bad_index = np.bincount(rec[out_of_range], minlength=n_rows) > 0
         ok = ~bad_index[rec]
-        picked, rec, sel = picked[ok], rec[ok], sel[ok]
-        corner_n = np.zeros((len(tri_rec), 3, 3))
-        raw = all_normals[sel + normal_at[rec][:, None]]              # (k, 3, 3)
+        if not ok.all():
+            at = np.arange(len(tri_rec))[picked] if isinstance(picked, slice) else picked
+            picked, rec, sel = at[ok], rec[ok], sel[ok]
+        raw = np.take(all_normals, sel if one else sel + normal_at[rec][:, None], axis=0)
+        del sel
         # whether each matrix (an object the states share, never changed in place) moves
         # normals, worked out once per matrix
         moves, identity = {}, np.eye(3).tobytes()
         for m in {id(st.matrix): st.matrix for st in states}.values():
             moves[id(m)] = math3d.normal_matrix(m).tobytes() != identity
         moved = [r for r, st in zip(rows, states) if moves[id(st.matrix)]]
-        corner_n[picked] = raw + 0.0
         if moved:                            # shape by shape, as face_set has them
             lo = np.searchsorted(rec, moved)
             hi = np.searchsorted(rec, moved, side="right")
             for r, a, z in zip(moved, lo.tolist(), hi.tolist()):
                 if z > a:
-                    corner_n[picked[a:z]] = math3d.transform_normals(
+                    raw[a:z] = math3d.transform_normals(
                         b.states[r].matrix, raw[a:z].reshape(-1, 3)).reshape(-1, 3, 3)
-        finite = np.isfinite(corner_n[picked]).all(axis=(1, 2))
+        np.add(raw, 0.0, out=raw)
+        finite = np.isfinite(raw).all(axis=(1, 2))
         bad_values = np.bincount(rec[~finite], minlength=n_rows) > 0
+        del finite
         for r in np.flatnonzero(bad_index | bad_values).tolist():     # in the shapes' order
             where = _At(b.batch[r][1])
             if bad_index[r]:
                 self._warn_normal_index(where, int(n_normals[r]))
             else:
                 self._warn_normal_values(where)
+        if isinstance(picked, slice):        # every triangle's own
+            corner_n = raw
+        else:
+            corner_n = np.zeros((len(tri_rec), 3, 3))
+            corner_n[picked] = raw
+        del raw
         given = np.zeros(len(tri_rec), bool)
         given[picked] = ~bad_values[rec]
-        corner_n[~given] = 0.0
+        if bad_values.any():
+            corner_n[~given] = 0.0
         return corner_n, given
 
     def _batch_uv(self, b):
@@ -1821,6 +1846,8 @@ class Builder:
             is_part = np.zeros(n_rows, bool)
             is_part[part] = True
             picked = np.flatnonzero(is_part[tri_rec])
+            if len(picked) == 0:            # (shapes whose faces made no triangles)
+                continue
             rec = tri_rec[picked]
             tris = b.tris[picked] - b.co_off[rec][:, None]
             part_states = [b.states[r] for r in part]
@@ -2453,14 +2480,15 @@ def _index_given(lengths, firsts):
     return (lengths > 1) | ((lengths == 1) & (firsts >= 0))
 
 
-def _normal_indices(modes, tris, tri_c, faces, normal_index, index_at, index_len):
+def _normal_indices(modes, n_tris, tris, tri_c, faces, normal_index, index_at, index_len):
     """(T, 3) int64: the normal each corner takes, ``modes`` one _normal_mode or one per
     triangle; ``tris``, ``tri_c`` and ``faces``: the triangles' coordinate indices,
-    coordIndex entries and face numbers, each counted within its shape; ``normal_index``:
+    coordIndex entries and face numbers, each counted within its shape (None where no mode
+    needs them); ``normal_index``:
     normalIndex lists (of several shapes: joined), a triangle's from ``index_at``
     (``index_len`` entries; scalars or one per triangle).  An entry or face past the end
     of its normalIndex takes the last entry."""
-    sel = np.zeros(tris.shape, np.int64)
+    sel = np.zeros((n_tris, 3), np.int64)
     for mode in ((modes,) if np.ndim(modes) == 0 else np.unique(modes).tolist()):
         rows = slice(None) if np.ndim(modes) == 0 else np.flatnonzero(modes == mode)
         at = index_at if np.ndim(index_at) == 0 else index_at[rows]
