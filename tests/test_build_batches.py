@@ -354,6 +354,37 @@ def test_textured_face_sets_without_triangles_in_a_batch(monkeypatch):
     assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
 
 
+def transformed_world(seed, n_shapes=60):
+    """Separators of face sets of 4 to 6 points (many of the same count), each under a
+    MatrixTransform of full-precision random values: products whose rounding a change in
+    how they are computed would show."""
+    rng = np.random.default_rng(seed)
+    parts = []
+    for _ in range(n_shapes):
+        n = int(rng.integers(4, 7))
+        m = np.eye(4)
+        m[:3, :3] = rng.normal(size=(3, 3))
+        m[3, :3] = rng.normal(size=3) * 10
+        points = rng.normal(size=(n, 3)) * 5
+        parts.append("Separator { MatrixTransform { matrix %s }\n"
+                     "Coordinate3 { point [ %s ] }\n"
+                     "IndexedFaceSet { coordIndex [ %s, -1 ] } }"
+                     % (" ".join("%.17g" % v for v in m.reshape(-1)),
+                        ", ".join(" ".join("%.17g" % v for v in p) for p in points),
+                        ", ".join(map(str, range(n)))))
+    return HEADER + "\n".join(parts)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_face_sets_under_transforms_in_a_batch_are_those_built_one_by_one(monkeypatch,
+                                                                         seed):
+    text = transformed_world(seed)
+    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
+    monkeypatch.setattr(Builder, "_batch_face_sets",
+                        lambda self, batch, groups=None, lists=None: (None, batch))
+    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+
+
 def boxes(n, closed=True, every=1):
     """``n`` Separators of a Material, Coordinate3 and a 6-quad IndexedFaceSet, as
     exporters write them; ``closed``: each coordIndex ends with a -1; a ShapeHints in every

@@ -120,6 +120,9 @@ ZERO_WINDOW_CHARS = 1 << 20
 #: groups read token by token (each costs a template's look-up besides) after which, while
 #: they outnumber those read by template, a file's groups are no longer tried
 TEMPLATE_MISSES = 32
+#: templates made in a file after which bodies are cut at runs of number words outside lists
+#: too (each run a match more a body; bodies whose runs differ in width then share one)
+RUN_CUTS_AFTER = 8
 
 # whitespace, commas and comments between tokens; a word (a name or a number)
 _SKIP_RE = r'(?:[\s,]++|#[^\n\r]*+)*+'
@@ -165,7 +168,14 @@ _SIMPLE_STRING = re.compile(_SIMPLE_STRING_RE)
 _LEAF_TEXT_RE = r'(?:[^{}\[\]"#()|]++|' + _SIMPLE_STRING_RE + r')*+'
 _LEAF_BODY_RE = r'\{(?:' + _LEAF_TEXT_RE + r'\[[^\]]*+\])*+' + _LEAF_TEXT_RE + r'\}'
 _SIMPLE_GROUP = re.compile(r'(?:[^{}\[\]"#()|]*+' + _LEAF_BODY_RE + r')*+[^{}\[\]"#()|]*+\}')
+# a number word, and a run of them outside a list that starts a token: where a template cuts
+# a body besides its lists (the runs' widths and signs differ from body to body: an
+# exporter's transforms, sizes, colours)
+_NUMBER_WORD_RE = r'[-+.\d][^\s,{}\[\]"#()|]*+'
 _LIST_CUT = re.compile(r'(\[[^\]]*+\])')
+_LIST_AND_RUN_CUT = re.compile(r'(\[[^\]]*+\]|(?<![^\s,])' + _NUMBER_WORD_RE + r'(?:[\s,]++'
+                               + _NUMBER_WORD_RE + r')*+)')
+_RUNS_OF = {}                     # n -> a run of exactly n number words (see _run_of)
 _DIGIT = re.compile(r'[0-9]')
 # a group body's key: its text outside lists, every digit a '0' (bytes of its UTF-8)
 _DIGITS_TO_ZERO = bytes(48 if 49 <= i <= 57 else i for i in range(256))
@@ -192,6 +202,21 @@ def _lone_sign(flat):
     ("- 3" as -3) and leave the list one number short, so such lists go to the token by
     token reader, which names the sign."""
     return b"- " in flat or b"+ " in flat
+
+
+class _Untemplated(Exception):
+    """A group body a template cannot take (see Parser.group_template)."""
+
+
+def _run_of(n):
+    """The compiled pattern of a run of exactly ``n`` number words, no number word after
+    it (as _LIST_AND_RUN_CUT cuts one: the bodies a template takes hold as many in each
+    run)."""
+    run = _RUNS_OF.get(n)
+    if run is None:
+        run = _RUNS_OF[n] = re.compile(_NUMBER_WORD_RE + (r'[\s,]++' + _NUMBER_WORD_RE) * (n - 1)
+                                       + r'(?![\s,]*+[-+.\d])')
+    return run
 
 
 class _Column(NamedTuple):
@@ -417,6 +442,7 @@ class Parser:
         self.ascii = text.isascii()   # templates are tried by needles in ASCII text
         self.zeroed, self.zeroed_at = b"", 0    # see template_cuts
         self.template_hits = self.template_misses = 0
+        self.cut_runs = False         # see RUN_CUTS_AFTER
 
     # -- positions and messages ----------------------------------------------------------
     def line_col(self, pos):
@@ -1213,10 +1239,10 @@ class Parser:
         text, recent = self.text, self.recent_templates
         limit = pos + GROUP_BODY_CHARS
         if recent and self.ascii:
-            for i, (group_type, needles, template) in enumerate(recent):
+            for i, (group_type, needles, runs, template) in enumerate(recent):
                 if group_type != group.type:
                     continue
-                part_at = self.template_cuts(needles, pos)
+                part_at = self.template_cuts(needles, runs, pos)
                 if part_at is None:
                     continue
                 if i:                         # most recently used first
@@ -1233,26 +1259,33 @@ class Parser:
         body = text[pos:close]
         if "#" in body:                       # a comment in a list
             return -1, 0, False
-        parts = _LIST_CUT.split(body)
-        lists = parts[1::2]
-        if lists and max(map(len, lists)) > SMALL_LIST_CHARS + 2:
+        parts = (_LIST_AND_RUN_CUT if self.cut_runs else _LIST_CUT).split(body)
+        cuts = parts[1::2]
+        if cuts and max(map(len, cuts)) > SMALL_LIST_CHARS + 2:
             return -1, 0, False
+        # each cut a list (None) or a run of so many number words, which the key holds
+        runs = tuple(None if cut.startswith("[") else len(cut.replace(",", " ").split())
+                     for cut in cuts)
         key = (group.type, "[]".join(parts[0::2]).encode("utf-8", "surrogatepass")
-               .translate(_DIGITS_TO_ZERO))
+               .translate(_DIGITS_TO_ZERO), runs)
         part_at = list(itertools.accumulate(map(len, parts), initial=pos))
         template = self.templates.get(key, False)
         if template is False:
             if len(self.templates) >= TEMPLATE_KEYS:
                 return -1, 0, False
-            template = self.templates[key] = self.group_template(pos, close, parts, part_at)
+            template = self.templates[key] = self.group_template(pos, close, parts, part_at,
+                                                                 runs)
             if template is None:
                 return -1, 0, False
-            needles = [part.encode("ascii", "replace").translate(_DIGITS_TO_ZERO) + b"["
-                       for part in parts[0:-1:2]]
+            needles = [part.encode("ascii", "replace").translate(_DIGITS_TO_ZERO)
+                       + (b"[" if run is None else b"") for part, run in zip(parts[0::2], runs)]
             needles.append(parts[-1].encode("ascii", "replace").translate(_DIGITS_TO_ZERO)
                            + b"}")
-            recent.insert(0, (group.type, needles, template))
+            recent.insert(0, (group.type, needles, [None if run is None else _run_of(run)
+                                                    for run in runs], template))
             del recent[RECENT_TEMPLATES:]
+            if len(self.templates) >= RUN_CUTS_AFTER:
+                self.cut_runs = True
             return self.instantiate(template, group, part_at, close, shapes)
         if template is None:
             return -1, 0, False
@@ -1262,13 +1295,15 @@ class Parser:
             self.template_hits += 1
         return read
 
-    def template_cuts(self, needles, pos):
+    def template_cuts(self, needles, runs, pos):
         """The part offsets (as :meth:`simple_group` cuts a body, the last: its closing
         '}') of the group body at ``pos`` when its key is that of the template whose
-        ``needles`` are given, else None.  A needle is a part outside the lists, its digits
-        as '0', and the bracket or brace after it; the body's text, its digits as '0', is
-        read from a window of the (ASCII) text translated once per ZERO_WINDOW_CHARS, so
-        that each needle is one comparison, each list a search for its ']'."""
+        ``needles`` and ``runs`` are given, else None.  A needle is a part outside the cuts,
+        its digits as '0', and the bracket or brace after it (nothing before a run); the
+        body's text, its digits as '0', is read from a window of the (ASCII) text translated
+        once per ZERO_WINDOW_CHARS, so that each needle is one comparison, each list a
+        search for its ']', each run of number words (``runs``: None for a list, else a
+        run of as many words as the template's, see _run_of) one match."""
         text, find = self.text, self.text.find
         z, base = self.zeroed, self.zeroed_at
         # a new window where this body may run past the current one (unless it ends the text)
@@ -1286,6 +1321,15 @@ class Parser:
                     return None
                 part_at.append(at - 1)
                 return part_at
+            run = runs[k]
+            if run is not None:
+                m = run.match(text, at, at + SMALL_LIST_CHARS)
+                if m is None:
+                    return None
+                part_at.append(at)
+                at = m.end()
+                part_at.append(at)
+                continue
             end = find("]", at, at + SMALL_LIST_CHARS + 1)
             if end < 0 or find("#", at, end) >= 0:
                 return None
@@ -1293,26 +1337,51 @@ class Parser:
             part_at.append(end + 1)
             at = end + 1
 
-    def group_template(self, pos, close, parts, part_at):
+    def group_template(self, pos, close, parts, part_at, runs):
         """The template of the group body text[pos:close], cut into ``parts`` (see
-        :meth:`simple_group`), or None when it is not a run of simple leaves each giving a
-        field at most once: (per leaf its type, where its first token and its type word
-        stand, its DEF name, its fields with their constants, its words with digits; the
-        indices of the shape leaves; whether a leaf drops the census; its numeric lists and
-        runs of number words as _Column; the bodies read by it whose columns are pending),
-        every position as (part, offset in the part) and every word with a digit read from
-        the text of each body."""
+        :meth:`simple_group`; ``runs``: each cut a list, None, or a run of number words),
+        or None when it is not a run of simple leaves each giving a field at most once: (per
+        leaf its type, where its first token and its type word stand, its DEF name, its
+        fields with their constants, its words with digits; the indices of the shape leaves;
+        whether a leaf drops the census; its numeric lists and runs of number words as
+        _Column; the bodies read by it whose columns are pending), every position as (part,
+        offset in the part) and every word with a digit read from the text of each body.  A
+        run cut out of the body is a field's whole value, read from the whole part (its
+        width differs from body to body); anything else inside one makes no template."""
         text = self.text
 
         def ref(offset):                      # (part, offset in it) of a character
             j = bisect.bisect_right(part_at, offset) - 1
             return j, offset - part_at[j]
 
-        def word(offset, value):              # a constant, or (part, offset, length)
+        def in_run(j):
+            return j % 2 == 1 and runs[j // 2] is not None
+
+        def fixed(offset):                    # ref of a character outside the runs
+            j, w = ref(offset)
+            if in_run(j):
+                raise _Untemplated
+            return j, w
+
+        def word(offset, value, whole_run=True):
+            """A constant, or where each body holds it: (part, offset, length), the length
+            None for a run part, read whole."""
             tok = (_SIMPLE_STRING if text.startswith('"', offset) else _WORD) \
                 .match(text, offset).group()
-            return (value, None) if _DIGIT.search(tok) is None else (None, ref(offset) +
-                                                                     (len(tok),))
+            j, w = ref(offset)
+            if in_run(j):
+                if not (whole_run and w == 0 and offset + len(tok) == part_at[j + 1]):
+                    raise _Untemplated
+                return None, (j, 0, None)
+            return (value, None) if _DIGIT.search(tok) is None else (None, (j, w, len(tok)))
+        try:
+            return self._group_template(pos, close, ref, in_run, fixed, word, part_at)
+        except _Untemplated:
+            return None
+
+    def _group_template(self, pos, close, ref, in_run, fixed, word, part_at):
+        """:meth:`group_template` given its position helpers."""
+        text = self.text
         leaves, columns, at = [], [], pos
         while True:
             m = _TOKEN.match(text, at)
@@ -1326,7 +1395,7 @@ class Parser:
                 d = _DEF_NODE.match(text, at) if tok == "DEF" else None
                 if d is None:
                     return None
-                name = word(d.start(1), d.group(1))
+                name = word(d.start(1), d.group(1), whole_run=False)
                 tok, at = d.group(2), d.end()
                 type_at = d.start(2)
             else:
@@ -1348,15 +1417,23 @@ class Parser:
                                                False, True, tok))
                     else:                     # a run of numbers: its first to last character
                         (j1, w1), (j2, w2) = ref(r[2]), ref(r[3] - 1)
-                        columns.append(_Column(len(leaves), a[0], j1, w1, j2, w2 + 1, r[4],
-                                               r[5], r[10], False, tok))
+                        if in_run(j1):        # cut out: the whole part
+                            if not (j2 == j1 and w1 == 0 and r[3] == part_at[j1 + 1]):
+                                return None
+                            columns.append(_Column(len(leaves), a[0], j1, 0, j1 + 1, 0, r[4],
+                                                   r[5], r[10], False, tok))
+                        elif in_run(j2):
+                            return None
+                        else:
+                            columns.append(_Column(len(leaves), a[0], j1, w1, j2, w2 + 1,
+                                                   r[4], r[5], r[10], False, tok))
                     base[a[0]] = None
                     continue
                 value, read_at = word(a[3], a[2])
                 base[a[0]] = value
                 if read_at is not None:
                     words.append((_OP_READ[a[4]], a[0]) + read_at)
-            leaves.append((tok, ref(start), ref(type_at) if _DIGIT.search(tok) else None,
+            leaves.append((tok, fixed(start), fixed(type_at) if _DIGIT.search(tok) else None,
                            name, base, words))
         roles = [_CENSUS_ROLE.get(leaf[0]) for leaf in leaves]
         return (leaves, [i for i, role in enumerate(roles) if role == 1],
@@ -1378,7 +1455,7 @@ class Parser:
             fields = base.copy()
             for kind, field, jw, ww, length in words:
                 at = part_at[jw] + ww
-                tok = text[at:at + length]
+                tok = text[at:at + length] if length is not None else text[at:part_at[jw + 1]]
                 if kind == _OP_ENUM:
                     fields[field] = tok
                 elif kind == _OP_STRING:
