@@ -14,6 +14,8 @@ Cases (files written into a temp folder, or into --keep DIR):
                NormalBinding PER_VERTEX_INDEXED, normalIndex), about 5 MB
   separators_textured  the same, each box naming one image file (Texture2,
                TextureCoordinate2, textureCoordIndex), about 5 MB
+  separators_matrices  the same, each box placed by its own MatrixTransform (a turn and a
+               move), about 5 MB
   primitives   6,000 Cubes of their own sizes, each in a Separator with its Translation
                and Material, about 1.2 MB
   polygon      one concave 10,000-corner polygon (a star), about 260 KB
@@ -86,14 +88,16 @@ BOX_QUADS = "0, 1, 2, 3, -1, 7, 6, 5, 4, -1, 0, 4, 5, 1, -1, 1, 5, 6, 2, -1, " \
             "2, 6, 7, 3, -1, 3, 7, 4, 0, -1"
 
 
-def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False):
+def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False,
+                     matrices=False):
     """``n_shapes`` boxes, each its own Separator, written the way exporters write scenes
     of many objects (Blender's VRML 1.0 exporter and similar): a DEF name per object, a
     Material, a Coordinate3 of 8 points at 6 decimals, an IndexedFaceSet of 6 quads, a
     ShapeHints every tenth object.  ``normals``: each box also gives its face normals
     (Normal, NormalBinding PER_VERTEX_INDEXED, a normalIndex); ``textured``: each names
     one image file written beside the world (Texture2, TextureCoordinate2, a
-    textureCoordIndex)."""
+    textureCoordIndex); ``matrices``: each is placed by its own MatrixTransform (a turn
+    about Y and a move, its 16 numbers at 6 decimals), its points about its origin."""
     rng = np.random.default_rng(seed)
     corners = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], float)
     corners = corners[[0, 1, 3, 2, 4, 5, 7, 6]] - 0.5
@@ -110,6 +114,14 @@ def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False)
             pts = centre + corners * size
             colour = rng.uniform(0, 1, 3)
             f.write(f"  DEF Object_{k:05d} Separator {{\n")
+            if matrices:
+                turn = rng.uniform(0, 2 * np.pi)
+                c, s = np.cos(turn), np.sin(turn)
+                m = [c, 0, -s, 0, 0, 1, 0, 0, s, 0, c, 0, *centre, 1]
+                f.write("    MatrixTransform {\n      matrix " + "\n        ".join(
+                    " ".join("%.6f" % v for v in m[r:r + 4]) for r in range(0, 16, 4))
+                        + "\n    }\n")
+                pts = corners * size
             if k % 10 == 0:
                 f.write("    ShapeHints {\n      vertexOrdering COUNTERCLOCKWISE\n"
                         "      shapeType SOLID\n      creaseAngle 0.5\n    }\n")
@@ -210,6 +222,8 @@ CASES = {
                            "6,000 Separators with normals", True),
     "separators_textured": (lambda p, a: write_separators(p, textured=True),
                             "6,000 textured Separators", True),
+    "separators_matrices": (lambda p, a: write_separators(p, matrices=True),
+                            "6,000 Separators each under its MatrixTransform", True),
     "primitives": (lambda p, a: write_primitives(p), "6,000 Cubes", True),
     "polygon": (lambda p, a: write_polygon(p), "one 10,000-corner star", False),
     "translations": (lambda p, a: write_translations(p), "100,000 flat Translations", False),
