@@ -79,6 +79,29 @@ def transform_points(m, pts):
         return pts @ m[:3, :3].T + m[:3, 3]
 
 
+def transform_point_sets(points, matrices):
+    """transform_points of each (n, 3) array of ``points`` by its matrix (None: left as it
+    is), the arrays of as many points stacked into one product: numpy's stacked matmul runs
+    each item as the 2-D product does (the transposed 3x3 a view either way), so every array
+    gets the bits of its own call."""
+    out = list(points)
+    by_count = {}
+    for k, (p, m) in enumerate(zip(points, matrices)):
+        if m is not None:
+            by_count.setdefault(len(p), []).append(k)
+    for ks in by_count.values():
+        if len(ks) == 1:
+            out[ks[0]] = transform_points(matrices[ks[0]], points[ks[0]])
+            continue
+        m = np.stack([matrices[k] for k in ks])
+        with np.errstate(invalid="ignore", over="ignore"):
+            moved = np.matmul(np.stack([np.asarray(points[k], dtype=np.float64) for k in ks]),
+                              np.transpose(m[:, :3, :3], (0, 2, 1))) + m[:, None, :3, 3]
+        for k, w in zip(ks, moved):
+            out[k] = w
+    return out
+
+
 def cofactor(a):
     """The cofactor matrix of a 3x3 ``a`` (det(a) inv(a).T where a is invertible): it maps
     normals like the inverse transpose, up to the factor det(a), and needs no inverse, so a

@@ -10,6 +10,7 @@ import pytest
 
 import clraster
 from clraster.scene import vrml_build
+from clraster.scene.line_sets import LineSetBuilder
 from clraster.scene.primitives import cone, cube, cylinder, sphere
 from clraster.scene.vrml import loads
 from clraster.scene.vrml_build import Builder, _joined
@@ -383,6 +384,56 @@ def test_face_sets_under_transforms_in_a_batch_are_those_built_one_by_one(monkey
     monkeypatch.setattr(Builder, "_batch_face_sets",
                         lambda self, batch, groups=None, lists=None: (None, batch))
     assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+
+
+def lines_world(seed, n_shapes=80):
+    """IndexedLineSets of one material and unlit (what is built in runs), with bad
+    indices, points past the device's range, polylines of one point, no segment at all,
+    textures and lights, under transforms; between them PointSets, line sets with given
+    normals or per-part materials (built one by one), and face sets."""
+    rng = np.random.default_rng(seed)
+    parts = []
+    for _ in range(n_shapes):
+        n = int(rng.integers(1, 7))
+        points = rng.normal(size=(n, 3)).round(4) * 3
+        if rng.random() < 0.05:
+            points[-1, 2] = 1e39
+        body = [str(rng.choice(["", "Translation { translation 1 -2 3 }",
+                                "MatrixTransform { matrix 0.6 0.8 0 0 -0.8 0.6 0 0 "
+                                "0 0 1 0 1 2 3 1 }", "Scale { scaleFactor 2 1 0.5 }"])),
+                "Material { diffuseColor %s }" % (
+                    "%.3f %.3f %.3f" % tuple(rng.random(3)) if rng.random() < 0.8 else
+                    "[ 1 0 0, 0 1 0 ]"),
+                str(rng.choice(["", "", "MaterialBinding { value PER_PART }",
+                                "DirectionalLight { direction 0 0 -1 }",
+                                "Texture2 { image 1 1 1 0x80 }",
+                                "Normal { vector [ 0 0 1 ] } NormalBinding { value OVERALL }"])),
+                "Coordinate3 { point [ %s ] }" % ", ".join(" ".join(map(str, p))
+                                                      for p in points)]
+        r = rng.random()
+        if r < 0.8:
+            entries = rng.integers(-1, n + (1 if rng.random() < 0.1 else 0),
+                                   int(rng.integers(0, 9)))
+            body.append("IndexedLineSet { coordIndex [ %s ] }" % ", ".join(map(str, entries)))
+        elif r < 0.9:
+            body.append("PointSet { }")
+        else:
+            body.append("IndexedFaceSet { coordIndex [ 0, 1, 2, -1 ] }")
+        parts.append("Separator { %s }" % "\n".join(body))
+    return HEADER + "\n".join(parts)
+
+
+def line_arrays(scene):
+    return scene_arrays(scene) + ([np.asarray(getattr(scene, k)).tobytes() for k in (
+        "lines", "line_material", "line_lit", "line_lights", "points", "point_material")],)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_line_sets_built_in_runs_are_those_built_one_by_one(monkeypatch, seed):
+    text = lines_world(seed)
+    together = line_arrays(loads(text, "/tmp/batches.wrl"))
+    monkeypatch.setattr(LineSetBuilder, "_plain", lambda self, st: False)
+    assert line_arrays(loads(text, "/tmp/batches.wrl")) == together
 
 
 def boxes(n, closed=True, every=1):

@@ -65,6 +65,103 @@ class LineSetBuilder:
     def __init__(self, builder):
         self.b = builder
 
+    def parts(self, records):
+        """:meth:`part` of every (node, state) of ``records`` that draws something, in
+        order: runs of line sets drawn in one material, unlit (one material entry or an
+        OVERALL binding, no Normal node: wireframes, as exporters write them by the
+        thousand) as one part each, built together (see :meth:`_plain_line_sets`); the
+        others one by one."""
+        out, run = [], []
+        for node, st in records:
+            if (node.is_a or node.type) == "IndexedLineSet" and self._plain(st):
+                run.append((node, st))
+                continue
+            if run:
+                out.extend(self._plain_line_sets(run))
+                run = []
+            p = self.part(node, st)
+            if p is not None:
+                out.append(p)
+        if run:
+            out.extend(self._plain_line_sets(run))
+        return out
+
+    def _plain(self, st):
+        """Whether a line set under ``st`` takes one material for all its ends and is drawn
+        unlit, what :meth:`_plain_line_sets` builds."""
+        return (st.normals is None or len(st.normals) == 0) and (
+            st.material_binding in ("DEFAULT", "OVERALL")
+            or self.b.material_count(st.material) == 1)
+
+    def _plain_line_sets(self, records):
+        """:meth:`part` of a run of line sets :meth:`_plain` takes, as one part (a list of
+        at most one): their coordIndex lists joined, each closed by a -1, so that segments
+        and bad indices are found for all at once, their points moved by
+        math3d.transform_point_sets (bit for bit each shape's transform_points), and each
+        shape's warnings given in the order :meth:`part` gives them, shape by shape."""
+        if len(records) == 1:
+            p = self.part(*records[0])
+            return [] if p is None else [p]
+        cis = []
+        for node, _ in records:
+            f = node.fields
+            cis.append(_index_list(f, "coordIndex")[0] if "coordIndex" in f
+                       else np.array([0], np.int64))
+        coords = [st.coords for _, st in records]
+        n_co = np.fromiter(map(len, coords), np.int64, len(records))
+        n_ci = np.fromiter(map(len, cis), np.int64, len(records)) + 1     # and its -1
+        rec_of = np.repeat(np.arange(len(records)), n_ci)
+        ci = np.full(int(n_ci.sum()), -1, np.int64)
+        closed = np.cumsum(n_ci) - 1                                       # each shape's -1
+        entry = np.ones(len(ci), bool)
+        entry[closed] = False
+        ci[entry] = np.concatenate(cis) if len(ci) > len(records) else ci[entry]
+        bad = entry & ((ci >= n_co[rec_of]) | (ci < -1))
+        valid = entry & (ci >= 0) & ~bad
+        a = np.flatnonzero(valid[:-1] & valid[1:])         # segment k: entries a, a + 1
+        seg_rec = rec_of[a]
+        co_off = np.cumsum(n_co) - n_co
+        coord = ci[np.stack([a, a + 1], axis=1)] + co_off[seg_rec][:, None]
+        worlds = math3d.transform_point_sets(coords, [st.matrix for _, st in records])
+        world = np.concatenate(worlds) if worlds else np.zeros((0, 3))
+        ok = _coords_ok(world)[coord].all(axis=1) if len(coord) else np.ones(0, bool)
+        n_seg = np.bincount(seg_rec, minlength=len(records))
+        dropped = np.bincount(seg_rec[~ok], minlength=len(records))
+        bad_at = np.flatnonzero(bad)
+        first_bad = {}
+        for k in bad_at.tolist():                           # each shape's first bad index
+            first_bad.setdefault(int(rec_of[k]), int(ci[k]))
+        for r, (node, st) in enumerate(records):           # the warnings part() gives
+            where = f"{node.filename}:{node.line}"
+            if st.texture >= 0:
+                self.b.log.warn(("untextured", "IndexedLineSet"), f"{where}: IndexedLineSet "
+                                "is drawn without the current texture")
+            if r in first_bad:
+                self.b.log.warn("lineindex", f"{where}: IndexedLineSet coordIndex "
+                                f"{first_bad[r]} out of range (there are {int(n_co[r])} "
+                                "points); its segments skipped")
+            if n_seg[r] and dropped[r]:
+                self.b.log.warn(("nonfinite", "lines"), f"{where}: coordinates that are NaN, "
+                                f"infinite or beyond {math3d.MAX_COORDINATE:g}; "
+                                f"{int(dropped[r])} segments dropped")
+        keep = np.flatnonzero(ok)
+        if len(keep) == 0:
+            return []
+        coord, seg_rec = coord[keep], seg_rec[keep]
+        # scene materials in the shapes' order, of those that draw a segment (as part())
+        mats = np.zeros(len(records), np.int64)
+        for r in np.unique(seg_rec).tolist():
+            mats[r] = self.b._material(records[r][1].material, 0)
+        corner_mat = np.repeat(mats[seg_rec], 2)
+        n_v = 2 * len(coord)
+        masks = np.array([self.b._light_mask(st) for _, st in records], np.uint64)
+        branches = np.array([st.branch for _, st in records], np.int32)
+        return [dict(kind="line", positions=world[coord.reshape(-1)],
+                     normals=np.zeros((n_v, 3)), vertex_material=corner_mat,
+                     prims=np.arange(n_v).reshape(-1, 2), prim_material=corner_mat[::2],
+                     lit=np.zeros(n_v // 2, bool), mask=masks[seg_rec],
+                     branch=branches[seg_rec])]
+
     def part(self, node, st):
         """One IndexedLineSet or PointSet as a dict of arrays (positions, normals,
         vertex_material, prims, prim_material, lit, mask, kind), or None when it draws

@@ -1644,8 +1644,9 @@ class Builder:
             np.add(world, 0.0, out=world)
         else:
             ident = groups.spread(ident_of, bool)
-            worlds = _transformed(worlds, [None if i else item[2].matrix
-                                           for item, i in zip(batch, ident.tolist())])
+            worlds = math3d.transform_point_sets(worlds, [None if i else item[2].matrix
+                                                          for item, i in zip(batch,
+                                                                             ident.tolist())])
             world = _joined(worlds, _FLOAT64, 3 * n_co.sum()).reshape(-1, 3)
             if ident.any():
                 np.add(world, 0.0, out=world, where=np.repeat(ident, n_co)[:, None])
@@ -2154,8 +2155,7 @@ class Builder:
         blocks, instances, templates, prim_parts = self._blocks()
         # lines and points after the triangles' materials, in the traversal's order
         line_builder = LineSetBuilder(self)
-        line_parts = [p for p in (line_builder.part(node, st) for node, st in self.line_records)
-                      if p is not None]
+        line_parts = line_builder.parts(self.line_records)
         common = dict(materials=self.materials or [Material()], lights=self.lights,
                       cameras=self.cameras, textures=self.textures, name=name)
         uses = [(chunk, st, templates[key]) for chunk, key, st in instances
@@ -2504,29 +2504,6 @@ def _normal_indices(modes, n_tris, tris, tri_c, faces, normal_index, index_at, i
         elif mode == _BY_FACE_INDEX:
             sel[rows] = normal_index[np.minimum(faces[rows], last) + at][:, None]
     return sel
-
-
-def _transformed(points, matrices):
-    """math3d.transform_points of each (n, 3) array of ``points`` by its matrix (None: left
-    as it is), those of as many points stacked into one product: numpy's stacked matmul
-    runs each item as the 2-D product does (the transposed 3x3 a view either way), so every
-    shape gets the bits of its own call."""
-    out = list(points)
-    by_count = {}
-    for k, (p, m) in enumerate(zip(points, matrices)):
-        if m is not None:
-            by_count.setdefault(len(p), []).append(k)
-    for ks in by_count.values():
-        if len(ks) == 1:
-            out[ks[0]] = math3d.transform_points(matrices[ks[0]], points[ks[0]])
-            continue
-        m = np.stack([matrices[k] for k in ks])
-        with np.errstate(invalid="ignore", over="ignore"):
-            moved = np.matmul(np.stack([points[k] for k in ks]),
-                              np.transpose(m[:, :3, :3], (0, 2, 1))) + m[:, None, :3, 3]
-        for k, w in zip(ks, moved):
-            out[k] = w
-    return out
 
 
 def _vertex_indices(ci, tri_c, n_points):
