@@ -16,6 +16,7 @@ Cases (files written into a temp folder, or into --keep DIR):
                TextureCoordinate2, textureCoordIndex), about 5 MB
   separators_matrices  the same, each box placed by its own MatrixTransform (a turn and a
                move), about 5 MB
+  wireframes   the same boxes as their 12 edges, an IndexedLineSet each, about 4 MB
   primitives   6,000 Cubes of their own sizes, each in a Separator with its Translation
                and Material, about 1.2 MB
   polygon      one concave 10,000-corner polygon (a star), about 260 KB
@@ -86,10 +87,11 @@ def write_quad_mesh(path, n_triangles):
 
 BOX_QUADS = "0, 1, 2, 3, -1, 7, 6, 5, 4, -1, 0, 4, 5, 1, -1, 1, 5, 6, 2, -1, " \
             "2, 6, 7, 3, -1, 3, 7, 4, 0, -1"
+BOX_EDGES = "0, 1, 2, 3, 0, -1, 4, 5, 6, 7, 4, -1, 0, 4, -1, 1, 5, -1, 2, 6, -1, 3, 7, -1"
 
 
 def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False,
-                     matrices=False):
+                     matrices=False, wireframe=False):
     """``n_shapes`` boxes, each its own Separator, written the way exporters write scenes
     of many objects (Blender's VRML 1.0 exporter and similar): a DEF name per object, a
     Material, a Coordinate3 of 8 points at 6 decimals, an IndexedFaceSet of 6 quads, a
@@ -97,7 +99,8 @@ def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False,
     (Normal, NormalBinding PER_VERTEX_INDEXED, a normalIndex); ``textured``: each names
     one image file written beside the world (Texture2, TextureCoordinate2, a
     textureCoordIndex); ``matrices``: each is placed by its own MatrixTransform (a turn
-    about Y and a move, its 16 numbers at 6 decimals), its points about its origin."""
+    about Y and a move, its 16 numbers at 6 decimals), its points about its origin;
+    ``wireframe``: each box is its 12 edges, an IndexedLineSet of 4 polylines."""
     rng = np.random.default_rng(seed)
     corners = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], float)
     corners = corners[[0, 1, 3, 2, 4, 5, 7, 6]] - 0.5
@@ -137,6 +140,10 @@ def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False,
             if normals:
                 f.write(f"    Normal {{ vector [ {face_normals} ] }}\n"
                         "    NormalBinding { value PER_VERTEX_INDEXED }\n")
+            if wireframe:
+                f.write(f"    IndexedLineSet {{\n      coordIndex [\n        {BOX_EDGES}\n"
+                        "      ]\n    }\n  }\n")
+                continue
             f.write(f"    IndexedFaceSet {{\n      coordIndex [\n        {BOX_QUADS}\n"
                     "      ]\n")
             if normals:
@@ -224,6 +231,8 @@ CASES = {
                             "6,000 textured Separators", True),
     "separators_matrices": (lambda p, a: write_separators(p, matrices=True),
                             "6,000 Separators each under its MatrixTransform", True),
+    "wireframes": (lambda p, a: write_separators(p, wireframe=True),
+                   "6,000 IndexedLineSets (box edges)", False),
     "primitives": (lambda p, a: write_primitives(p), "6,000 Cubes", True),
     "polygon": (lambda p, a: write_polygon(p), "one 10,000-corner star", False),
     "translations": (lambda p, a: write_translations(p), "100,000 flat Translations", False),
