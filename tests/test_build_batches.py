@@ -436,6 +436,47 @@ def test_line_sets_built_in_runs_are_those_built_one_by_one(monkeypatch, seed):
     assert line_arrays(loads(text, "/tmp/batches.wrl")) == together
 
 
+def face_materials_world(seed, n_shapes=60):
+    """Face sets with Materials of several entries bound PER_FACE or PER_PART (more faces
+    than entries, or fewer), a Material DEF'd once and USE'd by later shapes, values that
+    need a warning, and shapes of one material, of other bindings, or without a triangle
+    between them."""
+    rng = np.random.default_rng(seed)
+    parts = ["DEF Shared Material { diffuseColor [ 1 0 0, 0 1 0, 0 0 1 ] }"]
+    for _ in range(n_shapes):
+        n = int(rng.integers(3, 7))
+        points = rng.uniform(-5, 5, (n, 3)).round(3)
+        faces = [", ".join(map(str, rng.permutation(n)[:int(rng.integers(3, n + 1))]))
+                 for _ in range(int(rng.integers(1, 6)))]
+        if rng.random() < 0.05:
+            faces = ["0, 1"]
+        k = int(rng.integers(1, 6))
+        colours = ", ".join("%.3f %.3f %.3f" % tuple(rng.random(3)) for _ in range(k))
+        if rng.random() < 0.05:
+            colours += ", 2 0 0"                 # clamped, with a warning
+        material = str(rng.choice([f"Material {{ diffuseColor [ {colours} ] }}",
+                                   f"Material {{ diffuseColor [ {colours} ] "
+                                   "shininess [ 0.1, 0.9 ] }", "USE Shared", ""],
+                                  p=[0.55, 0.2, 0.15, 0.1]))
+        binding = str(rng.choice(["PER_FACE", "PER_PART", "PER_FACE", "OVERALL",
+                                  "PER_VERTEX"], p=[0.4, 0.3, 0.1, 0.1, 0.1]))
+        parts.append("Separator { %s MaterialBinding { value %s }\n"
+                     "Coordinate3 { point [ %s ] }\n"
+                     "IndexedFaceSet { coordIndex [ %s ] } }"
+                     % (material, binding,
+                        ", ".join(" ".join(map(str, p)) for p in points), ", -1, ".join(faces)))
+    return HEADER + "\n".join(parts)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_per_face_materials_in_a_batch_are_those_made_one_by_one(monkeypatch, seed):
+    text = face_materials_world(seed)
+    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
+    monkeypatch.setattr(Builder, "_batch_face_sets",
+                        lambda self, batch, groups=None, lists=None: (None, batch))
+    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+
+
 def boxes(n, closed=True, every=1):
     """``n`` Separators of a Material, Coordinate3 and a 6-quad IndexedFaceSet, as
     exporters write them; ``closed``: each coordIndex ends with a -1; a ShapeHints in every

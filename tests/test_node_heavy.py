@@ -235,7 +235,7 @@ def scene_arrays(scene):
 def test_a_scene_of_block_materials_is_that_of_one_by_one(monkeypatch):
     text = mixed_world(60)
     block = scene_arrays(loads(text))
-    monkeypatch.setattr(Builder, "_material_rows", staticmethod(lambda nodes: None))
+    monkeypatch.setattr(Builder, "_material_rows", staticmethod(lambda nodes, entries=None: None))
     assert scene_arrays(loads(text)) == block
 
 

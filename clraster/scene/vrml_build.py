@@ -581,21 +581,23 @@ class Builder:
             mid = self._material_of[key] = self.material_id(node, i)
         return mid
 
-    def _first_materials(self, nodes):
+    def _first_materials(self, nodes, entries=None):
         """[self._material(node, 0) for node in nodes] (Material nodes, None for the
-        defaults), numbered in the same order, with the values of the nodes not seen yet
-        read and checked as one (nodes, 14) block.  Nodes whose values would need a
-        warning (not finite, out of range) or are not the parser's arrays are all made
-        one by one, so their warnings and numbers are those of :meth:`material_id`."""
+        defaults; or entry ``entries[k]`` of node k), numbered in the same order, with the
+        values of the (node, entry) pairs not seen yet read and checked as one (nodes, 14)
+        block.  Nodes whose values would need a warning (not finite, out of range) or are
+        not the parser's arrays are all made one by one, so their warnings and numbers are
+        those of :meth:`material_id`."""
         material_of = self._material_of
-        keys = list(zip(map(id, nodes), itertools.repeat(0)))
-        node_of = dict(zip(keys, nodes))            # the distinct nodes, in order
+        keys = list(zip(map(id, nodes), itertools.repeat(0) if entries is None else entries))
+        node_of = dict(zip(keys, nodes))            # the distinct pairs, in order
         if not material_of.keys().isdisjoint(node_of):
             node_of = {k: v for k, v in node_of.items() if k not in material_of}
         if node_of:
-            rows = self._material_rows(list(node_of.values()))
+            rows = self._material_rows(list(node_of.values()),
+                                       None if entries is None else [k[1] for k in node_of])
             if rows is None:
-                return [self._material(node, 0) for node in nodes]
+                return [self._material(node, e) for node, (_, e) in zip(nodes, keys)]
             # the keys of material_id, tuples of Python floats, made by zip
             c = rows.T.tolist()
             values = list(zip(zip(c[0], c[1], c[2]), zip(c[3], c[4], c[5]),
@@ -622,14 +624,14 @@ class Builder:
         return list(map(material_of.__getitem__, keys))
 
     @staticmethod
-    def _material_rows(nodes):
-        """(nodes, 14) float64: entry 0 of each Material node's ambient, diffuse, specular
-        and emissive colours, shininess and transparency (the defaults where a field is
-        absent or empty; a "pre-lit" node's first three colours 0), as
-        :meth:`material_id` reads them; None when a value is not a parser's array of its
-        field or lies outside what material_id takes without a warning.  A field that
-        every node gives as one entry (or not at all) is read by its bytes; the fields no
-        node gives are skipped."""
+    def _material_rows(nodes, entries=None):
+        """(nodes, 14) float64: entry 0 (or ``entries``, one per node) of each Material
+        node's ambient, diffuse, specular and emissive colours, shininess and transparency
+        (the defaults where a field is absent or empty; a field's last value for an entry
+        past its end; a "pre-lit" node's first three colours 0), as :meth:`material_id`
+        reads them; None when a value is not a parser's array of its field or lies outside
+        what material_id takes without a warning.  A field that every node gives as one
+        entry (or not at all) is read by its bytes; the fields no node gives are skipped."""
         fields = list(map(_FIELDS, nodes)) if None not in nodes else \
             [node.fields if node is not None else {} for node in nodes]
         n = len(fields)
@@ -665,9 +667,14 @@ class Builder:
                 lengths = np.fromiter(map(len, arrays), np.intp, len(arrays))
                 if (lengths == 1).all():
                     filled, firsts = given, arrays
-                else:
+                elif entries is None:
                     keep = np.flatnonzero(lengths)
                     filled, firsts = given[keep], [arrays[i][:1] for i in keep.tolist()]
+                else:
+                    keep = np.flatnonzero(lengths)
+                    at = np.minimum(np.asarray(entries)[given[keep]], lengths[keep] - 1)
+                    filled = given[keep]
+                    firsts = [arrays[i][a:a + 1] for i, a in zip(keep.tolist(), at.tolist())]
                 block = np.concatenate(firsts + [np.zeros(shape)], casting="no")
             except (TypeError, ValueError):
                 return None
@@ -2122,13 +2129,49 @@ class Builder:
             if upto > at:
                 mats[row_array[at:upto]] = self._first_materials(
                     list(map(_MATERIAL_NODE, states[at:upto])))
-            if upto < len(rows):
-                r, b = rows[upto], done
-                lo, hi = int(b.bounds[r]), int(b.bounds[r + 1])
-                special[r] = self._corner_materials(
-                    b.batch[r][1], states[upto], b.tris[lo:hi] - b.co_off[r],
-                    b.tri_c[lo:hi] - b.ci_start[r], b.faces[lo:hi] - b.face_base[r])
+            if upto == len(rows):
+                break
+            # the rows of several materials from here: bound per face or part, as a block
+            per_face = upto
+            while per_face < len(rows) and not plain[per_face] and \
+                    states[per_face].material_binding in ("PER_FACE", "PER_PART"):
+                per_face += 1
+            if per_face - upto > 1:
+                self._face_materials(done, rows[upto:per_face], states[upto:per_face],
+                                     special)
+                at = per_face
+                continue
+            r, b = rows[upto], done
+            lo, hi = int(b.bounds[r]), int(b.bounds[r + 1])
+            special[r] = self._corner_materials(
+                b.batch[r][1], states[upto], b.tris[lo:hi] - b.co_off[r],
+                b.tri_c[lo:hi] - b.ci_start[r], b.faces[lo:hi] - b.face_base[r])
             at = upto + 1
+
+    def _face_materials(self, b, rows, states, special):
+        """_corner_materials of the batch ``b``'s ``rows`` (consecutive, each with
+        triangles, of several materials bound PER_FACE or PER_PART) at once, into
+        ``special``: each triangle takes its face's entry (the last past the end), and the
+        entries each row uses are numbered row by row, each row's in increasing order, as
+        _corner_materials numbers them, through :meth:`_first_materials` (which makes them
+        one by one, with material_id's warnings, where a value needs one)."""
+        t0, t1 = int(b.bounds[rows[0]]), int(b.bounds[rows[-1] + 1])
+        rec = b.tri_rec[t0:t1]
+        # each row's place in ``rows`` (the rows between have no triangles)
+        place = np.zeros(rows[-1] + 1, np.int64)
+        place[rows] = np.arange(len(rows))
+        at = place[rec]
+        n_mat = np.array([self.material_count(st.material) for st in states], np.int64)
+        entry = np.clip(b.faces[t0:t1] - b.face_base[rec], 0, n_mat[at] - 1)
+        # (row, entry) pairs, in the order _corner_materials meets them
+        key = at * int(n_mat.max()) + entry
+        pairs, inverse = np.unique(key, return_inverse=True)
+        row_of, entry_of = np.divmod(pairs, int(n_mat.max()))
+        nodes = [states[k].material for k in row_of.tolist()]
+        ids = np.array(self._first_materials(nodes, entry_of.tolist()), np.int64)
+        corner = np.repeat(ids[inverse.reshape(-1)][:, None], 3, axis=1)
+        for r in rows:                       # (views of the block)
+            special[r] = corner[int(b.bounds[r]) - t0:int(b.bounds[r + 1]) - t0]
 
     def _instanced(self):
         """{chunk: cache key} of the face sets built once and transformed per use: at least
