@@ -17,6 +17,8 @@ Cases (files written into a temp folder, or into --keep DIR):
   separators_matrices  the same, each box placed by its own MatrixTransform (a turn and a
                move), about 5 MB
   wireframes   the same boxes as their 12 edges, an IndexedLineSet each, about 4 MB
+  separators_per_face  the same, each box's Material a colour per face, bound PER_FACE,
+               about 5 MB
   primitives   6,000 Cubes of their own sizes, each in a Separator with its Translation
                and Material, about 1.2 MB
   polygon      one concave 10,000-corner polygon (a star), about 260 KB
@@ -91,7 +93,7 @@ BOX_EDGES = "0, 1, 2, 3, 0, -1, 4, 5, 6, 7, 4, -1, 0, 4, -1, 1, 5, -1, 2, 6, -1,
 
 
 def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False,
-                     matrices=False, wireframe=False):
+                     matrices=False, wireframe=False, per_face=False):
     """``n_shapes`` boxes, each its own Separator, written the way exporters write scenes
     of many objects (Blender's VRML 1.0 exporter and similar): a DEF name per object, a
     Material, a Coordinate3 of 8 points at 6 decimals, an IndexedFaceSet of 6 quads, a
@@ -100,7 +102,8 @@ def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False,
     one image file written beside the world (Texture2, TextureCoordinate2, a
     textureCoordIndex); ``matrices``: each is placed by its own MatrixTransform (a turn
     about Y and a move, its 16 numbers at 6 decimals), its points about its origin;
-    ``wireframe``: each box is its 12 edges, an IndexedLineSet of 4 polylines."""
+    ``wireframe``: each box is its 12 edges, an IndexedLineSet of 4 polylines;
+    ``per_face``: each box's Material holds a colour per face, bound PER_FACE."""
     rng = np.random.default_rng(seed)
     corners = np.array([[x, y, z] for z in (0, 1) for y in (0, 1) for x in (0, 1)], float)
     corners = corners[[0, 1, 3, 2, 4, 5, 7, 6]] - 0.5
@@ -128,9 +131,15 @@ def write_separators(path, n_shapes=6000, seed=1, normals=False, textured=False,
             if k % 10 == 0:
                 f.write("    ShapeHints {\n      vertexOrdering COUNTERCLOCKWISE\n"
                         "      shapeType SOLID\n      creaseAngle 0.5\n    }\n")
-            f.write("    Material {\n      diffuseColor %.6f %.6f %.6f\n"
-                    "      specularColor 0.200000 0.200000 0.200000\n"
-                    "      shininess 0.300000\n    }\n" % tuple(colour))
+            if per_face:
+                f.write("    Material {\n      diffuseColor [ %s ]\n    }\n"
+                        "    MaterialBinding { value PER_FACE }\n"
+                        % ", ".join("%.6f %.6f %.6f" % tuple(c)
+                                    for c in rng.uniform(0, 1, (6, 3))))
+            else:
+                f.write("    Material {\n      diffuseColor %.6f %.6f %.6f\n"
+                        "      specularColor 0.200000 0.200000 0.200000\n"
+                        "      shininess 0.300000\n    }\n" % tuple(colour))
             if textured:
                 f.write('    Texture2 { filename "box.ppm" }\n'
                         "    TextureCoordinate2 { point [ 0 0, 1 0, 1 1, 0 1 ] }\n")
@@ -233,6 +242,8 @@ CASES = {
                             "6,000 Separators each under its MatrixTransform", True),
     "wireframes": (lambda p, a: write_separators(p, wireframe=True),
                    "6,000 IndexedLineSets (box edges)", False),
+    "separators_per_face": (lambda p, a: write_separators(p, per_face=True),
+                            "6,000 Separators of a colour per face", True),
     "primitives": (lambda p, a: write_primitives(p), "6,000 Cubes", True),
     "polygon": (lambda p, a: write_polygon(p), "one 10,000-corner star", False),
     "translations": (lambda p, a: write_translations(p), "100,000 flat Translations", False),
