@@ -29,8 +29,8 @@ def read_decimals(flat, count):
     separator a space), or None when some token is not a decimal fraction this path reads
     exactly, or the tokens differ in their digits after the point (the caller reads the list
     with numpy's float reader then)."""
-    if count == 0 or flat.count(b".") != count:
-        return None                           # (a C-speed count first: lists of integers)
+    if count == 0 or flat.find(b".") < 0:
+        return None                           # (lists of integers)
     if not _same_widths_ahead(flat):
         return None                           # (mixed widths, seen in the first tokens)
     if flat.translate(None, b"0123456789+-. "):
@@ -38,6 +38,8 @@ def read_decimals(flat, count):
     flat += b" "                              # every token ends at a space
     u = np.frombuffer(flat, np.uint8)
     points = np.flatnonzero(u == _POINT)
+    if len(points) != count:                  # a token without a point, or with two
+        return None
     digits = _fraction_digits(flat, u, points)
     if digits is None:
         return None

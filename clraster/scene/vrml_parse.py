@@ -191,6 +191,7 @@ _HEADER_VERSION = re.compile(r'[ \t]*#VRML[ \t]+(V?\d[\w.]{0,15})')
 _SEPARATORS = " \t\n\r\v\f\x1c\x1d\x1e\x1f,"
 _TO_SPACES_BYTES = bytes(32 if chr(i) in _SEPARATORS else i for i in range(256))
 _IS_TOKEN_CHAR = bytes(0 if chr(i) in _SEPARATORS else 1 for i in range(256))
+_SPACE = 32
 _BEGIN = operator.itemgetter(2)               # a deferred record's first character
 _INT_BYTES = re.compile(_INT_TOKEN.pattern.encode())
 _FLOAT_BYTES = re.compile(_FLOAT_TOKEN.pattern.encode(), re.I)
@@ -262,9 +263,11 @@ def _joined_numbers(pieces, integer, width, each=None):
         return None
     flat = joined.encode("ascii").translate(_TO_SPACES_BYTES)
     if each is None:
-        is_token = np.frombuffer(flat.translate(_IS_TOKEN_CHAR), np.bool_)
-        starts = np.flatnonzero(is_token[1:] > is_token[:-1]) + 1
-        if is_token.size and is_token[0]:
+        # a token starts where a space is followed by something else (every separator is
+        # a space here)
+        u = np.frombuffer(flat, np.uint8)
+        starts = np.flatnonzero((u[1:] != _SPACE) & (u[:-1] == _SPACE)) + 1
+        if u.size and u[0] != _SPACE:
             starts = np.concatenate([np.zeros(1, np.int64), starts])
         piece_at = np.zeros(len(pieces) + 1, np.int64)
         np.cumsum(np.fromiter(map(len, pieces), np.int64, len(pieces)) + 1,
