@@ -231,6 +231,28 @@ def test_a_name_starting_with_a_digit_is_no_run():
     p, tree, warnings = same_both_ways(text)
 
 
+def using_shape(i, name):
+    """shape(i) taking a shared Material: USE ``name`` in place of its own."""
+    body = shape(i)
+    start = body.index("  Material {")
+    return body[:start] + f"  USE {name}\n" + body[body.index("  }\n", start) + 4:]
+
+
+@pytest.mark.parametrize("odd", ["USE Mat_9", "DEF Mat_1 Material { }\n  USE Mat_1",
+                                 "USE", "USE Mat_1 USE Mat_2"])
+def test_bodies_using_shared_nodes(odd):
+    """Bodies that USE a Material DEF'd before them (the name's digits differ from body to
+    body; one name DEF'd again between them), then one whose USE names no node, DEFs the
+    name it uses, lacks its name, or uses two: read as token by token reads them."""
+    mats = "".join(f"DEF Mat_{k} Material {{ diffuseColor 0.{k} 0 0 }}\n" for k in range(3))
+    shapes = [using_shape(i, f"Mat_{i % 3}") for i in range(12)]
+    shapes[6] = "DEF Mat_2 Material { diffuseColor 0 0 1 }\n" + shapes[6]
+    p, tree, warnings = same_both_ways(HEADER + mats + "".join(shapes))
+    assert p.template_hits >= 10 and p.defs["Object_00008"].children[1] is p.defs["Mat_2"]
+    shapes[9] = shapes[9].replace("USE Mat_0", odd, 1)
+    same_both_ways(HEADER + mats + "".join(shapes))
+
+
 def test_simple_strings_are_read_from_each_body_by_template():
     text = HEADER + "".join(textured_shape(i) for i in range(30))
     p, tree, warnings = same_both_ways(text)

@@ -1394,6 +1394,14 @@ class Parser:
                     break
                 return None
             start, at, name = m.start(1), m.end(), None
+            if brace is None and tok == "USE":   # a shared node: found by its name per body
+                w = _WORD.match(text, _SKIP.match(text, at).end())
+                if w is None:
+                    return None
+                leaves.append((None, fixed(start), None, word(w.start(), w.group(),
+                                                              whole_run=False), None, None))
+                at = w.end()
+                continue
             if brace is None:
                 d = _DEF_NODE.match(text, at) if tok == "DEF" else None
                 if d is None:
@@ -1438,7 +1446,11 @@ class Parser:
                     words.append((_OP_READ[a[4]], a[0]) + read_at)
             leaves.append((tok, fixed(start), fixed(type_at) if _DIGIT.search(tok) else None,
                            name, base, words))
-        roles = [_CENSUS_ROLE.get(leaf[0]) for leaf in leaves]
+        uses = any(leaf[0] is None for leaf in leaves)
+        if uses and any(leaf[3] is not None for leaf in leaves if leaf[0] is not None):
+            return None                       # (a USE of a name the body DEFs: in order)
+        # a USE drops the census, as token by token
+        roles = [2 if leaf[0] is None else _CENSUS_ROLE.get(leaf[0]) for leaf in leaves]
         return (leaves, [i for i, role in enumerate(roles) if role == 1],
                 any(role == 2 for role in roles), columns, [])
 
@@ -1452,6 +1464,16 @@ class Parser:
         leaves, shape_indices, drops_census, _, rows = template
         children, named = [], []
         for node_type, (j, w), type_ref, name, base, words in leaves:
+            if node_type is None:             # USE: the node the name stands for so far
+                value, read_at = name
+                if read_at is not None:
+                    at = part_at[read_at[0]] + read_at[1]
+                    value = text[at:at + read_at[2]]
+                target = self.defs.get(value)
+                if target is None:            # (token by token says so)
+                    return -1, 0, False
+                children.append(target)
+                continue
             if type_ref is not None and not text.startswith(node_type, part_at[type_ref[0]] +
                                                             type_ref[1]):
                 return -1, 0, False
