@@ -7,11 +7,12 @@ characters, unknown nodes are skipped brace to brace, and line and column number
 out only when a message or a node's ``line`` asks for them (the line starts of a file are
 indexed once, on the first such question, then bisected).  A Separator, Group or
 TransformSeparator of simple leaves (plain fields, no comments, strings only quoted file names
-and the like: how exporters write shapes) is read whole, by a template shared by the bodies
-equal to it but for their digits and list contents, to the same nodes, values, DEF names and
-messages as token by token; the templates used last are tried first by comparing the body's
-text outside its lists, digits read as '0', with theirs (a few C-level comparisons a body, in
-ASCII text).
+and the like, USEs of nodes DEF'd before it: how exporters write shapes) is read whole, by a
+template shared by the bodies equal to it but for their digits and list contents (and, once
+a file has made a few templates, the widths and signs of its runs of number words), to the
+same nodes, values, DEF names and messages as token by token; the templates used last are
+tried first by comparing the body's text outside its lists, digits read as '0', with theirs
+(a few C-level comparisons a body, in ASCII text).
 
 Errors are :class:`ParseError` with file, line and column; every token a message quotes goes
 through :func:`clraster.errors.quote`.  What can be skipped is skipped with a warning (unknown
@@ -361,6 +362,15 @@ class Node:
     def __repr__(self):
         return (f"Node({self.type!r}, fields={sorted(self.fields)}, "
                 f"children={len(self.children)}, at {self.filename}:{self.line})")
+
+
+def _leaf_node(node_type, fields, source, offset, _new=Node.__new__, _node=Node):
+    """Node(node_type, fields, None, 0, "", "", source, offset) without the call's
+    argument handling: what a template makes of each leaf of each body."""
+    n = _new(_node)
+    n.type, n.fields, n.children, n.is_a = node_type, fields, [], ""
+    n._source, n._offset, n._line, n._filename = source, offset, 0, ""
+    return n
 
 
 class Root(Node):
@@ -1494,7 +1504,7 @@ class Parser:
                     fields[field] = _BOOL_WORDS[tok]
                 else:
                     return -1, 0, False
-            child = Node(node_type, fields, None, 0, "", "", src, part_at[j] + w)
+            child = _leaf_node(node_type, fields, src, part_at[j] + w)
             children.append(child)
             if name is not None:
                 value, read_at = name
