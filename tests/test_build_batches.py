@@ -171,14 +171,34 @@ def test_a_state_changed_in_a_transform_separator_leaves_it_in_another_group():
 
 
 # -- face sets together and one by one --------------------------------------------------------
-@pytest.mark.parametrize("seed", range(40))
-def test_a_batch_of_face_sets_is_those_face_sets_built_one_by_one(monkeypatch, seed):
-    text = random_world(seed)
+def built_both_ways(monkeypatch, text):
+    """Load ``text``, then again with every face set going the way of one that cannot join
+    the batch (built alone): the same arrays, materials and kinds of warnings."""
     together = scene_arrays(loads(text, "/tmp/batches.wrl"))
-    # every face set goes the way of one that cannot join the batch
     monkeypatch.setattr(Builder, "_batch_face_sets",
                         lambda self, batch, groups=None, lists=None: (None, batch))
     assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+
+
+def random_face_set(rng, points=(3, 9), faces=(1, 5), far=0.05, flat=0.0):
+    """(point list, coordIndex list) texts of a random face set: faces of 3 or more of its
+    points; ``far``: the chance of a point past MAX_COORDINATE (its faces dropped), ``flat``:
+    of a face set without a triangle."""
+    n = int(rng.integers(*points))
+    coords = rng.uniform(-5, 5, (n, 3)).round(3)
+    if rng.random() < far:
+        coords[0, 0] = 1e39
+    lists = [", ".join(map(str, rng.permutation(n)[:int(rng.integers(3, n + 1))]))
+             for _ in range(int(rng.integers(*faces)))]
+    if rng.random() < flat:
+        lists = ["0, 1"]
+    return ", ".join(" ".join(map(str, p)) for p in coords), ", -1, ".join(lists)
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_a_batch_of_face_sets_is_those_face_sets_built_one_by_one(monkeypatch, seed):
+    text = random_world(seed)
+    built_both_ways(monkeypatch, text)
 
 
 def normals_world(seed, n_shapes=60, clockwise=False):
@@ -191,12 +211,8 @@ def normals_world(seed, n_shapes=60, clockwise=False):
     rng = np.random.default_rng(seed)
     parts = []
     for _ in range(n_shapes):
-        n = int(rng.integers(3, 9))
-        points = rng.uniform(-5, 5, (n, 3)).round(3)
-        if rng.random() < 0.05:
-            points[0, 0] = 1e39                  # past MAX_COORDINATE: its faces dropped
-        faces = [", ".join(map(str, rng.permutation(n)[:int(rng.integers(3, n + 1))]))
-                 for _ in range(int(rng.integers(1, 5)))]
+        points, faces = random_face_set(rng)
+        n = points.count(",") + 1
         body = [str(rng.choice(["", "Translation { translation 1 -2 3 }",
                                 "Rotation { rotation 0 1 1 0.7 }",
                                 "Scale { scaleFactor 2 0.5 1 }"]
@@ -206,8 +222,7 @@ def normals_world(seed, n_shapes=60, clockwise=False):
                                 "ShapeHints { vertexOrdering COUNTERCLOCKWISE "
                                 "shapeType SOLID creaseAngle 1 }"])),
                 "Material { diffuseColor %.3f %.3f %.3f }" % tuple(rng.random(3)),
-                "Coordinate3 { point [ %s ] }" % ", ".join(" ".join(map(str, p))
-                                                      for p in points)]
+                "Coordinate3 { point [ %s ] }" % points]
         index = ""
         if rng.random() < 0.8:
             vectors = rng.normal(size=(int(rng.integers(1, n + 3)), 3)).round(3)
@@ -222,7 +237,7 @@ def normals_world(seed, n_shapes=60, clockwise=False):
                 top = len(vectors) + (1 if rng.random() < 0.1 else 0)
                 entries = rng.integers(0, top, int(rng.integers(1, 4 * n)))
                 index = " normalIndex [ %s ]" % ", ".join(map(str, entries))
-        body.append(f"IndexedFaceSet {{ coordIndex [ {', -1, '.join(faces)} ]{index} }}")
+        body.append(f"IndexedFaceSet {{ coordIndex [ {faces} ]{index} }}")
         parts.append("Separator { %s }" % "\n".join(body))
     return HEADER + "\n".join(parts)
 
@@ -231,10 +246,7 @@ def normals_world(seed, n_shapes=60, clockwise=False):
 def test_face_sets_with_given_normals_in_a_batch_are_those_built_one_by_one(monkeypatch,
                                                                            seed, clockwise):
     text = normals_world(seed, clockwise=clockwise)
-    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
-    monkeypatch.setattr(Builder, "_batch_face_sets",
-                        lambda self, batch, groups=None, lists=None: (None, batch))
-    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+    built_both_ways(monkeypatch, text)
 
 
 def textures_world(seed, n_shapes=60, clockwise=False):
@@ -248,20 +260,13 @@ def textures_world(seed, n_shapes=60, clockwise=False):
     images = ["image 2 1 3 0xff0000 0x00ff00", "image 1 2 1 0x40 0xc0"]
     parts = []
     for _ in range(n_shapes):
-        n = int(rng.integers(3, 9))
-        points = rng.uniform(-5, 5, (n, 3)).round(3)
-        if rng.random() < 0.05:
-            points[0, 0] = 1e39                  # past MAX_COORDINATE: its faces dropped
-        faces = [", ".join(map(str, rng.permutation(n)[:int(rng.integers(3, n + 1))]))
-                 for _ in range(int(rng.integers(1, 5)))]
-        if rng.random() < 0.1:
-            faces = ["0, 1"]                     # no triangle at all
+        points, faces = random_face_set(rng, flat=0.1)
+        n = points.count(",") + 1
         body = ["ShapeHints { vertexOrdering CLOCKWISE }" if clockwise else
                 str(rng.choice(["", "Scale { scaleFactor -1 1 1 }",
                                 "ShapeHints { vertexOrdering CLOCKWISE }"])),
                 "Material { diffuseColor %.3f %.3f %.3f }" % tuple(rng.random(3)),
-                "Coordinate3 { point [ %s ] }" % ", ".join(" ".join(map(str, p))
-                                                      for p in points)]
+                "Coordinate3 { point [ %s ] }" % points]
         index = ""
         if rng.random() < 0.85:
             body.append("Texture2 { %s }" % rng.choice(images))
@@ -278,7 +283,7 @@ def textures_world(seed, n_shapes=60, clockwise=False):
                     index = " textureCoordIndex [ %s ]" % ", ".join(map(str, entries))
         if rng.random() < 0.3:
             body.append("Normal { vector [ 0 0 1, 0 1 0 ] } NormalBinding { value PER_FACE }")
-        body.append(f"IndexedFaceSet {{ coordIndex [ {', -1, '.join(faces)} ]{index} }}")
+        body.append(f"IndexedFaceSet {{ coordIndex [ {faces} ]{index} }}")
         parts.append("Separator { %s }" % "\n".join(body))
     return HEADER + "\n".join(parts)
 
@@ -287,10 +292,7 @@ def textures_world(seed, n_shapes=60, clockwise=False):
 def test_textured_face_sets_in_a_batch_are_those_built_one_by_one(monkeypatch, seed,
                                                                   clockwise):
     text = textures_world(seed, clockwise=clockwise)
-    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
-    monkeypatch.setattr(Builder, "_batch_face_sets",
-                        lambda self, batch, groups=None, lists=None: (None, batch))
-    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+    built_both_ways(monkeypatch, text)
 
 
 def primitives_world(seed, n_shapes=80):
@@ -349,10 +351,7 @@ def test_textured_face_sets_without_triangles_in_a_batch(monkeypatch):
         "  IndexedFaceSet { coordIndex [ 0, 1, 2, -1 ] } }\n"
         "Separator { Coordinate3 { point [ 0 0 0, 1 0 0, 0 1 0 ] }\n"
         "  IndexedFaceSet { coordIndex [ 0, 1, -1 ] } }\n")
-    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
-    monkeypatch.setattr(Builder, "_batch_face_sets",
-                        lambda self, batch, groups=None, lists=None: (None, batch))
-    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+    built_both_ways(monkeypatch, text)
 
 
 def transformed_world(seed, n_shapes=60):
@@ -380,10 +379,7 @@ def transformed_world(seed, n_shapes=60):
 def test_face_sets_under_transforms_in_a_batch_are_those_built_one_by_one(monkeypatch,
                                                                          seed):
     text = transformed_world(seed)
-    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
-    monkeypatch.setattr(Builder, "_batch_face_sets",
-                        lambda self, batch, groups=None, lists=None: (None, batch))
-    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+    built_both_ways(monkeypatch, text)
 
 
 def lines_world(seed, n_shapes=80):
@@ -444,12 +440,7 @@ def face_materials_world(seed, n_shapes=60):
     rng = np.random.default_rng(seed)
     parts = ["DEF Shared Material { diffuseColor [ 1 0 0, 0 1 0, 0 0 1 ] }"]
     for _ in range(n_shapes):
-        n = int(rng.integers(3, 7))
-        points = rng.uniform(-5, 5, (n, 3)).round(3)
-        faces = [", ".join(map(str, rng.permutation(n)[:int(rng.integers(3, n + 1))]))
-                 for _ in range(int(rng.integers(1, 6)))]
-        if rng.random() < 0.05:
-            faces = ["0, 1"]
+        points, faces = random_face_set(rng, points=(3, 7), faces=(1, 6), far=0.0, flat=0.05)
         k = int(rng.integers(1, 6))
         colours = ", ".join("%.3f %.3f %.3f" % tuple(rng.random(3)) for _ in range(k))
         if rng.random() < 0.05:
@@ -463,18 +454,14 @@ def face_materials_world(seed, n_shapes=60):
         parts.append("Separator { %s MaterialBinding { value %s }\n"
                      "Coordinate3 { point [ %s ] }\n"
                      "IndexedFaceSet { coordIndex [ %s ] } }"
-                     % (material, binding,
-                        ", ".join(" ".join(map(str, p)) for p in points), ", -1, ".join(faces)))
+                     % (material, binding, points, faces))
     return HEADER + "\n".join(parts)
 
 
 @pytest.mark.parametrize("seed", range(8))
 def test_per_face_materials_in_a_batch_are_those_made_one_by_one(monkeypatch, seed):
     text = face_materials_world(seed)
-    together = scene_arrays(loads(text, "/tmp/batches.wrl"))
-    monkeypatch.setattr(Builder, "_batch_face_sets",
-                        lambda self, batch, groups=None, lists=None: (None, batch))
-    assert scene_arrays(loads(text, "/tmp/batches.wrl")) == together
+    built_both_ways(monkeypatch, text)
 
 
 def boxes(n, closed=True, every=1):
@@ -505,10 +492,7 @@ def test_boxes_closed_by_their_own_separator_are_triangulated_as_one_by_one(monk
     text = boxes(50, closed, every=10)
     scene = loads(text)
     assert scene.n_triangles == 50 * 12 and len(scene.materials) == 50
-    together = scene_arrays(scene)
-    monkeypatch.setattr(Builder, "_batch_face_sets",
-                        lambda self, batch, groups=None, lists=None: (None, batch))
-    assert scene_arrays(loads(text)) == together
+    built_both_ways(monkeypatch, text)
 
 
 def test_the_budget_pass_hands_the_batch_the_coordinate_indices_it_joined():
