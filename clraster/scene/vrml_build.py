@@ -1390,7 +1390,7 @@ class Builder:
         if st.normals is not None and len(st.normals):
             ni = np.asarray(f.get("normalIndex", _NO_INDEX), np.int64)
             indexed = bool(_index_given(len(ni), ni[0] if len(ni) else 0))
-            sel = _normal_indices(_normal_mode(st.normal_binding, indexed), len(tris), tris,
+            sel = _corner_indices(_normal_mode(st.normal_binding, indexed), len(tris), tris,
                                   tri_c, faces, ni, 0, len(ni))
             if sel.min() < 0 or sel.max() >= len(st.normals):
                 self._warn_normal_index(where, len(st.normals))
@@ -1405,14 +1405,14 @@ class Builder:
         corner_uv = None
         if st.texture >= 0:
             tci = np.asarray(f.get("textureCoordIndex", _NO_INDEX), np.int64)
-            tci_default = len(tci) == 0 or (len(tci) == 1 and tci[0] < 0)
             tc = st.tex_coords
             if tc is not None and len(tc):
-                sel = tris if tci_default else tci[np.minimum(tri_c, len(tci) - 1)]
-                sel = np.clip(sel, 0, len(tc) - 1)
-                corner_uv = tc[sel]
+                indexed = bool(_index_given(len(tci), tci[0] if len(tci) else 0))
+                sel = _corner_indices(_BY_ENTRY_INDEX if indexed else _BY_VERTEX, len(tris),
+                                      tris, tri_c, None, tci, 0, len(tci))
+                corner_uv = tc[np.clip(sel, 0, len(tc) - 1)]
             else:
-                corner_uv = _default_uv(coords, tris)
+                corner_uv = _default_uv(coords[tris], np.zeros(1, np.intp))
         return self._chunk(chunk, st, world, tris, corner_n, corner_uv, corner_mat,
                            corner_mat[:, 0], _culls(st), faces, where)
 
@@ -1777,7 +1777,7 @@ class Builder:
                 return None
             v = values[picked]
             return v if one else v - (offsets[rec][:, None] if v.ndim == 2 else offsets[rec])
-        sel = _normal_indices(tri_modes, len(rec), local(b.tris, b.co_off, {_BY_VERTEX}),
+        sel = _corner_indices(tri_modes, len(rec), local(b.tris, b.co_off, {_BY_VERTEX}),
                               local(b.tri_c, b.ci_start, {_BY_ENTRY_INDEX}),
                               local(b.faces, b.face_base, {_BY_FACE, _BY_FACE_INDEX}),
                               all_index, 0 if one else index_at[rec],
@@ -1876,41 +1876,21 @@ class Builder:
                 all_index = _joined(indices, _INT64, int(n_index.sum()))
                 firsts = np.r_[all_index, 0][np.where(n_index > 0, index_at,
                                                       len(all_index))]
-                indexed = _index_given(n_index, firsts)[rec]
-                sel = tris.astype(np.int64)
-                if indexed.any():
-                    t = np.flatnonzero(indexed)
-                    r_t = rec[t]
-                    entry = b.tri_c[picked[t]] - b.ci_start[r_t][:, None]
-                    sel[t] = all_index[np.minimum(entry, n_index[r_t][:, None] - 1)
-                                       + index_at[r_t][:, None]]
+                modes = np.where(_index_given(n_index, firsts)[rec], _BY_ENTRY_INDEX,
+                                 _BY_VERTEX)
+                sel = _corner_indices(modes, len(rec), tris,
+                                      b.tri_c[picked] - b.ci_start[rec][:, None], None,
+                                      all_index, index_at[rec], n_index[rec])
                 sel = np.clip(sel, 0, n_tc[rec][:, None] - 1)
                 uv[picked] = all_tc[sel + tc_at[rec][:, None]]
             else:
-                # the spec's default: S along the longest side of the bounding box of the
-                # points the shape's triangles use, T along the second (see _default_uv)
                 coords = [st.coords for st in part_states]
                 n_co = np.zeros(n_rows, np.int64)
                 n_co[part] = np.fromiter(map(len, coords), np.int64, len(part))
                 co_at = np.cumsum(n_co) - n_co
                 all_co = _joined(coords, _FLOAT64, 3 * int(n_co.sum())).reshape(-1, 3)
-                p = all_co[tris + co_at[rec][:, None]]                     # (k, 3, 3)
-                starts = np.flatnonzero(np.r_[True, rec[1:] != rec[:-1]])
-                lo = np.minimum.reduceat(p.min(axis=1), starts)
-                hi = np.maximum.reduceat(p.max(axis=1), starts)
-                size = hi - lo
-                order = np.argsort(-size, axis=1, kind="stable")
-                s_ax, t_ax = order[:, 0], order[:, 1]
-                at = np.arange(len(starts))
-                longest = size[at, s_ax]
-                longest = np.where(longest > 0, longest, 1.0)
-                shape_of = np.repeat(at, np.diff(np.r_[starts, len(rec)]))
-                s_ax, t_ax = s_ax[shape_of], t_ax[shape_of]
-                ax = np.arange(len(rec))
-                lo_s, lo_t = lo[shape_of, s_ax], lo[shape_of, t_ax]
-                longest = longest[shape_of]
-                uv[picked, :, 0] = (p[ax, :, s_ax] - lo_s[:, None]) / longest[:, None]
-                uv[picked, :, 1] = (p[ax, :, t_ax] - lo_t[:, None]) / longest[:, None]
+                uv[picked] = _default_uv(all_co[tris + co_at[rec][:, None]],
+                                         np.flatnonzero(np.r_[True, rec[1:] != rec[:-1]]))
         return uv, tri_texture
 
     def _batch_uv_transform(self, b, uv, tri_rec):
@@ -2523,8 +2503,9 @@ def _index_given(lengths, firsts):
     return (lengths > 1) | ((lengths == 1) & (firsts >= 0))
 
 
-def _normal_indices(modes, n_tris, tris, tri_c, faces, normal_index, index_at, index_len):
-    """(T, 3) int64: the normal each corner takes, ``modes`` one _normal_mode or one per
+def _corner_indices(modes, n_tris, tris, tri_c, faces, normal_index, index_at, index_len):
+    """(T, 3) int64: the normal (or texture coordinate: _BY_VERTEX or _BY_ENTRY_INDEX) each
+    corner takes, ``modes`` one _normal_mode or one per
     triangle; ``tris``, ``tri_c`` and ``faces``: the triangles' coordinate indices,
     coordIndex entries and face numbers, each counted within its shape (None where no mode
     needs them); ``normal_index``:
@@ -2795,14 +2776,22 @@ def _first_seen(values):
     return run_first[by_first], inverse
 
 
-def _default_uv(coords, tris):
-    """The spec's default texture coordinates: S along the longest side of the shape's
-    bounding box from 0 to 1, T along the second longest from 0 to its length / longest."""
-    used = coords[np.unique(tris)]
-    lo, hi = used.min(axis=0), used.max(axis=0)
+def _default_uv(corners, starts):
+    """The spec's default texture coordinates of the (T, 3, 3) corner points ``corners`` of
+    shapes whose triangles start at ``starts``: per shape, S along the longest side of the
+    bounding box of the points its triangles use, from 0 to 1, T along the second longest
+    from 0 to its length / longest."""
+    lo = np.minimum.reduceat(corners.min(axis=1), starts)
+    hi = np.maximum.reduceat(corners.max(axis=1), starts)
     size = hi - lo
-    order = np.argsort(-size, kind="stable")
-    s_ax, t_ax = order[0], order[1]
-    longest = size[s_ax] if size[s_ax] > 0 else 1.0
-    p = coords[tris]
-    return np.stack([(p[..., s_ax] - lo[s_ax]) / longest, (p[..., t_ax] - lo[t_ax]) / longest], -1)
+    order = np.argsort(-size, axis=1, kind="stable")
+    shape = np.arange(len(starts))
+    longest = size[shape, order[:, 0]]
+    longest = np.where(longest > 0, longest, 1.0)
+    of = np.repeat(shape, np.diff(np.r_[starts, len(corners)]))        # each triangle's
+    tri = np.arange(len(corners))
+    uv = np.empty(corners.shape[:2] + (2,))
+    for k in range(2):                       # S, then T
+        ax = order[of, k]
+        uv[:, :, k] = (corners[tri, :, ax] - lo[of, ax][:, None]) / longest[of][:, None]
+    return uv
