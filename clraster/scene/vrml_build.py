@@ -1736,23 +1736,10 @@ class Builder:
         nodes = [b.batch[r][1] for r in rows]
         n_rows = len(b.batch)
         # each shape's normals and normalIndex joined, with where each starts
-        normals = [st.normals for st in states]
-        n_normals = np.zeros(n_rows, np.int64)
-        n_normals[rows] = np.fromiter(map(len, normals), np.int64, len(rows))
-        normal_at = np.cumsum(n_normals) - n_normals
-        all_normals = _joined(normals, _FLOAT64, 3 * int(n_normals.sum())).reshape(-1, 3)
-        indices = list(map(dict.get, map(_FIELDS, nodes), itertools.repeat("normalIndex"),
-                           itertools.repeat(_NO_INDEX)))
-        if set(map(type, indices)) != {np.ndarray} or \
-                set(map(_DTYPE_NDIM, indices)) != {(_INT64, 1)}:
-            indices = [np.asarray(ni, np.int64).reshape(-1) for ni in indices]
-        n_index = np.zeros(n_rows, np.int64)
-        n_index[rows] = np.fromiter(map(len, indices), np.int64, len(rows))
-        index_at = np.cumsum(n_index) - n_index
-        all_index = _joined(indices, _INT64, int(n_index.sum()))
+        all_normals, normal_at, n_normals = _rows_joined([st.normals for st in states], rows,
+                                                         n_rows, _FLOAT64, 3)
+        all_index, index_at, n_index, indexed = _rows_index(nodes, "normalIndex", rows, n_rows)
         # the mode of each shape: its group's binding, and whether it gives a normalIndex
-        firsts = np.r_[all_index, 0][np.where(n_index > 0, index_at, len(all_index))]
-        indexed = _index_given(n_index, firsts)
         bindings = [st.normal_binding for st in of.states]
         modes = np.where(indexed,
                          of.spread([_normal_mode(nb, True) for nb in bindings], np.int64),
@@ -1862,33 +1849,19 @@ class Builder:
             if has_coords:
                 # the corners' points: by coordinate index, or through textureCoordIndex
                 # (clipped to the points, an entry past the list's end taking its last)
-                coords = [st.tex_coords for st in part_states]
-                n_tc = np.zeros(n_rows, np.int64)
-                n_tc[part] = np.fromiter(map(len, coords), np.int64, len(part))
-                tc_at = np.cumsum(n_tc) - n_tc
-                all_tc = _joined(coords, _FLOAT64, 2 * int(n_tc.sum())).reshape(-1, 2)
-                indices = [np.asarray(b.batch[r][1].fields.get("textureCoordIndex",
-                                                               _NO_INDEX), np.int64)
-                           .reshape(-1) for r in part]
-                n_index = np.zeros(n_rows, np.int64)
-                n_index[part] = np.fromiter(map(len, indices), np.int64, len(part))
-                index_at = np.cumsum(n_index) - n_index
-                all_index = _joined(indices, _INT64, int(n_index.sum()))
-                firsts = np.r_[all_index, 0][np.where(n_index > 0, index_at,
-                                                      len(all_index))]
-                modes = np.where(_index_given(n_index, firsts)[rec], _BY_ENTRY_INDEX,
-                                 _BY_VERTEX)
+                all_tc, tc_at, n_tc = _rows_joined([st.tex_coords for st in part_states], part,
+                                                   n_rows, _FLOAT64, 2)
+                all_index, index_at, n_index, indexed = _rows_index(
+                    [b.batch[r][1] for r in part], "textureCoordIndex", part, n_rows)
+                modes = np.where(indexed[rec], _BY_ENTRY_INDEX, _BY_VERTEX)
                 sel = _corner_indices(modes, len(rec), tris,
                                       b.tri_c[picked] - b.ci_start[rec][:, None], None,
                                       all_index, index_at[rec], n_index[rec])
                 sel = np.clip(sel, 0, n_tc[rec][:, None] - 1)
                 uv[picked] = all_tc[sel + tc_at[rec][:, None]]
             else:
-                coords = [st.coords for st in part_states]
-                n_co = np.zeros(n_rows, np.int64)
-                n_co[part] = np.fromiter(map(len, coords), np.int64, len(part))
-                co_at = np.cumsum(n_co) - n_co
-                all_co = _joined(coords, _FLOAT64, 3 * int(n_co.sum())).reshape(-1, 3)
+                all_co, co_at, _ = _rows_joined([st.coords for st in part_states], part,
+                                                n_rows, _FLOAT64, 3)
                 uv[picked] = _default_uv(all_co[tris + co_at[rec][:, None]],
                                          np.flatnonzero(np.r_[True, rec[1:] != rec[:-1]]))
         return uv, tri_texture
@@ -2494,6 +2467,30 @@ def _normal_mode(binding, indexed):
     if binding in ("PER_FACE_INDEXED", "PER_PART_INDEXED"):
         return _BY_FACE_INDEX if indexed else _BY_FACE
     return _BY_FIRST                                 # OVERALL
+
+
+def _rows_joined(arrays, rows, n_rows, dtype, width=1):
+    """(joined, at, counts) of the ``arrays`` of the shapes ``rows`` of a batch of
+    ``n_rows``: their entries joined (as rows of ``width``), where each shape's start and
+    how many each holds (0 for the shapes not in ``rows``)."""
+    counts = np.zeros(n_rows, np.int64)
+    counts[rows] = np.fromiter(map(len, arrays), np.int64, len(rows))
+    joined = _joined(arrays, dtype, width * int(counts.sum()))
+    return joined if width == 1 else joined.reshape(-1, width), np.cumsum(counts) - counts, \
+        counts
+
+
+def _rows_index(nodes, name, rows, n_rows):
+    """_rows_joined of the index lists field ``name`` of the shapes ``rows`` (``nodes``) as
+    int64, and (n_rows,) whether each gives one (see _index_given)."""
+    indices = list(map(dict.get, map(_FIELDS, nodes), itertools.repeat(name),
+                       itertools.repeat(_NO_INDEX)))
+    if set(map(type, indices)) != {np.ndarray} or \
+            set(map(_DTYPE_NDIM, indices)) != {(_INT64, 1)}:
+        indices = [np.asarray(ni, np.int64).reshape(-1) for ni in indices]
+    joined, at, counts = _rows_joined(indices, rows, n_rows, _INT64)
+    firsts = np.r_[joined, 0][np.where(counts > 0, at, len(joined))]
+    return joined, at, counts, _index_given(counts, firsts)
 
 
 def _index_given(lengths, firsts):
