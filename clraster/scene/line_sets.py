@@ -17,17 +17,11 @@ import numpy as np
 
 from .. import math3d
 from ..errors import quote
+from .bindings import index_list
 
-_NO_INDEX = np.array([-1], np.int64)
 _PER_PART = ("PER_PART", "PER_PART_INDEXED")
 _PER_FACE = ("PER_FACE", "PER_FACE_INDEXED")
 _PER_VERTEX = ("PER_VERTEX", "PER_VERTEX_INDEXED")
-
-
-def _index_list(fields, name):
-    """(the field's int64 index list, True when it is the default [-1] or empty)."""
-    idx = np.asarray(fields.get(name, _NO_INDEX), np.int64).reshape(-1)
-    return idx, len(idx) == 0 or (len(idx) == 1 and idx[0] < 0)
 
 
 def _coords_ok(world):
@@ -105,7 +99,7 @@ class LineSetBuilder:
         cis = []
         for node, _ in records:
             f = node.fields
-            cis.append(_index_list(f, "coordIndex")[0] if "coordIndex" in f
+            cis.append(index_list(f, "coordIndex")[0] if "coordIndex" in f
                        else np.array([0], np.int64))
         coords = [st.coords for _, st in records]
         n_co = np.fromiter(map(len, coords), np.int64, len(records))
@@ -178,7 +172,7 @@ class LineSetBuilder:
     def _line_set(self, node, st):
         where = f"{node.filename}:{node.line}"
         f = node.fields
-        ci, _ = _index_list(f, "coordIndex")
+        ci, _ = index_list(f, "coordIndex")
         if "coordIndex" not in f:
             ci = np.array([0], np.int64)
         n_co = len(st.coords)
@@ -216,7 +210,7 @@ class LineSetBuilder:
         """(L, 2) scene material of each segment end, by the MaterialBinding."""
         binding = st.material_binding
         n_mat = self.b.material_count(st.material)
-        mi, mi_default = _index_list(f, "materialIndex")
+        mi, mi_given = index_list(f, "materialIndex")
         pick = np.zeros(corners.shape, np.int64)
         if n_mat > 1:
             if binding == "PER_PART":
@@ -225,11 +219,11 @@ class LineSetBuilder:
                 pick = np.repeat(seg_poly[:, None], 2, axis=1)
             elif binding == "PER_VERTEX":
                 pick = coord
-            elif not mi_default and binding == "PER_PART_INDEXED":
+            elif mi_given and binding == "PER_PART_INDEXED":
                 pick = np.repeat(mi[np.minimum(seg, len(mi) - 1)][:, None], 2, axis=1)
-            elif not mi_default and binding == "PER_FACE_INDEXED":
+            elif mi_given and binding == "PER_FACE_INDEXED":
                 pick = np.repeat(mi[np.minimum(seg_poly, len(mi) - 1)][:, None], 2, axis=1)
-            elif not mi_default and binding == "PER_VERTEX_INDEXED":
+            elif mi_given and binding == "PER_VERTEX_INDEXED":
                 pick = mi[np.minimum(corners, len(mi) - 1)]
         return self._scene_materials(st, np.clip(pick, 0, n_mat - 1))
 
@@ -238,17 +232,17 @@ class LineSetBuilder:
         if st.normals is None or len(st.normals) == 0:
             return None
         nb = st.normal_binding
-        ni, ni_default = _index_list(f, "normalIndex")
+        ni, ni_given = index_list(f, "normalIndex")
         if nb in ("DEFAULT", "PER_VERTEX_INDEXED"):
-            sel = coord if ni_default else ni[np.minimum(corners, len(ni) - 1)]
+            sel = ni[np.minimum(corners, len(ni) - 1)] if ni_given else coord
         elif nb == "PER_VERTEX":
             sel = coord
         elif nb in _PER_PART:
-            sel = seg if nb == "PER_PART" or ni_default else ni[np.minimum(seg, len(ni) - 1)]
+            sel = ni[np.minimum(seg, len(ni) - 1)] if nb != "PER_PART" and ni_given else seg
             sel = np.repeat(sel[:, None], 2, axis=1)
         elif nb in _PER_FACE:
-            sel = (seg_poly if nb == "PER_FACE" or ni_default
-                   else ni[np.minimum(seg_poly, len(ni) - 1)])
+            sel = (ni[np.minimum(seg_poly, len(ni) - 1)] if nb != "PER_FACE" and ni_given
+                   else seg_poly)
             sel = np.repeat(sel[:, None], 2, axis=1)
         else:                                              # OVERALL
             sel = np.zeros(corners.shape, np.int64)

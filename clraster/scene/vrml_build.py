@@ -79,6 +79,8 @@ from .files import FileRefused, is_url, resolve_reference
 from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
 from .lod import Lod
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
+from .bindings import (BY_ENTRY_INDEX, BY_FACE, BY_FACE_INDEX, BY_VERTEX,
+                       corner_indices, index_given, index_list, normal_mode)
 from .normals import crease_vertices, stable_order
 from .primitives import cone, cube, cylinder, max_triangles, sphere
 from . import collector, text
@@ -1352,15 +1354,14 @@ class Builder:
                                          "PER_PART_INDEXED", "PER_VERTEX",
                                          "PER_VERTEX_INDEXED"):
             return np.full(tris.shape, self._material(st.material, 0), np.int64)
-        mi = np.asarray(node.fields.get("materialIndex", _NO_INDEX), np.int64)
-        mi_default = len(mi) == 0 or (len(mi) == 1 and mi[0] < 0)
+        mi, mi_given = index_list(node.fields, "materialIndex")
         if binding in ("PER_FACE", "PER_PART"):
             corner_m = np.repeat(faces[:, None], 3, axis=1)
-        elif binding in ("PER_FACE_INDEXED", "PER_PART_INDEXED") and not mi_default:
+        elif binding in ("PER_FACE_INDEXED", "PER_PART_INDEXED") and mi_given:
             corner_m = np.repeat(mi[np.minimum(faces, len(mi) - 1)][:, None], 3, axis=1)
         elif binding == "PER_VERTEX":
             corner_m = tris
-        elif binding == "PER_VERTEX_INDEXED" and not mi_default:
+        elif binding == "PER_VERTEX_INDEXED" and mi_given:
             corner_m = mi[np.minimum(tri_c, len(mi) - 1)]
         else:
             corner_m = np.zeros_like(tris)
@@ -1388,9 +1389,8 @@ class Builder:
         # normals: given (Normal + NormalBinding) or generated from the crease angle
         corner_n = None
         if st.normals is not None and len(st.normals):
-            ni = np.asarray(f.get("normalIndex", _NO_INDEX), np.int64)
-            indexed = bool(_index_given(len(ni), ni[0] if len(ni) else 0))
-            sel = _corner_indices(_normal_mode(st.normal_binding, indexed), len(tris), tris,
+            ni, indexed = index_list(f, "normalIndex")
+            sel = corner_indices(normal_mode(st.normal_binding, indexed), len(tris), tris,
                                   tri_c, faces, ni, 0, len(ni))
             if sel.min() < 0 or sel.max() >= len(st.normals):
                 self._warn_normal_index(where, len(st.normals))
@@ -1404,11 +1404,10 @@ class Builder:
         # texture coordinates: given, or the spec's default from the bounding box
         corner_uv = None
         if st.texture >= 0:
-            tci = np.asarray(f.get("textureCoordIndex", _NO_INDEX), np.int64)
             tc = st.tex_coords
             if tc is not None and len(tc):
-                indexed = bool(_index_given(len(tci), tci[0] if len(tci) else 0))
-                sel = _corner_indices(_BY_ENTRY_INDEX if indexed else _BY_VERTEX, len(tris),
+                tci, indexed = index_list(f, "textureCoordIndex")
+                sel = corner_indices(BY_ENTRY_INDEX if indexed else BY_VERTEX, len(tris),
                                       tris, tri_c, None, tci, 0, len(tci))
                 corner_uv = tc[np.clip(sel, 0, len(tc) - 1)]
             else:
@@ -1742,8 +1741,8 @@ class Builder:
         # the mode of each shape: its group's binding, and whether it gives a normalIndex
         bindings = [st.normal_binding for st in of.states]
         modes = np.where(indexed,
-                         of.spread([_normal_mode(nb, True) for nb in bindings], np.int64),
-                         of.spread([_normal_mode(nb, False) for nb in bindings], np.int64))
+                         of.spread([normal_mode(nb, True) for nb in bindings], np.int64),
+                         of.spread([normal_mode(nb, False) for nb in bindings], np.int64))
         # the triangles of those shapes (a slice where they are all), with their corners
         # counted within their shape (as they are in a batch of one shape)
         tri_rec, one = b.tri_rec, n_rows == 1
@@ -1764,9 +1763,9 @@ class Builder:
                 return None
             v = values[picked]
             return v if one else v - (offsets[rec][:, None] if v.ndim == 2 else offsets[rec])
-        sel = _corner_indices(tri_modes, len(rec), local(b.tris, b.co_off, {_BY_VERTEX}),
-                              local(b.tri_c, b.ci_start, {_BY_ENTRY_INDEX}),
-                              local(b.faces, b.face_base, {_BY_FACE, _BY_FACE_INDEX}),
+        sel = corner_indices(tri_modes, len(rec), local(b.tris, b.co_off, {BY_VERTEX}),
+                              local(b.tri_c, b.ci_start, {BY_ENTRY_INDEX}),
+                              local(b.faces, b.face_base, {BY_FACE, BY_FACE_INDEX}),
                               all_index, 0 if one else index_at[rec],
                               int(n_index[0]) if one else n_index[rec])
         if one:
@@ -1853,8 +1852,8 @@ class Builder:
                                                    n_rows, _FLOAT64, 2)
                 all_index, index_at, n_index, indexed = _rows_index(
                     [b.batch[r][1] for r in part], "textureCoordIndex", part, n_rows)
-                modes = np.where(indexed[rec], _BY_ENTRY_INDEX, _BY_VERTEX)
-                sel = _corner_indices(modes, len(rec), tris,
+                modes = np.where(indexed[rec], BY_ENTRY_INDEX, BY_VERTEX)
+                sel = corner_indices(modes, len(rec), tris,
                                       b.tri_c[picked] - b.ci_start[rec][:, None], None,
                                       all_index, index_at[rec], n_index[rec])
                 sel = np.clip(sel, 0, n_tc[rec][:, None] - 1)
@@ -2449,26 +2448,6 @@ class Builder:
                     tri_mask=cat["tri_mask"], tri_cull=cat["tri_cull"])
 
 
-#: how a NormalBinding picks each corner's normal (see _normal_mode): by the corner's
-#: coordinate index, by its coordIndex entry through normalIndex, by its face number, by
-#: its face through normalIndex, or the first normal for all
-_BY_VERTEX, _BY_ENTRY_INDEX, _BY_FACE, _BY_FACE_INDEX, _BY_FIRST = range(5)
-
-
-def _normal_mode(binding, indexed):
-    """The way (_BY_*) a shape of NormalBinding ``binding`` picks its normals; ``indexed``:
-    whether it gives a normalIndex (see _index_given)."""
-    if binding in ("DEFAULT", "PER_VERTEX_INDEXED"):
-        return _BY_ENTRY_INDEX if indexed else _BY_VERTEX
-    if binding == "PER_VERTEX":
-        return _BY_VERTEX
-    if binding in ("PER_FACE", "PER_PART"):
-        return _BY_FACE
-    if binding in ("PER_FACE_INDEXED", "PER_PART_INDEXED"):
-        return _BY_FACE_INDEX if indexed else _BY_FACE
-    return _BY_FIRST                                 # OVERALL
-
-
 def _rows_joined(arrays, rows, n_rows, dtype, width=1):
     """(joined, at, counts) of the ``arrays`` of the shapes ``rows`` of a batch of
     ``n_rows``: their entries joined (as rows of ``width``), where each shape's start and
@@ -2482,7 +2461,7 @@ def _rows_joined(arrays, rows, n_rows, dtype, width=1):
 
 def _rows_index(nodes, name, rows, n_rows):
     """_rows_joined of the index lists field ``name`` of the shapes ``rows`` (``nodes``) as
-    int64, and (n_rows,) whether each gives one (see _index_given)."""
+    int64, and (n_rows,) whether each gives one (see index_given)."""
     indices = list(map(dict.get, map(_FIELDS, nodes), itertools.repeat(name),
                        itertools.repeat(_NO_INDEX)))
     if set(map(type, indices)) != {np.ndarray} or \
@@ -2490,41 +2469,7 @@ def _rows_index(nodes, name, rows, n_rows):
         indices = [np.asarray(ni, np.int64).reshape(-1) for ni in indices]
     joined, at, counts = _rows_joined(indices, rows, n_rows, _INT64)
     firsts = np.r_[joined, 0][np.where(counts > 0, at, len(joined))]
-    return joined, at, counts, _index_given(counts, firsts)
-
-
-def _index_given(lengths, firsts):
-    """Whether index lists of ``lengths`` whose first entries are ``firsts`` (anything
-    where a list is empty) are given: an empty list or a lone -1 is the field's default,
-    no index."""
-    return (lengths > 1) | ((lengths == 1) & (firsts >= 0))
-
-
-def _corner_indices(modes, n_tris, tris, tri_c, faces, normal_index, index_at, index_len):
-    """(T, 3) int64: the normal (or texture coordinate: _BY_VERTEX or _BY_ENTRY_INDEX) each
-    corner takes, ``modes`` one _normal_mode or one per
-    triangle; ``tris``, ``tri_c`` and ``faces``: the triangles' coordinate indices,
-    coordIndex entries and face numbers, each counted within its shape (None where no mode
-    needs them); ``normal_index``:
-    normalIndex lists (of several shapes: joined), a triangle's from ``index_at``
-    (``index_len`` entries; scalars or one per triangle).  An entry or face past the end
-    of its normalIndex takes the last entry."""
-    sel = np.zeros((n_tris, 3), np.int64)
-    for mode in ((modes,) if np.ndim(modes) == 0 else np.unique(modes).tolist()):
-        rows = slice(None) if np.ndim(modes) == 0 else np.flatnonzero(modes == mode)
-        at = index_at if np.ndim(index_at) == 0 else index_at[rows]
-        last = (index_len if np.ndim(index_len) == 0 else index_len[rows]) - 1
-        if mode == _BY_VERTEX:
-            sel[rows] = tris[rows]
-        elif mode == _BY_ENTRY_INDEX:
-            sel[rows] = normal_index[np.minimum(tri_c[rows], np.reshape(last, (-1, 1))
-                                                if np.ndim(last) else last)
-                                     + (np.reshape(at, (-1, 1)) if np.ndim(at) else at)]
-        elif mode == _BY_FACE:
-            sel[rows] = faces[rows][:, None]
-        elif mode == _BY_FACE_INDEX:
-            sel[rows] = normal_index[np.minimum(faces[rows], last) + at][:, None]
-    return sel
+    return joined, at, counts, index_given(counts, firsts)
 
 
 def _vertex_indices(ci, tri_c, n_points):
