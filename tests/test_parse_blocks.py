@@ -215,6 +215,7 @@ def test_bodies_whose_number_runs_differ_in_width_share_templates(cuts):
     "translation 1 2", "translation 1 2 3 4", "translation 1,2,3", "translation 1 2 3}",
     "translation 1.2.3 0 0", "translation 0x1F 0 0", "translation nan 0 0",
     "translation +.5 -.5e3 1E2", "scaleFactor 1 1 1 translation 1 2 3",
+    "translation" + " 1" * 40,                  # longer than any run cut out
 ])
 def test_a_run_unlike_the_template_runs(odd):
     """Bodies cut at their runs, then one whose run has another count of words, a

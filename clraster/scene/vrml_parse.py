@@ -124,6 +124,9 @@ TEMPLATE_MISSES = 32
 #: templates made in a file after which bodies are cut at runs of number words outside lists
 #: too (each run a match more a body; bodies whose runs differ in width then share one)
 RUN_CUTS_AFTER = 8
+#: the longest run of number words cut out (a MatrixTransform's 16 and then some): a body
+#: with a longer one is cut at its lists only (each length is a pattern compiled once)
+MAX_RUN_WORDS = 32
 
 # whitespace, commas and comments between tokens; a word (a name or a number)
 _SKIP_RE = r'(?:[\s,]++|#[^\n\r]*+)*+'
@@ -1279,6 +1282,9 @@ class Parser:
         # each cut a list (None) or a run of so many number words, which the key holds
         runs = tuple(None if cut.startswith("[") else len(cut.replace(",", " ").split())
                      for cut in cuts)
+        if runs and max(run or 0 for run in runs) > MAX_RUN_WORDS:
+            parts = _LIST_CUT.split(body)
+            runs = (None,) * (len(parts) // 2)
         key = (group.type, "[]".join(parts[0::2]).encode("utf-8", "surrogatepass")
                .translate(_DIGITS_TO_ZERO), runs)
         part_at = list(itertools.accumulate(map(len, parts), initial=pos))
