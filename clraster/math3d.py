@@ -40,13 +40,16 @@ def scale(s):
 
 def rotate_axis_angle(axis, angle):
     """Rotation by ``angle`` radians about ``axis`` (VRML SFRotation); zero axis: identity."""
+    m = np.eye(4)
+    if angle == 0.0:                          # (the default scaleOrientation: no norm)
+        return m
     axis = np.asarray(axis, dtype=np.float64)
     norm = np.linalg.norm(axis)
-    m = np.eye(4)
-    if norm == 0.0 or angle == 0.0:
+    if norm == 0.0:
         return m
     x, y, z = axis / norm
-    c, s, t = np.cos(angle), np.sin(angle), 1 - np.cos(angle)
+    c, s = np.cos(angle), np.sin(angle)
+    t = 1 - c
     m[:3, :3] = [[t * x * x + c, t * x * y - s * z, t * x * z + s * y],
                  [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
                  [t * x * z - s * y, t * y * z + s * x, t * z * z + c]]
