@@ -5,7 +5,7 @@ import pytest
 
 from clraster.scene.bindings import (BY_ENTRY_INDEX, BY_FACE, BY_FACE_INDEX, BY_FIRST,
                                      BY_VERTEX, corner_indices, index_given, index_list,
-                                     normal_mode)
+                                     material_mode, normal_mode)
 
 
 @pytest.mark.parametrize("values, given", [([], False), ([-1], False), ([0], True),
@@ -26,6 +26,18 @@ def test_an_index_list_is_given_unless_empty_or_a_lone_negative(values, given):
     ("OVERALL", True, BY_FIRST)])
 def test_normal_modes(binding, indexed, mode):
     assert normal_mode(binding, indexed) == mode
+
+
+@pytest.mark.parametrize("binding, indexed, mode", [
+    ("DEFAULT", True, BY_FIRST), ("OVERALL", True, BY_FIRST),
+    ("PER_FACE", True, BY_FACE), ("PER_PART", False, BY_FACE),
+    ("PER_FACE_INDEXED", True, BY_FACE_INDEX), ("PER_PART_INDEXED", False, BY_FIRST),
+    ("PER_VERTEX", True, BY_VERTEX), ("PER_VERTEX_INDEXED", True, BY_ENTRY_INDEX),
+    ("PER_VERTEX_INDEXED", False, BY_FIRST)])
+def test_material_modes(binding, indexed, mode):
+    # an _INDEXED material binding without its index takes the first entry (normals take
+    # the face or vertex instead)
+    assert material_mode(binding, indexed) == mode
 
 
 def per_corner(mode, tris, tri_c, faces, index):

@@ -433,10 +433,10 @@ def test_line_sets_built_in_runs_are_those_built_one_by_one(monkeypatch, seed):
 
 
 def face_materials_world(seed, n_shapes=60):
-    """Face sets with Materials of several entries bound PER_FACE or PER_PART (more faces
-    than entries, or fewer), a Material DEF'd once and USE'd by later shapes, values that
-    need a warning, and shapes of one material, of other bindings, or without a triangle
-    between them."""
+    """Face sets with Materials of several entries under every MaterialBinding (more faces
+    or corners than entries, or fewer; materialIndex lists in and past range, negative, a
+    lone -1), a Material DEF'd once and USE'd by later shapes, values that need a warning,
+    and shapes of one material, or without a triangle, between them."""
     rng = np.random.default_rng(seed)
     parts = ["DEF Shared Material { diffuseColor [ 1 0 0, 0 1 0, 0 0 1 ] }"]
     for _ in range(n_shapes):
@@ -449,17 +449,24 @@ def face_materials_world(seed, n_shapes=60):
                                    f"Material {{ diffuseColor [ {colours} ] "
                                    "shininess [ 0.1, 0.9 ] }", "USE Shared", ""],
                                   p=[0.55, 0.2, 0.15, 0.1]))
-        binding = str(rng.choice(["PER_FACE", "PER_PART", "PER_FACE", "OVERALL",
-                                  "PER_VERTEX"], p=[0.4, 0.3, 0.1, 0.1, 0.1]))
+        binding = str(rng.choice(["PER_FACE", "PER_PART", "OVERALL", "PER_VERTEX",
+                                  "PER_FACE_INDEXED", "PER_PART_INDEXED",
+                                  "PER_VERTEX_INDEXED"], p=[0.3, 0.2, 0.1, 0.1, 0.1, 0.1, 0.1]))
+        index = ""
+        if rng.random() < 0.6:                   # in and past range, negative, a lone -1
+            entries = rng.integers(-2, 7, int(rng.integers(1, 12)))
+            index = " materialIndex [ %s ]" % ", ".join(map(str, entries))
+        elif rng.random() < 0.2:
+            index = " materialIndex [ -1 ]"
         parts.append("Separator { %s MaterialBinding { value %s }\n"
                      "Coordinate3 { point [ %s ] }\n"
-                     "IndexedFaceSet { coordIndex [ %s ] } }"
-                     % (material, binding, points, faces))
+                     "IndexedFaceSet { coordIndex [ %s ]%s } }"
+                     % (material, binding, points, faces, index))
     return HEADER + "\n".join(parts)
 
 
 @pytest.mark.parametrize("seed", range(8))
-def test_per_face_materials_in_a_batch_are_those_made_one_by_one(monkeypatch, seed):
+def test_corner_materials_in_a_batch_are_those_made_one_by_one(monkeypatch, seed):
     text = face_materials_world(seed)
     built_both_ways(monkeypatch, text)
 

@@ -33,6 +33,21 @@ def normal_mode(binding, indexed):
     return BY_FIRST                                 # OVERALL
 
 
+def material_mode(binding, indexed):
+    """The way (BY_*) a face set of MaterialBinding ``binding`` picks its corners' Material
+    entries; ``indexed``: whether it gives a materialIndex.  Unlike normals, an _INDEXED
+    binding without an index takes the first entry."""
+    if binding in ("PER_FACE", "PER_PART"):
+        return BY_FACE
+    if binding in ("PER_FACE_INDEXED", "PER_PART_INDEXED"):
+        return BY_FACE_INDEX if indexed else BY_FIRST
+    if binding == "PER_VERTEX":
+        return BY_VERTEX
+    if binding == "PER_VERTEX_INDEXED":
+        return BY_ENTRY_INDEX if indexed else BY_FIRST
+    return BY_FIRST                                 # OVERALL, DEFAULT
+
+
 def index_given(lengths, firsts):
     """Whether index lists of ``lengths`` whose first entries are ``firsts`` (anything
     where a list is empty) are given: an empty list or a lone -1 is the field's default,

@@ -79,8 +79,8 @@ from .files import FileRefused, is_url, resolve_reference
 from .cameras import OrthographicCamera, PerspectiveCamera, axis_angle_from_matrix
 from .lod import Lod
 from .model import DirectionalLight, Material, PointLight, Scene, SpotLight, Texture
-from .bindings import (BY_ENTRY_INDEX, BY_FACE, BY_FACE_INDEX, BY_VERTEX,
-                       corner_indices, index_given, index_list, normal_mode)
+from .bindings import (BY_ENTRY_INDEX, BY_FACE, BY_FACE_INDEX, BY_VERTEX, corner_indices,
+                       index_given, index_list, material_mode, normal_mode)
 from .normals import crease_vertices, stable_order
 from .primitives import cone, cube, cylinder, max_triangles, sphere
 from . import collector, text
@@ -1355,17 +1355,8 @@ class Builder:
                                          "PER_VERTEX_INDEXED"):
             return np.full(tris.shape, self._material(st.material, 0), np.int64)
         mi, mi_given = index_list(node.fields, "materialIndex")
-        if binding in ("PER_FACE", "PER_PART"):
-            corner_m = np.repeat(faces[:, None], 3, axis=1)
-        elif binding in ("PER_FACE_INDEXED", "PER_PART_INDEXED") and mi_given:
-            corner_m = np.repeat(mi[np.minimum(faces, len(mi) - 1)][:, None], 3, axis=1)
-        elif binding == "PER_VERTEX":
-            corner_m = tris
-        elif binding == "PER_VERTEX_INDEXED" and mi_given:
-            corner_m = mi[np.minimum(tri_c, len(mi) - 1)]
-        else:
-            corner_m = np.zeros_like(tris)
-        corner_m = np.clip(corner_m, 0, n_mat - 1)
+        corner_m = np.clip(corner_indices(material_mode(binding, mi_given), len(tris), tris,
+                                          tri_c, faces, mi, 0, len(mi)), 0, n_mat - 1)
         ids = {int(m): self._material(st.material, int(m)) for m in np.unique(corner_m)}
         lut = np.zeros(int(corner_m.max()) + 1, np.int64)
         for k, v in ids.items():
@@ -2083,45 +2074,45 @@ class Builder:
                     list(map(_MATERIAL_NODE, states[at:upto])))
             if upto == len(rows):
                 break
-            # the rows of several materials from here: bound per face or part, as a block
-            per_face = upto
-            while per_face < len(rows) and not plain[per_face] and \
-                    states[per_face].material_binding in ("PER_FACE", "PER_PART"):
-                per_face += 1
-            if per_face - upto > 1:
-                self._face_materials(done, rows[upto:per_face], states[upto:per_face],
-                                     special)
-                at = per_face
-                continue
-            r, b = rows[upto], done
-            lo, hi = int(b.bounds[r]), int(b.bounds[r + 1])
-            special[r] = self._corner_materials(
-                b.batch[r][1], states[upto], b.tris[lo:hi] - b.co_off[r],
-                b.tri_c[lo:hi] - b.ci_start[r], b.faces[lo:hi] - b.face_base[r])
-            at = upto + 1
+            # the rows of several materials from here, as one block
+            several = upto
+            while several < len(rows) and not plain[several]:
+                several += 1
+            self._batch_corner_materials(done, rows[upto:several], states[upto:several],
+                                         special)
+            at = several
 
-    def _face_materials(self, b, rows, states, special):
+    def _batch_corner_materials(self, b, rows, states, special):
         """_corner_materials of the batch ``b``'s ``rows`` (consecutive, each with
-        triangles, of several materials bound PER_FACE or PER_PART) at once, into
-        ``special``: each triangle takes its face's entry (the last past the end), and the
-        entries each row uses are numbered row by row, each row's in increasing order, as
-        _corner_materials numbers them, through :meth:`_first_materials` (which makes them
-        one by one, with material_id's warnings, where a value needs one)."""
+        triangles and a Material of several entries) at once, into ``special``: each corner
+        takes the entry its binding picks (bindings.material_mode; the last past the end),
+        and the entries each row uses are numbered row by row, each row's in increasing
+        order, as _corner_materials numbers them, through :meth:`_first_materials` (which
+        makes them one by one, with material_id's warnings, where a value needs one)."""
         t0, t1 = int(b.bounds[rows[0]]), int(b.bounds[rows[-1] + 1])
         rec = b.tri_rec[t0:t1]
+        n_rows = rows[-1] + 1
         # each row's place in ``rows`` (the rows between have no triangles)
-        place = np.zeros(rows[-1] + 1, np.int64)
+        place = np.zeros(n_rows, np.int64)
         place[rows] = np.arange(len(rows))
         at = place[rec]
         n_mat = np.array([self.material_count(st.material) for st in states], np.int64)
-        entry = np.clip(b.faces[t0:t1] - b.face_base[rec], 0, n_mat[at] - 1)
+        all_index, index_at, n_index, indexed = _rows_index(
+            [b.batch[r][1] for r in rows], "materialIndex", rows, n_rows)
+        modes = np.array([material_mode(st.material_binding, bool(indexed[r]))
+                          for r, st in zip(rows, states)], np.int64)[at]
+        entry = corner_indices(modes, len(rec), b.tris[t0:t1] - b.co_off[rec][:, None],
+                               b.tri_c[t0:t1] - b.ci_start[rec][:, None],
+                               b.faces[t0:t1] - b.face_base[rec], all_index, index_at[rec],
+                               n_index[rec])
+        entry = np.clip(entry, 0, (n_mat[at] - 1)[:, None])
         # (row, entry) pairs, in the order _corner_materials meets them
-        key = at * int(n_mat.max()) + entry
-        pairs, inverse = np.unique(key, return_inverse=True)
-        row_of, entry_of = np.divmod(pairs, int(n_mat.max()))
+        width = int(n_mat.max())
+        pairs, inverse = np.unique(at[:, None] * width + entry, return_inverse=True)
+        row_of, entry_of = np.divmod(pairs, width)
         nodes = [states[k].material for k in row_of.tolist()]
         ids = np.array(self._first_materials(nodes, entry_of.tolist()), np.int64)
-        corner = np.repeat(ids[inverse.reshape(-1)][:, None], 3, axis=1)
+        corner = ids[inverse.reshape(-1)].reshape(-1, 3)
         for r in rows:                       # (views of the block)
             special[r] = corner[int(b.bounds[r]) - t0:int(b.bounds[r + 1]) - t0]
 
