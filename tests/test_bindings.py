@@ -18,26 +18,27 @@ def test_an_index_list_is_given_unless_empty_or_a_lone_negative(values, given):
     assert absent.tolist() == [-1] and is_given is False
 
 
-@pytest.mark.parametrize("binding, indexed, mode", [
+NORMAL_MODES = [
     ("DEFAULT", False, BY_VERTEX), ("DEFAULT", True, BY_ENTRY_INDEX),
     ("PER_VERTEX_INDEXED", True, BY_ENTRY_INDEX), ("PER_VERTEX", True, BY_VERTEX),
     ("PER_FACE", True, BY_FACE), ("PER_PART", False, BY_FACE),
     ("PER_FACE_INDEXED", True, BY_FACE_INDEX), ("PER_PART_INDEXED", False, BY_FACE),
-    ("OVERALL", True, BY_FIRST)])
-def test_normal_modes(binding, indexed, mode):
-    assert normal_mode(binding, indexed) == mode
-
-
-@pytest.mark.parametrize("binding, indexed, mode", [
+    ("OVERALL", True, BY_FIRST)]
+# an _INDEXED material binding without its index takes the first entry (a normal binding
+# takes the face or vertex instead)
+MATERIAL_MODES = [
     ("DEFAULT", True, BY_FIRST), ("OVERALL", True, BY_FIRST),
     ("PER_FACE", True, BY_FACE), ("PER_PART", False, BY_FACE),
     ("PER_FACE_INDEXED", True, BY_FACE_INDEX), ("PER_PART_INDEXED", False, BY_FIRST),
     ("PER_VERTEX", True, BY_VERTEX), ("PER_VERTEX_INDEXED", True, BY_ENTRY_INDEX),
-    ("PER_VERTEX_INDEXED", False, BY_FIRST)])
-def test_material_modes(binding, indexed, mode):
-    # an _INDEXED material binding without its index takes the first entry (normals take
-    # the face or vertex instead)
-    assert material_mode(binding, indexed) == mode
+    ("PER_VERTEX_INDEXED", False, BY_FIRST)]
+
+
+@pytest.mark.parametrize("mode_of, binding, indexed, mode",
+                         [(normal_mode, *m) for m in NORMAL_MODES]
+                         + [(material_mode, *m) for m in MATERIAL_MODES])
+def test_binding_modes(mode_of, binding, indexed, mode):
+    assert mode_of(binding, indexed) == mode
 
 
 def per_corner(mode, tris, tri_c, faces, index):
