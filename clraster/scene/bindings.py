@@ -55,11 +55,11 @@ def index_given(lengths, firsts):
     return (lengths > 1) | ((lengths == 1) & (firsts >= 0))
 
 
-def corner_indices(modes, n_tris, tris, tri_c, faces, normal_index, index_at, index_len):
+def corner_indices(modes, n_tris, tris, tri_c, faces, index, index_at, index_len):
     """(T, 3) int64: the normal (or texture coordinate: BY_VERTEX or BY_ENTRY_INDEX) each
     corner takes, ``modes`` one normal_mode or one per triangle; ``tris``, ``tri_c`` and
     ``faces``: the triangles' coordinate indices, coordIndex entries and face numbers, each
-    counted within its shape (None where no mode needs them); ``normal_index``: the index
+    counted within its shape (None where no mode needs them); ``index``: the index
     lists (of several shapes: joined), a triangle's from ``index_at`` (``index_len``
     entries; scalars or one per triangle).  An entry or face past the end of its list
     takes the last entry."""
@@ -71,11 +71,11 @@ def corner_indices(modes, n_tris, tris, tri_c, faces, normal_index, index_at, in
         if mode == BY_VERTEX:
             sel[rows] = tris[rows]
         elif mode == BY_ENTRY_INDEX:
-            sel[rows] = normal_index[np.minimum(tri_c[rows], np.reshape(last, (-1, 1))
-                                                if np.ndim(last) else last)
-                                     + (np.reshape(at, (-1, 1)) if np.ndim(at) else at)]
+            sel[rows] = index[np.minimum(tri_c[rows], np.reshape(last, (-1, 1))
+                                         if np.ndim(last) else last)
+                              + (np.reshape(at, (-1, 1)) if np.ndim(at) else at)]
         elif mode == BY_FACE:
             sel[rows] = faces[rows][:, None]
         elif mode == BY_FACE_INDEX:
-            sel[rows] = normal_index[np.minimum(faces[rows], last) + at][:, None]
+            sel[rows] = index[np.minimum(faces[rows], last) + at][:, None]
     return sel

@@ -24,6 +24,12 @@ _PER_FACE = ("PER_FACE", "PER_FACE_INDEXED")
 _PER_VERTEX = ("PER_VERTEX", "PER_VERTEX_INDEXED")
 
 
+def _coord_index(fields):
+    """An IndexedLineSet's coordIndex as int64 (the field's default, [0], where absent)."""
+    return index_list(fields, "coordIndex")[0] if "coordIndex" in fields else \
+        np.array([0], np.int64)
+
+
 def _coords_ok(world):
     ok = np.abs(world) <= math3d.MAX_COORDINATE           # False for NaN too
     return ok[:, 0] & ok[:, 1] & ok[:, 2]
@@ -96,11 +102,7 @@ class LineSetBuilder:
         if len(records) == 1:
             p = self.part(*records[0])
             return [] if p is None else [p]
-        cis = []
-        for node, _ in records:
-            f = node.fields
-            cis.append(index_list(f, "coordIndex")[0] if "coordIndex" in f
-                       else np.array([0], np.int64))
+        cis = [_coord_index(node.fields) for node, _ in records]
         coords = [st.coords for _, st in records]
         n_co = np.fromiter(map(len, coords), np.int64, len(records))
         n_ci = np.fromiter(map(len, cis), np.int64, len(records)) + 1     # and its -1
@@ -127,17 +129,11 @@ class LineSetBuilder:
             first_bad.setdefault(int(rec_of[k]), int(ci[k]))
         for r, (node, st) in enumerate(records):           # the warnings part() gives
             where = f"{node.filename}:{node.line}"
-            if st.texture >= 0:
-                self.b.log.warn(("untextured", "IndexedLineSet"), f"{where}: IndexedLineSet "
-                                "is drawn without the current texture")
+            self._warn_untextured(node, st)
             if r in first_bad:
-                self.b.log.warn("lineindex", f"{where}: IndexedLineSet coordIndex "
-                                f"{first_bad[r]} out of range (there are {int(n_co[r])} "
-                                "points); its segments skipped")
+                self._warn_line_index(where, first_bad[r], int(n_co[r]))
             if n_seg[r] and dropped[r]:
-                self.b.log.warn(("nonfinite", "lines"), f"{where}: coordinates that are NaN, "
-                                f"infinite or beyond {math3d.MAX_COORDINATE:g}; "
-                                f"{int(dropped[r])} segments dropped")
+                self._warn_dropped(where, "lines", int(dropped[r]), "segments")
         keep = np.flatnonzero(ok)
         if len(keep) == 0:
             return []
@@ -161,9 +157,7 @@ class LineSetBuilder:
         vertex_material, prims, prim_material, lit, mask, kind), or None when it draws
         nothing.  Lines and points are drawn untextured (a warning says so)."""
         kind = node.is_a or node.type
-        if st.texture >= 0:
-            self.b.log.warn(("untextured", kind), f"{node.filename}:{node.line}: {kind} is "
-                            "drawn without the current texture")
+        self._warn_untextured(node, st)
         if kind == "IndexedLineSet":
             return self._line_set(node, st)
         return self._point_set(node, st)
@@ -172,15 +166,11 @@ class LineSetBuilder:
     def _line_set(self, node, st):
         where = f"{node.filename}:{node.line}"
         f = node.fields
-        ci, _ = index_list(f, "coordIndex")
-        if "coordIndex" not in f:
-            ci = np.array([0], np.int64)
+        ci = _coord_index(f)
         n_co = len(st.coords)
         bad = (ci >= n_co) | (ci < -1)
         if bad.any():
-            self.b.log.warn("lineindex", f"{where}: IndexedLineSet coordIndex "
-                            f"{int(ci[bad][0])} out of range (there are {n_co} points); "
-                            "its segments skipped")
+            self._warn_line_index(where, int(ci[bad][0]), n_co)
         valid = (ci >= 0) & ~bad
         # polyline number of every entry: runs of valid indices, numbered from 0
         starts = valid & ~np.r_[False, valid[:-1]]
@@ -195,9 +185,7 @@ class LineSetBuilder:
         world = math3d.transform_points(st.matrix, st.coords)
         ok = _coords_ok(world)[coord].all(axis=1)
         if not ok.all():
-            self.b.log.warn(("nonfinite", "lines"), f"{where}: coordinates that are NaN, infinite or "
-                            f"beyond {math3d.MAX_COORDINATE:g}; {int((~ok).sum())} segments "
-                            "dropped")
+            self._warn_dropped(where, "lines", int((~ok).sum()), "segments")
             keep = np.flatnonzero(ok)
             if len(keep) == 0:
                 return None
@@ -264,9 +252,7 @@ class LineSetBuilder:
         world = math3d.transform_points(st.matrix, st.coords[idx])
         ok = _coords_ok(world)
         if not ok.all():
-            self.b.log.warn(("nonfinite", "points"), f"{where}: coordinates that are NaN, infinite or "
-                            f"beyond {math3d.MAX_COORDINATE:g}; {int((~ok).sum())} points "
-                            "dropped")
+            self._warn_dropped(where, "points", int((~ok).sum()), "points")
             idx, world = idx[ok], world[ok]
             if len(idx) == 0:
                 return None
@@ -281,6 +267,20 @@ class LineSetBuilder:
         return self._finish("point", world, normals, mat, st)
 
     # -- shared --------------------------------------------------------------------------
+    def _warn_untextured(self, node, st):
+        if st.texture >= 0:
+            kind = node.is_a or node.type
+            self.b.log.warn(("untextured", kind), f"{node.filename}:{node.line}: {kind} is "
+                            "drawn without the current texture")
+
+    def _warn_line_index(self, where, index, n_co):
+        self.b.log.warn("lineindex", f"{where}: IndexedLineSet coordIndex {index} out of "
+                        f"range (there are {n_co} points); its segments skipped")
+
+    def _warn_dropped(self, where, kind, count, what):
+        self.b.log.warn(("nonfinite", kind), f"{where}: coordinates that are NaN, infinite "
+                        f"or beyond {math3d.MAX_COORDINATE:g}; {count} {what} dropped")
+
     def _scene_materials(self, st, pick):
         """Scene material ids of the Material node's entries ``pick`` (any shape)."""
         ids = {int(m): self.b._material(st.material, int(m)) for m in np.unique(pick)}

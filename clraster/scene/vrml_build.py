@@ -1268,8 +1268,7 @@ class Builder:
             uv = (h @ st.tex_matrix.T)[..., :2]
         ok = np.abs(uv) <= math3d.MAX_COORDINATE          # False for NaN too
         if not ok.all():
-            self.log.warn("texcoord-values", f"{where}: texture coordinates that are NaN, "
-                          f"infinite or beyond {math3d.MAX_COORDINATE:g}; those take 0")
+            self._warn_texcoord_values(where)
             uv = np.where(ok, uv, 0.0)
         return uv
 
@@ -1310,6 +1309,10 @@ class Builder:
     def _warn_coords(self, where, dropped):
         self.log.warn("nonfinite", f"{where}: coordinates that are NaN, infinite or beyond "
                       f"{math3d.MAX_COORDINATE:g}; {dropped} triangles dropped")
+
+    def _warn_texcoord_values(self, where):
+        self.log.warn("texcoord-values", f"{where}: texture coordinates that are NaN, "
+                      f"infinite or beyond {math3d.MAX_COORDINATE:g}; those take 0")
 
     def _warn_normal_index(self, where, n_normals):
         self.log.warn("normalindex", f"{where}: normal index out of range "
@@ -1884,9 +1887,7 @@ class Builder:
             bad = ~ok.all(axis=(1, 2))
             bad_rows = np.bincount(tri_rec[bad], minlength=len(b.batch)) > 0
             for r in np.flatnonzero(bad_rows & textured).tolist():
-                self.log.warn("texcoord-values", f"{_At(b.batch[r][1])}: texture coordinates "
-                              f"that are NaN, infinite or beyond {math3d.MAX_COORDINATE:g}; "
-                              "those take 0")
+                self._warn_texcoord_values(_At(b.batch[r][1]))
             uv = np.where(ok, uv, 0.0)
         return uv
 
