@@ -2060,10 +2060,12 @@ class Builder:
         if set(bindings) <= {"OVERALL", "DEFAULT"}:      # one material a shape: one block
             plain = [True] * len(rows)
         else:
+            # each row's entries (left uncounted where its binding takes one material)
             count = self.material_count
             by_binding = of.spread([b == "OVERALL" or b == "DEFAULT" for b in bindings],
                                    bool)[rows].tolist()
-            plain = [by or count(st.material) == 1 for by, st in zip(by_binding, states)]
+            n_mat = [1 if by else count(st.material) for by, st in zip(by_binding, states)]
+            plain = [n == 1 for n in n_mat]
         at = 0
         while at < len(rows):
             try:
@@ -2080,16 +2082,17 @@ class Builder:
             while several < len(rows) and not plain[several]:
                 several += 1
             self._batch_corner_materials(done, rows[upto:several], states[upto:several],
-                                         special)
+                                         n_mat[upto:several], special)
             at = several
 
-    def _batch_corner_materials(self, b, rows, states, special):
+    def _batch_corner_materials(self, b, rows, states, n_mat, special):
         """_corner_materials of the batch ``b``'s ``rows`` (consecutive, each with
-        triangles and a Material of several entries) at once, into ``special``: each corner
-        takes the entry its binding picks (bindings.material_mode; the last past the end),
-        and the entries each row uses are numbered row by row, each row's in increasing
-        order, as _corner_materials numbers them, through :meth:`_first_materials` (which
-        makes them one by one, with material_id's warnings, where a value needs one)."""
+        triangles and a Material of ``n_mat`` entries, several) at once, into ``special``:
+        each corner takes the entry its binding picks (bindings.material_mode; the last past
+        the end), and the entries each row uses are numbered row by row, each row's in
+        increasing order, as _corner_materials numbers them, through
+        :meth:`_first_materials` (which makes them one by one, with material_id's warnings,
+        where a value needs one)."""
         t0, t1 = int(b.bounds[rows[0]]), int(b.bounds[rows[-1] + 1])
         rec = b.tri_rec[t0:t1]
         n_rows = rows[-1] + 1
@@ -2097,7 +2100,7 @@ class Builder:
         place = np.zeros(n_rows, np.int64)
         place[rows] = np.arange(len(rows))
         at = place[rec]
-        n_mat = np.array([self.material_count(st.material) for st in states], np.int64)
+        n_mat = np.array(n_mat, np.int64)
         all_index, index_at, n_index, indexed = _rows_index(
             [b.batch[r][1] for r in rows], "materialIndex", rows, n_rows)
         modes = np.array([material_mode(st.material_binding, bool(indexed[r]))
